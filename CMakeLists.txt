@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.25)
+project(r2r VERSION 0.1.0 DESCRIPTION "Run-to-run indirect tracking for soft-landing relays" LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(R2R_WERROR "Treat compiler warnings as errors" OFF)
+option(R2R_BUILD_TESTS "Build the test suite" ON)
+option(R2R_BUILD_BENCH "Build the Google Benchmark targets" ON)
+
+include(GNUInstallDirs)
+# Executables in build/bin, libraries in build/lib, plugins in build/lib/r2r/plugins.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+set(R2R_PLUGIN_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib/r2r/plugins)
+
+add_library(r2r_warnings INTERFACE)
+target_compile_options(r2r_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${R2R_WERROR}>:-Werror>)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(SUNDIALS REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+
+add_subdirectory(sdk)
+add_subdirectory(tools)
+
+if(R2R_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(R2R_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,41 @@
+// The feedforward voltage profile and the predicted current of one operation for one θ̂ (§3, §5).
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "r2r/control/flat_inversion.hpp"
+
+namespace r2r {
+
+// The samples of one operation. Sized once (Profile::resize), then filled without allocation.
+struct Profile {
+  std::vector<double> u;            // voltage held over [t_k, t_k+1), clipped to the supply, V
+  std::vector<double> u_ff;         // unclipped u_ff(t_k + 1/(2 f_s)), V
+  std::vector<double> y1_hat;       // predicted x1 at t_k, H⁻¹
+  std::vector<double> y2_hat;       // predicted (unclipped) current at t_k, A
+  int clipped = 0;                  // samples where u ≠ u_ff
+  void resize(int n);
+  int size() const { return static_cast<int>(u.size()); }
+};
+
+class FlatController {
+ public:
+  FlatController(const Timeline& timeline, const SupplyLimits& supply) : inv_(timeline), supply_(supply) {}
+
+  // Fills `out` (resized if needed). On an infeasible θ̂ returns where and why, and `out` is unspecified.
+  Feasibility compute(const Theta& theta_hat, Profile* out) const;
+
+  // ∂ŷ2,k/∂θ̂_j at t_k, analytic, column j−1 for j = 1..9 (θ7 does not enter ŷ2; its column is zero).
+  Feasibility sensitivity(const Theta& theta_hat, Eigen::MatrixXd* dy2_dtheta) const;
+
+  const Timeline& timeline() const { return inv_.timeline(); }
+  const SupplyLimits& supply() const { return supply_; }
+
+ private:
+  FlatInversion inv_;
+  SupplyLimits supply_;
+};
+
+}  // namespace r2r

@@ -1,0 +1,37 @@
+// Every default number of the case study, named once, with its unit.
+// The YAML reference (docs/config.md) is tested against these constants.
+#pragma once
+
+namespace r2r::defaults {
+
+// Operation timeline (case study §5).
+inline constexpr double kPreFluxDuration = 2.0e-3;    // t_p, s
+inline constexpr double kMotionDuration = 4.5e-3;     // T, s
+inline constexpr double kWindow = 8.0e-3;             // t_f, s
+inline constexpr double kSampleRate = 100.0e3;        // f_s, Hz
+inline constexpr double kHoldMargin = 0.2;            // x3 rises to (1 + margin) x3_bal,closed, 1
+inline constexpr double kHoldRampDuration = 0.5e-3;   // duration of that rise, s
+
+// Supply and pull-in guarantee (§5).
+inline constexpr double kSupplyMin = -48.0;           // V
+inline constexpr double kSupplyMax = 48.0;            // V
+inline constexpr double kRatedVoltage = 30.0;         // V, the uncontrolled activation's
+inline constexpr double kPullInMaxDuration = 20.0e-3; // s
+inline constexpr double kDriverPullInPulse = 10.0e-3; // s, fixed pulse a real driver applies on request
+
+// Contact model (§2).
+inline constexpr double kRestitution = 0.0;           // e, 1
+inline constexpr double kStickingSpeed = 1.0e-3;      // rebounds slower than this stick, m/s
+inline constexpr double kContactResolution = 1.0e-6;  // m
+inline constexpr double kNearGap = 10.0e-6;           // gap that defines t_near, m
+
+// Adaptation (§7).
+inline constexpr double kSimplexStep = 0.05;          // initial Nelder–Mead step in x = θ̂/θ_nom, 1
+inline constexpr double kBoundLower = 0.5;            // x_j lower bound, 1
+inline constexpr double kBoundUpper = 2.0;            // x_j upper bound, 1
+
+// Sensor model of the noise variant (§9).
+inline constexpr int kAdcBits = 12;                   // bits over the range below
+inline constexpr double kAdcRange = 1.0;              // ±A
+
+}  // namespace r2r::defaults

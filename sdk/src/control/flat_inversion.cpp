@@ -1,0 +1,147 @@
+#include "r2r/control/flat_inversion.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+#include "r2r/control/smoothstep.hpp"
+
+namespace r2r {
+
+const char* to_string(Phase p) {
+  switch (p) {
+    case Phase::pre_flux: return "pre-flux";
+    case Phase::motion: return "motion";
+    case Phase::hold: return "hold";
+  }
+  return "?";
+}
+
+namespace {
+
+std::string format(const char* fmt, double a, double b = 0.0, double c = 0.0) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, fmt, a, b, c);
+  return buf;
+}
+
+}  // namespace
+
+FlatInversion::Reference FlatInversion::reference(const Theta& th, double t) const {
+  Reference r;
+  if (t < tl_.t_p) {
+    r.phase = Phase::pre_flux;
+    const auto s = smoothstep(t / tl_.t_p);
+    r.x1 = th(8);
+    r.dx1_d8 = 1.0;
+    r.a = s[0];
+    r.a_dot = s[1] / tl_.t_p;
+  } else if (t <= tl_.t_ref()) {
+    // Both mappings of §4 are x1 = θ8 + (θ9 − θ8) s(τ), τ = (t − t_p)/T.
+    r.phase = Phase::motion;
+    const double T = tl_.T, span = th(9) - th(8);
+    const auto s = smoothstep((t - tl_.t_p) / T);
+    const double d0 = s[0], d1 = s[1] / T, d2 = s[2] / (T * T), d3 = s[3] / (T * T * T);
+    r.x1 = th(8) + span * d0;
+    r.x1d = span * d1;
+    r.x1dd = span * d2;
+    r.x1ddd = span * d3;
+    r.dx1_d8 = 1.0 - d0, r.dx1d_d8 = -d1, r.dx1dd_d8 = -d2;
+    r.dx1_d9 = d0, r.dx1d_d9 = d1, r.dx1dd_d9 = d2;
+  } else {
+    r.phase = Phase::hold;
+    const auto s = smoothstep((t - tl_.t_ref()) / tl_.margin_ramp);
+    r.x1 = th(9);
+    r.dx1_d9 = 1.0;
+    r.a = 1.0 + tl_.margin * s[0];
+    r.a_dot = tl_.margin * s[1] / tl_.margin_ramp;
+  }
+  return r;
+}
+
+namespace {
+
+// Force balance ½ θ4 x3² = −θ1 x1 − θ2 ẋ1 − θ3 − ẍ1 =: q (H⁻¹/s²).
+double balance(const Theta& th, const FlatInversion::Reference& r) { return -th(1) * r.x1 - th(2) * r.x1d - th(3) - r.x1dd; }
+
+bool radicand_ok(const Theta& th, double q, double x1, std::string* why) {
+  if (q > 0.0) return true;
+  if (why)
+    *why = format("radicand 2(-theta1 x1 - theta2 x1' - theta3 - x1'')/theta4 = %.6g is not positive "
+                  "(x1 = %.6g H^-1): the magnetic force cannot balance the spring",
+                  2.0 * q / th(4), x1);
+  return false;
+}
+
+bool below_saturation(const Theta& th, double x3, std::string* why) {
+  if (x3 < th(6)) return true;
+  if (why) *why = format("x3 = %.6g Wb reaches theta6 = lambda_sat = %.6g Wb (saturation)", x3, th(6));
+  return false;
+}
+
+}  // namespace
+
+bool FlatInversion::at(const Theta& th, double t, FlatPoint* out, std::string* why) const {
+  const Reference r = reference(th, t);
+  FlatPoint& p = *out;
+  p.phase = r.phase;
+  p.x1 = r.x1;
+  p.x1_dot = r.x1d;
+  p.q = balance(th, r);
+  if (!radicand_ok(th, p.q, r.x1, why)) return false;
+  const double q_dot = -th(1) * r.x1d - th(2) * r.x1dd - r.x1ddd;
+  const double X = std::sqrt(2.0 * p.q / th(4));
+  p.x3 = r.a * X;
+  // d/dt (a X) = ȧ X + a q̇ / (θ4 X); in the held phases q̇ = 0, in motion a = 1.
+  p.x3_dot = r.a_dot * X + r.a * q_dot / (th(4) * X);
+  if (!below_saturation(th, p.x3, why)) return false;
+  p.y2 = p.x3 * (r.x1 + th(5) / (1.0 - p.x3 / th(6)));
+  p.u = p.x3_dot + th(7) * p.y2;
+  return true;
+}
+
+bool FlatInversion::gradient(const Theta& th, double t, std::array<double, Theta::kSize>* dy2,
+                             std::string* why) const {
+  const Reference r = reference(th, t);
+  const double q = balance(th, r);
+  if (!radicand_ok(th, q, r.x1, why)) return false;
+  const double X = std::sqrt(2.0 * q / th(4));
+  const double x3 = r.a * X;
+  if (!below_saturation(th, x3, why)) return false;
+  // ∂q/∂θ_j (θ5, θ6, θ7 do not enter q).
+  std::array<double, Theta::kSize> dq{};
+  dq[0] = -r.x1;
+  dq[1] = -r.x1d;
+  dq[2] = -1.0;
+  dq[7] = -th(1) * r.dx1_d8 - th(2) * r.dx1d_d8 - r.dx1dd_d8;
+  dq[8] = -th(1) * r.dx1_d9 - th(2) * r.dx1d_d9 - r.dx1dd_d9;
+  const std::array<double, Theta::kSize> dx1{0, 0, 0, 0, 0, 0, 0, r.dx1_d8, r.dx1_d9};
+  const double w = 1.0 / (1.0 - x3 / th(6));
+  const double dy2_dx3 = r.x1 + th(5) * w * w;  // d/dx3 [x3 (x1 + θ5/(1 − x3/θ6))]
+  for (int j = 0; j < Theta::kSize; ++j) {
+    // X = sqrt(2q/θ4): ∂X = X/(2q) ∂q − X/(2θ4) ∂θ4.
+    double dX = X / (2.0 * q) * dq[static_cast<std::size_t>(j)];
+    if (j == 3) dX -= X / (2.0 * th(4));
+    (*dy2)[static_cast<std::size_t>(j)] = dy2_dx3 * r.a * dX + x3 * dx1[static_cast<std::size_t>(j)];
+  }
+  (*dy2)[4] += x3 * w;                                   // ∂/∂θ5
+  (*dy2)[5] += -th(5) * x3 * x3 * w * w / (th(6) * th(6));  // ∂/∂θ6
+  return true;
+}
+
+Feasibility check_theta(const Theta& th) {
+  Feasibility f;
+  auto fail = [&](std::string r) {
+    f.feasible = false;
+    f.reason = std::move(r);
+    return f;
+  };
+  for (int j = 1; j <= Theta::kSize; ++j)
+    if (!std::isfinite(th(j))) return fail(std::string(Theta::names()[static_cast<std::size_t>(j - 1)]) + " is not finite");
+  if (!(th(4) > 0)) return fail(format("theta4 = k_g^2/m = %.6g must be positive", th(4)));
+  if (!(th(5) >= 0)) return fail(format("theta5 = R_c0 = %.6g must not be negative", th(5)));
+  if (!(th(6) > 0)) return fail(format("theta6 = lambda_sat = %.6g must be positive", th(6)));
+  if (!(th(7) > 0)) return fail(format("theta7 = R = %.6g must be positive", th(7)));
+  return f;
+}
+
+}  // namespace r2r

@@ -1,0 +1,1 @@
+target_sources(r2r PRIVATE metrics.cpp)

@@ -1,0 +1,2 @@
+target_sources(r2r PRIVATE relay_state.cpp hybrid_integrator.cpp fast_integrator.cpp cvode_integrator.cpp
+                           simulated_relay.cpp)

@@ -1,0 +1,129 @@
+#include "cvode_integrator.hpp"
+
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include <cstdio>
+#include <cstdlib>
+
+namespace r2r {
+
+using detail::kEventCount;
+using detail::State;
+
+struct CvodeIntegrator::Impl {
+  SUNContext ctx = nullptr;
+  void* mem = nullptr;
+  N_Vector y = nullptr;
+  N_Vector abstol = nullptr;
+  SUNMatrix A = nullptr;
+  SUNLinearSolver LS = nullptr;
+  bool initialised = false;
+  // What the right-hand side and root functions see during one advance().
+  const detail::RelayDynamics* dyn = nullptr;
+  Mode mode = Mode::held_open;
+  double u = 0.0;
+  bool armed = false, near = true;
+};
+
+namespace {
+
+[[noreturn]] void die(const char* what, int flag) {
+  std::fprintf(stderr, "r2r: CVODE %s failed with flag %d\n", what, flag);
+  std::abort();
+}
+
+void check(int flag, const char* what) {
+  if (flag < 0) die(what, flag);
+}
+
+int rhs(sunrealtype, N_Vector yv, N_Vector ydot, void* data) {
+  auto* d = static_cast<CvodeIntegrator::Impl*>(data);
+  const State y{NV_Ith_S(yv, 0), NV_Ith_S(yv, 1), NV_Ith_S(yv, 2)};
+  if (!d->dyn->admissible(y)) return 1;  // recoverable: CVODE retries with a smaller step
+  State dy;
+  d->dyn->rhs(d->mode, y, d->u, &dy);
+  for (int i = 0; i < 3; ++i) NV_Ith_S(ydot, i) = dy[static_cast<std::size_t>(i)];
+  return 0;
+}
+
+int roots(sunrealtype, N_Vector yv, sunrealtype* gout, void* data) {
+  auto* d = static_cast<CvodeIntegrator::Impl*>(data);
+  const State y{NV_Ith_S(yv, 0), NV_Ith_S(yv, 1), NV_Ith_S(yv, 2)};
+  std::array<double, kEventCount> g;
+  d->dyn->events(d->mode, y, d->armed, d->near, &g);
+  for (int e = 0; e < kEventCount; ++e) gout[e] = g[static_cast<std::size_t>(e)];
+  return 0;
+}
+
+}  // namespace
+
+CvodeIntegrator::CvodeIntegrator(const Rho& rho, const ContactOptions& contact, const Timeline& timeline,
+                                 const PullIn& pull_in, double rtol)
+    : HybridIntegrator(rho, contact, timeline, pull_in), impl_(new Impl) {
+  Impl& d = *impl_;
+  d.dyn = &dyn_;
+  check(SUNContext_Create(nullptr, &d.ctx), "SUNContext_Create");
+  d.y = N_VNew_Serial(3, d.ctx);
+  d.abstol = N_VNew_Serial(3, d.ctx);
+  // Absolute tolerances scaled to each state's range: 1 mm stroke, ~1 m/s, ~0.02 Wb.
+  NV_Ith_S(d.abstol, 0) = rtol * 1e-3;
+  NV_Ith_S(d.abstol, 1) = rtol * 1.0;
+  NV_Ith_S(d.abstol, 2) = rtol * 2e-2;
+  for (int i = 0; i < 3; ++i) NV_Ith_S(d.y, i) = 0.0;
+  d.mem = CVodeCreate(CV_BDF, d.ctx);
+  if (!d.mem) die("CVodeCreate", -1);
+  check(CVodeInit(d.mem, rhs, 0.0, d.y), "CVodeInit");
+  check(CVodeSVtolerances(d.mem, rtol, d.abstol), "CVodeSVtolerances");
+  check(CVodeSetUserData(d.mem, impl_), "CVodeSetUserData");
+  d.A = SUNDenseMatrix(3, 3, d.ctx);
+  d.LS = SUNLinSol_Dense(d.y, d.A, d.ctx);
+  check(CVodeSetLinearSolver(d.mem, d.LS, d.A), "CVodeSetLinearSolver");
+  check(CVodeRootInit(d.mem, kEventCount, roots), "CVodeRootInit");
+  int directions[kEventCount];
+  for (int& dir : directions) dir = -1;  // every event function counts only when it falls through zero
+  check(CVodeSetRootDirection(d.mem, directions), "CVodeSetRootDirection");
+  check(CVodeSetMaxNumSteps(d.mem, 1000000), "CVodeSetMaxNumSteps");
+  // Leaving a stop starts free motion on the impact surface (g = 0): expected, not worth a warning.
+  check(CVodeSetNoInactiveRootWarn(d.mem), "CVodeSetNoInactiveRootWarn");
+  // A lift-and-retouch shorter than the internal step would escape the sign test of the root finder.
+  check(CVodeSetMaxStep(d.mem, timeline.dt() / 8.0), "CVodeSetMaxStep");
+}
+
+CvodeIntegrator::~CvodeIntegrator() {
+  Impl& d = *impl_;
+  CVodeFree(&d.mem);
+  SUNLinSolFree(d.LS);
+  SUNMatDestroy(d.A);
+  N_VDestroy(d.abstol);
+  N_VDestroy(d.y);
+  SUNContext_Free(&d.ctx);
+  delete impl_;
+}
+
+int CvodeIntegrator::advance(Mode mode, double u, double t_end, bool armed, bool near, double* t, State* y) {
+  Impl& d = *impl_;
+  d.mode = mode;
+  d.u = u;
+  d.armed = armed;
+  d.near = near;
+  for (int i = 0; i < 3; ++i) NV_Ith_S(d.y, i) = (*y)[static_cast<std::size_t>(i)];
+  check(CVodeReInit(d.mem, *t, d.y), "CVodeReInit");
+  check(CVodeSetStopTime(d.mem, t_end), "CVodeSetStopTime");
+  sunrealtype t_ret = *t;
+  const int flag = CVode(d.mem, t_end, d.y, &t_ret, CV_NORMAL);
+  check(flag, "CVode");
+  for (int i = 0; i < 3; ++i) (*y)[static_cast<std::size_t>(i)] = NV_Ith_S(d.y, i);
+  *t = t_ret;
+  if (flag != CV_ROOT_RETURN) return -1;
+  int found[kEventCount];
+  check(CVodeGetRootInfo(d.mem, found), "CVodeGetRootInfo");
+  for (int e = 0; e < kEventCount; ++e)
+    if (found[e] != 0) return e;
+  return -1;
+}
+
+}  // namespace r2r

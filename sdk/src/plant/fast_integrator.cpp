@@ -1,0 +1,112 @@
+#include "fast_integrator.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace r2r {
+
+using detail::kEventCount;
+using detail::State;
+
+FastIntegrator::FastIntegrator(const Rho& rho, const ContactOptions& contact, const Timeline& timeline,
+                               const PullIn& pull_in, int substeps)
+    : HybridIntegrator(rho, contact, timeline, pull_in), h_(timeline.dt() / substeps) {}
+
+bool FastIntegrator::rk4(Mode mode, const State& y, double u, double h, State* out) const {
+  State k1, k2, k3, k4, s;
+  auto stage = [&](const State& base, const State& k, double c) {
+    for (int i = 0; i < 3; ++i) s[i] = base[i] + c * k[i];
+    return dyn_.admissible(s);
+  };
+  dyn_.rhs(mode, y, u, &k1);
+  if (!stage(y, k1, 0.5 * h)) return false;
+  dyn_.rhs(mode, s, u, &k2);
+  if (!stage(y, k2, 0.5 * h)) return false;
+  dyn_.rhs(mode, s, u, &k3);
+  if (!stage(y, k3, h)) return false;
+  dyn_.rhs(mode, s, u, &k4);
+  for (int i = 0; i < 3; ++i) (*out)[i] = y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+  return dyn_.admissible(*out);
+}
+
+double FastIntegrator::locate(Mode mode, const State& y, double u, int e, bool armed, bool near, double lo,
+                              double g_lo, double hi, double g_hi) const {
+  // Illinois (modified regula falsi): superlinear, and the bracket [lo, hi] always keeps g(lo) > 0 ≥ g(hi).
+  const double tol = 1e-9 * (hi - lo) + 1e-18;
+  std::array<double, kEventCount> g;
+  State ym;
+  int side = 0;
+  for (int it = 0; it < 100 && hi - lo > tol; ++it) {
+    double m = hi - g_hi * (hi - lo) / (g_hi - g_lo);
+    if (!(m > lo && m < hi)) m = 0.5 * (lo + hi);
+    if (!rk4(mode, y, u, m, &ym)) {
+      hi = m;  // inadmissible states lie past the crossing of interest only in pathological cases; shrink
+      continue;
+    }
+    dyn_.events(mode, ym, armed, near, &g);
+    const double gm = g[static_cast<std::size_t>(e)];
+    if (gm > 0.0) {
+      lo = m, g_lo = gm;
+      if (side == -1) g_hi *= 0.5;
+      side = -1;
+    } else {
+      hi = m, g_hi = gm;
+      if (side == +1) g_lo *= 0.5;
+      side = +1;
+    }
+  }
+  return hi;
+}
+
+int FastIntegrator::advance(Mode mode, double u, double t_end, bool armed, bool near, double* t, State* y) {
+  std::array<double, kEventCount> ga, gb;
+  State yb;
+  while (t_end - *t > 1e-15) {
+    double h = std::min(h_, t_end - *t);
+    int halvings = 0;
+    while (!rk4(mode, *y, u, h, &yb)) {
+      h *= 0.5;  // the flux came too close to saturation for this step: refine
+      if (++halvings > 60) return -1;
+    }
+    // A velocity reversal inside the step may hide a lift-and-retouch: end the step at the turning point.
+    if (mode == Mode::free && (((*y)[1] > 0.0 && yb[1] < 0.0) || ((*y)[1] < 0.0 && yb[1] > 0.0))) {
+      const double h_turn = h * (*y)[1] / ((*y)[1] - yb[1]);
+      if (h_turn > 1e-3 * h && h_turn < h && rk4(mode, *y, u, h_turn, &yb)) h = h_turn;
+    }
+    dyn_.events(mode, *y, armed, near, &ga);
+    dyn_.events(mode, yb, armed, near, &gb);
+    double best = h;
+    int which = -1;
+    for (int e = 0; e < kEventCount; ++e) {
+      const auto s = static_cast<std::size_t>(e);
+      if (!(gb[s] <= 0.0)) continue;
+      double lo = 0.0, g_lo = ga[s];
+      if (!(g_lo > 0.0)) {
+        // Started on the surface (just left a stop): a crossing exists only if the function rose inside.
+        if (!(e == detail::kImpactClosed && mode == Mode::free)) continue;
+        bool found = false;
+        for (int j = 1; j < 8 && !found; ++j) {
+          State yj;
+          std::array<double, kEventCount> gj;
+          if (!rk4(mode, *y, u, h * j / 8.0, &yj)) break;
+          dyn_.events(mode, yj, armed, near, &gj);
+          if (gj[s] > 0.0) lo = h * j / 8.0, g_lo = gj[s], found = true;
+        }
+        if (!found) continue;  // left and returned within noise: HybridIntegrator handles it at the interval end
+      }
+      const double tau = locate(mode, *y, u, e, armed, near, lo, g_lo, h, gb[s]);
+      if (tau < best || which < 0) best = tau, which = e;
+    }
+    if (which >= 0) {
+      if (best < h) rk4(mode, *y, u, best, &yb);
+      *y = yb;
+      *t += best;
+      return which;
+    }
+    *y = yb;
+    *t += h;
+  }
+  return -1;
+}
+
+}  // namespace r2r

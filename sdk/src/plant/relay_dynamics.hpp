@@ -1,0 +1,70 @@
+// The continuous physics of the relay (§2) in one mode, and the event functions of its hybrid automaton.
+// Private to libr2r: shared by both integrators so that they differ only in how they integrate.
+#pragma once
+
+#include <array>
+#include <cmath>
+
+#include "r2r/model/rho.hpp"
+#include "r2r/plant/relay_state.hpp"
+
+namespace r2r::detail {
+
+// State y = (z, v, λ): gap m, velocity m/s, flux linkage Wb.
+using State = std::array<double, 3>;
+
+// Event functions, each with the direction of the crossing that counts.
+enum Event : int {
+  kImpactClosed = 0,  // free: g = z − z_min falls through 0 (arrival at the closed stop)
+  kImpactOpen,        // free: g = z_max − z falls through 0 (arrival at the open stop)
+  kTakeOff,           // free: g = z − z_min − resolution rises through 0 (departure beyond resolution)
+  kNear,              // free: g = z − z_min − near_gap falls through 0 (t_near)
+  kLeaveStop,         // held: net force turns away from the stop
+  kEventCount
+};
+
+struct RelayDynamics {
+  Rho p;
+  ContactOptions contact;
+
+  // i = λ (R_g0 + k_g z + R_c0 / (1 − |λ|/λ_sat)), A.
+  double current(double z, double lambda) const {
+    return lambda * (p.R_g0 + p.k_g * z + p.R_c0 / (1.0 - std::fabs(lambda) / p.lambda_sat));
+  }
+  // Net force toward larger z (open): −k_s (z − z_s) − c v − ½ k_g λ², N.
+  double net_force(double z, double v, double lambda) const {
+    return -p.k_s * (z - p.z_s) - p.c * v - 0.5 * p.k_g * lambda * lambda;
+  }
+  // The flux must stay below saturation for the current law to hold; an integrator that leaves it must refine.
+  bool admissible(const State& y) const { return std::isfinite(y[0] + y[1] + y[2]) && std::fabs(y[2]) < p.lambda_sat; }
+
+  void rhs(Mode mode, const State& y, double u, State* dy) const {
+    const double z = mode == Mode::free ? y[0] : (mode == Mode::held_closed ? p.z_min : p.z_max);
+    (*dy)[2] = u - p.R * current(z, y[2]);
+    if (mode == Mode::free) {
+      (*dy)[0] = y[1];
+      (*dy)[1] = net_force(y[0], y[1], y[2]) / p.m;
+    } else {
+      (*dy)[0] = 0.0;
+      (*dy)[1] = 0.0;
+    }
+  }
+
+  // Event function values in `mode`; inactive events get +1 (never cross). `armed_take_off`: a contact
+  // happened and the armature has not yet departed beyond the resolution; `near_pending`: t_near not yet seen.
+  void events(Mode mode, const State& y, bool armed_take_off, bool near_pending, std::array<double, kEventCount>* g) const {
+    g->fill(1.0);
+    if (mode == Mode::free) {
+      (*g)[kImpactClosed] = y[0] - p.z_min;
+      (*g)[kImpactOpen] = p.z_max - y[0];
+      if (armed_take_off) (*g)[kTakeOff] = -(y[0] - p.z_min - contact.resolution);  // falls when z rises
+      if (near_pending) (*g)[kNear] = y[0] - p.z_min - contact.near_gap;
+    } else if (mode == Mode::held_closed) {
+      (*g)[kLeaveStop] = -net_force(p.z_min, 0.0, y[2]);  // > 0 while pressed into the closed stop
+    } else {
+      (*g)[kLeaveStop] = net_force(p.z_max, 0.0, y[2]);   // > 0 while pressed into the open stop
+    }
+  }
+};
+
+}  // namespace r2r::detail
