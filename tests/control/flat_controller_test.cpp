@@ -1,0 +1,137 @@
+// The feedforward profile, the predicted current and its analytic sensitivity (§3, §5).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "r2r/control/flat_controller.hpp"
+#include "r2r/model/device.hpp"
+
+namespace r2r {
+namespace {
+
+const Theta kNominal = theta_of(Rho::nominal());
+
+TEST(FlatController, NominalProfileSpansTheSpecRangeWithoutClippingOrNaN) {
+  FlatController fc(Timeline{}, SupplyLimits{});
+  Profile p;
+  ASSERT_TRUE(fc.compute(kNominal, &p).ok());
+  ASSERT_EQ(p.size(), 800);
+  EXPECT_EQ(p.clipped, 0);
+  double lo = 1e9, hi = -1e9;
+  for (int k = 0; k < p.size(); ++k) {
+    const auto s = static_cast<std::size_t>(k);
+    ASSERT_TRUE(std::isfinite(p.u[s]) && std::isfinite(p.y2_hat[s]) && std::isfinite(p.y1_hat[s]));
+    lo = std::min(lo, p.u[s]), hi = std::max(hi, p.u[s]);
+  }
+  // §5: "at θ̂ = θ_nom the profile spans about [−2, 24] V".
+  EXPECT_GT(lo, -3.0);
+  EXPECT_LT(lo, -1.0);
+  EXPECT_GT(hi, 22.0);
+  EXPECT_LT(hi, 25.0);
+  EXPECT_DOUBLE_EQ(p.y1_hat.front(), kNominal(8));
+  EXPECT_DOUBLE_EQ(p.y1_hat.back(), kNominal(9));
+}
+
+TEST(FlatController, HoldEndsAtTheMarginOverTheClosedBalance) {
+  Timeline tl;
+  FlatInversion inv(tl);
+  FlatPoint end, at_ref;
+  ASSERT_TRUE(inv.at(kNominal, tl.t_f - 1e-6, &end));
+  ASSERT_TRUE(inv.at(kNominal, tl.t_ref(), &at_ref));
+  EXPECT_NEAR(end.x3 / at_ref.x3, 1.0 + tl.margin, 1e-12);
+  // Balance flux at the closed stop from the physics: ½ k_g λ² = k_s (z_s − z_min).
+  const Rho r = Rho::nominal();
+  EXPECT_NEAR(at_ref.x3, std::sqrt(2 * r.k_s * (r.z_s - r.z_min) / r.k_g), 1e-12);
+  EXPECT_NEAR(end.x3_dot, 0.0, 1e-9);  // flux is constant after the ramp: u = R ŷ2
+  EXPECT_NEAR(end.u, kNominal(7) * end.y2, 1e-9);
+}
+
+TEST(FlatController, VoltageAndFluxContinuousAtEveryPhaseBoundary) {
+  Timeline tl;
+  FlatInversion inv(tl);
+  for (const Theta& th : {kNominal, theta_of(device_rho(1, 2)), theta_of(device_rho(1, 9))}) {
+    for (double tb : {tl.t_p, tl.t_ref(), tl.t_ref() + tl.margin_ramp}) {
+      FlatPoint a, b;
+      const double eps = 1e-9;  // s
+      ASSERT_TRUE(inv.at(th, tb - eps, &a));
+      ASSERT_TRUE(inv.at(th, tb + eps, &b));
+      EXPECT_NEAR(a.u, b.u, 1e-4) << "u jumps at t = " << tb;      // V; |du/dt| ~ 1e4 V/s gives ~1e-5 V
+      EXPECT_NEAR(a.x3, b.x3, 1e-10) << "x3 jumps at t = " << tb;  // Wb
+      EXPECT_NEAR(a.y2, b.y2, 1e-8) << "y2 jumps at t = " << tb;   // A
+    }
+  }
+}
+
+TEST(FlatController, SupplyClippingIsCountedAndPredictionStaysUnclipped) {
+  SupplyLimits narrow;
+  narrow.u_min = -1.0;
+  narrow.u_max = 10.0;
+  FlatController fc(Timeline{}, narrow), wide(Timeline{}, SupplyLimits{});
+  Profile p, q;
+  ASSERT_TRUE(fc.compute(kNominal, &p).ok());
+  ASSERT_TRUE(wide.compute(kNominal, &q).ok());
+  int expected = 0;
+  for (int k = 0; k < p.size(); ++k) {
+    const auto s = static_cast<std::size_t>(k);
+    EXPECT_GE(p.u[s], -1.0);
+    EXPECT_LE(p.u[s], 10.0);
+    expected += (q.u_ff[s] < -1.0 || q.u_ff[s] > 10.0);
+    EXPECT_EQ(p.y2_hat[s], q.y2_hat[s]);
+    EXPECT_EQ(p.u_ff[s], q.u_ff[s]);
+  }
+  EXPECT_GT(expected, 0);
+  EXPECT_EQ(p.clipped, expected);
+}
+
+TEST(FlatController, InfeasibleThetaNamesTheSampleAndTheReason) {
+  FlatController fc(Timeline{}, SupplyLimits{});
+  Profile p;
+  Theta weak = kNominal;
+  weak(3) = -0.5 * weak(1) * weak(8);  // −θ1 x1_open − θ3 < 0: the spring would pull the armature closed
+  Feasibility f = fc.compute(weak, &p);
+  EXPECT_FALSE(f.ok());
+  EXPECT_GE(f.sample, 0);
+  EXPECT_NE(f.reason.find("radicand"), std::string::npos) << f.reason;
+  EXPECT_NE(f.reason.find("sample " + std::to_string(f.sample)), std::string::npos) << f.reason;
+
+  Theta saturating = kNominal;
+  saturating(6) *= 0.75;  // the held-closed flux (1.2 × 0.0161 Wb) now exceeds θ6 = 0.0172 Wb
+  f = fc.compute(saturating, &p);
+  EXPECT_FALSE(f.ok());
+  EXPECT_NE(f.reason.find("saturation"), std::string::npos) << f.reason;
+  EXPECT_EQ(f.sample > 0, true);
+
+  Theta nan = kNominal;
+  nan(2) = std::nan("");
+  f = fc.compute(nan, &p);
+  EXPECT_FALSE(f.ok());
+  EXPECT_NE(f.reason.find("theta2"), std::string::npos) << f.reason;
+}
+
+TEST(FlatController, AnalyticSensitivityAgreesWithCentralDifferences) {
+  FlatController fc(Timeline{}, SupplyLimits{});
+  for (const Theta& th0 : {kNominal, theta_of(device_rho(2, 5))}) {
+    Eigen::MatrixXd S;
+    ASSERT_TRUE(fc.sensitivity(th0, &S).ok());
+    for (int j = 1; j <= Theta::kSize; ++j) {
+      const double h = 2e-5 * std::abs(th0(j));  // relative step
+      Theta p = th0, m = th0;
+      p(j) += h;
+      m(j) -= h;
+      Profile yp, ym;
+      ASSERT_TRUE(fc.compute(p, &yp).ok());
+      ASSERT_TRUE(fc.compute(m, &ym).ok());
+      const double scale = S.col(j - 1).cwiseAbs().maxCoeff();
+      for (int k = 0; k < S.rows(); ++k) {
+        const double fd = (yp.y2_hat[static_cast<std::size_t>(k)] - ym.y2_hat[static_cast<std::size_t>(k)]) / (2 * h);
+        // Central differences: truncation O(h²) ≈ 1e-9 relative, round-off ≈ 1e-16 · |ŷ2| / h.
+        ASSERT_NEAR(S(k, j - 1), fd, 1e-6 * scale + 1e-15 / h) << "theta" << j << " sample " << k;
+      }
+      if (j == 7) EXPECT_EQ(scale, 0.0);  // R does not enter the predicted current
+      else EXPECT_GT(scale, 0.0);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace r2r

@@ -1,0 +1,2 @@
+r2r_add_test(plant_test SOURCES soft_landing_test.cpp integrator_agreement_test.cpp contact_test.cpp sensor_test.cpp)
+target_include_directories(plant_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)

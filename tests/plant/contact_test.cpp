@@ -1,0 +1,101 @@
+// Contact classification (§2, §6): grazing arrival, lift within the contact resolution and re-touch, take-off
+// beyond it (a bounce), and restitution.
+#include <gtest/gtest.h>
+
+#include "r2r/model/device.hpp"
+#include "support/operation.hpp"
+
+namespace r2r {
+namespace {
+
+using testing::operate;
+using testing::play;
+
+class ContactIntegrators : public ::testing::TestWithParam<Integrator> {};
+
+TEST_P(ContactIntegrators, GrazingArrivalWithASmallMarginIsOneSoftContactSequence) {
+  // With the exact model the armature arrives with v ≈ 0 and net force ≈ 0 (the flux is the closed balance at
+  // t_ref); a 2 % margin then presses it only lightly.
+  Timeline tl;
+  tl.margin = 0.02;
+  const Rho rho = Rho::nominal();
+  const auto r = operate(rho, theta_of(rho), testing::with_integrator(GetParam()), tl);
+  const OperationMetrics& m = r.metrics;
+  ASSERT_FALSE(r.trace.impacts.empty());
+  EXPECT_LT(m.v_c_first, 5e-3);  // m/s
+  EXPECT_EQ(m.bounces, 0);       // whatever it does at the stop stays within 1 µm
+  EXPECT_TRUE(m.closed_in_window);
+  EXPECT_NEAR(m.t_c, r.trace.impacts.front().t, 1e-12);  // no take-off: the first contact starts the final sequence
+  for (std::size_t k = 0; k < r.trace.z.size(); ++k)
+    if (tl.t(static_cast<int>(k)) > r.trace.impacts.front().t) EXPECT_LT(r.trace.z[k] - rho.z_min, 1e-6);
+}
+
+TEST_P(ContactIntegrators, HoveringWithoutMarginIsClassifiedByItsTrajectory) {
+  // No margin: the armature hovers at the stop with almost no net force and may drift off; whatever it does, the
+  // record must say what the trajectory did.
+  Timeline tl;
+  tl.margin = 0.0;
+  const Rho rho = Rho::nominal();
+  const auto r = operate(rho, theta_of(rho), testing::with_integrator(GetParam()), tl);
+  ASSERT_FALSE(r.trace.impacts.empty());
+  EXPECT_LT(r.metrics.v_c_first, 5e-3);
+  EXPECT_EQ(r.metrics.bounces, static_cast<int>(r.trace.take_offs.size()));
+  double highest_after_contact = 0;
+  for (std::size_t k = 0; k < r.trace.z.size(); ++k)
+    if (tl.t(static_cast<int>(k)) > r.trace.impacts.front().t) highest_after_contact = std::max(highest_after_contact, r.trace.z[k]);
+  // A take-off is recorded exactly when the sampled gap shows a departure beyond the resolution (no departure
+  // can go beyond 1 µm and back within one 10 µs sample at these forces: < 0.03 µm).
+  EXPECT_EQ(r.metrics.bounces > 0, highest_after_contact > 1e-6);
+  if (!std::isnan(r.metrics.t_c) && r.metrics.bounces > 0) EXPECT_GT(r.metrics.t_c, r.trace.take_offs.back());
+}
+
+// The nominal landing, then a short voltage dip of `depth` volts for `samples` samples after it.
+std::vector<double> landing_with_dip(double depth, int samples) {
+  FlatController fc(Timeline{}, SupplyLimits{});
+  Profile p;
+  EXPECT_TRUE(fc.compute(theta_of(Rho::nominal()), &p).ok());
+  std::vector<double> u = p.u;
+  for (int k = 0; k < samples; ++k) u[static_cast<std::size_t>(700 + k)] -= depth;
+  return u;
+}
+
+TEST_P(ContactIntegrators, LiftWithinResolutionIsNoTakeOff) {
+  const auto r = play(Rho::nominal(), landing_with_dip(48.0, 8), testing::with_integrator(GetParam()));
+  double lift = 0;
+  for (std::size_t k = 700; k < 800; ++k) lift = std::max(lift, r.trace.z[k]);
+  ASSERT_GT(lift, 1e-9);   // it did leave the stop...
+  ASSERT_LT(lift, 1e-6);   // ...but stayed within the contact resolution
+  EXPECT_EQ(r.metrics.bounces, 0);
+  EXPECT_GE(r.metrics.impacts, 2);  // the re-touch is an arrival in free motion
+  EXPECT_NEAR(r.metrics.t_c, r.trace.impacts.front().t, 1e-12);
+  EXPECT_TRUE(r.metrics.closed_in_window);
+}
+
+TEST_P(ContactIntegrators, LiftBeyondResolutionIsABounceAndMovesTheContactTime) {
+  const auto r = play(Rho::nominal(), landing_with_dip(48.0, 12), testing::with_integrator(GetParam()));
+  double lift = 0;
+  for (std::size_t k = 700; k < 800; ++k) lift = std::max(lift, r.trace.z[k]);
+  ASSERT_GT(lift, 1e-6);
+  EXPECT_EQ(r.metrics.bounces, 1);
+  ASSERT_GE(r.trace.impacts.size(), 2u);
+  EXPECT_GT(r.metrics.t_c, r.trace.take_offs.front());  // the final sequence starts after the take-off
+  EXPECT_GT(r.metrics.t_c, r.trace.impacts.front().t);
+}
+
+TEST_P(ContactIntegrators, RestitutionGivesBouncesAndStickingEndsThem) {
+  SimOptions so = testing::with_integrator(GetParam());
+  so.contact.restitution = 0.5;
+  const auto r = play(Rho::nominal(), std::vector<double>(800, 30.0), so);
+  ASSERT_GE(r.trace.impacts.size(), 2u);
+  // Each rebound leaves at e·|v|; the next arrival is at most as fast as that (the magnet pulls it back).
+  EXPECT_LT(r.trace.impacts[1].speed, 0.5 * r.trace.impacts[0].speed * 1.0001);
+  EXPECT_GE(r.metrics.bounces, 1);
+  EXPECT_TRUE(r.metrics.closed_in_window);
+  EXPECT_GT(r.metrics.t_c, r.trace.take_offs.back());
+}
+
+INSTANTIATE_TEST_SUITE_P(Plant, ContactIntegrators, ::testing::Values(Integrator::fast, Integrator::cvode),
+                         [](const auto& info) { return std::string(to_string(info.param)); });
+
+}  // namespace
+}  // namespace r2r
