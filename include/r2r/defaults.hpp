@@ -25,6 +25,10 @@ inline constexpr double kStickingSpeed = 1.0e-3;      // rebounds slower than th
 inline constexpr double kContactResolution = 1.0e-6;  // m
 inline constexpr double kNearGap = 10.0e-6;           // gap that defines t_near, m
 
+// Integrators (docs/model.md).
+inline constexpr int kSubsteps = 1;                   // RK4 steps per sample period (agrees with CVODE < 1e-6 A)
+inline constexpr double kCvodeRtol = 1e-10;           // CVODE relative tolerance, 1
+
 // Adaptation (§7).
 inline constexpr double kSimplexStep = 0.05;          // initial Nelder–Mead step in x = θ̂/θ_nom, 1
 inline constexpr double kBoundLower = 0.5;            // x_j lower bound, 1

@@ -73,7 +73,8 @@ struct Config {
   // The key's position, else that of its nearest written parent ("timeline"), else {0, 0}.
   ConfigPosition position(const std::string& dotted_key) const;
 
-  // Every cross-field problem (e.g. t_p + T > t_f), empty when consistent.
+  // Every range and cross-field problem (each struct's validate() plus checks across sections, e.g.
+  // pull_in.rated_voltage <= supply.u_max), positioned through `positions`; empty when consistent.
   std::vector<ConfigError> validate() const;
 };
 

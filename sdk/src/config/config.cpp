@@ -1,0 +1,194 @@
+// Config as a value: error text, positions, device resolution and the cross-field validation shared by the
+// loader and by code that builds a Config directly.
+#include "r2r/config/config.hpp"
+
+#include <algorithm>
+#include <set>
+#include <sstream>
+
+#include "problems.hpp"
+#include "r2r/config/yaml_reader.hpp"
+#include "r2r/model/device.hpp"
+
+namespace r2r {
+
+namespace {
+
+using config_detail::format_number;
+using config_detail::Problems;
+
+// "key: message" lines (the validate() format) split into key and message.
+std::vector<std::pair<std::string, std::string>> split_problems(const std::string& text) {
+  std::vector<std::pair<std::string, std::string>> out;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty()) continue;
+    const auto colon = line.find(": ");
+    if (colon == std::string::npos)
+      out.emplace_back("", line);
+    else
+      out.emplace_back(line.substr(0, colon), line.substr(colon + 2));
+  }
+  return out;
+}
+
+// "strategies[1].bounds" -> "strategies[1]" -> "strategies" -> "".
+std::string parent_key(const std::string& key) {
+  const auto cut = key.find_last_of(".[");
+  return cut == std::string::npos ? std::string() : key.substr(0, cut);
+}
+
+bool valid_plugin_id(const std::string& id) {
+  if (id.empty()) return false;
+  return std::all_of(id.begin(), id.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+  });
+}
+
+void validate_adapted(const std::vector<int>& adapted, Mapping mapping, Problems* p) {
+  std::set<int> seen;
+  for (std::size_t i = 0; i < adapted.size(); ++i) {
+    const int j = adapted[i];
+    const std::string key = "adapted[" + std::to_string(i) + "]";
+    if (j < 1 || j > 9)
+      p->add(key, "must be a component of theta in 1..9, got " + std::to_string(j));
+    else if (j == 7)
+      p->add(key, "theta7 = R is measured (R_hat), never adapted");
+    else if (!seen.insert(j).second)
+      p->add(key, "theta" + std::to_string(j) + " is listed twice");
+    else if (mapping == Mapping::paper && j >= 8)
+      p->add(key, "theta" + std::to_string(j) + " (a stop coordinate) is adapted only under mapping: stops");
+  }
+}
+
+}  // namespace
+
+std::string ConfigError::str() const {
+  std::string s = file;
+  if (line > 0) s += ":" + std::to_string(line) + ":" + std::to_string(column);
+  if (!s.empty()) s += ": ";
+  if (!key.empty()) s += key + ": ";
+  return s + message;
+}
+
+std::string ConfigLoad::message() const {
+  std::string s;
+  for (const auto& e : errors) s += e.str() + "\n";
+  return s;
+}
+
+Rho DeviceSpec::resolve() const {
+  switch (kind) {
+    case Kind::rho:
+      return rho;
+    case Kind::seeded: {
+      Rho nominal = Rho::nominal();
+      nominal.z_min = rho.z_min;
+      nominal.z_max = rho.z_max;
+      return device_rho(seed, index, nominal);
+    }
+    case Kind::nominal:
+      break;
+  }
+  Rho nominal = Rho::nominal();
+  nominal.z_min = rho.z_min;
+  nominal.z_max = rho.z_max;
+  return nominal;
+}
+
+std::string DeviceSpec::validate() const {
+  Problems p;
+  // The stops are device keys; ρ's components live under device.rho.
+  for (const auto& [key, message] : split_problems(resolve().validate()))
+    p.add(key == "z_min" || key == "z_max" ? key : "rho." + key, message);
+  return p.str();
+}
+
+std::string StrategySpec::validate(Mapping mapping) const {
+  Problems p;
+  if (!valid_plugin_id(id)) p.add("id", "must be a plugin id (letters, digits, '_', '-'), got '" + id + "'");
+  validate_adapted(adapted, mapping, &p);
+  bool bounds_ok = p.finite("bounds", bound_lower) && p.finite("bounds", bound_upper);
+  // x = θ̂/θ_nom starts at 1 (operation 1 uses θ_nom), so the box must contain 1 strictly and stay positive.
+  if (bounds_ok && !(0 < bound_lower && bound_lower < 1 && 1 < bound_upper)) {
+    p.add("bounds", "need 0 < lower < 1 < upper, got [" + format_number(bound_lower) + ", " +
+                        format_number(bound_upper) + "]");
+    bounds_ok = false;
+  }
+  if (p.positive("initial_step", initial_step, "") && bounds_ok && 1 + initial_step > bound_upper)
+    p.add("initial_step", "the first simplex vertices 1 + " + format_number(initial_step) +
+                              " must lie within the upper bound " + format_number(bound_upper));
+  if (!options_yaml.empty()) {
+    YamlContext ctx;
+    YAML::Node node;
+    if (!parse_yaml(options_yaml, ctx, &node))
+      p.add("options", "not valid YAML: " + ctx.errors().front().message);
+    else if (!node.IsMap() && !node.IsNull())
+      p.add("options", "must be a YAML mapping, got " + describe(node));
+  }
+  return p.str();
+}
+
+int Config::section_line(const std::string& name) const {
+  const auto it = section_lines.find(name);
+  return it == section_lines.end() ? 0 : it->second;
+}
+
+namespace {
+
+// A problem found by a cross-field check is filed under one key, but the user may have written only another
+// of the keys involved (only T, not t_f): point at the first of these that was written.
+const std::map<std::string, std::vector<std::string>>& related_keys() {
+  static const std::map<std::string, std::vector<std::string>> m{
+      {"device.rho.z_s", {"device.z_max"}},
+      {"device.z_max", {"device.z_min"}},
+      {"timeline.t_f", {"timeline.T", "timeline.t_p", "timeline.f_s"}},
+      {"timeline.margin_ramp", {"timeline.t_f", "timeline.T", "timeline.t_p"}},
+      {"supply.u_max", {"supply.u_min"}},
+      {"pull_in.rated_voltage", {"supply.u_max"}},
+      {"strategy.initial_step", {"strategy.bounds"}},
+  };
+  return m;
+}
+
+}  // namespace
+
+ConfigPosition Config::position(const std::string& dotted_key) const {
+  if (const auto it = positions.find(dotted_key); it != positions.end()) return it->second;
+  if (const auto rel = related_keys().find(dotted_key); rel != related_keys().end())
+    for (const auto& k : rel->second)
+      if (const auto it = positions.find(k); it != positions.end()) return it->second;
+  for (std::string k = dotted_key; !k.empty(); k = parent_key(k)) {
+    const auto it = positions.find(k);
+    if (it != positions.end()) return it->second;
+  }
+  return {};
+}
+
+std::vector<ConfigError> Config::validate() const {
+  std::vector<ConfigError> out;
+  // Each struct names its own keys; prefixing them gives the dotted key whose line the loader recorded.
+  const auto add = [&](const std::string& prefix, const std::string& problems) {
+    for (const auto& [key, message] : split_problems(problems)) {
+      const std::string dotted = key.empty() ? prefix : prefix + "." + key;
+      const ConfigPosition at = position(dotted);
+      out.push_back(ConfigError{source, at.line, at.column, dotted, message});
+    }
+  };
+  add("device", device.validate());
+  add("timeline", timeline.validate());
+  add("supply", supply.validate());
+  add("pull_in", pull_in.validate());
+  add("plant", plant.validate());
+  add("strategy", strategy.validate(mapping));
+  for (std::size_t i = 0; i < strategies.size(); ++i)
+    add("strategies[" + std::to_string(i) + "]", strategies[i].validate(mapping));
+
+  // The pull-in guarantee applies the rated voltage through the same driver as the profile.
+  if (supply.validate().empty() && pull_in.validate().empty() && pull_in.rated_voltage > supply.u_max)
+    add("pull_in", "rated_voltage: " + format_number(pull_in.rated_voltage) + " V exceeds supply.u_max = " +
+                       format_number(supply.u_max) + " V");
+  return out;
+}
+
+}  // namespace r2r

@@ -1,0 +1,260 @@
+// load_config_file / load_config_string: YAML text -> Config, every problem collected with its file position.
+// Parsing (types, unknown keys, device kinds) happens here; ranges and consistency come from Config::validate(),
+// which maps each problem back to the line recorded for its key.
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+
+#include "r2r/config/config.hpp"
+#include "r2r/config/yaml_reader.hpp"
+#include "schema.hpp"
+
+namespace r2r {
+
+namespace {
+
+using config_detail::schema;
+
+bool read_file(const std::string& path, std::string* text, std::string* error) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) {
+    *error = std::strerror(errno);
+    return false;
+  }
+  char buf[65536];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) text->append(buf, n);
+  const bool failed = std::ferror(f) != 0;
+  const int err = errno;  // fread sets it on failure (e.g. EISDIR for a directory)
+  std::fclose(f);
+  if (failed) *error = std::strerror(err);
+  return !failed;
+}
+
+// Device: exactly one kind; the stops apply to every kind.
+void read_device(const MapReader& top, DeviceSpec* d) {
+  const MapReader r = top.child("device", schema().device);
+  YamlContext& ctx = r.context();
+  Rho stops = Rho::nominal();
+  r.read("z_min", &stops.z_min);
+  r.read("z_max", &stops.z_max);
+
+  bool nominal = false;
+  const bool nominal_given = r.read("nominal", &nominal);
+  std::vector<std::string> kinds;
+  if (nominal_given && nominal) kinds.push_back("nominal");
+  if (r.has("rho")) kinds.push_back("rho");
+  if (r.has("seed")) kinds.push_back("seed");
+  for (std::size_t i = 1; i < kinds.size(); ++i)
+    ctx.error(r.mark(kinds[i]), r.path_of(kinds[i]),
+              "conflicts with device." + kinds[0] + ": give exactly one of nominal: true, rho, seed (+ index)");
+  if (nominal_given && !nominal && kinds.empty())
+    ctx.error(r.mark("nominal"), r.path_of("nominal"),
+              "false needs rho or seed instead (remove it for the nominal device)");
+  if (r.has("index") && !r.has("seed")) ctx.error(r.mark("index"), r.path_of("index"), "needs device.seed");
+
+  // Partial ρ: missing components take their nominal values.
+  auto v = Rho::nominal().vector();
+  const MapReader rho = r.child("rho", schema().rho);
+  for (std::size_t j = 0; j < v.size(); ++j) rho.read(Rho::names()[j], &v[j]);
+  d->rho = Rho::from_vector(v, stops.z_min, stops.z_max);
+  r.read("seed", &d->seed);
+  r.read("index", &d->index);
+
+  const std::string kind = kinds.empty() ? "nominal" : kinds[0];
+  d->kind = kind == "rho" ? DeviceSpec::Kind::rho : kind == "seed" ? DeviceSpec::Kind::seeded : DeviceSpec::Kind::nominal;
+}
+
+void read_timeline(const MapReader& top, Timeline* t) {
+  const MapReader r = top.child("timeline", schema().timeline);
+  r.read("t_p", &t->t_p);
+  r.read("T", &t->T);
+  r.read("t_f", &t->t_f);
+  r.read("f_s", &t->f_s);
+  r.read("margin", &t->margin);
+  r.read("margin_ramp", &t->margin_ramp);
+}
+
+void read_limits(const MapReader& top, SupplyLimits* s, PullIn* p) {
+  const MapReader supply = top.child("supply", schema().supply);
+  supply.read("u_min", &s->u_min);
+  supply.read("u_max", &s->u_max);
+  const MapReader pull_in = top.child("pull_in", schema().pull_in);
+  pull_in.read("rated_voltage", &p->rated_voltage);
+  pull_in.read("max_duration", &p->max_duration);
+  pull_in.read("driver_pulse", &p->driver_pulse);
+}
+
+void read_plant(const MapReader& top, const DeviceSpec& device, SimOptions* o) {
+  const MapReader r = top.child("plant", schema().plant);
+  r.read_enum("integrator", {"fast", "cvode"}, parse_integrator, &o->integrator);
+  r.read("substeps", &o->substeps);
+  r.read("rtol", &o->rtol);
+  const MapReader contact = r.child("contact", schema().contact);
+  contact.read("restitution", &o->contact.restitution);
+  contact.read("sticking_speed", &o->contact.sticking_speed);
+  contact.read("resolution", &o->contact.resolution);
+  contact.read("near_gap", &o->contact.near_gap);
+  const MapReader sensor = r.child("sensor", schema().sensor);
+  sensor.read("current_sigma", &o->sensor.current_sigma);
+  sensor.read("adc", &o->sensor.adc);
+  sensor.read("adc_bits", &o->sensor.adc_bits);
+  sensor.read("adc_range", &o->sensor.adc_range);
+  sensor.read("resistance_sigma", &o->sensor.resistance_sigma);
+  sensor.read("impact_sensor", &o->sensor.impact_sensor);
+  // A seeded device keys its noise streams by (S, i) of §8 unless told otherwise.
+  if (device.kind == DeviceSpec::Kind::seeded) {
+    o->noise_seed = device.seed;
+    o->device_index = device.index;
+  }
+  r.read("noise_seed", &o->noise_seed);
+}
+
+void read_strategy(const MapReader& r, StrategySpec* s) {
+  r.read("id", &s->id);
+  if (r.read_list("adapted", &s->adapted) && s->adapted.empty())
+    r.context().error(r.mark("adapted"), r.path_of("adapted"),
+                      "must list at least one component (omit the key for the mapping's default)");
+  std::vector<double> bounds;
+  if (r.read_list("bounds", &bounds, 2)) {
+    s->bound_lower = bounds[0];
+    s->bound_upper = bounds[1];
+  }
+  r.read("initial_step", &s->initial_step);
+  r.read_yaml_text("options", &s->options_yaml, /*must_be_map=*/true);
+}
+
+void read_strategies(const MapReader& top, std::vector<StrategySpec>* out) {
+  const std::vector<YAML::Node> items = top.sequence("strategies");
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    const std::string path = "strategies[" + std::to_string(i) + "]";
+    top.context().record(path, items[i].Mark());
+    const MapReader r(items[i], path, schema().strategy, top.context());
+    if (items[i].IsMap() && !r.has("id"))
+      top.context().error(items[i].Mark(), path, "missing key 'id' (the strategy plugin to load)");
+    StrategySpec s;
+    read_strategy(r, &s);
+    out->push_back(std::move(s));
+  }
+}
+
+std::vector<std::string> split_lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const auto end = text.find('\n', start);
+    if (end == std::string::npos) {
+      if (start < text.size()) lines.push_back(text.substr(start));
+      break;
+    }
+    lines.push_back(text.substr(start, end - start));
+    start = end + 1;
+  }
+  return lines;
+}
+
+// The text of an extension section: from its key's line up to the next top-level key, with the key blanked so
+// that a tool re-parsing it with section_source() gets the file's own line and column numbers.
+std::string section_text(const std::vector<std::string>& lines, const MapReader::Entry& e, int end_line) {
+  std::string text;
+  const int key_line = e.mark.line;
+  const bool inline_value = e.value.IsDefined() && !e.value.IsNull() && !e.value.Mark().is_null() &&
+                            e.value.Mark().line == key_line;
+  for (int l = key_line; l < end_line && l < static_cast<int>(lines.size()); ++l) {
+    const std::string& line = lines[static_cast<std::size_t>(l)];
+    if (l == key_line) {
+      if (inline_value) {
+        const auto col = std::min(line.size(), static_cast<std::size_t>(e.value.Mark().column));
+        text += std::string(col, ' ') + line.substr(col);
+      }
+    } else {
+      text += line;
+    }
+    text += '\n';
+  }
+  return text;
+}
+
+void read_sections(const MapReader& top, const YAML::Node& root, const std::string& yaml, Config* c) {
+  const std::vector<std::string> lines = split_lines(yaml);
+  const auto& entries = top.entries();
+  for (const auto& e : entries) {
+    const auto& ext = extension_sections();
+    if (std::find(ext.begin(), ext.end(), e.key) == ext.end()) continue;
+    c->section_lines[e.key] = e.mark.line + 1;
+    if (root.Style() == YAML::EmitterStyle::Flow) {
+      // A one-line document has no lines to cut out: re-emit (positions inside it are then approximate).
+      top.read_yaml_text(e.key, &c->sections[e.key], /*must_be_map=*/false);
+      continue;
+    }
+    int end_line = static_cast<int>(lines.size());
+    for (const auto& other : entries)
+      if (other.mark.line > e.mark.line) end_line = std::min(end_line, other.mark.line);
+    c->sections[e.key] = section_text(lines, e, end_line);
+  }
+}
+
+void read_config(const YAML::Node& root, const std::string& yaml, YamlContext& ctx, Config* c) {
+  const MapReader top(root, "", schema().top, ctx);
+  read_device(top, &c->device);
+  read_timeline(top, &c->timeline);
+  top.read_enum("mapping", {"paper", "stops"}, parse_mapping, &c->mapping);
+  read_limits(top, &c->supply, &c->pull_in);
+  read_plant(top, c->device, &c->plant);
+  read_strategy(top.child("strategy", schema().strategy), &c->strategy);
+  read_strategies(top, &c->strategies);
+  read_sections(top, root, yaml, c);
+}
+
+ConfigLoad load(const std::string& yaml, const std::string& source_name) {
+  ConfigLoad out;
+  out.config.source = source_name;
+  YamlContext ctx(YamlSource{source_name, 0});
+  YAML::Node root;
+  if (parse_yaml(yaml, ctx, &root)) {
+    read_config(root, yaml, ctx, &out.config);
+    out.config.positions = ctx.positions();
+    out.errors = ctx.errors();
+    const auto problems = out.config.validate();
+    out.errors.insert(out.errors.end(), problems.begin(), problems.end());
+  } else {
+    out.errors = ctx.errors();
+  }
+  std::stable_sort(out.errors.begin(), out.errors.end(), [](const ConfigError& a, const ConfigError& b) {
+    return a.line != b.line ? a.line < b.line : a.column < b.column;
+  });
+  return out;
+}
+
+}  // namespace
+
+ConfigLoad load_config_string(const std::string& yaml, const std::string& source_name) {
+  // The reader never throws by design; this is the backstop that keeps "no exception escapes" a promise.
+  try {
+    return load(yaml, source_name);
+  } catch (const std::exception& e) {
+    ConfigLoad out;
+    out.config.source = source_name;
+    out.errors.push_back(ConfigError{source_name, 0, 0, "", std::string("internal error: ") + e.what()});
+    return out;
+  } catch (...) {
+    ConfigLoad out;
+    out.config.source = source_name;
+    out.errors.push_back(ConfigError{source_name, 0, 0, "", "internal error: unknown exception"});
+    return out;
+  }
+}
+
+ConfigLoad load_config_file(const std::string& path) {
+  std::string text, error;
+  if (!read_file(path, &text, &error)) {
+    ConfigLoad out;
+    out.config.source = path;
+    out.errors.push_back(ConfigError{path, 0, 0, "", "cannot read config file: " + error});
+    return out;
+  }
+  return load_config_string(text, path);
+}
+
+}  // namespace r2r

@@ -1,0 +1,64 @@
+#include "schema.hpp"
+
+#include "r2r/config/config.hpp"
+#include "r2r/model/rho.hpp"
+
+namespace r2r {
+
+namespace config_detail {
+
+namespace {
+
+Schema make_schema() {
+  Schema s;
+  s.top = {"device", "timeline", "mapping", "supply", "pull_in", "plant", "strategy", "strategies"};
+  for (const auto& e : extension_sections()) s.top.push_back(e);
+  s.device = {"nominal", "rho", "seed", "index", "z_min", "z_max"};
+  for (const char* n : Rho::names()) s.rho.emplace_back(n);
+  s.timeline = {"t_p", "T", "t_f", "f_s", "margin", "margin_ramp"};
+  s.supply = {"u_min", "u_max"};
+  s.pull_in = {"rated_voltage", "max_duration", "driver_pulse"};
+  s.plant = {"integrator", "substeps", "rtol", "contact", "sensor", "noise_seed"};
+  s.contact = {"restitution", "sticking_speed", "resolution", "near_gap"};
+  s.sensor = {"current_sigma", "adc", "adc_bits", "adc_range", "resistance_sigma", "impact_sensor"};
+  s.strategy = {"id", "adapted", "bounds", "initial_step", "options"};
+  return s;
+}
+
+void add_section(std::vector<std::string>* keys, const std::string& prefix, const std::vector<std::string>& sub) {
+  for (const auto& k : sub) keys->push_back(prefix + "." + k);
+}
+
+}  // namespace
+
+const Schema& schema() {
+  static const Schema s = make_schema();
+  return s;
+}
+
+}  // namespace config_detail
+
+const std::vector<std::string>& extension_sections() {
+  static const std::vector<std::string> s{"daemon", "montecarlo", "run", "experiment"};
+  return s;
+}
+
+const std::vector<std::string>& config_keys() {
+  static const std::vector<std::string> keys = [] {
+    const auto& s = config_detail::schema();
+    std::vector<std::string> k(s.top.begin(), s.top.end());
+    config_detail::add_section(&k, "device", s.device);
+    config_detail::add_section(&k, "device.rho", s.rho);
+    config_detail::add_section(&k, "timeline", s.timeline);
+    config_detail::add_section(&k, "supply", s.supply);
+    config_detail::add_section(&k, "pull_in", s.pull_in);
+    config_detail::add_section(&k, "plant", s.plant);
+    config_detail::add_section(&k, "plant.contact", s.contact);
+    config_detail::add_section(&k, "plant.sensor", s.sensor);
+    config_detail::add_section(&k, "strategy", s.strategy);
+    return k;
+  }();
+  return keys;
+}
+
+}  // namespace r2r

@@ -1,0 +1,25 @@
+// Private: the keys the loader accepts, per section, in one place. The MapReaders of the loader take their
+// allowed-key lists from here and config_keys() (tested against docs/config.md) is built from the same lists.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace r2r::config_detail {
+
+struct Schema {
+  std::vector<std::string> top;       // core sections followed by extension_sections()
+  std::vector<std::string> device;
+  std::vector<std::string> rho;       // Rho::names(), in ρ order
+  std::vector<std::string> timeline;
+  std::vector<std::string> supply;
+  std::vector<std::string> pull_in;
+  std::vector<std::string> plant;
+  std::vector<std::string> contact;   // plant.contact
+  std::vector<std::string> sensor;    // plant.sensor
+  std::vector<std::string> strategy;  // also every element of `strategies`
+};
+
+const Schema& schema();
+
+}  // namespace r2r::config_detail
