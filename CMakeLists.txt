@@ -13,6 +13,7 @@ endif()
 option(R2R_WERROR "Treat compiler warnings as errors" OFF)
 option(R2R_BUILD_TESTS "Build the test suite" ON)
 option(R2R_BUILD_BENCH "Build the Google Benchmark targets" ON)
+option(R2R_BUILD_TOOLS "Build the command-line tools (r2r-sim)" ON)
 
 include(GNUInstallDirs)
 # Executables in build/bin, libraries in build/lib, plugins in build/lib/r2r/plugins.
@@ -20,6 +21,9 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
 set(R2R_PLUGIN_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib/r2r/plugins)
+# r2r_add_strategy_plugin(): how every strategy plugin is built, in the tree and out of it.
+list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+include(R2RStrategyPlugin)
 
 add_library(r2r_warnings INTERFACE)
 target_compile_options(r2r_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${R2R_WERROR}>:-Werror>)
@@ -32,7 +36,10 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
 add_subdirectory(sdk)
-add_subdirectory(tools)
+add_subdirectory(plugins)
+if(R2R_BUILD_TOOLS)
+  add_subdirectory(tools)
+endif()
 
 if(R2R_BUILD_TESTS)
   enable_testing()
@@ -43,3 +50,6 @@ if(R2R_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
 endif()
+
+# Install rules of headers, libr2r, the CMake package (find_package(r2r)); plugins install themselves.
+include(R2RInstall)

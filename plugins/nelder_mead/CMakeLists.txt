@@ -1,0 +1,1 @@
+r2r_add_strategy_plugin(nelder_mead SOURCES nelder_mead.cpp LIBS r2r_plugin_common)

@@ -1,0 +1,31 @@
+// nelder_mead: R2R-IM, online Nelder–Mead on J_IM = Σ (i_k − ŷ2,k)² / f_s (case study §6, §7).
+#include <string>
+
+#include "../common/nelder_mead_strategy.hpp"
+#include "r2r/sdk/options.hpp"
+#include "r2r/sdk/strategy.hpp"
+
+namespace {
+
+using r2r::plugins::NelderMeadStrategy;
+using r2r::plugins::OnlineNelderMead;
+
+OnlineNelderMead::Options parse_options(const r2r::sdk::Problem& problem) {
+  r2r::sdk::OptionReader opts("nelder_mead", problem.options_yaml);
+  const OnlineNelderMead::Options o = r2r::plugins::read_nelder_mead_options(opts);
+  opts.finish();
+  return o;
+}
+
+class NelderMeadIm final : public NelderMeadStrategy {
+ public:
+  explicit NelderMeadIm(const r2r::sdk::Problem& problem)
+      : NelderMeadStrategy(problem, "nelder_mead", parse_options(problem), r2r::plugins::Fnv1a()) {}
+
+ private:
+  double cost(const r2r::sdk::Observation& obs) const override { return r2r::plugins::im_cost_of(obs, id()); }
+};
+
+}  // namespace
+
+R2R_EXPORT_STRATEGY(NelderMeadIm, "nelder_mead", "1.0.0")
