@@ -1,0 +1,6 @@
+# tools/r2r-sim: the built binary is run in temporary directories (a real process, real files, real exit codes).
+r2r_add_test(r2r_sim_test SOURCES r2r_sim_test.cpp LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(r2r_sim_test PRIVATE
+  R2R_SIM_EXE="$<TARGET_FILE:r2r-sim>"
+  R2R_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(r2r_sim_test r2r-sim)

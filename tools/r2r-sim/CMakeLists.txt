@@ -1,0 +1,21 @@
+# r2r-sim: the simulation command line. One source file per subcommand (cmd_*.cpp) registering itself on the
+# CLI11 app through commands.cpp; the rest are helpers shared by the subcommands.
+add_executable(r2r-sim
+  main.cpp
+  commands.cpp
+  cmd_operate.cpp
+  cmd_uncontrolled.cpp
+  cli_values.cpp
+  sim_setup.cpp
+  staged_output.cpp
+  csv_writer.cpp
+  summary_json.cpp
+  gnuplot.cpp
+  operation_output.cpp)
+target_link_libraries(r2r-sim PRIVATE r2r::r2r r2r_warnings CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(r2r-sim PRIVATE
+  R2R_VERSION_STRING="${PROJECT_VERSION}"
+  # Build-tree fallback for the gnuplot scripts; an installed binary finds them in ../share/r2r/plot.
+  R2R_PLOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}/tools/plot"
+  R2R_PLOT_INSTALL_RELDIR="${CMAKE_INSTALL_DATADIR}/r2r/plot")
+install(TARGETS r2r-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,22 @@
+#include "command.hpp"
+
+namespace r2r::sim {
+
+const std::vector<Registrar>& registrars() {
+  static const std::vector<Registrar> list{register_operate, register_uncontrolled};
+  return list;
+}
+
+const char* common_footer() {
+  return "Exit codes:\n"
+         "  0  success (also when gnuplot is missing: the PNG is skipped with a warning)\n"
+         "  1  internal error (the simulator refused the voltage profile)\n"
+         "  2  bad input: a flag, the config file (the loader's messages name file:line and key)\n"
+         "  3  infeasible theta-hat: the flatness inversion fails at a sample (printed); nothing is written\n"
+         "  4  I/O error: an output file could not be written (named); no output files are left behind\n"
+         "Output is atomic: each file is written to DIR/.NAME.tmp, synced, then renamed into place only after\n"
+         "every file was written; on any failure the temporaries are removed. DIR is created when missing.\n"
+         "Units are SI throughout (s, V, A, m, m/s, Wb, Ohm) unless a name says otherwise.";
+}
+
+}  // namespace r2r::sim
