@@ -1,9 +1,10 @@
 # Tests mirror the source tree; every subfolder with a CMakeLists.txt is a group of GoogleTest executables.
 include(GoogleTest)
 
-# r2r_add_test(NAME SOURCES... [LIBS ...]): one GoogleTest executable, registered with ctest per test case.
+# r2r_add_test(NAME SOURCES... [LIBS ...] [LABELS ...]): one GoogleTest executable, registered with ctest per
+# test case.
 function(r2r_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE r2r::r2r r2r_warnings GTest::gtest_main ${ARG_LIBS})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)

@@ -127,8 +127,11 @@ TEST(FlatController, AnalyticSensitivityAgreesWithCentralDifferences) {
         // Central differences: truncation O(h²) ≈ 1e-9 relative, round-off ≈ 1e-16 · |ŷ2| / h.
         ASSERT_NEAR(S(k, j - 1), fd, 1e-6 * scale + 1e-15 / h) << "theta" << j << " sample " << k;
       }
-      if (j == 7) EXPECT_EQ(scale, 0.0);  // R does not enter the predicted current
-      else EXPECT_GT(scale, 0.0);
+      if (j == 7) {
+        EXPECT_EQ(scale, 0.0);  // R does not enter the predicted current
+      } else {
+        EXPECT_GT(scale, 0.0);
+      }
     }
   }
 }

@@ -27,7 +27,9 @@ TEST_P(ContactIntegrators, GrazingArrivalWithASmallMarginIsOneSoftContactSequenc
   EXPECT_TRUE(m.closed_in_window);
   EXPECT_NEAR(m.t_c, r.trace.impacts.front().t, 1e-12);  // no take-off: the first contact starts the final sequence
   for (std::size_t k = 0; k < r.trace.z.size(); ++k)
-    if (tl.t(static_cast<int>(k)) > r.trace.impacts.front().t) EXPECT_LT(r.trace.z[k] - rho.z_min, 1e-6);
+    if (tl.t(static_cast<int>(k)) > r.trace.impacts.front().t) {
+      EXPECT_LT(r.trace.z[k] - rho.z_min, 1e-6);
+    }
 }
 
 TEST_P(ContactIntegrators, HoveringWithoutMarginIsClassifiedByItsTrajectory) {
@@ -46,7 +48,9 @@ TEST_P(ContactIntegrators, HoveringWithoutMarginIsClassifiedByItsTrajectory) {
   // A take-off is recorded exactly when the sampled gap shows a departure beyond the resolution (no departure
   // can go beyond 1 µm and back within one 10 µs sample at these forces: < 0.03 µm).
   EXPECT_EQ(r.metrics.bounces > 0, highest_after_contact > 1e-6);
-  if (!std::isnan(r.metrics.t_c) && r.metrics.bounces > 0) EXPECT_GT(r.metrics.t_c, r.trace.take_offs.back());
+  if (!std::isnan(r.metrics.t_c) && r.metrics.bounces > 0) {
+    EXPECT_GT(r.metrics.t_c, r.trace.take_offs.back());
+  }
 }
 
 // The nominal landing, then a short voltage dip of `depth` volts for `samples` samples after it.
@@ -92,6 +96,40 @@ TEST_P(ContactIntegrators, RestitutionGivesBouncesAndStickingEndsThem) {
   EXPECT_GE(r.metrics.bounces, 1);
   EXPECT_TRUE(r.metrics.closed_in_window);
   EXPECT_GT(r.metrics.t_c, r.trace.take_offs.back());
+}
+
+// Held closed with the 20 % margin, five samples at −48 V bring the flux just below the balance and the next
+// samples (−31 V, then +48 V) back above it: the net force turns away from the stop for about a microsecond,
+// the armature lifts by ~1e-13 m and re-touches within the next sample interval.
+std::vector<double> micro_lift_profile() {
+  FlatController fc(Timeline{}, SupplyLimits{});
+  Profile p;
+  EXPECT_TRUE(fc.compute(theta_of(Rho::nominal()), &p).ok());
+  std::vector<double> u = p.u;
+  for (int k = 740; k < 745; ++k) u[static_cast<std::size_t>(k)] = -48.0;
+  u[745] = -31.0;
+  for (int k = 746; k < 754; ++k) u[static_cast<std::size_t>(k)] = 48.0;
+  return u;
+}
+
+TEST(Contact, LiftAndRetouchWithinOneSampleIsAnArrivalButNoBounceInBothIntegrators) {
+  const auto fast = play(Rho::nominal(), micro_lift_profile(), testing::with_integrator(Integrator::fast));
+  const auto cvode = play(Rho::nominal(), micro_lift_profile(), testing::with_integrator(Integrator::cvode));
+  for (const auto* r : {&fast, &cvode}) {
+    ASSERT_EQ(r->trace.impacts.size(), 3u);  // landing, its micro re-touch, and the one provoked here
+    const double t = r->trace.impacts.back().t;
+    EXPECT_GT(t, 7.45e-3);
+    EXPECT_LT(t, 7.47e-3);
+    EXPECT_LT(r->trace.impacts.back().speed, 1e-4);  // m/s
+    double lift = 0;
+    for (std::size_t k = 741; k < 800; ++k) lift = std::max(lift, r->trace.z[k]);
+    EXPECT_LT(lift, 1e-9);  // m
+    EXPECT_EQ(r->metrics.bounces, 0);
+    EXPECT_NEAR(r->metrics.t_c, r->trace.impacts.front().t, 1e-12);
+    EXPECT_TRUE(r->metrics.closed_in_window);
+  }
+  // The two integrators see the same micro-event at the same instant.
+  EXPECT_NEAR(fast.trace.impacts.back().t, cvode.trace.impacts.back().t, 0.1e-6);
 }
 
 INSTANTIATE_TEST_SUITE_P(Plant, ContactIntegrators, ::testing::Values(Integrator::fast, Integrator::cvode),

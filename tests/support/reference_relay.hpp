@@ -16,6 +16,7 @@ struct ReferenceResult {
   std::vector<double> z, i;          // at the sample instants
   std::vector<double> impact_t, impact_v;
   std::vector<double> take_offs;
+  std::vector<double> leaves_closed;  // instants the armature left the closed stop
   double t_near = NAN;
   bool closed_in_window = false, closed_at_end = false;
 };
@@ -125,7 +126,10 @@ class ReferenceRelay {
           break;
         case 2: r.take_offs.push_back(t_), armed_ = false; break;
         case 3: r.t_near = t_, near_done_ = true; break;
-        case 4: mode_ = kFree, y_[1] = 0.0; break;
+        case 4:
+          if (mode_ == kClosed) r.leaves_closed.push_back(t_);
+          mode_ = kFree, y_[1] = 0.0;
+          break;
         default: break;
       }
     }

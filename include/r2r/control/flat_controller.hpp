@@ -22,7 +22,7 @@ struct Profile {
 
 class FlatController {
  public:
-  FlatController(const Timeline& timeline, const SupplyLimits& supply) : inv_(timeline), supply_(supply) {}
+  FlatController(const Timeline& timeline, const SupplyLimits& supply);
 
   // Fills `out` (resized if needed). On an infeasible θ̂ returns where and why, and `out` is unspecified.
   Feasibility compute(const Theta& theta_hat, Profile* out) const;
@@ -36,6 +36,8 @@ class FlatController {
  private:
   FlatInversion inv_;
   SupplyLimits supply_;
+  // The θ-independent part of the inversion at t_k and at t_k + 1/(2 f_s), computed once.
+  std::vector<FlatInversion::Shape> at_sample_, at_mid_;
 };
 
 }  // namespace r2r

@@ -38,10 +38,23 @@ class FlatInversion {
   explicit FlatInversion(const Timeline& timeline) : tl_(timeline) {}
   // Fills `out` for instant t. Returns false (and leaves a reason in *why when given) when the radicand is not
   // positive or x3 reaches θ6; never produces NaN in `out` on a true return.
-  bool at(const Theta& th, double t, FlatPoint* out, std::string* why = nullptr) const;
+  bool at(const Theta& th, double t, FlatPoint* out, std::string* why = nullptr) const { return at(th, shape(t), out, why); }
   // ∂ŷ2(t)/∂θ_j, j = 1..9, in dy2[j − 1] (analytic). Same feasibility rule as at().
-  bool gradient(const Theta& th, double t, std::array<double, Theta::kSize>* dy2, std::string* why = nullptr) const;
+  bool gradient(const Theta& th, double t, std::array<double, Theta::kSize>* dy2, std::string* why = nullptr) const {
+    return gradient(th, shape(t), dy2, why);
+  }
   const Timeline& timeline() const { return tl_; }
+
+  // What the timeline alone fixes at an instant (no θ): the phase, s((t − t_p)/T) and its time derivatives in
+  // motion, the flux shape a(t) and ȧ(t) in the held phases. Cached per sample by FlatController.
+  struct Shape {
+    Phase phase = Phase::pre_flux;
+    double s0 = 0, s1 = 0, s2 = 0, s3 = 0;  // s, ds/dt, d²s/dt², d³s/dt³ (motion)
+    double a = 1, a_dot = 0;                // x3 = a · sqrt(2q/θ4)
+  };
+  Shape shape(double t) const;
+  bool at(const Theta& th, const Shape& sh, FlatPoint* out, std::string* why = nullptr) const;
+  bool gradient(const Theta& th, const Shape& sh, std::array<double, Theta::kSize>* dy2, std::string* why = nullptr) const;
 
   // The reference at instant t: x1 and its derivatives, their dependence on the stops θ8, θ9, and the flux
   // shape a(t) of the held phases (x3 = a · sqrt(2q/θ4)).
@@ -52,7 +65,7 @@ class FlatInversion {
     double dx1_d9 = 0, dx1d_d9 = 0, dx1dd_d9 = 0;  // ∂/∂θ9
     double a = 1, a_dot = 0;
   };
-  Reference reference(const Theta& th, double t) const;
+  static Reference reference(const Theta& th, const Shape& sh);
 
  private:
   Timeline tl_;

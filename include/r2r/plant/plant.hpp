@@ -22,6 +22,7 @@ struct Capture {
   bool closed_known = false;    // whether `closed` is a measurement
   bool closed = false;          // held closed at t_f
   bool pull_in_applied = false; // the pull-in guarantee ran
+  bool failure = false;         // still not closed after the pull-in phase (a simulator knows; a driver cannot)
 };
 
 // A fault: the plant could not do what was asked (not an outcome of the operation).

@@ -33,8 +33,8 @@ struct SensorOptions {
 
 struct SimOptions {
   Integrator integrator = Integrator::fast;
-  int substeps = 2;                // fast: RK4 steps per sample period
-  double rtol = 1e-10;             // cvode: relative tolerance
+  int substeps = defaults::kSubsteps;   // fast: RK4 steps per sample period
+  double rtol = defaults::kCvodeRtol;   // cvode: relative tolerance
   ContactOptions contact;
   SensorOptions sensor;
   std::uint64_t noise_seed = 0;    // S of §8

@@ -1,6 +1,7 @@
 #include "r2r/control/flat_controller.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace r2r {
 
@@ -23,7 +24,54 @@ Feasibility infeasible(int k, double t, Phase phase, std::string why) {
   return f;
 }
 
+// In a held phase x1 is a stop coordinate and ẋ1 = ẍ1 = x1⁽³⁾ = 0, so the force balance q, its rate q̇ (a signed
+// zero) and X = sqrt(2q/θ4) are the same at every sample of the phase, yet FlatInversion::at recomputes them (a
+// square root and two divisions) at each of the ~700 held evaluations of a profile. They are computed here once
+// per phase with at()'s own expressions, so the profile is bit-identical; wherever at() would fail the sample is
+// handed to at() itself, which produces the message.
+struct HeldBalance {
+  bool ok = false;       // q > 0
+  double x1 = 0.0;       // the stop coordinate, H⁻¹
+  double X = 0.0;        // sqrt(2q/θ4), Wb
+  double rate = 0.0;     // q̇/(θ4 X): ±0, so that a·rate equals at()'s a·q̇/(θ4 X) bit for bit
+};
+
+HeldBalance held_balance(const Theta& th, double x1) {
+  HeldBalance b;
+  b.x1 = x1;
+  const double q = -th(1) * x1 - th(2) * 0.0 - th(3) - 0.0;  // balance() with ẋ1 = ẍ1 = 0
+  if (!(q > 0.0)) return b;
+  const double q_dot = -th(1) * 0.0 - th(2) * 0.0 - 0.0;      // −θ1 ẋ1 − θ2 ẍ1 − x1⁽³⁾
+  b.X = std::sqrt(2.0 * q / th(4));
+  b.rate = q_dot / (th(4) * b.X);
+  b.ok = true;
+  return b;
+}
+
+// FlatInversion::at for a held phase; false where at() would fail.
+bool held_point(const Theta& th, const HeldBalance& b, const FlatInversion::Shape& sh, double* y2, double* u) {
+  if (!b.ok) return false;
+  const double x3 = sh.a * b.X;
+  const double x3_dot = sh.a_dot * b.X + sh.a * b.rate;
+  if (!(x3 < th(6))) return false;
+  *y2 = x3 * (b.x1 + th(5) / (1.0 - x3 / th(6)));
+  *u = x3_dot + th(7) * *y2;
+  return true;
+}
+
 }  // namespace
+
+FlatController::FlatController(const Timeline& timeline, const SupplyLimits& supply)
+    : inv_(timeline), supply_(supply) {
+  const int n = timeline.samples();
+  at_sample_.reserve(static_cast<std::size_t>(n));
+  at_mid_.reserve(static_cast<std::size_t>(n));
+  for (int k = 0; k < n; ++k) {
+    at_sample_.push_back(inv_.shape(timeline.t(k)));
+    // u at mid-interval cancels the half-sample delay of the hold (§5).
+    at_mid_.push_back(inv_.shape(timeline.t(k) + 0.5 * timeline.dt()));
+  }
+}
 
 Feasibility FlatController::compute(const Theta& th, Profile* out) const {
   if (Feasibility f = check_theta(th); !f.ok()) return f;
@@ -33,18 +81,29 @@ Feasibility FlatController::compute(const Theta& th, Profile* out) const {
   out->clipped = 0;
   std::string why;
   FlatPoint p;
+  const HeldBalance open = held_balance(th, th(8)), closed = held_balance(th, th(9));
+  // x1, ŷ2 and u_ff at one instant: the held phases from their balance, the motion (and every failure) by at().
+  auto point = [&](const FlatInversion::Shape& sh, double* x1, double* y2, double* u) {
+    if (sh.phase != Phase::motion) {
+      const HeldBalance& b = sh.phase == Phase::pre_flux ? open : closed;
+      if (held_point(th, b, sh, y2, u)) return *x1 = b.x1, true;
+    }
+    if (!inv_.at(th, sh, &p, &why)) return false;
+    *x1 = p.x1, *y2 = p.y2, *u = p.u;
+    return true;
+  };
   for (int k = 0; k < n; ++k) {
-    const double tk = tl.t(k);
-    // ŷ at the sampling instant; u at mid-interval, which cancels the half-sample delay of the hold (§5).
-    if (!inv_.at(th, tk, &p, &why)) return infeasible(k, tk, p.phase, why);
-    out->y1_hat[static_cast<std::size_t>(k)] = p.x1;
-    out->y2_hat[static_cast<std::size_t>(k)] = p.y2;
-    const double tm = tk + 0.5 * tl.dt();
-    if (!inv_.at(th, tm, &p, &why)) return infeasible(k, tm, p.phase, why);
-    const double u = std::clamp(p.u, supply_.u_min, supply_.u_max);
-    out->u_ff[static_cast<std::size_t>(k)] = p.u;
-    out->u[static_cast<std::size_t>(k)] = u;
-    if (u != p.u) ++out->clipped;
+    const auto s = static_cast<std::size_t>(k);
+    // ŷ at the sampling instant t_k, u at mid-interval.
+    double x1 = 0.0, y2 = 0.0, u_ff = 0.0, unused = 0.0;
+    if (!point(at_sample_[s], &x1, &y2, &unused)) return infeasible(k, tl.t(k), p.phase, why);
+    out->y1_hat[s] = x1;
+    out->y2_hat[s] = y2;
+    if (!point(at_mid_[s], &x1, &unused, &u_ff)) return infeasible(k, tl.t(k) + 0.5 * tl.dt(), p.phase, why);
+    const double u = std::clamp(u_ff, supply_.u_min, supply_.u_max);
+    out->u_ff[s] = u_ff;
+    out->u[s] = u;
+    if (u != u_ff) ++out->clipped;
   }
   return {};
 }
@@ -57,8 +116,8 @@ Feasibility FlatController::sensitivity(const Theta& th, Eigen::MatrixXd* dy2) c
   std::array<double, Theta::kSize> g{};
   std::string why;
   for (int k = 0; k < n; ++k) {
-    const double tk = tl.t(k);
-    if (!inv_.gradient(th, tk, &g, &why)) return infeasible(k, tk, inv_.reference(th, tk).phase, why);
+    const auto s = static_cast<std::size_t>(k);
+    if (!inv_.gradient(th, at_sample_[s], &g, &why)) return infeasible(k, tl.t(k), at_sample_[s].phase, why);
     for (int j = 0; j < Theta::kSize; ++j) (*dy2)(k, j) = g[static_cast<std::size_t>(j)];
   }
   return {};

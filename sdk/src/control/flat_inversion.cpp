@@ -26,34 +26,47 @@ std::string format(const char* fmt, double a, double b = 0.0, double c = 0.0) {
 
 }  // namespace
 
-FlatInversion::Reference FlatInversion::reference(const Theta& th, double t) const {
-  Reference r;
+FlatInversion::Shape FlatInversion::shape(double t) const {
+  Shape sh;
   if (t < tl_.t_p) {
-    r.phase = Phase::pre_flux;
+    sh.phase = Phase::pre_flux;
     const auto s = smoothstep(t / tl_.t_p);
+    sh.a = s[0];
+    sh.a_dot = s[1] / tl_.t_p;
+  } else if (t <= tl_.t_ref()) {
+    sh.phase = Phase::motion;
+    const double T = tl_.T;
+    const auto s = smoothstep((t - tl_.t_p) / T);
+    sh.s0 = s[0], sh.s1 = s[1] / T, sh.s2 = s[2] / (T * T), sh.s3 = s[3] / (T * T * T);
+  } else {
+    sh.phase = Phase::hold;
+    const auto s = smoothstep((t - tl_.t_ref()) / tl_.margin_ramp);
+    sh.a = 1.0 + tl_.margin * s[0];
+    sh.a_dot = tl_.margin * s[1] / tl_.margin_ramp;
+  }
+  return sh;
+}
+
+FlatInversion::Reference FlatInversion::reference(const Theta& th, const Shape& sh) {
+  Reference r;
+  r.phase = sh.phase;
+  r.a = sh.a;
+  r.a_dot = sh.a_dot;
+  if (sh.phase == Phase::pre_flux) {
     r.x1 = th(8);
     r.dx1_d8 = 1.0;
-    r.a = s[0];
-    r.a_dot = s[1] / tl_.t_p;
-  } else if (t <= tl_.t_ref()) {
+  } else if (sh.phase == Phase::motion) {
     // Both mappings of §4 are x1 = θ8 + (θ9 − θ8) s(τ), τ = (t − t_p)/T.
-    r.phase = Phase::motion;
-    const double T = tl_.T, span = th(9) - th(8);
-    const auto s = smoothstep((t - tl_.t_p) / T);
-    const double d0 = s[0], d1 = s[1] / T, d2 = s[2] / (T * T), d3 = s[3] / (T * T * T);
-    r.x1 = th(8) + span * d0;
-    r.x1d = span * d1;
-    r.x1dd = span * d2;
-    r.x1ddd = span * d3;
-    r.dx1_d8 = 1.0 - d0, r.dx1d_d8 = -d1, r.dx1dd_d8 = -d2;
-    r.dx1_d9 = d0, r.dx1d_d9 = d1, r.dx1dd_d9 = d2;
+    const double span = th(9) - th(8);
+    r.x1 = th(8) + span * sh.s0;
+    r.x1d = span * sh.s1;
+    r.x1dd = span * sh.s2;
+    r.x1ddd = span * sh.s3;
+    r.dx1_d8 = 1.0 - sh.s0, r.dx1d_d8 = -sh.s1, r.dx1dd_d8 = -sh.s2;
+    r.dx1_d9 = sh.s0, r.dx1d_d9 = sh.s1, r.dx1dd_d9 = sh.s2;
   } else {
-    r.phase = Phase::hold;
-    const auto s = smoothstep((t - tl_.t_ref()) / tl_.margin_ramp);
     r.x1 = th(9);
     r.dx1_d9 = 1.0;
-    r.a = 1.0 + tl_.margin * s[0];
-    r.a_dot = tl_.margin * s[1] / tl_.margin_ramp;
   }
   return r;
 }
@@ -80,8 +93,8 @@ bool below_saturation(const Theta& th, double x3, std::string* why) {
 
 }  // namespace
 
-bool FlatInversion::at(const Theta& th, double t, FlatPoint* out, std::string* why) const {
-  const Reference r = reference(th, t);
+bool FlatInversion::at(const Theta& th, const Shape& sh, FlatPoint* out, std::string* why) const {
+  const Reference r = reference(th, sh);
   FlatPoint& p = *out;
   p.phase = r.phase;
   p.x1 = r.x1;
@@ -99,9 +112,9 @@ bool FlatInversion::at(const Theta& th, double t, FlatPoint* out, std::string* w
   return true;
 }
 
-bool FlatInversion::gradient(const Theta& th, double t, std::array<double, Theta::kSize>* dy2,
+bool FlatInversion::gradient(const Theta& th, const Shape& sh, std::array<double, Theta::kSize>* dy2,
                              std::string* why) const {
-  const Reference r = reference(th, t);
+  const Reference r = reference(th, sh);
   const double q = balance(th, r);
   if (!radicand_ok(th, q, r.x1, why)) return false;
   const double X = std::sqrt(2.0 * q / th(4));

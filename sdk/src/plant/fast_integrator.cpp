@@ -13,6 +13,7 @@ FastIntegrator::FastIntegrator(const Rho& rho, const ContactOptions& contact, co
     : HybridIntegrator(rho, contact, timeline, pull_in), h_(timeline.dt() / substeps) {}
 
 bool FastIntegrator::rk4(Mode mode, const State& y, double u, double h, State* out) const {
+  if (mode != Mode::free) return rk4_held(mode, y, u, h, out);
   State k1, k2, k3, k4, s;
   auto stage = [&](const State& base, const State& k, double c) {
     for (int i = 0; i < 3; ++i) s[i] = base[i] + c * k[i];
@@ -27,6 +28,31 @@ bool FastIntegrator::rk4(Mode mode, const State& y, double u, double h, State* o
   dyn_.rhs(mode, s, u, &k4);
   for (int i = 0; i < 3; ++i) (*out)[i] = y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
   return dyn_.admissible(*out);
+}
+
+// The general step above in a held mode, where rhs() gives ż = v̇ = 0: only the flux is integrated. Every
+// operation on λ is the one the general step performs, and z, v get the general step's `+ 0` (which only turns a
+// −0 into +0), so the result is bit-identical at a third of the cost: about 45 % of an operation is held.
+bool FastIntegrator::rk4_held(Mode mode, const State& y, double u, double h, State* out) const {
+  const double z = mode == Mode::held_closed ? dyn_.p.z_min : dyn_.p.z_max;
+  const double z0 = y[0] + 0.0, v0 = y[1] + 0.0;  // every stage and the result: base + c·0
+  if (!(std::fabs(z0) < 1e3 && std::fabs(v0) < 1e6)) return false;
+  auto flux_rate = [&](double lambda) { return u - dyn_.p.R * dyn_.current(z, lambda); };
+  auto admissible = [&](double lambda) { return std::fabs(lambda) < dyn_.p.lambda_sat; };
+  const double k1 = flux_rate(y[2]);
+  const double s1 = y[2] + 0.5 * h * k1;
+  if (!admissible(s1)) return false;
+  const double k2 = flux_rate(s1);
+  const double s2 = y[2] + 0.5 * h * k2;
+  if (!admissible(s2)) return false;
+  const double k3 = flux_rate(s2);
+  const double s3 = y[2] + h * k3;
+  if (!admissible(s3)) return false;
+  const double k4 = flux_rate(s3);
+  (*out)[0] = z0;
+  (*out)[1] = v0;
+  (*out)[2] = y[2] + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  return admissible((*out)[2]);
 }
 
 double FastIntegrator::locate(Mode mode, const State& y, double u, int e, bool armed, bool near, double lo,
@@ -61,6 +87,7 @@ double FastIntegrator::locate(Mode mode, const State& y, double u, int e, bool a
 int FastIntegrator::advance(Mode mode, double u, double t_end, bool armed, bool near, double* t, State* y) {
   std::array<double, kEventCount> ga, gb;
   State yb;
+  dyn_.events(mode, *y, armed, near, &ga);
   while (t_end - *t > 1e-15) {
     double h = std::min(h_, t_end - *t);
     int halvings = 0;
@@ -73,7 +100,6 @@ int FastIntegrator::advance(Mode mode, double u, double t_end, bool armed, bool 
       const double h_turn = h * (*y)[1] / ((*y)[1] - yb[1]);
       if (h_turn > 1e-3 * h && h_turn < h && rk4(mode, *y, u, h_turn, &yb)) h = h_turn;
     }
-    dyn_.events(mode, *y, armed, near, &ga);
     dyn_.events(mode, yb, armed, near, &gb);
     double best = h;
     int which = -1;
@@ -105,6 +131,7 @@ int FastIntegrator::advance(Mode mode, double u, double t_end, bool armed, bool 
     }
     *y = yb;
     *t += h;
+    ga = gb;
   }
   return -1;
 }

@@ -18,6 +18,8 @@ class FastIntegrator final : public HybridIntegrator {
  private:
   // One RK4 step of length h; false when a stage leaves the admissible set (flux at saturation, non-finite).
   bool rk4(Mode mode, const detail::State& y, double u, double h, detail::State* out) const;
+  // The same step in a held mode (z, v fixed): bit-identical, only the flux is integrated.
+  bool rk4_held(Mode mode, const detail::State& y, double u, double h, detail::State* out) const;
   // The crossing of event e in (lo, hi] of the step from y, with g(lo) > 0 ≥ g(hi); returns the step length at
   // or just past the crossing.
   double locate(Mode mode, const detail::State& y, double u, int e, bool armed, bool near, double lo, double g_lo,

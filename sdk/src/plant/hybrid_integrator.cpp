@@ -8,7 +8,7 @@ namespace r2r {
 
 HybridIntegrator::HybridIntegrator(const Rho& rho, const ContactOptions& contact, const Timeline& timeline,
                                    const PullIn& pull_in)
-    : dyn_{rho, contact}, timeline_(timeline), pull_in_(pull_in) {}
+    : dyn_(rho, contact), timeline_(timeline), pull_in_(pull_in) {}
 
 void HybridIntegrator::run(std::span<const double> u, SimTrace* trace) {
   const Rho& p = dyn_.p;

@@ -24,26 +24,33 @@ enum Event : int {
 };
 
 struct RelayDynamics {
+  RelayDynamics(const Rho& rho, const ContactOptions& c)
+      : p(rho), contact(c), inv_m(1.0 / rho.m), inv_lambda_sat(1.0 / rho.lambda_sat) {}
+
   Rho p;
   ContactOptions contact;
+  double inv_m, inv_lambda_sat;  // reciprocals: the right-hand side runs millions of times per Monte Carlo
 
   // i = λ (R_g0 + k_g z + R_c0 / (1 − |λ|/λ_sat)), A.
   double current(double z, double lambda) const {
-    return lambda * (p.R_g0 + p.k_g * z + p.R_c0 / (1.0 - std::fabs(lambda) / p.lambda_sat));
+    return lambda * (p.R_g0 + p.k_g * z + p.R_c0 / (1.0 - std::fabs(lambda) * inv_lambda_sat));
   }
   // Net force toward larger z (open): −k_s (z − z_s) − c v − ½ k_g λ², N.
   double net_force(double z, double v, double lambda) const {
     return -p.k_s * (z - p.z_s) - p.c * v - 0.5 * p.k_g * lambda * lambda;
   }
   // The flux must stay below saturation for the current law to hold; an integrator that leaves it must refine.
-  bool admissible(const State& y) const { return std::isfinite(y[0] + y[1] + y[2]) && std::fabs(y[2]) < p.lambda_sat; }
+  // (NaN fails the comparison, so this also rejects non-finite states.)
+  bool admissible(const State& y) const {
+    return std::fabs(y[2]) < p.lambda_sat && std::fabs(y[0]) < 1e3 && std::fabs(y[1]) < 1e6;
+  }
 
   void rhs(Mode mode, const State& y, double u, State* dy) const {
     const double z = mode == Mode::free ? y[0] : (mode == Mode::held_closed ? p.z_min : p.z_max);
     (*dy)[2] = u - p.R * current(z, y[2]);
     if (mode == Mode::free) {
       (*dy)[0] = y[1];
-      (*dy)[1] = net_force(y[0], y[1], y[2]) / p.m;
+      (*dy)[1] = net_force(y[0], y[1], y[2]) * inv_m;
     } else {
       (*dy)[0] = 0.0;
       (*dy)[1] = 0.0;

@@ -81,6 +81,7 @@ PlantFault SimulatedRelay::execute(std::span<const double> u, std::int64_t opera
   out->closed_known = true;
   out->closed = trace_.closed_in_window;
   out->pull_in_applied = !trace_.closed_in_window;
+  out->failure = !trace_.closed_at_end;
   return {};
 }
 
