@@ -2,6 +2,7 @@
 #pragma once
 
 #include <limits>
+#include <vector>
 
 #include "r2r/control/flat_controller.hpp"
 #include "r2r/model/rho.hpp"
@@ -32,8 +33,29 @@ double z_reference(const Timeline& tl, double z_min, double z_max, double t);
 // The time z_ref falls below z_min + near_gap, s.
 double t_near_reference(const Timeline& tl, double z_min, double z_max, double near_gap);
 
+// The θ-independent part of the metrics for one timeline and geometry: z_ref at every window sample, Σ z_ref²
+// and t_near,ref. Operation loops (DeviceRun, the Monte Carlo) build it once per device instead of evaluating
+// the reference polynomial 800 times and inverting it once per operation; the metrics are bit-identical.
+class MetricsReference {
+ public:
+  MetricsReference(const Timeline& tl, double z_min, double z_max, double near_gap);
+  const Timeline& timeline() const { return tl_; }
+  const std::vector<double>& z_ref() const { return z_ref_; }  // at t_k, k = 0..samples−1, m
+  double z_ref_squared_sum() const { return z_ref_sq_; }        // Σ_k z_ref,k², m²
+  double t_near_ref() const { return t_near_ref_; }             // s
+
+ private:
+  Timeline tl_;
+  std::vector<double> z_ref_;
+  double z_ref_sq_ = 0.0;
+  double t_near_ref_ = 0.0;
+};
+
 // Everything of §6 for one simulated operation. `profile` is the one actually played (its unclipped ŷ2 enters J).
 OperationMetrics compute_metrics(const Timeline& tl, const Rho& rho, const ContactOptions& contact,
                                  const Profile& profile, const Capture& capture, const SimTrace& trace);
+// The same with the reference precomputed (`ref` must be of the same timeline, stops and near_gap).
+OperationMetrics compute_metrics(const MetricsReference& ref, const Profile& profile, const Capture& capture,
+                                 const SimTrace& trace);
 
 }  // namespace r2r

@@ -19,8 +19,25 @@ double t_near_reference(const Timeline& tl, double z_min, double z_max, double n
   return tl.t_p + tl.T * smoothstep_inverse(1.0 - near_gap / (z_max - z_min));
 }
 
+MetricsReference::MetricsReference(const Timeline& tl, double z_min, double z_max, double near_gap)
+    : tl_(tl), t_near_ref_(t_near_reference(tl, z_min, z_max, near_gap)) {
+  const int n = tl.samples();
+  z_ref_.resize(static_cast<std::size_t>(n));
+  for (int k = 0; k < n; ++k) {
+    const double zr = z_reference(tl, z_min, z_max, tl.t(k));
+    z_ref_[static_cast<std::size_t>(k)] = zr;
+    z_ref_sq_ += zr * zr;  // same order as the sum of compute_metrics: the same bits
+  }
+}
+
 OperationMetrics compute_metrics(const Timeline& tl, const Rho& rho, const ContactOptions& contact,
                                  const Profile& profile, const Capture& capture, const SimTrace& trace) {
+  return compute_metrics(MetricsReference(tl, rho.z_min, rho.z_max, contact.near_gap), profile, capture, trace);
+}
+
+OperationMetrics compute_metrics(const MetricsReference& ref, const Profile& profile, const Capture& capture,
+                                 const SimTrace& trace) {
+  const Timeline& tl = ref.timeline();
   OperationMetrics m;
   const auto n = capture.i.size();
   m.J = cost_im(capture.i.data(), profile.y2_hat.data(), n, tl.f_s);
@@ -39,14 +56,15 @@ OperationMetrics compute_metrics(const Timeline& tl, const Rho& rho, const Conta
       }
   }
   m.t_c_error = m.t_c - tl.t_ref();
-  m.t_near_error = trace.t_near - t_near_reference(tl, rho.z_min, rho.z_max, contact.near_gap);
-  double err = 0.0, ref = 0.0;
-  for (std::size_t k = 0; k < trace.z.size(); ++k) {
-    const double zr = z_reference(tl, rho.z_min, rho.z_max, tl.t(static_cast<int>(k)));
-    err += (trace.z[k] - zr) * (trace.z[k] - zr);
-    ref += zr * zr;
+  m.t_near_error = trace.t_near - ref.t_near_ref();
+  const std::vector<double>& z_ref = ref.z_ref();
+  const std::size_t samples = std::min(trace.z.size(), z_ref.size());
+  double err = 0.0;
+  for (std::size_t k = 0; k < samples; ++k) {
+    const double e = trace.z[k] - z_ref[k];
+    err += e * e;
   }
-  m.nrmse_z = std::sqrt(err / ref);
+  m.nrmse_z = std::sqrt(err / ref.z_ref_squared_sum());
   m.closed_in_window = trace.closed_in_window;
   m.failure = !trace.closed_at_end;
   m.clipped_samples = profile.clipped;

@@ -1,0 +1,60 @@
+// A strategy adapting on one simulated device, operation after operation (§7): the runner behind
+// `r2r-sim run` and each device of the Monte Carlo.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include "r2r/config/config.hpp"
+#include "r2r/experiment/metrics.hpp"
+#include "r2r/experiment/operation_cycle.hpp"
+#include "r2r/plant/simulated_relay.hpp"
+
+namespace r2r {
+
+// What one performed operation was: §9's per-operation record.
+struct OperationRecord {
+  std::int64_t k = 0;          // 1-based operation
+  OperationMetrics metrics;    // of the operation actually performed
+  Theta theta_used;
+  Theta theta_asked;
+  bool fallback = false;
+  bool asked_feasible = true;
+  bool asked_in_bounds = true;
+};
+
+class DeviceRun {
+ public:
+  // `config` gives timeline, supply, pull-in and plant options; the device is `rho` with noise streams keyed by
+  // (noise_seed, device_index). The strategy is created by the caller from the same config.
+  DeviceRun(const Config& config, const Rho& rho, std::uint64_t noise_seed, std::uint64_t device_index,
+            StrategyInstance strategy);
+  DeviceRun(const DeviceRun&) = delete;
+  DeviceRun& operator=(const DeviceRun&) = delete;
+
+  // Performs the next operation. A strategy error (ask or tell) is returned after the operation is recorded.
+  StrategyStatus step(OperationRecord* record);
+
+  const SimTrace& last_trace() const { return plant_.trace(); }
+  const PlannedOperation& last_planned() const { return planned_; }
+  StrategyInstance& strategy() { return strategy_; }
+  const Rho& rho() const { return plant_.rho(); }
+  double R_hat() const { return R_hat_; }
+
+ private:
+  Config config_;
+  SimulatedRelay plant_;
+  StrategyInstance strategy_;
+  OperationCycle cycle_;
+  MetricsReference metrics_ref_;  // z_ref and t_near,ref of this device's geometry, computed once
+  PlannedOperation planned_;
+  Capture capture_;
+  double R_hat_;
+  std::int64_t k_ = 0;
+};
+
+// The problem a strategy gets from a config (θ_nom of the nominal device, mapping, adapted set, bounds, step,
+// seed, options, geometry).
+StrategyProblem strategy_problem(const Config& config, const StrategySpec& spec, std::uint64_t seed);
+
+}  // namespace r2r

@@ -1,0 +1,54 @@
+// One R2R operation as the case study runs it (§5, §7), split at the plant so that the simulator runner, the
+// Monte Carlo and the daemon (whose plant is another process) share it:
+//   plan():    ask the strategy, check the ask (finite, bounds, feasibility), fall back to the best feasible θ̂
+//              when it fails, compute the profile and the prediction;
+//   observe(): build the observation of the capture and tell the strategy (+∞ for a failed ask).
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "r2r/adapt/strategy_instance.hpp"
+#include "r2r/control/flat_controller.hpp"
+#include "r2r/plant/plant.hpp"
+
+namespace r2r {
+
+// The operation about to be played. Preallocated by the caller; plan() does not allocate once sized.
+struct PlannedOperation {
+  std::int64_t operation = 0;  // 1-based id
+  Theta asked;                 // what the strategy asked, with θ7 = R̂ and non-adapted components nominal
+  Theta used;                  // what the profile is computed from
+  bool fallback = false;       // used ≠ asked
+  bool asked_in_bounds = true;
+  bool asked_feasible = true;
+  std::string fallback_reason; // why the ask was not used ("" when it was)
+  Profile profile;
+};
+
+class OperationCycle {
+ public:
+  OperationCycle(const Timeline& timeline, const SupplyLimits& supply);
+
+  // Fills `out` for operation `operation` with θ7 = R_hat. A strategy error in ask is returned (and the
+  // operation falls back like a failed ask); a failure of best() falls back to the last θ̂ used.
+  StrategyStatus plan(StrategyInstance& strategy, double R_hat, std::int64_t operation, PlannedOperation* out);
+
+  // Tells the strategy what the operation did.
+  StrategyStatus observe(StrategyInstance& strategy, const PlannedOperation& planned, const Capture& capture);
+
+  const FlatController& controller() const { return controller_; }
+  // The θ̂ that fallbacks use when the strategy's best() cannot be had: the last θ̂ actually played.
+  const Theta& last_used() const { return last_used_; }
+  void set_last_used(const Theta& theta) { last_used_ = theta, have_last_ = true; }
+
+ private:
+  // Non-adapted components nominal, θ7 = R̂.
+  static Theta normalised(const StrategyProblem& problem, Theta theta, double R_hat);
+
+  FlatController controller_;
+  Theta last_used_{};
+  bool have_last_ = false;
+};
+
+}  // namespace r2r

@@ -1,0 +1,67 @@
+#include "r2r/experiment/device_run.hpp"
+
+#include <cmath>
+
+namespace r2r {
+
+namespace {
+
+SimOptions keyed(SimOptions so, std::uint64_t seed, std::uint64_t index) {
+  so.noise_seed = seed;
+  so.device_index = index;
+  return so;
+}
+
+}  // namespace
+
+DeviceRun::DeviceRun(const Config& config, const Rho& rho, std::uint64_t noise_seed, std::uint64_t device_index,
+                     StrategyInstance strategy)
+    : config_(config),
+      plant_(rho, config.timeline, config.pull_in, keyed(config.plant, noise_seed, device_index)),
+      strategy_(std::move(strategy)),
+      cycle_(config.timeline, config.supply),
+      metrics_ref_(config.timeline, rho.z_min, rho.z_max, config.plant.contact.near_gap),
+      R_hat_(plant_.power_up_resistance()) {
+  planned_.profile.resize(config.timeline.samples());
+  capture_.i.resize(static_cast<std::size_t>(config.timeline.samples()));
+}
+
+StrategyStatus DeviceRun::step(OperationRecord* record) {
+  ++k_;
+  const StrategyStatus ask = cycle_.plan(strategy_, R_hat_, k_, &planned_);
+  const PlantFault fault = plant_.execute(planned_.profile.u, k_, &capture_);
+  if (!fault.ok) return {R2R_ERR_INTERNAL, "plant: " + fault.reason};
+  record->k = k_;
+  record->metrics = compute_metrics(metrics_ref_, planned_.profile, capture_, plant_.trace());
+  record->theta_used = planned_.used;
+  record->theta_asked = planned_.asked;
+  record->fallback = planned_.fallback;
+  record->asked_feasible = planned_.asked_feasible;
+  record->asked_in_bounds = planned_.asked_in_bounds;
+  // §5: operation k uses the R̂ of operation k − 1 (a failed measurement keeps the previous one).
+  if (std::isfinite(capture_.R_hat) && capture_.R_hat > 0.0) R_hat_ = capture_.R_hat;
+  const StrategyStatus tell = cycle_.observe(strategy_, planned_, capture_);
+  return ask.ok() ? tell : ask;
+}
+
+StrategyProblem strategy_problem(const Config& config, const StrategySpec& spec, std::uint64_t seed) {
+  StrategyProblem p;
+  Rho nominal = Rho::nominal();
+  nominal.z_min = config.device.resolve().z_min;
+  nominal.z_max = config.device.resolve().z_max;
+  p.theta_nominal = theta_of(nominal);
+  p.mapping = config.mapping;
+  p.adapted = spec.adapted.empty() ? default_adapted(config.mapping) : spec.adapted;
+  p.lower.assign(p.adapted.size(), spec.bound_lower);
+  p.upper.assign(p.adapted.size(), spec.bound_upper);
+  p.initial_step = spec.initial_step;
+  p.seed = seed;
+  p.options_yaml = spec.options_yaml;
+  p.timeline = config.timeline;
+  p.supply = config.supply;
+  p.z_min = nominal.z_min;
+  p.z_max = nominal.z_max;
+  return p;
+}
+
+}  // namespace r2r

@@ -1,0 +1,95 @@
+#include "r2r/experiment/device_simulation.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "r2r/control/flat_controller.hpp"
+#include "r2r/experiment/device_run.hpp"
+#include "r2r/experiment/metrics.hpp"
+#include "r2r/model/device.hpp"
+#include "r2r/plant/simulated_relay.hpp"
+
+namespace r2r {
+
+Rho montecarlo_device(const Config& config, std::uint64_t seed, std::uint64_t index) {
+  const Rho geometry = config.device.resolve();
+  Rho nominal = Rho::nominal();
+  nominal.z_min = geometry.z_min;
+  nominal.z_max = geometry.z_max;
+  return device_rho(seed, index, nominal);
+}
+
+std::uint64_t montecarlo_strategy_seed(std::uint64_t seed, std::uint64_t index) {
+  // A stream of its own ("strategy" salt), output number i + 1: never one of the device draws.
+  return splitmix_output(mix64(seed ^ 0x7374726174656779ULL), index + 1);
+}
+
+double uncontrolled_v_c(const Config& config, const Rho& rho) {
+  const int n = config.timeline.samples();
+  Profile profile;
+  profile.resize(n);
+  std::fill(profile.u.begin(), profile.u.end(), config.pull_in.rated_voltage);
+  std::fill(profile.u_ff.begin(), profile.u_ff.end(), config.pull_in.rated_voltage);
+  std::fill(profile.y2_hat.begin(), profile.y2_hat.end(), std::nan(""));
+  SimulatedRelay plant(rho, config.timeline, config.pull_in, config.plant);
+  Capture capture;
+  if (!plant.execute(profile.u, 1, &capture).ok) return std::nan("");
+  return compute_metrics(config.timeline, rho, config.plant.contact, profile, capture, plant.trace()).v_c;
+}
+
+RecordLayout record_layout(const Config& config, const StrategySpec& spec, int operations) {
+  RecordLayout layout;
+  layout.operations = operations;
+  layout.samples = config.timeline.samples();
+  layout.adapted = spec.adapted.empty() ? default_adapted(config.mapping) : spec.adapted;
+  return layout;
+}
+
+std::string simulate_device(const DeviceJob& job, std::uint64_t index, DeviceRecord* out,
+                            std::atomic<std::int64_t>* operations_done) {
+  const Config& config = *job.config;
+  const RecordLayout& layout = job.layout;
+  const std::string where = "device " + std::to_string(index);
+  const Rho rho = montecarlo_device(config, job.seed, index);
+
+  StrategyCreate made = StrategyInstance::create(
+      *job.plugin, strategy_problem(config, *job.spec, montecarlo_strategy_seed(job.seed, index)));
+  if (!made.ok()) return where + ": " + made.error.message;
+
+  out->device = index;
+  out->theta_true = theta_of(rho);
+  out->v_c_uncontrolled = uncontrolled_v_c(config, rho);
+  out->resize(layout);
+
+  // Noise streams keyed by (S, i, operation) as §8 asks, whatever plant.noise_seed says.
+  DeviceRun run(config, rho, job.seed, index, std::move(*made.instance));
+  const auto fields = static_cast<std::size_t>(layout.fields());
+  OperationRecord op;
+  for (int k = 0; k < layout.operations; ++k) {
+    const StrategyStatus status = run.step(&op);
+    if (!status.ok()) return where + ", operation " + std::to_string(k + 1) + ": " + status.message;
+    const OperationMetrics& m = op.metrics;
+    float* row = out->values.data() + static_cast<std::size_t>(k) * fields;
+    row[kFieldVc] = static_cast<float>(m.v_c);
+    row[kFieldTcError] = static_cast<float>(m.t_c_error);
+    row[kFieldTnearError] = static_cast<float>(m.t_near_error);
+    row[kFieldNrmseZ] = static_cast<float>(m.nrmse_z);
+    row[kFieldJ] = static_cast<float>(m.J);
+    for (std::size_t a = 0; a < layout.adapted.size(); ++a) {
+      const int j = layout.adapted[a];
+      row[layout.theta_field(a)] = static_cast<float>(op.theta_used(j) / out->theta_true(j));
+    }
+    std::uint8_t flags = 0;
+    if (m.closed_in_window) flags |= record_flag::kClosedInWindow;
+    if (m.failure) flags |= record_flag::kFailure;
+    if (op.fallback) flags |= record_flag::kFallback;
+    if (m.clipped_samples > 0) flags |= record_flag::kClipped;
+    out->flags[static_cast<std::size_t>(k)] = flags;
+    if (operations_done != nullptr) operations_done->fetch_add(1, std::memory_order_relaxed);
+  }
+  const std::vector<double>& z = run.last_trace().z;
+  for (std::size_t s = 0; s < out->z_last.size() && s < z.size(); ++s) out->z_last[s] = static_cast<float>(z[s]);
+  return {};
+}
+
+}  // namespace r2r

@@ -1,0 +1,98 @@
+#include "r2r/experiment/operation_cycle.hpp"
+
+#include <algorithm>
+
+namespace r2r {
+
+OperationCycle::OperationCycle(const Timeline& timeline, const SupplyLimits& supply) : controller_(timeline, supply) {}
+
+Theta OperationCycle::normalised(const StrategyProblem& problem, Theta theta, double R_hat) {
+  // The host owns what the strategy does not adapt: a plugin cannot move θ7 (measured) or a fixed stop.
+  // (Not adapted_or_default(): that returns a copy, and this runs twice per operation.)
+  static const std::vector<int> paper_default = default_adapted(Mapping::paper);
+  static const std::vector<int> stops_default = default_adapted(Mapping::stops);
+  const std::vector<int>& adapted = !problem.adapted.empty()              ? problem.adapted
+                                    : problem.mapping == Mapping::stops ? stops_default
+                                                                        : paper_default;
+  for (int j = 1; j <= Theta::kSize; ++j)
+    if (std::find(adapted.begin(), adapted.end(), j) == adapted.end()) theta(j) = problem.theta_nominal(j);
+  theta(7) = R_hat;
+  return theta;
+}
+
+StrategyStatus OperationCycle::plan(StrategyInstance& strategy, double R_hat, std::int64_t operation,
+                                    PlannedOperation* out) {
+  const StrategyProblem& problem = strategy.problem();
+  out->operation = operation;
+  out->fallback = false;
+  out->asked_in_bounds = out->asked_feasible = true;
+  out->fallback_reason.clear();
+
+  Theta asked;
+  StrategyStatus status = strategy.ask(&asked);
+  if (status.ok()) {
+    out->asked = normalised(problem, asked, R_hat);
+    int violation = 0;
+    if (!problem.in_bounds(out->asked, &violation)) {
+      out->asked_in_bounds = false;
+      out->fallback_reason = std::string(Theta::names()[static_cast<std::size_t>(violation - 1)]) + " out of bounds";
+    } else if (Feasibility f = controller_.compute(out->asked, &out->profile); !f.ok()) {
+      out->asked_feasible = false;
+      out->fallback_reason = "infeasible: " + f.reason;
+    } else {
+      out->used = out->asked;
+      set_last_used(out->used);
+      return status;
+    }
+  } else {
+    out->asked = normalised(problem, problem.theta_nominal, R_hat);
+    out->asked_feasible = false;
+    out->fallback_reason = "ask failed: " + status.message;
+  }
+
+  // §7: the operation still happens, with the best feasible θ̂ so far.
+  out->fallback = true;
+  Theta best;
+  double best_cost = 0.0;
+  const bool have_best = strategy.best(&best, &best_cost).ok();
+  const Theta nominal = normalised(problem, problem.theta_nominal, R_hat);
+  const Theta candidates[] = {have_best ? normalised(problem, best, R_hat) : nominal,
+                              have_last_ ? normalised(problem, last_used_, R_hat) : nominal, nominal};
+  for (const Theta& c : candidates) {
+    if (problem.in_bounds(c) && controller_.compute(c, &out->profile).ok()) {
+      out->used = c;
+      set_last_used(c);
+      return status;
+    }
+  }
+  // Even the nominal model is infeasible with this R̂: nothing can be played; the caller skips the plant.
+  out->used = nominal;
+  out->profile.clipped = 0;
+  std::fill(out->profile.u.begin(), out->profile.u.end(), 0.0);
+  std::fill(out->profile.y2_hat.begin(), out->profile.y2_hat.end(), 0.0);
+  out->fallback_reason += "; no feasible fallback (nominal infeasible)";
+  return status;
+}
+
+StrategyStatus OperationCycle::observe(StrategyInstance& strategy, const PlannedOperation& planned,
+                                       const Capture& capture) {
+  Observation obs;
+  obs.operation = planned.operation;
+  obs.theta_asked = planned.asked;
+  obs.theta_used = planned.used;
+  if (planned.fallback) obs.mark_ask_failed(planned.used, planned.asked_feasible, planned.asked_in_bounds);
+  obs.closed_known = capture.closed_known;
+  obs.closed_in_window = capture.closed;
+  obs.failure = capture.failure;
+  obs.i = capture.i;
+  obs.y2_hat = planned.profile.y2_hat;
+  obs.u = planned.profile.u;
+  obs.f_s = controller_.timeline().f_s;
+  obs.impact_measured = capture.impact_measured;
+  obs.v_c = capture.v_c;
+  obs.v_c_first = capture.v_c_first;
+  obs.R_hat = capture.R_hat;
+  return strategy.tell(obs);
+}
+
+}  // namespace r2r

@@ -1,0 +1,16 @@
+# The Monte Carlo of case study §9: percentiles, settings, records, sensitivity, the device work unit (library),
+# and r2r-sim montecarlo / merge / sensitivity run as real processes on small N.
+r2r_add_test(montecarlo_library_test
+  SOURCES percentiles_test.cpp montecarlo_settings_test.cpp record_store_test.cpp sensitivity_test.cpp
+          device_simulation_test.cpp metrics_reference_test.cpp
+  LIBS yaml-cpp)
+target_compile_definitions(montecarlo_library_test PRIVATE
+  R2R_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  R2R_TEST_PLUGIN_DIR="${R2R_PLUGIN_OUTPUT_DIRECTORY}")
+add_dependencies(montecarlo_library_test r2r_strategy_nelder_mead r2r_strategy_r2r_dm)
+
+r2r_add_test(montecarlo_cli_test SOURCES montecarlo_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(montecarlo_cli_test PRIVATE
+  R2R_SIM_EXE="$<TARGET_FILE:r2r-sim>"
+  R2R_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(montecarlo_cli_test r2r-sim r2r_strategy_nelder_mead r2r_strategy_r2r_dm)

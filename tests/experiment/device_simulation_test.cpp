@@ -1,0 +1,84 @@
+// One work unit of the Monte Carlo: reproducible anywhere, and recording what DeviceRun performed.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "r2r/adapt/strategy_host.hpp"
+#include "r2r/config/config.hpp"
+#include "r2r/experiment/device_run.hpp"
+#include "r2r/experiment/device_simulation.hpp"
+#include "r2r/model/device.hpp"
+
+namespace r2r {
+namespace {
+
+StrategyPlugin plugin(const char* id) {
+  PluginLoad found = find_strategy(id, {R2R_TEST_PLUGIN_DIR});
+  EXPECT_TRUE(found.ok()) << found.error.message;
+  return *found.plugin;
+}
+
+TEST(DeviceSimulation, DevicesAreTheSeededDrawsWithTheConfigStops) {
+  Config c;
+  c.device.rho.z_max = 1.2e-3;
+  const Rho r = montecarlo_device(c, 5, 17);
+  Rho nominal = Rho::nominal();
+  nominal.z_max = 1.2e-3;
+  EXPECT_EQ(r.vector(), device_rho(5, 17, nominal).vector());
+  EXPECT_EQ(r.z_max, 1.2e-3);
+  EXPECT_NE(montecarlo_strategy_seed(5, 17), montecarlo_strategy_seed(5, 18));
+  EXPECT_EQ(montecarlo_strategy_seed(5, 17), montecarlo_strategy_seed(5, 17));
+}
+
+TEST(DeviceSimulation, RecordsWhatDeviceRunPerformedAndIsReproducible) {
+  Config c;
+  StrategySpec spec;  // nelder_mead
+  const StrategyPlugin p = plugin("nelder_mead");
+  constexpr int K = 25;
+  const DeviceJob job{&c, &p, &spec, 3, record_layout(c, spec, K)};
+  EXPECT_EQ(job.layout.adapted, (std::vector<int>{1, 2, 3, 4, 5, 6}));
+  DeviceRecord a, b;
+  std::atomic<std::int64_t> ops{0};
+  ASSERT_EQ(simulate_device(job, 4, &a, &ops), "");
+  EXPECT_EQ(ops.load(), K);
+  ASSERT_EQ(simulate_device(job, 4, &b), "");
+  EXPECT_EQ(a.values.size(), static_cast<std::size_t>(K * job.layout.fields()));
+  // Bit for bit the same (NaN compares by its bits here).
+  EXPECT_EQ(std::memcmp(a.values.data(), b.values.data(), a.values.size() * sizeof(float)), 0);
+  EXPECT_EQ(a.z_last, b.z_last);
+  EXPECT_EQ(a.flags, b.flags);
+
+  // The same device by hand through DeviceRun.
+  const Rho rho = montecarlo_device(c, 3, 4);
+  EXPECT_EQ(a.theta_true.v, theta_of(rho).v);
+  StrategyCreate made = StrategyInstance::create(p, strategy_problem(c, spec, montecarlo_strategy_seed(3, 4)));
+  ASSERT_TRUE(made.ok());
+  DeviceRun run(c, rho, 3, 4, std::move(*made.instance));
+  OperationRecord op;
+  for (int k = 0; k < K; ++k) {
+    ASSERT_TRUE(run.step(&op).ok());
+    EXPECT_EQ(a.value(job.layout, k, kFieldNrmseZ), static_cast<float>(op.metrics.nrmse_z)) << k;
+    EXPECT_EQ(a.value(job.layout, k, kFieldJ), static_cast<float>(op.metrics.J)) << k;
+    EXPECT_EQ(a.value(job.layout, k, job.layout.theta_field(3)), static_cast<float>(op.theta_used(4) / a.theta_true(4)));
+    EXPECT_EQ((a.flags[static_cast<std::size_t>(k)] & record_flag::kClosedInWindow) != 0, op.metrics.closed_in_window);
+  }
+  EXPECT_EQ(a.z_last[400], static_cast<float>(run.last_trace().z[400]));
+  // The uncontrolled activation slams the device shut at about 1 m/s (§2).
+  EXPECT_GT(a.v_c_uncontrolled, 0.7);
+  EXPECT_LT(a.v_c_uncontrolled, 1.3);
+}
+
+TEST(DeviceSimulation, AStrategyThatCannotStartIsReported) {
+  Config c;
+  StrategySpec spec;
+  spec.options_yaml = "no_such_option: 1\n";
+  const StrategyPlugin p = plugin("nelder_mead");
+  const DeviceJob job{&c, &p, &spec, 1, record_layout(c, spec, 3)};
+  DeviceRecord r;
+  const std::string e = simulate_device(job, 9, &r);
+  EXPECT_NE(e.find("device 9"), std::string::npos) << e;
+  EXPECT_NE(e.find("no_such_option"), std::string::npos) << e;
+}
+
+}  // namespace
+}  // namespace r2r
