@@ -6,3 +6,5 @@ target_include_directories(r2r_plugin_common INTERFACE ${CMAKE_CURRENT_SOURCE_DI
 add_subdirectory(nelder_mead)
 add_subdirectory(r2r_dm)
 add_subdirectory(nlopt)
+add_subdirectory(ceres)
+add_subdirectory(subspace)

@@ -1,0 +1,64 @@
+// The options of the `ceres` strategy (plugins/ceres/README.md), read and checked once at create.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+
+#include "../common/nelder_mead_strategy.hpp"  // read_nelder_mead_options
+#include "../common/state_codec.hpp"
+#include "current_fit.hpp"
+#include "r2r/defaults.hpp"
+#include "r2r/sdk/options.hpp"
+
+namespace r2r::plugins {
+
+struct CeresOptions {
+  FitSettings fit;
+  int window = 1;                  // operations whose data each fit uses (the newest M)
+  double model_tolerance = 0.05;   // relative residual above which the model does not explain the current
+  bool safeguard = true;           // Nelder–Mead on J_IM while the model does not explain the data
+  bool twin = false;               // ask the minimiser of J_IM on the fitted model rather than the fit
+  OnlineNelderMead::Options nelder_mead;
+
+  Fnv1a fingerprint() const {
+    Fnv1a h;
+    h.integer(static_cast<int>(fit.loss)).number(fit.loss_scale).number(fit.relative_step);
+    h.integer(fit.max_iterations).integer(fit.stages).integer(fit.substeps).integer(window).number(model_tolerance);
+    h.integer(safeguard ? 1 : 0).integer(twin ? 1 : 0).number(nelder_mead.tol_x);
+    return h;
+  }
+};
+
+inline CeresOptions read_ceres_options(const std::string& yaml) {
+  sdk::OptionReader opts("ceres", yaml);
+  CeresOptions o;
+  const std::string loss = opts.choice("loss", "none", {"none", "huber", "cauchy"});
+  o.fit.loss = loss == "huber" ? FitLoss::huber : loss == "cauchy" ? FitLoss::cauchy : FitLoss::none;
+  o.fit.loss_scale = opts.number("loss_scale", o.fit.loss_scale);
+  opts.check(std::isfinite(o.fit.loss_scale) && o.fit.loss_scale > 0.0, "loss_scale", "must be a current > 0 A");
+  o.fit.relative_step = opts.number("relative_step", o.fit.relative_step);
+  opts.check(std::isfinite(o.fit.relative_step) && o.fit.relative_step >= 1e-10 && o.fit.relative_step <= 1e-2,
+             "relative_step", "must be a number in [1e-10, 1e-2]");
+  const std::int64_t iterations = opts.integer("max_iterations", o.fit.max_iterations);
+  opts.check(iterations >= 1 && iterations <= 1000, "max_iterations", "must be an integer in 1..1000");
+  o.fit.max_iterations = static_cast<int>(iterations);
+  const std::int64_t stages = opts.integer("stages", o.fit.stages);
+  opts.check(stages >= 1 && stages <= 20, "stages", "must be an integer in 1..20");
+  o.fit.stages = static_cast<int>(stages);
+  const std::int64_t substeps = opts.integer("substeps", defaults::kSubsteps);
+  opts.check(substeps >= 1 && substeps <= 64, "substeps", "must be an integer in 1..64");
+  o.fit.substeps = static_cast<int>(substeps);
+  const std::int64_t window = opts.integer("window", o.window);
+  opts.check(window >= 1 && window <= 20, "window", "must be an integer in 1..20");
+  o.window = static_cast<int>(window);
+  o.model_tolerance = opts.number("model_tolerance", o.model_tolerance);
+  opts.check(std::isfinite(o.model_tolerance) && o.model_tolerance > 0.0, "model_tolerance", "must be a number > 0");
+  o.safeguard = opts.choice("safeguard", "nelder_mead", {"nelder_mead", "none"}) == "nelder_mead";
+  o.twin = opts.choice("propose", "fit", {"fit", "twin"}) == "twin";
+  o.nelder_mead = read_nelder_mead_options(opts);
+  opts.finish();
+  return o;
+}
+
+}  // namespace r2r::plugins

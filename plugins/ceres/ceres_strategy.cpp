@@ -1,0 +1,373 @@
+// ceres: identify θ from the whole current residual, then ask for the identified θ̂ (plugins/ceres/README.md).
+//
+// After each operation the hybrid model with its stops is fitted to the measured current under the applied
+// voltage (current_fit.hpp), warm-started from the previous fit, over the newest `window` operations. The next
+// ask is the fit: the adapted components of θ̂ (under `paper` the stop coordinates θ8, θ9 are fitted as nuisance
+// parameters and asked at their nominal values). Data of every operation are used, fallbacks included: the fit
+// needs only the voltage that was applied and the current it produced, not the θ̂ behind them.
+//
+// Safeguard: when the fitted model does not explain the measured current (relative residual above
+// `model_tolerance`: a plant outside the model class, heavy noise) or when the host refused
+// the fitted point (infeasible, out of bounds), the strategy searches on J_IM with the online Nelder–Mead of
+// §7 from the best point told, until a fit explains the data again with a point that was not refused.
+//
+// `propose: twin` asks instead the minimiser of J_IM on the fitted model (twin_proposal.hpp): under `paper`, where
+// the fit itself (θ̂ = θ with nominal stops) tracks poorly (§4), that is the compromise R2R-IM converges to.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "../common/adapted_space.hpp"
+#include "../common/nelder_mead_state.hpp"
+#include "../common/nelder_mead_strategy.hpp"  // im_cost_of
+#include "../common/online_nelder_mead.hpp"
+#include "../common/state_codec.hpp"
+#include "ceres_options.hpp"
+#include "current_fit.hpp"
+#include "twin_proposal.hpp"
+#include "r2r/defaults.hpp"
+#include "r2r/sdk/strategy.hpp"
+
+namespace {
+
+using r2r::plugins::AdaptedSpace;
+using r2r::plugins::CeresOptions;
+using r2r::plugins::FitData;
+using r2r::plugins::FitModel;
+using r2r::plugins::FitResult;
+using r2r::plugins::Fnv1a;
+using r2r::plugins::OnlineNelderMead;
+using r2r::plugins::StateReader;
+using r2r::plugins::StateWriter;
+
+constexpr const char* kId = "ceres";
+constexpr int kFormat = 1;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// A fitted point within this distance (max-norm in x) of a point the host refused is that point again.
+constexpr double kRefusedRadius = 1e-6;
+// While the model does not explain the data the fit is retried after 1, 2, 4, ... operations, at most this many:
+// a plant outside the model class should not cost a fit per operation.
+constexpr std::int64_t kMaxFitBackoff = 64;
+// propose: twin — the twin is minimised again only when the fit moved by more than this (max-norm in x); the
+// first minimisation starts with this many Nelder–Mead evaluations on the twin (later ones start from the last
+// minimiser, in its basin).
+constexpr double kTwinRefit = 1e-4;
+constexpr int kTwinSearch = 600;
+
+enum class Mode : int { fit = 0, search = 1 };  // values are part of the saved state
+
+// The model the fits simulate: the problem's geometry, θ_nom, the adapted components plus θ8, θ9.
+FitModel fit_model(const r2r::sdk::Problem& p, const AdaptedSpace& space) {
+  FitModel m;
+  const r2r::sdk::Geometry& g = p.geometry;
+  m.timeline = r2r::Timeline{g.t_p, g.T, g.t_f, g.f_s, g.margin, g.margin_ramp};
+  m.z_min = g.z_min;
+  m.z_max = g.z_max;
+  for (int j = 1; j <= r2r::Theta::kSize; ++j) m.theta_nominal(j) = p.theta_nominal[static_cast<std::size_t>(j - 1)];
+  m.free = p.adapted;
+  for (int stop : {8, 9})
+    if (std::find(m.free.begin(), m.free.end(), stop) == m.free.end()) m.free.push_back(stop);
+  std::sort(m.free.begin(), m.free.end());
+  for (int j : m.free) {
+    const auto it = std::find(p.adapted.begin(), p.adapted.end(), j);
+    const bool adapted = it != p.adapted.end();
+    const std::size_t k = static_cast<std::size_t>(it - p.adapted.begin());
+    // Nuisance stops get the default bounds of an adapted component.
+    m.lower.push_back(adapted ? space.lower(k) : r2r::defaults::kBoundLower);
+    m.upper.push_back(adapted ? space.upper(k) : r2r::defaults::kBoundUpper);
+  }
+  // Every point of the fit's box must be a device: θ8 > θ9 (a positive k_g). Where the boxes of θ8 and θ9 overlap
+  // they are split at the geometric mean of the nominal stop coordinates (x = 1 stays inside both), so that no
+  // step or difference quotient of the fit ever leaves the model's domain.
+  const auto at = [&](int j) { return static_cast<std::size_t>(std::find(m.free.begin(), m.free.end(), j) - m.free.begin()); };
+  const std::size_t k8 = at(8), k9 = at(9);
+  const double nom8 = m.theta_nominal(8), nom9 = m.theta_nominal(9);
+  if (m.upper[k9] * nom9 >= m.lower[k8] * nom8) {
+    const double split = std::sqrt(nom8 * nom9);
+    m.upper[k9] = std::min(m.upper[k9], split / nom9);
+    m.lower[k8] = std::max(m.lower[k8], split / nom8 * (1.0 + 1e-9));
+  }
+  return m;
+}
+
+// Whether the geometry allows simulating the model at all (a host may pass none, e.g. through the raw ABI).
+bool geometry_usable(const FitModel& m) {
+  return m.timeline.validate().empty() && std::isfinite(m.z_min) && std::isfinite(m.z_max) && m.z_max > m.z_min;
+}
+
+double max_abs_difference(const std::vector<double>& a, const std::vector<double>& b) {
+  double d = 0.0;
+  for (std::size_t k = 0; k < a.size(); ++k) d = std::max(d, std::abs(a[k] - b[k]));
+  return d;
+}
+
+class CeresStrategy final : public r2r::sdk::Strategy {
+ public:
+  explicit CeresStrategy(const r2r::sdk::Problem& problem)
+      : options_(r2r::plugins::read_ceres_options(problem.options_yaml)),
+        space_(problem, kId),
+        model_(fit_model(problem, space_)),
+        geometry_ok_(geometry_usable(model_)),
+        initial_step_(problem.initial_step),
+        fingerprint_(fingerprint()),
+        proposal_(space_.ones()),
+        x_fit_(model_.free.size(), 1.0),
+        refused_(space_.ones()),
+        best_(space_.ones()),
+        nm_(space_.ones(), initial_step_, options_.nelder_mead),
+        supply_{problem.geometry.u_min, problem.geometry.u_max} {}
+
+  void ask(r2r::sdk::ThetaOut theta) override { space_.to_theta(current_ask(), theta); }
+
+  void tell(const r2r::sdk::Observation& obs) override {
+    const std::vector<double> asked = current_ask();
+    if (!space_.same_point(asked, obs.theta_asked))
+      throw r2r::sdk::Error(R2R_ERR_PROTOCOL, std::string(kId) + ": the observation's theta_asked is not the point "
+                                                                  "this strategy asked");
+    // §7: a failed ask is +∞; the data of a fallback belong to theta_used, never to the asked point.
+    const bool refused = obs.cost_forced() || obs.fallback || !obs.asked_feasible || !obs.asked_in_bounds ||
+                         !space_.in_bounds(asked);
+    const double J = obs.cost_forced() ? obs.forced_cost : refused ? kInf : r2r::plugins::im_cost_of(obs, kId);
+    const double ranked = std::isfinite(J) ? J : kInf;
+    if (ranked < best_cost_) {  // strict: a tie keeps the older best
+      best_ = asked;
+      best_cost_ = ranked;
+    }
+    if (mode_ == Mode::search) nm_.tell(J);
+    if (mode_ == Mode::fit && refused) {
+      refused_ = proposal_;
+      has_refused_ = true;
+    }
+
+    // The data are about the device whatever θ̂ produced them. Without new data (no usable samples) nothing
+    // changes what the model explains: fit mode stays, unless its point was refused.
+    const bool fresh = absorb(obs);
+    bool trusted = !fresh && mode_ == Mode::fit;
+    if (fresh && fit_wait_ > 0) {
+      --fit_wait_;  // the model did not explain the last data: retry later, not after every operation
+    } else if (fresh) {
+      // Under sensor noise the residual never falls below the noise: a start within twice the last fit's residual
+      // is as near as a start can be, and needs no continuation.
+      const FitResult fit = r2r::plugins::fit_current(model_, options_.fit, window_, x_fit_, 2.0 * fit_residual_);
+      if (fit.ok) {
+        x_fit_ = fit.x;
+        fit_residual_ = fit.relative_residual;
+      }
+      trusted = fit.ok && fit.relative_residual <= options_.model_tolerance;
+      fit_backoff_ = trusted ? 1 : std::min<std::int64_t>(2 * fit_backoff_, kMaxFitBackoff);
+      fit_wait_ = trusted ? 0 : fit_backoff_ - 1;
+    }
+    std::vector<double> candidate = proposal_of(x_fit_);
+    if (options_.twin && trusted) candidate = twin_proposal(candidate);
+    const bool repeats_refused = has_refused_ && max_abs_difference(candidate, refused_) <= kRefusedRadius;
+
+    if ((trusted || !options_.safeguard) && !repeats_refused) {
+      mode_ = Mode::fit;
+      proposal_ = candidate;
+    } else if (!options_.safeguard) {
+      mode_ = Mode::fit;  // no safeguard: stay at the best point rather than repeat a refused one
+      proposal_ = best_;
+    } else if (mode_ == Mode::fit) {
+      // Start the search at the best point told (its first ask re-measures it).
+      nm_ = OnlineNelderMead(best_, initial_step_, options_.nelder_mead);
+      mode_ = Mode::search;
+    }
+  }
+
+  double best(r2r::sdk::ThetaOut theta) override {
+    space_.to_theta(best_, theta);
+    return best_cost_;
+  }
+
+  std::string save_state() override {
+    StateWriter w(kId, kFormat, fingerprint_);
+    w.integer("mode", static_cast<int>(mode_));
+    w.numbers("proposal", proposal_);
+    w.numbers("x_fit", x_fit_);
+    w.integer("has_refused", has_refused_ ? 1 : 0);
+    w.numbers("refused", refused_);
+    w.numbers("best", best_);
+    w.number("best_cost", best_cost_);
+    r2r::plugins::write_nelder_mead(w, "nm_", nm_);
+    w.number("fit_residual", fit_residual_);
+    w.integer("fit_backoff", fit_backoff_);
+    w.integer("fit_wait", fit_wait_);
+    w.integer("has_twin", has_twin_ ? 1 : 0);
+    w.number("twin_R", twin_R_);
+    w.numbers("twin_fit", twin_fit_);
+    w.numbers("twin_x", twin_x_);
+    w.integer("window", static_cast<std::int64_t>(window_.size()));
+    for (const FitData& d : window_) {
+      w.number("R", d.R);
+      w.numbers("u", d.u);
+      w.numbers("i", d.i);
+    }
+    return w.finish();
+  }
+
+  void load_state(std::string_view bytes) override {
+    StateReader r(bytes, kId, kFormat, fingerprint_);
+    const std::size_t n = space_.dimension();
+    const std::int64_t mode = r.integer("mode");
+    if (mode != static_cast<int>(Mode::fit) && mode != static_cast<int>(Mode::search)) r.fail("unknown mode");
+    std::vector<double> proposal = r.numbers("proposal", n);
+    std::vector<double> x_fit = r.numbers("x_fit", model_.free.size());
+    const std::int64_t has_refused = r.integer("has_refused");
+    std::vector<double> refused = r.numbers("refused", n);
+    std::vector<double> best = r.numbers("best", n);
+    const double best_cost = r.number("best_cost");
+    OnlineNelderMead nm = nm_;
+    r2r::plugins::read_nelder_mead(r, "nm_", &nm);
+    const double fit_residual = r.number("fit_residual");
+    if (!(fit_residual >= 0.0)) r.fail("negative or NaN fit residual");
+    const std::int64_t backoff = r.integer("fit_backoff"), wait = r.integer("fit_wait");
+    if (backoff < 1 || backoff > kMaxFitBackoff || wait < 0 || wait >= backoff) r.fail("inconsistent fit backoff");
+    const std::int64_t has_twin = r.integer("has_twin");
+    const double twin_R = r.number("twin_R");
+    std::vector<double> twin_fit = r.numbers("twin_fit", has_twin == 1 ? model_.free.size() : 0);
+    std::vector<double> twin_x = r.numbers("twin_x", has_twin == 1 ? n : 0);
+    if (has_twin != 0 && has_twin != 1) r.fail("has_twin is not 0 or 1");
+    const std::int64_t count = r.integer("window");
+    if (count < 0 || count > options_.window) r.fail("window of " + std::to_string(count) + " operations");
+    std::vector<FitData> window(static_cast<std::size_t>(count));
+    const auto samples = static_cast<std::size_t>(model_.timeline.samples());
+    for (FitData& d : window) {
+      d.R = r.number("R");
+      d.u = r.numbers("u", samples);
+      d.i = r.numbers("i", samples);
+      if (!usable(d)) r.fail("non-finite window data");
+    }
+    r.finish();
+    for (const std::vector<double>* v : {&proposal, &x_fit, &refused, &best})
+      for (double x : *v)
+        if (!std::isfinite(x)) r.fail("non-finite point");
+    if (has_refused != 0 && has_refused != 1) r.fail("has_refused is not 0 or 1");
+    if (count > 0 && !geometry_ok_) r.fail("window data for a problem without a usable geometry");
+
+    mode_ = static_cast<Mode>(mode);
+    proposal_ = std::move(proposal);
+    x_fit_ = std::move(x_fit);
+    has_refused_ = has_refused == 1;
+    refused_ = std::move(refused);
+    best_ = std::move(best);
+    best_cost_ = best_cost;
+    nm_ = std::move(nm);
+    window_ = std::move(window);
+    fit_residual_ = fit_residual;
+    has_twin_ = has_twin == 1;
+    twin_R_ = twin_R;
+    twin_fit_ = std::move(twin_fit);
+    twin_x_ = std::move(twin_x);
+    fit_backoff_ = backoff;
+    fit_wait_ = wait;
+  }
+
+ private:
+  const std::vector<double>& current_ask() const { return mode_ == Mode::fit ? proposal_ : nm_.ask(); }
+
+  // The ask of a fitted x: its adapted components (the nuisance stops stay nominal: AdaptedSpace asks θ_nom
+  // for every component it does not adapt).
+  std::vector<double> proposal_of(const std::vector<double>& x) const {
+    std::vector<double> p(space_.dimension());
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      const int j = space_.problem().adapted[k];
+      const auto at = std::find(model_.free.begin(), model_.free.end(), j) - model_.free.begin();
+      p[k] = x[static_cast<std::size_t>(at)];
+    }
+    return space_.clamp(p);
+  }
+
+  // `propose: twin`: the minimiser of J_IM on the fitted model, solved again only when the fit (or R̂) changed.
+  // With every fitted component adapted (`stops`) the fit itself is the minimiser (J = 0 there).
+  std::vector<double> twin_proposal(const std::vector<double>& fitted) {
+    if (model_.free.size() == space_.dimension()) return fitted;
+    const double R = window_.back().R;
+    // R̂ = u_hold/i_ss differs in its last bits from operation to operation: compare it relatively.
+    if (has_twin_ && std::abs(twin_R_ - R) <= kTwinRefit * R && max_abs_difference(twin_fit_, x_fit_) <= kTwinRefit)
+      return twin_x_;
+    r2r::plugins::TwinProblem p;
+    p.device = r2r::plugins::theta_of_fit(model_, x_fit_, R);
+    p.theta_nominal = model_.theta_nominal;
+    p.adapted = space_.problem().adapted;
+    for (std::size_t k = 0; k < space_.dimension(); ++k) {
+      p.lower.push_back(space_.lower(k));
+      p.upper.push_back(space_.upper(k));
+    }
+    p.timeline = model_.timeline;
+    p.supply = supply_;
+    p.z_min = model_.z_min;
+    p.z_max = model_.z_max;
+    // From the last ask: the twin moves little between fits, and operation 1's θ_nom is where R2R-IM starts too.
+    const r2r::plugins::TwinResult t =
+        r2r::plugins::minimise_on_twin(p, options_.fit, proposal_, has_twin_ ? 0 : kTwinSearch);
+    has_twin_ = true;
+    twin_R_ = R;
+    twin_fit_ = x_fit_;
+    twin_x_ = t.ok ? t.x : fitted;
+    return twin_x_;
+  }
+
+  bool usable(const FitData& d) const {
+    const auto samples = static_cast<std::size_t>(model_.timeline.samples());
+    if (!geometry_ok_ || d.u.size() != samples || d.i.size() != samples) return false;
+    if (!(std::isfinite(d.R) && d.R > 0.0)) return false;
+    for (std::size_t k = 0; k < samples; ++k)
+      if (!std::isfinite(d.u[k]) || !std::isfinite(d.i[k])) return false;
+    return true;
+  }
+
+  // Appends the operation's data to the window (dropping the oldest beyond `window`); false if unusable.
+  bool absorb(const r2r::sdk::Observation& obs) {
+    FitData d;
+    d.u.assign(obs.u.begin(), obs.u.end());
+    d.i.assign(obs.i.begin(), obs.i.end());
+    // R̂ after the hold is this operation's coil resistance; theta_used(7) (the previous one) if it is missing.
+    d.R = std::isfinite(obs.R_hat) && obs.R_hat > 0.0 ? obs.R_hat : obs.theta_used[6];
+    if (!usable(d)) return false;
+    window_.push_back(std::move(d));
+    if (window_.size() > static_cast<std::size_t>(options_.window)) window_.erase(window_.begin());
+    return true;
+  }
+
+  std::uint64_t fingerprint() const {
+    Fnv1a h = space_.fingerprint();
+    h.integer(static_cast<std::int64_t>(options_.fingerprint().value()));
+    const r2r::Timeline& t = model_.timeline;
+    h.number(t.t_p).number(t.T).number(t.t_f).number(t.f_s).number(t.margin).number(t.margin_ramp);
+    h.number(model_.z_min).number(model_.z_max);
+    return h.value();
+  }
+
+  CeresOptions options_;
+  AdaptedSpace space_;
+  FitModel model_;
+  bool geometry_ok_;
+  double initial_step_;
+  std::uint64_t fingerprint_;
+
+  Mode mode_ = Mode::fit;
+  std::vector<double> proposal_;  // the ask in fit mode (x of the adapted components)
+  std::vector<double> x_fit_;     // the last fit over model_.free: the next fit's warm start
+  bool has_refused_ = false;
+  std::vector<double> refused_;   // the last fitted proposal the host refused
+  std::vector<double> best_;
+  double best_cost_ = kInf;
+  OnlineNelderMead nm_;           // the safeguard's search (asks in search mode)
+  std::vector<FitData> window_;   // the newest `window` operations' data, oldest first
+  double fit_residual_ = 0.0;     // relative residual of the last successful fit
+  std::int64_t fit_backoff_ = 1;  // operations between fit attempts while the model is not trusted
+  std::int64_t fit_wait_ = 0;     // operations to wait before the next attempt
+  r2r::SupplyLimits supply_;      // propose: twin computes profiles
+  bool has_twin_ = false;         // propose: twin — the last twin solve: for which fit and R̂, and its answer
+  double twin_R_ = 0.0;
+  std::vector<double> twin_fit_;
+  std::vector<double> twin_x_;
+};
+
+}  // namespace
+
+R2R_EXPORT_STRATEGY(CeresStrategy, "ceres", "1.0.0")

@@ -1,0 +1,213 @@
+#include "current_fit.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include <ceres/ceres.h>
+
+#include "r2r/plant/simulated_relay.hpp"
+
+namespace r2r::plugins {
+
+namespace {
+
+// A relative residual this small is rounding: the model reproduces the data exactly.
+constexpr double kExactResidual = 1e-10;
+
+// The model plant stops at t_f: the pull-in phase lies outside the measured window and would only cost time.
+PullIn no_pull_in() {
+  PullIn p;
+  p.max_duration = 0.0;
+  return p;
+}
+
+SimOptions model_options(int substeps) {
+  SimOptions o;
+  o.integrator = Integrator::fast;
+  o.substeps = substeps;
+  o.sensor = SensorOptions{};  // noise-free, no ADC: the model's current is the plant's true current
+  return o;
+}
+
+// One residual block: e_k = i_model,k(x) − i_k for the N samples of one operation, in A.
+class OperationResidual {
+ public:
+  OperationResidual(const FitModel* model, const FitData* data, int substeps)
+      : model_(model), data_(data), substeps_(substeps) {}
+
+  // Ceres calls this with the current x (and with x ± h for the differences). Returning false marks x as
+  // outside the model's domain (not a physical device, or a non-finite current): Ceres then rejects the step.
+  bool operator()(double const* const* parameters, double* residuals) const {
+    const std::vector<double> x(parameters[0], parameters[0] + model_->free.size());
+    if (!model_current(*model_, x, *data_, substeps_, &current_)) return false;
+    for (std::size_t k = 0; k < current_.size(); ++k) residuals[k] = current_[k] - data_->i[k];
+    return true;
+  }
+
+ private:
+  const FitModel* model_;
+  const FitData* data_;
+  int substeps_;
+  mutable std::vector<double> current_;  // scratch; Ceres evaluates one block at a time (num_threads = 1)
+};
+
+// Ends a solve once the model reproduces the data to rounding: at that floor the relative cost change is noise,
+// so Ceres' relative tolerances would keep polishing 1e-29 into 1e-30 for several iterations.
+class StopWhenExact : public ceres::IterationCallback {
+ public:
+  explicit StopWhenExact(double cost_floor) : cost_floor_(cost_floor) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    return s.cost <= cost_floor_ ? ceres::SOLVER_TERMINATE_SUCCESSFULLY : ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  double cost_floor_;
+};
+
+ceres::LossFunction* make_loss(const FitSettings& s) {
+  switch (s.loss) {
+    case FitLoss::huber: return new ceres::HuberLoss(s.loss_scale);
+    case FitLoss::cauchy: return new ceres::CauchyLoss(s.loss_scale);
+    case FitLoss::none: break;
+  }
+  return nullptr;
+}
+
+double relative_residual(const FitModel& model, const std::vector<FitData>& window, const std::vector<double>& x,
+                         int substeps) {
+  double e2 = 0.0, i2 = 0.0;
+  std::vector<double> current;
+  for (const FitData& d : window) {
+    if (!model_current(model, x, d, substeps, &current)) return std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < current.size(); ++k) {
+      e2 += (current[k] - d.i[k]) * (current[k] - d.i[k]);
+      i2 += d.i[k] * d.i[k];
+    }
+  }
+  const double r = i2 > 0.0 ? std::sqrt(e2 / i2) : std::numeric_limits<double>::infinity();
+  return std::isfinite(r) ? r : std::numeric_limits<double>::infinity();
+}
+
+}  // namespace
+
+Theta theta_of_fit(const FitModel& model, const std::vector<double>& x, double R) {
+  Theta th = model.theta_nominal;
+  for (std::size_t k = 0; k < model.free.size(); ++k) th(model.free[k]) = model.theta_nominal(model.free[k]) * x[k];
+  th(7) = R;
+  return th;
+}
+
+bool model_current(const FitModel& model, const std::vector<double>& x, const FitData& data, int substeps,
+                   std::vector<double>* i_out) {
+  for (double v : x)
+    if (!std::isfinite(v)) return false;
+  const Rho rho = rho_of(theta_of_fit(model, x, data.R), model.z_min, model.z_max);
+  if (!rho.validate().empty()) return false;  // e.g. θ8 ≤ θ9 (no positive k_g), or z_s inside the stroke
+  SimulatedRelay plant(rho, model.timeline, no_pull_in(), model_options(substeps));
+  Capture capture;
+  if (!plant.execute(data.u, 1, &capture).ok) return false;
+  const std::vector<double>& i = plant.trace().i;
+  for (double v : i)
+    if (!std::isfinite(v)) return false;
+  i_out->assign(i.begin(), i.end());
+  return true;
+}
+
+namespace {
+
+// One Levenberg–Marquardt solve over the first `horizon` samples of every operation of the window, from *x.
+ceres::Solver::Summary solve_stage(const FitModel& model, const FitSettings& settings,
+                                   const std::vector<FitData>& window, int horizon, std::vector<double>* x) {
+  const std::size_t n = model.free.size();
+  FitModel staged = model;
+  staged.timeline.t_f = horizon / model.timeline.f_s;  // the model plant simulates `horizon` samples
+  std::vector<FitData> data(window.size());
+  for (std::size_t w = 0; w < window.size(); ++w) {
+    data[w].u.assign(window[w].u.begin(), window[w].u.begin() + horizon);
+    data[w].i.assign(window[w].i.begin(), window[w].i.begin() + horizon);
+    data[w].R = window[w].R;
+  }
+
+  ceres::NumericDiffOptions diff;
+  diff.relative_step_size = settings.relative_step;
+  ceres::Problem problem;  // owns the cost and loss functions
+  for (const FitData& d : data) {
+    auto* cost = new ceres::DynamicNumericDiffCostFunction<OperationResidual, ceres::CENTRAL>(
+        new OperationResidual(&staged, &d, settings.substeps), ceres::TAKE_OWNERSHIP, diff);
+    cost->AddParameterBlock(static_cast<int>(n));
+    cost->SetNumResiduals(horizon);
+    problem.AddResidualBlock(cost, make_loss(settings), x->data());
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    problem.SetParameterLowerBound(x->data(), static_cast<int>(k), model.lower[k]);
+    problem.SetParameterUpperBound(x->data(), static_cast<int>(k), model.upper[k]);
+  }
+
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_QR;  // (horizon·M) × 8: small and dense
+  options.max_num_iterations = settings.max_iterations;
+  options.num_threads = 1;                       // determinism, and the Monte Carlo owns the cores
+  options.logging_type = ceres::SILENT;
+  options.minimizer_progress_to_stdout = false;
+  // Converged when the cost changes by less than 1e-10 relative: under noise it is at the noise floor long before;
+  // exact data end earlier through StopWhenExact.
+  options.function_tolerance = 1e-10;
+  options.gradient_tolerance = 1e-16;
+  options.parameter_tolerance = 1e-12;
+  double i2 = 0.0;
+  for (const FitData& d : data)
+    for (double v : d.i) i2 += v * v;
+  StopWhenExact exact(0.5 * kExactResidual * kExactResidual * i2);  // Ceres' cost is ½ Σ e²
+  options.callbacks.push_back(&exact);
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  return summary;
+}
+
+}  // namespace
+
+FitResult fit_current(const FitModel& model, const FitSettings& settings, const std::vector<FitData>& window,
+                      const std::vector<double>& start, double near_residual) {
+  const std::size_t n = model.free.size();
+  FitResult result;
+  result.x = start;
+  for (std::size_t k = 0; k < n; ++k) result.x[k] = std::clamp(result.x[k], model.lower[k], model.upper[k]);
+  const std::vector<double> clamped_start = result.x;
+  if (window.empty()) {
+    result.message = "no data";
+    return result;
+  }
+
+  const Timeline& tl = model.timeline;
+  const int samples = static_cast<int>(window.front().i.size());
+  // A start that already explains the data (the previous fit, once identified) is in the right basin: the
+  // continuation would only repeat the last stage's answer at four times the cost.
+  const double start_residual = relative_residual(model, window, result.x, settings.substeps);
+  if (start_residual <= kExactResidual) {  // nothing left to fit
+    result.ok = true;
+    result.relative_residual = start_residual;
+    result.message = "the start reproduces the data";
+    return result;
+  }
+  const bool near = start_residual <= std::max(settings.near_residual, near_residual);
+  for (int s = near ? settings.stages : 1; s <= settings.stages; ++s) {
+    const double t_h = tl.t_p + (tl.t_f - tl.t_p) * s / settings.stages;
+    const int horizon = s == settings.stages ? samples : std::clamp(static_cast<int>(std::lround(t_h * tl.f_s)), 2, samples);
+    const ceres::Solver::Summary summary = solve_stage(model, settings, window, horizon, &result.x);
+    result.iterations += static_cast<int>(summary.iterations.size());
+    result.message = summary.BriefReport();
+    // NO_CONVERGENCE (iteration budget spent) still returns the best point found; FAILURE means the start was
+    // outside the model's domain or the evaluation failed there.
+    if (summary.termination_type == ceres::FAILURE || summary.termination_type == ceres::USER_FAILURE) {
+      result.x = clamped_start;
+      result.message = "stage " + std::to_string(s) + ": " + result.message;
+      return result;
+    }
+  }
+  result.relative_residual = relative_residual(model, window, result.x, settings.substeps);
+  result.ok = std::isfinite(result.relative_residual);
+  return result;
+}
+
+}  // namespace r2r::plugins

@@ -1,0 +1,77 @@
+// The least-squares fit of the identifiable hybrid model to measured currents (the `ceres` strategy's core).
+//
+// The identifiable model with its stops is a physical device (rho_of(θ, z_min, z_max), docs/model.md), so the
+// current the model predicts for an applied voltage u is the current of SimulatedRelay(rho_of(θ)) under u. The
+// fit chooses the free components x_k = θ_{F_k}/θ_nom,{F_k} (F: the adapted components and the stop
+// coordinates θ8, θ9) to minimise Σ_ops Σ_k ρ((i_sim,k(θ; u_op, R_op) − i_op,k)²) with Ceres: one residual
+// block of N samples per operation in the window, numeric central differences, box bounds.
+//
+// Continuation in the horizon: the hybrid model's output error has spurious minima where the model lands at
+// another time than the device (a long free flight lets mechanical errors compensate each other). Fitting first
+// the samples up to a short horizon (pre-flux and the start of the motion, where the model is nearly linear in its
+// errors), then longer ones, each stage warm-started from the last, walks into the right basin: from θ_nom,
+// one operation of exact data gives θ to 1e-5 where a direct fit of all samples stops at a local minimum with
+// θ1 off by 20 %.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "r2r/control/timeline.hpp"
+#include "r2r/model/theta.hpp"
+
+namespace r2r::plugins {
+
+// What one operation tells the fit: the voltage applied, the current measured and the resistance to model it
+// with (R̂ measured after the hold: the coil's resistance during this operation, to sensor accuracy).
+struct FitData {
+  std::vector<double> u;  // V, held over [t_k, t_k+1)
+  std::vector<double> i;  // A, sampled at t_k
+  double R = 0.0;         // Ω
+};
+
+enum class FitLoss { none, huber, cauchy };
+
+struct FitSettings {
+  FitLoss loss = FitLoss::none;
+  double loss_scale = 1e-3;         // A: residuals beyond it are down-weighted (huber, cauchy)
+  double relative_step = 1e-6;      // central differences: step max(|x|·relative_step, sqrt(ε)) in x
+  int max_iterations = 50;          // Levenberg–Marquardt iterations per stage
+  int stages = 4;                   // horizons t_p + (t_f − t_p)·s/stages, s = 1..stages (1: all samples at once)
+  double near_residual = 1e-4;      // a start whose relative residual is below this skips to the last stage
+  int substeps = 1;                 // RK4 steps per sample period of the model plant
+};
+
+// The model every fit simulates: the operation geometry, θ_nom, the stops and which components are free.
+struct FitModel {
+  Timeline timeline;
+  double z_min = 0.0, z_max = 1e-3;  // m: the known stops of the geometry (rho_of needs them)
+  Theta theta_nominal;               // the value of every component that is not free (θ7: per operation R)
+  std::vector<int> free;             // 1-based θ indices of x, sorted
+  std::vector<double> lower, upper;  // bounds on x, one per free component
+};
+
+struct FitResult {
+  bool ok = false;                    // the solver ran from a valid start and returned a usable point
+  std::vector<double> x;              // the fitted x (the start when !ok)
+  double relative_residual = 0.0;     // sqrt(Σ e² / Σ i²) over the window at x, 1
+  int iterations = 0;
+  std::string message;                // Ceres' summary line, or why no fit was possible
+};
+
+// θ of a point x: nominal everywhere, θ_nom·x on the free components, θ7 = R.
+Theta theta_of_fit(const FitModel& model, const std::vector<double>& x, double R);
+
+// The noise-free current of the model at x under data.u (N samples), with data.R; false if x is not a device.
+bool model_current(const FitModel& model, const std::vector<double>& x, const FitData& data, int substeps,
+                   std::vector<double>* i_out);
+
+// Fits x to every operation of `window`, starting from `start` (clamped into the bounds). Deterministic: the same
+// inputs give the same bits (one thread, no randomness).
+// `near_residual` overrides settings.near_residual when larger (the caller's noise floor: the residual its last fit
+// reached).
+FitResult fit_current(const FitModel& model, const FitSettings& settings, const std::vector<FitData>& window,
+                      const std::vector<double>& start, double near_residual = 0.0);
+
+}  // namespace r2r::plugins
