@@ -11,7 +11,19 @@ add_executable(r2r-sim
   csv_writer.cpp
   summary_json.cpp
   gnuplot.cpp
-  operation_output.cpp)
+  operation_output.cpp
+  cmd_run.cpp
+  run_output.cpp
+  run_progress.cpp
+  run_timing.cpp
+  # The Monte Carlo (case study §9): montecarlo, merge, sensitivity and what they share.
+  cmd_montecarlo.cpp
+  cmd_merge.cpp
+  cmd_sensitivity.cpp
+  montecarlo_job.cpp
+  montecarlo_output.cpp
+  montecarlo_report.cpp
+  progress_meter.cpp)
 target_link_libraries(r2r-sim PRIVATE r2r::r2r r2r_warnings CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(r2r-sim PRIVATE
   R2R_VERSION_STRING="${PROJECT_VERSION}"

@@ -25,6 +25,10 @@ using Registrar = Registration (*)(CLI::App& app);
 
 Registration register_operate(CLI::App& app);
 Registration register_uncontrolled(CLI::App& app);
+Registration register_montecarlo(CLI::App& app);
+Registration register_merge(CLI::App& app);
+Registration register_sensitivity(CLI::App& app);
+Registration register_run(CLI::App& app);
 
 // Every subcommand, in the order of the help.
 const std::vector<Registrar>& registrars();

@@ -1,0 +1,43 @@
+// The words and numbers of a Monte Carlo result directory: report.md (figures and the key numbers of each
+// strategy side by side, against case study §9–§10), summary.json (the same numbers for scripts) and the
+// sensitivity table as CSV and Markdown.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "montecarlo_job.hpp"
+#include "r2r/experiment/montecarlo_summary.hpp"
+#include "r2r/experiment/sensitivity.hpp"
+
+namespace r2r::sim {
+
+// What one strategy's records reduce to.
+struct StrategySummary {
+  const RunnerStrategy* strategy = nullptr;
+  PercentileTable table;
+  WorstDevice worst_nrmse;  // at operation K
+  WorstDevice worst_t_c;    // by |t_c − t_ref| at operation K
+  double mean_uncontrolled_v_c = 0.0;  // m/s
+  std::int64_t total_failures = 0, total_fallbacks = 0, total_not_closed = 0, total_clipped = 0;  // over all ops
+};
+StrategySummary summarise(const RunnerStrategy& strategy, const StrategyRecords& records, int threads);
+
+struct ReportInput {
+  const MonteCarloJob* job = nullptr;
+  std::vector<StrategySummary> strategies;
+  SensitivityTable sensitivity;
+  bool figures = false;  // the figures were produced (gnuplot found)
+};
+
+std::string report_markdown(const ReportInput& in);
+nlohmann::json summary_json(const ReportInput& in);
+
+std::string sensitivity_csv(const SensitivityTable& t);
+// The Markdown table with a line on how it was computed (what `r2r-sim sensitivity` prints).
+std::string sensitivity_markdown(const SensitivityTable& t, const Config& config);
+
+}  // namespace r2r::sim
