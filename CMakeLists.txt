@@ -40,6 +40,8 @@ add_subdirectory(plugins)
 if(R2R_BUILD_TOOLS)
   add_subdirectory(tools)
 endif()
+# r2rd, r2rctl, r2r-fake-driver (and the systemd unit).
+add_subdirectory(daemon)
 
 if(R2R_BUILD_TESTS)
   enable_testing()

@@ -1,0 +1,71 @@
+# r2rd (the controller daemon), r2rctl (its command-line client) and r2r-fake-driver (a relay driver process
+# built on the simulator: the test partner of the driver protocol and the reference for driver writers).
+find_package(spdlog REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+
+# The driver protocol (docs/driver-protocol.md): framing, CRC, message codecs. Shared by r2rd, the fake driver
+# and the tests; no threads, no logging, no allocation after the buffers are sized.
+add_library(r2rd_protocol STATIC src/crc32.cpp src/driver_protocol.cpp src/frame_io.cpp)
+target_include_directories(r2rd_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(r2rd_protocol PUBLIC r2r::r2r PRIVATE r2r_warnings ZLIB::ZLIB)
+
+# Everything of r2rd but main(), so that tests can drive pieces of it in-process.
+add_library(r2rd_core STATIC
+  src/daemon_options.cpp
+  src/config_diff.cpp
+  src/strategy_factory.cpp
+  src/unix_socket.cpp
+  src/state_store.cpp
+  src/history_store.cpp
+  src/operation_record.cpp
+  src/adaptation_worker.cpp
+  src/executor.cpp
+  src/sim_executor.cpp
+  src/driver_executor.cpp
+  src/control_server.cpp
+  src/control_methods.cpp
+  src/supervisor.cpp
+  src/realtime.cpp
+  src/allocation_audit.cpp
+  src/daemon.cpp)
+target_link_libraries(r2rd_core
+  PUBLIC r2rd_protocol r2r::r2r nlohmann_json::nlohmann_json spdlog::spdlog Threads::Threads
+  PRIVATE r2r_warnings PkgConfig::SYSTEMD)
+target_compile_definitions(r2rd_core PUBLIC R2R_VERSION_STRING="${PROJECT_VERSION}")
+
+add_executable(r2rd src/r2rd_main.cpp)
+target_link_libraries(r2rd PRIVATE r2rd_core r2r_warnings CLI11::CLI11)
+
+add_executable(r2rctl r2rctl/main.cpp r2rctl/control_client.cpp r2rctl/tables.cpp)
+target_link_libraries(r2rctl PRIVATE r2r_warnings CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(r2rctl PRIVATE R2R_VERSION_STRING="${PROJECT_VERSION}")
+
+add_executable(r2r-fake-driver fake_driver/main.cpp fake_driver/fake_driver.cpp)
+target_link_libraries(r2r-fake-driver PRIVATE r2rd_protocol r2r::r2r r2r_warnings CLI11::CLI11)
+target_compile_definitions(r2r-fake-driver PRIVATE R2R_VERSION_STRING="${PROJECT_VERSION}")
+
+# Installed: binaries in bin (r2rd in sbin, it is a system daemon), the shipped configs in etc/r2r (r2rd.yaml is
+# the default --config), the unit in the systemd system unit directory, the sysusers entry that creates the r2r
+# user, the daemon's documentation. The unit names the absolute paths of the prefix configured here: configure
+# with the prefix you install to (packagers: -DCMAKE_INSTALL_PREFIX=/usr -DCMAKE_INSTALL_SYSCONFDIR=/etc).
+install(TARGETS r2rd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR} COMPONENT daemon)
+install(TARGETS r2rctl r2r-fake-driver RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT daemon)
+set(R2R_SYSTEMD_UNIT_DIR "lib/systemd/system" CACHE PATH "systemd system unit directory (relative to the prefix)")
+set(R2R_SYSUSERS_DIR "lib/sysusers.d" CACHE PATH "sysusers.d directory (relative to the prefix)")
+install(FILES ${PROJECT_SOURCE_DIR}/configs/r2rd.yaml ${PROJECT_SOURCE_DIR}/configs/r2rd-dm.yaml
+  DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/r2r COMPONENT daemon)
+# systemd/r2rd.service names the usual paths (/usr/sbin/r2rd, /etc/r2r/r2rd.yaml); the installed copy names
+# this prefix's (the tests render one with build-tree paths the same way).
+file(READ ${PROJECT_SOURCE_DIR}/systemd/r2rd.service _r2rd_unit)
+string(REPLACE "/usr/sbin/r2rd" "${CMAKE_INSTALL_FULL_SBINDIR}/r2rd" _r2rd_unit "${_r2rd_unit}")
+string(REPLACE "/etc/r2r/r2rd.yaml" "${CMAKE_INSTALL_FULL_SYSCONFDIR}/r2r/r2rd.yaml" _r2rd_unit "${_r2rd_unit}")
+string(REPLACE "file:///usr/share/doc/r2r/" "file://${CMAKE_INSTALL_FULL_DOCDIR}/" _r2rd_unit "${_r2rd_unit}")
+file(WRITE ${PROJECT_BINARY_DIR}/systemd/r2rd.service "${_r2rd_unit}")
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/systemd/r2rd.service)
+install(FILES ${PROJECT_BINARY_DIR}/systemd/r2rd.service DESTINATION ${R2R_SYSTEMD_UNIT_DIR} COMPONENT daemon)
+install(FILES ${PROJECT_SOURCE_DIR}/systemd/r2rd.sysusers DESTINATION ${R2R_SYSUSERS_DIR} RENAME r2rd.conf
+  COMPONENT daemon)
+install(FILES ${PROJECT_SOURCE_DIR}/docs/daemon.md ${PROJECT_SOURCE_DIR}/docs/driver-protocol.md
+  DESTINATION ${CMAKE_INSTALL_DOCDIR} COMPONENT daemon)

@@ -1,0 +1,95 @@
+// r2r-fake-driver: a relay driver process built on the simulated relay, speaking the driver protocol
+// (docs/driver-protocol.md). It is the daemon's test partner across a real process boundary and the reference
+// for writers of real drivers: connect, hello, wait for the welcome, replay unacknowledged captures, then for
+// each switching: profile request → profile (+ pull-in request) → play → capture; keep every capture until
+// its ack. Fault injection flags break exactly one operation each (by the daemon's operation id).
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "driver_protocol.hpp"
+#include "frame_io.hpp"
+#include "r2r/config/config.hpp"
+#include "r2r/plant/simulated_relay.hpp"
+
+namespace r2r::fake_driver {
+
+namespace proto = r2r::daemon::proto;
+
+struct Options {
+  std::string socket;
+  std::int64_t operations = -1;       // stop after this many acknowledged operations (-1: until the daemon goes)
+  double period = 0.0;                // s between switchings
+  int pipeline = 1;                   // captures held unacknowledged before the next request (≤ max_unacked)
+  double reconnect_delay = 0.2;       // s
+  double give_up = 10.0;              // s without a connection before exiting (4)
+  bool realtime = false;              // take as long as the window (and pull-in pulse) really last
+  bool verbose = false;
+  // fault injection, each once, at the daemon's operation id
+  std::int64_t timeout_at = -1;       // hold the capture past the daemon's capture timeout
+  double stall = -1;                  // s the timeout fault holds it (default 2 × capture_timeout)
+  std::int64_t disconnect_at = -1;    // close the connection in the middle of the capture frame
+  std::int64_t nan_at = -1;           // a NaN sample in the capture
+  std::int64_t short_at = -1;         // 10 samples too few
+  std::int64_t duplicate_at = -1;     // send the capture twice
+  std::int64_t corrupt_at = -1;       // flip a byte of the capture frame (CRC mismatch)
+  std::int64_t open_from = -1;        // report "not closed in the window" from this operation on
+  std::uint32_t protocol_version = proto::kVersion;
+};
+
+struct Result {
+  int exit_code = 0;
+  std::int64_t acknowledged = 0, rejected = 0, duplicates_acked = 0, reconnects = 0, replayed = 0;
+  std::int64_t safe_profiles = 0;     // constant-voltage profiles received (the daemon's alarm)
+  std::string message;
+};
+
+class FakeDriver {
+ public:
+  FakeDriver(Options options, const Config& config);
+  Result run();
+
+ private:
+  struct Kept {
+    proto::CaptureHeader header;
+    std::vector<double> i;
+  };
+  enum class Session { lost, refused, done, fatal };
+
+  bool connect_socket();
+  Session session();
+  bool send(std::span<const std::uint8_t> frame);
+  // Waits for the next frame up to timeout_ms; false on timeout (*lost = false) or a lost connection.
+  bool next_frame(proto::Frame* f, int timeout_ms, bool* lost);
+  // Handles a frame that is not the one being waited for (acks, heartbeats, faults, pull-in requests).
+  bool side_frame(const proto::Frame& f);
+  bool send_capture(const Kept& k, bool inject);
+  bool play(std::int64_t op, std::span<const std::uint8_t> samples, const proto::ProfileHeader& h);
+  bool once(std::int64_t at, std::int64_t op, const char* name);
+  void log(const std::string& s) const;
+
+  Options o_;
+  Config config_;
+  SimulatedRelay relay_;
+  proto::FrameWriter writer_;
+  proto::FrameReader reader_;
+  int fd_ = -1;
+  int samples_;
+  std::deque<Kept> unacked_;
+  std::set<std::string> fired_;
+  std::vector<double> u_;
+  Capture capture_;
+  Result result_;
+  std::uint32_t max_unacked_ = 1;
+  double capture_timeout_ = 1.0;
+  double heartbeat_interval_ = 1.0;
+  std::int64_t last_sent_ms_ = 0;
+  std::uint64_t heartbeat_seq_ = 0;
+};
+
+}  // namespace r2r::fake_driver

@@ -1,0 +1,194 @@
+// r2rctl: the command-line client of r2rd's control socket (docs/daemon.md, "Control protocol").
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "control_client.hpp"
+#include "tables.hpp"
+
+using nlohmann::json;
+
+namespace {
+
+enum Exit { kOk = 0, kDaemonError = 1, kUsage = 2, kNoDaemon = 3 };
+
+std::string default_socket() {
+  if (const char* s = std::getenv("R2RD_SOCKET"); s != nullptr && *s != '\0') return s;
+  return "/run/r2rd/control.sock";
+}
+
+// "key=value" pairs into a JSON object; values parsed as JSON when they are JSON (numbers, true), else strings.
+bool options_from_pairs(const std::vector<std::string>& pairs, json* out, std::string* why) {
+  for (const auto& p : pairs) {
+    const auto eq = p.find('=');
+    if (eq == std::string::npos || eq == 0) return *why = "expected key=value, got '" + p + "'", false;
+    json v = json::parse(p.substr(eq + 1), nullptr, false);
+    (*out)[p.substr(0, eq)] = v.is_discarded() ? json(p.substr(eq + 1)) : v;
+  }
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"r2rctl: control and watch r2rd, the run-to-run soft-landing relay controller, through its control "
+               "socket. Prints readable tables, or r2rd's JSON replies with --json.",
+               "r2rctl"};
+  app.set_version_flag("--version", R2R_VERSION_STRING);
+  app.require_subcommand(1, 1);
+  std::string socket = default_socket();
+  bool as_json = false;
+  double timeout = 10.0;
+  app.add_option("-s,--socket", socket, "r2rd's control socket (default: $R2RD_SOCKET, else /run/r2rd/control.sock)");
+  app.add_flag("-j,--json", as_json, "Print the daemon's JSON (one object per line) instead of tables");
+  app.add_option("-t,--timeout", timeout, "Seconds to wait for a reply")->check(CLI::PositiveNumber);
+
+  std::string method;
+  json params = json::object();
+  auto* status = app.add_subcommand("status", "Daemon, plant, strategy, alarm, counters, last operation");
+  auto* par = app.add_subcommand("params", "theta_hat of the last operation, theta_hat/theta_nom, and the best so far");
+  auto* hist = app.add_subcommand("history", "The last N operations (or N from operation --from)");
+  int n = 20;
+  std::int64_t from = 0;
+  hist->add_option("-n,--count", n, "How many")->check(CLI::Range(1, 1000000));
+  hist->add_option("--from", from, "First operation id (reads the history files)");
+  auto* strategy = app.add_subcommand("strategy", "Strategy commands");
+  strategy->require_subcommand(1, 1);
+  auto* select = strategy->add_subcommand("select", "Run another strategy from the next operation boundary (fresh state)");
+  std::string sid, options_text;
+  std::vector<std::string> option_pairs;
+  select->add_option("id", sid, "Strategy plugin id (nelder_mead, r2r_dm, ...)")->required();
+  select->add_option("--options", options_text, "The plugin's options as YAML or JSON, e.g. '{impact: first}'");
+  select->add_option("-o,--option", option_pairs, "One option as key=value (repeatable)");
+  auto* pause = app.add_subcommand("pause", "Stop adapting: the best theta so far is served, nothing is told (sim: no operations)");
+  auto* resume = app.add_subcommand("resume", "Adapt again");
+  auto* operate = app.add_subcommand("operate", "Sim plant, manual trigger: perform N operations now and print them");
+  int count = 1;
+  bool no_wait = false;
+  operate->add_option("-n,--count", count, "How many")->check(CLI::Range(1, 100000));
+  operate->add_flag("--no-wait", no_wait, "Return at once instead of waiting for the records");
+  auto* reset = app.add_subcommand("reset", "Clear the alarm (safe profile) and the failure count");
+  bool reset_strategy = false;
+  reset->add_flag("--strategy", reset_strategy, "Also restart the strategy from theta_nom (at the next boundary)");
+  auto* save = app.add_subcommand("save", "Write the state file now");
+  auto* watch = app.add_subcommand("watch", "Subscribe and print events as they come (Ctrl-C to stop)");
+  std::vector<std::string> events;
+  int watch_count = -1;
+  watch->add_option("-e,--events", events, "Event kinds: operation, plant, alarm, strategy, strategy_error, config")
+      ->delimiter(',');
+  watch->add_option("-c,--count", watch_count, "Exit after this many operation events");
+  auto* call = app.add_subcommand("call", "Send any method with JSON params (scripting, debugging)");
+  std::string call_method, call_params = "{}";
+  call->add_option("method", call_method, "Method name")->required();
+  call->add_option("params", call_params, "JSON object");
+  app.footer("Exit codes: 0 ok; 1 the daemon answered with an error (its name and message are printed); 2 usage; "
+             "3 no daemon at the socket.");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? kOk : kUsage;
+  }
+
+  if (status->parsed()) method = "status";
+  if (par->parsed()) method = "params";
+  if (hist->parsed()) {
+    method = "history";
+    params["n"] = n;
+    if (from > 0) params["from"] = from;
+  }
+  if (select->parsed()) {
+    method = "strategy.select";
+    params["id"] = sid;
+    std::string why;
+    if (!option_pairs.empty()) {
+      json o = json::object();
+      if (!options_from_pairs(option_pairs, &o, &why)) {
+        std::fprintf(stderr, "r2rctl: %s\n", why.c_str());
+        return kUsage;
+      }
+      params["options"] = o;
+    } else if (!options_text.empty()) {
+      params["options"] = options_text;
+    }
+  }
+  if (pause->parsed()) method = "pause";
+  if (resume->parsed()) method = "resume";
+  if (operate->parsed()) {
+    method = "operate";
+    params = {{"n", count}, {"wait", !no_wait}};
+  }
+  if (reset->parsed()) {
+    method = "reset";
+    params = {{"strategy", reset_strategy}};
+  }
+  if (save->parsed()) method = "save";
+  if (watch->parsed()) {
+    method = "subscribe";
+    if (!events.empty()) params["events"] = events;
+  }
+  if (call->parsed()) {
+    method = call_method;
+    params = json::parse(call_params, nullptr, false);
+    if (params.is_discarded()) {
+      std::fprintf(stderr, "r2rctl: params must be JSON, got '%s'\n", call_params.c_str());
+      return kUsage;
+    }
+  }
+
+  r2r::ctl::ControlClient client;
+  std::string why;
+  if (!client.connect(socket, timeout, &why)) {
+    std::fprintf(stderr, "r2rctl: %s\n", why.c_str());
+    return kNoDaemon;
+  }
+  const double wait = method == "operate" ? timeout + 30.0 + count : timeout;
+  const json reply = client.call(method, params, wait, &why);
+  if (reply.empty()) {
+    std::fprintf(stderr, "r2rctl: %s\n", why.c_str());
+    return kNoDaemon;
+  }
+  if (reply.contains("error")) {
+    if (as_json)
+      std::printf("%s\n", reply.dump().c_str());
+    else
+      std::fprintf(stderr, "r2rctl: %s: %s\n", reply["error"].value("name", std::string("?")).c_str(),
+                   reply["error"].value("message", std::string()).c_str());
+    return kDaemonError;
+  }
+  const json& result = reply["result"];
+  if (as_json) {
+    std::printf("%s\n", result.dump().c_str());
+  } else if (method == "status") {
+    std::fputs(r2r::ctl::render_status(result).c_str(), stdout);
+  } else if (method == "params") {
+    std::fputs(r2r::ctl::render_params(result).c_str(), stdout);
+  } else if (method == "history") {
+    std::fputs(r2r::ctl::render_history(result).c_str(), stdout);
+  } else if (method == "operate" && result.contains("operations")) {
+    std::fputs(r2r::ctl::render_history(result).c_str(), stdout);
+  } else if (method != "subscribe") {
+    std::printf("%s\n", result.dump(2).c_str());
+  }
+  std::fflush(stdout);
+  if (method != "subscribe") return kOk;
+
+  if (!as_json) std::fputs(r2r::ctl::render_history_header().c_str(), stdout);
+  int seen = 0;
+  client.stream(
+      [&](const json& e) {
+        if (as_json)
+          std::printf("%s\n", e.dump().c_str());
+        else
+          std::fputs(r2r::ctl::render_event(e).c_str(), stdout);
+        std::fflush(stdout);
+        if (e.value("event", std::string()) == "operation") ++seen;
+        return watch_count < 0 || seen < watch_count;
+      },
+      -1, &why);
+  return kOk;
+}

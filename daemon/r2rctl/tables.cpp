@@ -1,0 +1,168 @@
+#include "tables.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <sstream>
+
+namespace r2r::ctl {
+
+using nlohmann::json;
+
+namespace {
+
+std::string num(const json& j, const char* fmt = "%.6g") {
+  if (j.is_null()) return "-";
+  if (j.is_boolean()) return j.get<bool>() ? "yes" : "no";
+  if (!j.is_number()) return j.is_string() ? j.get<std::string>() : j.dump();
+  char b[48];
+  std::snprintf(b, sizeof b, fmt, j.get<double>());
+  return b;
+}
+
+std::string text(const json& j, const char* key) {
+  if (!j.contains(key) || j[key].is_null()) return "-";
+  return j[key].is_string() ? j[key].get<std::string>() : num(j[key]);
+}
+
+void row(std::ostringstream& o, const std::string& key, const std::string& value) {
+  char b[64];
+  std::snprintf(b, sizeof b, "  %-24s ", key.c_str());
+  o << b << value << "\n";
+}
+
+}  // namespace
+
+std::string render_status(const json& s) {
+  std::ostringstream o;
+  o << "r2rd " << text(s, "version") << " (pid " << text(s, "pid") << ", up " << num(s["uptime_s"], "%.0f")
+    << " s): " << text(s, "state") << "\n";
+  const json& ops = s["operations"];
+  o << "operations\n";
+  row(o, "durable", text(ops, "durable"));
+  row(o, "this run", text(ops, "this_run") + (ops["limit"].is_null() ? "" : " of " + text(ops, "limit")));
+  const json& pl = s["plant"];
+  o << "plant\n";
+  row(o, "kind", text(pl, "kind"));
+  if (pl.contains("trigger")) row(o, "trigger", text(pl, "trigger") + " at " + num(pl["rate_hz"]) + " Hz");
+  if (pl.contains("device"))
+    row(o, "device", text(pl["device"], "kind") + " (seed " + text(pl["device"], "seed") + ", index " +
+                         text(pl["device"], "index") + ")");
+  if (pl.contains("connected")) row(o, "driver", pl["connected"].get<bool>() ? "attached" : "not attached");
+  row(o, "in flight", pl["in_flight"].get<std::int64_t>() == 0 ? "-" : text(pl, "in_flight"));
+  row(o, "errors", text(pl, "errors"));
+  if (!pl["last_error"].is_null()) row(o, "last error", text(pl["last_error"], "message"));
+  const json& st = s["strategy"];
+  o << "strategy\n";
+  row(o, "id", text(st, "id") + " " + text(st, "version") + " (mapping " + text(st, "mapping") + ")");
+  if (!st["options"].get<std::string>().empty()) row(o, "options", text(st, "options"));
+  if (!st["pending"].empty()) {
+    std::string p;
+    for (const auto& x : st["pending"]) p += (p.empty() ? "" : ", ") + x.get<std::string>();
+    row(o, "pending", p + " (at the next operation boundary)");
+  }
+  row(o, "R_hat", num(s["R_hat"], "%.4f") + " ohm");
+  const json& al = s["alarm"];
+  o << "alarm\n";
+  row(o, "active", al["active"].get<bool>() ? "YES: " + text(al, "reason") : "no");
+  row(o, "not closed in a row", text(al, "consecutive_failures") + " (alarm at " + text(al, "max_consecutive_failures") + ")");
+  o << "counters\n";
+  for (const auto& [k, v] : s["counters"].items()) row(o, k, num(v));
+  if (!s["last"].is_null()) {
+    const json& l = s["last"];
+    o << "last operation\n";
+    row(o, "k", text(l, "k") + " (" + text(l, "kind") + ")");
+    row(o, "J", num(l["J"], "%.4e") + " A^2 s");
+    row(o, "v_c", num(l["v_c"], "%.4g") + " m/s");
+    row(o, "NRMSE_z", num(l["nrmse_z"], "%.4e"));
+  }
+  if (!s["compute_us"].is_null()) {
+    const json& c = s["compute_us"];
+    o << "capture -> next profile\n";
+    row(o, "p50 / p99 / max", num(c["p50"], "%.0f") + " / " + num(c["p99"], "%.0f") + " / " + num(c["max"], "%.0f") +
+                                  " us over " + text(c, "n"));
+  }
+  const json& rt = s["realtime"];
+  o << "real time\n";
+  row(o, "requested", rt["requested"].get<bool>() ? "yes" : "no");
+  if (rt["requested"].get<bool>())
+    row(o, "granted", rt["sched_fifo"].get<bool>() && rt["memory_locked"].get<bool>() ? "yes" : "NO: " + text(rt, "message"));
+  const json& wd = s["watchdog"];
+  row(o, "watchdog", wd["enabled"].get<bool>() ? "every " + num(wd["interval_s"]) + " s" : "off");
+  o << "state dir " << text(s, "state_dir") << ", config " << text(s, "config") << "\n";
+  return o.str();
+}
+
+std::string render_params(const json& p) {
+  std::ostringstream o;
+  o << "strategy " << text(p, "strategy") << ", mapping " << text(p, "mapping") << ", R_hat " << num(p["R_hat"], "%.4f")
+    << " ohm\n";
+  // The simulator knows the device: then θ̂/θ (the convergence of §9's figure e) is shown too.
+  const bool truth = p.contains("theta_true") && !p["theta_true"].is_null();
+  char b[200];
+  std::snprintf(b, sizeof b, "  %-8s %-8s %14s %14s %10s %14s %10s", "theta", "adapted", "theta_hat", "theta_nom",
+                "hat/nom", "best", "best/nom");
+  o << b << (truth ? "     theta_true   hat/true\n" : "\n");
+  std::vector<int> adapted = p["adapted"].get<std::vector<int>>();
+  for (int j = 1; j <= 9; ++j) {
+    const auto k = static_cast<std::size_t>(j - 1);
+    const double nom = p["theta_nominal"][k].is_number() ? p["theta_nominal"][k].get<double>() : 0.0;
+    const json th = p["theta"].is_null() ? json(nullptr) : p["theta"][k];
+    const json best = p["best"].is_null() ? json(nullptr) : p["best"]["theta"][k];
+    auto ratio = [](const json& v, double d) {
+      return v.is_number() && d != 0.0 ? num(v.get<double>() / d, "%.5f") : std::string("-");
+    };
+    const bool is_adapted = std::find(adapted.begin(), adapted.end(), j) != adapted.end();
+    std::snprintf(b, sizeof b, "  %-8s %-8s %14s %14s %10s %14s %10s", ("theta" + std::to_string(j)).c_str(),
+                  is_adapted ? "yes" : (j == 7 ? "R_hat" : "no"), num(th).c_str(), num(nom).c_str(),
+                  ratio(th, nom).c_str(), num(best).c_str(), ratio(best, nom).c_str());
+    o << b;
+    if (truth) {
+      const json t = p["theta_true"][k];
+      std::snprintf(b, sizeof b, " %14s %10s", num(t).c_str(), ratio(th, t.is_number() ? t.get<double>() : 0.0).c_str());
+      o << b;
+    }
+    o << "\n";
+  }
+  if (!p["best"].is_null()) o << "best cost " << num(p["best"]["cost"], "%.4e") << "\n";
+  return o.str();
+}
+
+std::string render_history_header() {
+  char b[160];
+  std::snprintf(b, sizeof b, "%8s  %-8s %-12s %-11s %-11s %-8s %-7s %s\n", "k", "kind", "J (A^2 s)", "v_c (m/s)",
+                "NRMSE_z", "R_hat", "closed", "flags");
+  return b;
+}
+
+std::string render_record_row(const json& r) {
+  std::string flags;
+  if (r.value("fallback", false)) flags += "fallback ";
+  if (r.value("alarm", false)) flags += "alarm ";
+  if (r.value("replayed", false)) flags += "replayed ";
+  if (r.value("attempts", 1) > 1) flags += "attempts=" + std::to_string(r.value("attempts", 1)) + " ";
+  if (!r.value("strategy_error", std::string()).empty()) flags += "strategy-error ";
+  char b[200];
+  std::snprintf(b, sizeof b, "%8s  %-8s %-12s %-11s %-11s %-8s %-7s %s\n", num(r["k"], "%.0f").c_str(),
+                text(r, "kind").c_str(), num(r["J"], "%.4e").c_str(), num(r["v_c"], "%.4g").c_str(),
+                num(r["nrmse_z"], "%.3e").c_str(), num(r["R_hat"], "%.3f").c_str(), num(r["closed"]).c_str(),
+                flags.c_str());
+  return b;
+}
+
+std::string render_history(const json& h) {
+  std::string out = render_history_header();
+  for (const auto& r : h["operations"]) out += render_record_row(r);
+  return out;
+}
+
+std::string render_event(const json& e) {
+  const std::string kind = e.value("event", std::string("?"));
+  const json& d = e["data"];
+  if (kind == "operation") return render_record_row(d);
+  if (kind == "plant") return "plant " + text(d, "kind") + ": " + text(d, "message") + "\n";
+  if (kind == "alarm") return std::string("ALARM ") + (d.value("active", false) ? "raised: " : "cleared: ") + text(d, "reason") + "\n";
+  if (kind == "dropped") return "(" + text(d, "count") + " events dropped: this client was too slow)\n";
+  return kind + ": " + d.dump() + "\n";
+}
+
+}  // namespace r2r::ctl

@@ -1,0 +1,87 @@
+// The adaptation worker: everything between a capture and the next profile. For each operation the plant
+// thread hands over it computes the costs and metrics, tells the strategy (only for the operation that played
+// the strategy's ask), updates R̂, counts failures and raises the alarm, then — at the operation boundary —
+// applies pending changes (strategy.select, reset, reload), saves the strategy's state, asks for the next θ̂
+// and computes its profile (OperationCycle::plan), refreshes the best-θ̂ profile, and hands the record to the
+// supervisor for persistence. It owns the strategy: no other thread calls into the plugin after start.
+#pragma once
+
+#include <deque>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "daemon_options.hpp"
+#include "r2r/experiment/metrics.hpp"
+#include "r2r/experiment/operation_cycle.hpp"
+#include "shared.hpp"
+#include "strategy_factory.hpp"
+#include "worker_link.hpp"
+
+namespace r2r::daemon {
+
+// What the plant thread is configured with under a config (the worker sends it again on reload).
+ExecutorSettings make_executor_settings(const Config& config, const DaemonOptions& options);
+
+struct WorkerSetup {
+  std::shared_ptr<const Config> config;
+  DaemonOptions options;
+  PersistedState state;      // restored, or fresh (operations 0); strategy_state already loaded into `strategy`
+  MadeStrategy strategy;     // created (and restored) by the caller
+  StrategySpec spec;         // the running selection
+  StrategySpec config_spec;  // the config's selection
+};
+
+class AdaptationWorker {
+ public:
+  AdaptationWorker(Shared& shared, OutputQueue& out, CommandQueue& commands, StatusBoard& board, WorkerSetup setup);
+  ~AdaptationWorker();
+  AdaptationWorker(const AdaptationWorker&) = delete;
+  AdaptationWorker& operator=(const AdaptationWorker&) = delete;
+
+  // Publishes the first plans (when R̂ is known); called before the plant thread starts.
+  void start();
+  // The thread's body; returns when the plant thread is done and every operation it handed over is processed.
+  void run();
+
+ private:
+  bool take_commands();
+  void process(OpSlot* slot);
+  void boundary();
+  void apply_pending();
+  void apply_reload(const WorkerCommand& c);
+  void plan_next(double R_hat);
+  void publish_best();
+  void publish_safe();
+  PlanSlot* free_plan();
+  void reclaim();
+  void event(const char* name, nlohmann::json data);
+  void raise_alarm(const std::string& reason);
+  void refresh_status();
+  PersistedState snapshot() const;
+  Theta normalised(Theta theta, double R_hat) const;
+
+  Shared& shared_;
+  OutputQueue& out_;
+  CommandQueue& commands_;
+  StatusBoard& board_;
+  std::shared_ptr<const Config> config_;
+  DaemonOptions options_;
+  std::optional<StrategyInstance> strategy_;
+  StrategySpec spec_, config_spec_;
+  std::string fingerprint_, version_;
+  std::unique_ptr<OperationCycle> cycle_;
+  int samples_;
+  std::vector<std::unique_ptr<PlanSlot>> plans_;
+  std::vector<PlanSlot*> free_plans_;
+  double R_hat_;
+  double planned_R_hat_;
+  bool have_R_hat_;
+  bool ask_outstanding_ = false;
+  bool started_ = false;
+  PersistedState state_;
+  std::deque<WorkerCommand> pending_;
+  std::int64_t commands_seen_ = 0;
+};
+
+}  // namespace r2r::daemon

@@ -1,0 +1,241 @@
+#include "control_server.hpp"
+
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+namespace r2r::daemon {
+
+using nlohmann::json;
+
+namespace {
+constexpr std::size_t kOutHighWater = 64 * 1024;    // events wait in the queue beyond this much unsent output
+constexpr std::size_t kOutHardLimit = 8 << 20;      // a client that reads nothing of this many reply bytes is cut
+}  // namespace
+
+ControlServer::ControlServer(int listen_fd, Limits limits, json greeting)
+    : listen_fd_(listen_fd), limits_(limits), greeting_(std::move(greeting)) {}
+
+ControlServer::~ControlServer() {
+  for (auto& [id, c] : clients_) ::close(c.fd);
+  if (listen_fd_ >= 0) ::close(listen_fd_);
+}
+
+void ControlServer::poll_fds(std::vector<pollfd>* fds) const {
+  fds->push_back({listen_fd_, POLLIN, 0});
+  for (const auto& [id, c] : clients_)
+    fds->push_back({c.fd, static_cast<short>(POLLIN | (c.out.empty() && c.queue.empty() ? 0 : POLLOUT)), 0});
+}
+
+void ControlServer::send_line(Client& c, const json& j) {
+  // Invalid UTF-8 from a client (echoed in a message) must not make dump() throw: replace it.
+  c.out += j.dump(-1, ' ', false, json::error_handler_t::replace);
+  c.out += '\n';
+}
+
+void ControlServer::accept_clients(RequestHandler& handler) {
+  for (;;) {
+    const int fd = ::accept4(listen_fd_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
+    if (fd < 0) return;
+    if (static_cast<int>(clients_.size()) >= limits_.max_clients) {
+      const std::string busy = json{{"error", {{"name", errors::kBadState},
+                                               {"message", "too many control clients (daemon.control.max_clients)"}}},
+                                    {"id", nullptr}}
+                                   .dump() +
+                               "\n";
+      [[maybe_unused]] const ssize_t n = ::send(fd, busy.data(), busy.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+      ::close(fd);
+      continue;
+    }
+    const ClientId id = next_id_++;
+    Client& c = clients_[id];
+    c.fd = fd;
+    send_line(c, greeting_);
+    (void)handler;
+  }
+}
+
+void ControlServer::reply(ClientId client, const json& id, const json& result) {
+  const auto it = clients_.find(client);
+  if (it == clients_.end()) return;
+  send_line(it->second, {{"id", id}, {"result", result}});
+}
+
+void ControlServer::error(ClientId client, const json& id, const char* name, const std::string& message) {
+  const auto it = clients_.find(client);
+  if (it == clients_.end()) return;
+  send_line(it->second, {{"id", id}, {"error", {{"name", name}, {"message", message}}}});
+}
+
+bool ControlServer::subscribe(ClientId client, std::set<std::string> events) {
+  const auto it = clients_.find(client);
+  if (it == clients_.end() || it->second.subscribed) return false;
+  it->second.subscribed = true;
+  it->second.events = std::move(events);
+  return true;
+}
+
+bool ControlServer::subscribed(ClientId client) const {
+  const auto it = clients_.find(client);
+  return it != clients_.end() && it->second.subscribed;
+}
+
+void ControlServer::pump(Client& c) {
+  if (c.dropped > 0 && c.out.size() < kOutHighWater) {
+    send_line(c, {{"event", "dropped"}, {"data", {{"count", c.dropped}}}});
+    c.dropped = 0;
+  }
+  while (!c.queue.empty() && c.out.size() < kOutHighWater) {
+    c.out += c.queue.front();
+    c.queue.pop_front();
+  }
+}
+
+void ControlServer::publish(const std::string& kind, const json& event) {
+  std::string line;
+  for (auto& [id, c] : clients_) {
+    if (!c.subscribed || (!c.events.empty() && c.events.count(kind) == 0)) continue;
+    if (line.empty()) line = event.dump(-1, ' ', false, json::error_handler_t::replace) + "\n";
+    if (c.queue.size() >= limits_.event_queue) {
+      c.queue.pop_front();  // the oldest goes: a subscriber wants the present, and learns how much it missed
+      ++c.dropped;
+      ++dropped_total_;
+    }
+    c.queue.push_back(line);
+    pump(c);
+  }
+}
+
+bool ControlServer::flush(Client& c) {
+  for (;;) {
+    pump(c);
+    if (c.out.empty()) return true;
+    const ssize_t n = ::send(c.fd, c.out.data(), c.out.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (n > 0) {
+      c.out.erase(0, static_cast<std::size_t>(n));
+      continue;
+    }
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) return c.out.size() < kOutHardLimit;
+    if (n < 0 && errno == EINTR) continue;
+    return false;
+  }
+}
+
+void ControlServer::line(ClientId id, const std::string& text, RequestHandler& handler) {
+  if (text.find_first_not_of(" \t\r") == std::string::npos) return;  // blank lines are ignored
+  json req;
+  try {
+    req = json::parse(text);
+  } catch (const json::parse_error& e) {
+    error(id, nullptr, errors::kInvalidRequest, std::string("not JSON: ") + e.what());
+    return;
+  }
+  if (!req.is_object()) {
+    error(id, nullptr, errors::kInvalidRequest,
+          "a request is a JSON object {\"id\": ..., \"method\": \"...\", \"params\": {...}}");
+    return;
+  }
+  const json rid = req.contains("id") ? req["id"] : json(nullptr);
+  if (!rid.is_null() && !rid.is_number() && !rid.is_string()) {
+    error(id, nullptr, errors::kInvalidRequest, "id must be a number, a string or null");
+    return;
+  }
+  for (const auto& [k, v] : req.items())
+    if (k != "id" && k != "method" && k != "params") {
+      error(id, rid, errors::kInvalidRequest, "unknown member '" + k + "' (a request has id, method, params)");
+      return;
+    }
+  if (!req.contains("method") || !req["method"].is_string()) {
+    error(id, rid, errors::kInvalidRequest, "missing method (a string)");
+    return;
+  }
+  const json params = req.contains("params") ? req["params"] : json::object();
+  if (!params.is_object()) {
+    error(id, rid, errors::kInvalidRequest, "params must be an object");
+    return;
+  }
+  handler.on_request(id, rid, req["method"].get<std::string>(), params);
+}
+
+bool ControlServer::read_client(ClientId id, Client& c, RequestHandler& handler) {
+  char buf[16384];
+  for (int round = 0; round < 16; ++round) {
+    const ssize_t n = ::recv(c.fd, buf, sizeof buf, MSG_DONTWAIT);
+    if (n == 0) return false;
+    if (n < 0) return errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR;
+    std::size_t start = 0;
+    for (std::size_t k = 0; k < static_cast<std::size_t>(n); ++k) {
+      if (buf[k] != '\n') continue;
+      if (c.discarding) {
+        c.discarding = false;
+      } else if (c.in.size() + (k - start) > limits_.max_line) {
+        error(id, nullptr, errors::kInvalidRequest,
+              "request line longer than " + std::to_string(limits_.max_line) +
+                  " bytes (daemon.control.max_line): discarded");
+      } else {
+        c.in.append(buf + start, k - start);
+        line(id, c.in, handler);
+        if (clients_.find(id) == clients_.end()) return false;
+      }
+      c.in.clear();
+      start = k + 1;
+    }
+    if (!c.discarding) c.in.append(buf + start, static_cast<std::size_t>(n) - start);
+    if (!c.discarding && c.in.size() > limits_.max_line) {
+      error(id, nullptr, errors::kInvalidRequest,
+            "request line longer than " + std::to_string(limits_.max_line) +
+                " bytes (daemon.control.max_line): discarded up to its newline");
+      c.in.clear();
+      c.discarding = true;
+    }
+  }
+  return true;
+}
+
+void ControlServer::drop(ClientId id, RequestHandler& handler) {
+  const auto it = clients_.find(id);
+  if (it == clients_.end()) return;
+  ::close(it->second.fd);
+  clients_.erase(it);
+  handler.on_disconnect(id);
+}
+
+void ControlServer::handle(const std::vector<pollfd>& fds, std::size_t first, RequestHandler& handler) {
+  if (first >= fds.size()) return;
+  if (fds[first].revents & POLLIN) accept_clients(handler);
+  // The poll set was built from the clients in map order; clients accepted just now were not in it.
+  std::vector<std::pair<ClientId, short>> ready;
+  std::size_t k = first + 1;
+  for (auto& [id, c] : clients_) {
+    if (k >= fds.size()) break;
+    if (fds[k].fd == c.fd) ready.emplace_back(id, fds[k].revents);
+    ++k;
+  }
+  for (const auto& [id, revents] : ready) {
+    auto it = clients_.find(id);
+    if (it == clients_.end()) continue;
+    bool keep = true;
+    if (revents & (POLLIN | POLLHUP | POLLERR)) keep = read_client(id, it->second, handler);
+    it = clients_.find(id);
+    if (it == clients_.end()) continue;
+    if (keep) keep = flush(it->second);
+    if (!keep) drop(id, handler);
+  }
+  // Replies produced outside this client's turn (deferred replies, events) are flushed too.
+  std::vector<ClientId> bad;
+  for (auto& [id, c] : clients_)
+    if (!flush(c)) bad.push_back(id);
+  for (ClientId id : bad) drop(id, handler);
+}
+
+void ControlServer::close_all() {
+  for (auto& [id, c] : clients_) {
+    flush(c);
+    ::close(c.fd);
+  }
+  clients_.clear();
+}
+
+}  // namespace r2r::daemon

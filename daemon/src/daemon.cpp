@@ -1,0 +1,360 @@
+#include "daemon.hpp"
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/signalfd.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <thread>
+
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include "adaptation_worker.hpp"
+#include "control_server.hpp"
+#include "driver_executor.hpp"
+#include "history_store.hpp"
+#include "r2r/plant/simulated_relay.hpp"
+#include "realtime.hpp"
+#include "sim_executor.hpp"
+#include "state_store.hpp"
+#include "strategy_factory.hpp"
+#include "supervisor.hpp"
+#include "unix_socket.hpp"
+
+namespace r2r::daemon {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+void setup_logging(const std::string& level) {
+  auto logger = spdlog::stderr_logger_mt("r2rd");
+  // Under systemd the journal stamps every line itself.
+  if (std::getenv("JOURNAL_STREAM") != nullptr || std::getenv("INVOCATION_ID") != nullptr)
+    logger->set_pattern("%l: %v");
+  else
+    logger->set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%l] %v");
+  logger->set_level(spdlog::level::from_str(level));
+  logger->flush_on(spdlog::level::trace);
+  spdlog::set_default_logger(logger);
+}
+
+void apply(const DaemonArgs& a, DaemonOptions* o) {
+  if (a.state_dir) o->state_dir = *a.state_dir;
+  if (a.control_socket) o->control_socket = *a.control_socket;
+  if (a.driver_socket) o->driver_socket = *a.driver_socket;
+  if (a.plant) o->plant = *a.plant;
+  if (a.trigger) o->trigger = *a.trigger;
+  if (a.rate) o->rate = *a.rate;
+  if (a.log_level) o->log_level = *a.log_level;
+}
+
+// Moves the state file and the history aside (never deletes: a person may want to look at them).
+bool discard_state(const std::string& dir, std::string* note, std::string* why) {
+  const auto stamp = std::chrono::duration_cast<std::chrono::seconds>(
+                         std::chrono::system_clock::now().time_since_epoch())
+                         .count();
+  const fs::path aside = fs::path(dir) / ("discarded-" + std::to_string(stamp));
+  std::error_code ec;
+  bool moved = false;
+  for (const char* name : {"state", "history"}) {
+    const fs::path p = fs::path(dir) / name;
+    if (!fs::exists(p, ec)) continue;
+    fs::create_directories(aside, ec);
+    fs::rename(p, aside / name, ec);
+    if (ec) return *why = "cannot move " + p.string() + " aside: " + ec.message(), false;
+    moved = true;
+  }
+  *note = moved ? "--reset-state: the previous state and history were moved to " + aside.string()
+                : "--reset-state: there was no previous state";
+  return true;
+}
+
+}  // namespace
+
+int run_daemon(const DaemonArgs& args) {
+  // Signals first: a SIGTERM during start-up stays pending and stops the daemon cleanly once it runs (every
+  // thread inherits the mask; the supervisor reads them from a signalfd).
+  sigset_t mask;
+  sigemptyset(&mask);
+  sigaddset(&mask, SIGTERM);
+  sigaddset(&mask, SIGINT);
+  sigaddset(&mask, SIGHUP);
+  pthread_sigmask(SIG_BLOCK, &mask, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+
+  // ---- config --------------------------------------------------------------------------------------------
+  ConfigLoad load = load_config_file(args.config_path);
+  if (!load.ok()) {
+    std::fprintf(stderr, "r2rd: %s", load.message().c_str());
+    return kExitBadConfig;
+  }
+  DaemonOptionsLoad dload = load_daemon_options(load.config);
+  if (!dload.ok()) {
+    for (const auto& e : dload.errors) std::fprintf(stderr, "r2rd: %s\n", e.str().c_str());
+    return kExitBadConfig;
+  }
+  DaemonOptions options = dload.options;
+  apply(args, &options);
+  if (const std::string p = options.validate(); !p.empty()) {
+    std::fprintf(stderr, "r2rd: %s", p.c_str());
+    return kExitBadConfig;
+  }
+  auto config = std::make_shared<const Config>(std::move(load.config));
+  const std::string state_dir = options.resolved_state_dir();
+  const std::string control_path = options.resolved_control_socket();
+  const std::string driver_path = options.resolved_driver_socket();
+  if (args.check_only) {
+    std::printf("%s: ok (plant %s, strategy %s, mapping %s, state %s, control %s%s%s)\n", args.config_path.c_str(),
+                to_string(options.plant), config->strategy.id.c_str(), to_string(config->mapping), state_dir.c_str(),
+                control_path.c_str(), options.plant == PlantKind::socket ? ", driver " : "",
+                options.plant == PlantKind::socket ? driver_path.c_str() : "");
+    return kExitOk;
+  }
+  setup_logging(options.log_level);
+
+  // ---- state directory ----------------------------------------------------------------------------------
+  std::error_code ec;
+  const bool created = fs::create_directories(state_dir, ec);
+  if (created) fs::permissions(state_dir, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec, ec);
+  if (ec) {
+    spdlog::critical("cannot create the state directory {}: {}", state_dir, ec.message());
+    return kExitFailure;
+  }
+  const int lock_fd = ::open((fs::path(state_dir) / "lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0640);
+  if (lock_fd < 0 || ::flock(lock_fd, LOCK_EX | LOCK_NB) != 0) {
+    spdlog::critical("another r2rd is using the state directory {} (it holds {}/lock)", state_dir, state_dir);
+    return kExitInUse;
+  }
+  if (args.reset_state) {
+    std::string note, why;
+    if (!discard_state(state_dir, &note, &why)) {
+      spdlog::critical("{}", why);
+      return kExitFailure;
+    }
+    spdlog::warn("{}", note);
+  }
+  auto store = std::make_unique<StateStore>(state_dir, options.fsync);
+  PersistedState state;
+  std::string why;
+  const StateStore::Load loaded = store->load(&state, &why);
+  if (loaded == StateStore::Load::refused) {
+    spdlog::critical("refusing to start: {}. The file is left as it is; start with --reset-state to move it (and "
+                     "the history) aside and begin from scratch.",
+                     why);
+    return kExitStateRefused;
+  }
+  const bool restored = loaded == StateStore::Load::loaded;
+  if (!restored) {
+    state = PersistedState{};
+    state.R_hat = state.planned_R_hat = std::nan("");
+  }
+
+  // ---- strategy -----------------------------------------------------------------------------------------
+  // The strategy that ran continues (even one chosen by strategy.select) unless the config's selection changed
+  // since it was chosen: then the config's starts fresh, with counters and history kept.
+  StrategySpec spec = config->strategy;
+  bool continue_saved = false;
+  if (restored) {
+    if (same_strategy(state.config_strategy, config->strategy)) {
+      spec = state.strategy;
+      continue_saved = true;
+    } else {
+      spdlog::warn("the config's strategy ({}) differs from the one the saved state was started from ({}): {} "
+                   "starts fresh; operation counters and history continue",
+                   config->strategy.id, state.config_strategy.id, config->strategy.id);
+    }
+  }
+  MadeStrategy made = make_strategy(*config, spec);
+  if (!made.ok()) {
+    spdlog::critical("strategy '{}': {}", spec.id, made.error);
+    return kExitBadConfig;
+  }
+  if (continue_saved && made.fingerprint != state.problem_fingerprint) {
+    spdlog::warn("the strategy's problem changed since the state was saved (timeline, mapping, bounds, options or "
+                 "stops in the config): {} starts fresh; operation counters and history continue",
+                 spec.id);
+    continue_saved = false;
+  }
+  if (continue_saved) {
+    const StrategyStatus st = made.instance->load_state(state.strategy_state);
+    if (!st.ok()) {
+      spdlog::critical("refusing to start: the saved state of strategy {} in {} does not load: {}. Start with "
+                       "--reset-state to move it aside and begin from scratch.",
+                       spec.id, store->path(), st.message);
+      return kExitStateRefused;
+    }
+    spdlog::info("restored {} after operation {} from {}", spec.id, state.operations, store->path());
+  } else {
+    std::string bytes;
+    if (const StrategyStatus st = made.instance->save_state(&bytes); !st.ok()) {
+      spdlog::critical("strategy {} cannot save its state: {}", spec.id, st.message);
+      return kExitFailure;
+    }
+    state.strategy_state = std::move(bytes);
+  }
+  state.strategy = spec;
+  state.config_strategy = config->strategy;
+  state.problem_fingerprint = made.fingerprint;
+  state.strategy_version = made.version;
+
+  // ---- history ------------------------------------------------------------------------------------------
+  auto history = std::make_unique<HistoryStore>((fs::path(state_dir) / "history").string(),
+                                                options.history_segment_operations, options.history_keep_segments,
+                                                options.fsync);
+  std::deque<nlohmann::json> recent;
+  std::vector<std::string> notes;
+  if (!history->open(state.operations, options.history_memory, &recent, &notes, &why)) {
+    spdlog::critical("{}", why);
+    return kExitFailure;
+  }
+  for (const auto& n : notes) spdlog::warn("{}", n);
+
+  // ---- plant --------------------------------------------------------------------------------------------
+  std::unique_ptr<SimulatedRelay> sim;
+  if (options.plant == PlantKind::sim) {
+    sim = std::make_unique<SimulatedRelay>(config->device.resolve(), config->timeline, config->pull_in,
+                                           config->plant);
+    if (!(std::isfinite(state.R_hat) && state.R_hat > 0.0)) {
+      state.R_hat = state.planned_R_hat = sim->power_up_resistance();
+      spdlog::info("power-up R_hat = {:.6g} ohm", state.R_hat);
+    }
+  }
+  state.daemon_version = R2R_VERSION_STRING;
+  if (!store->save(state, &why)) {
+    spdlog::critical("cannot write the state file: {}", why);
+    return kExitFailure;
+  }
+
+  // ---- sockets ------------------------------------------------------------------------------------------
+  bool in_use = false;
+  const int control_fd = listen_unix(control_path, 0660, options.control_group, &in_use, &why);
+  if (control_fd < 0) {
+    spdlog::critical("control socket: {}", why);
+    return in_use ? kExitInUse : kExitFailure;
+  }
+  int driver_fd = -1;
+  if (options.plant == PlantKind::socket) {
+    driver_fd = listen_unix(driver_path, 0660, options.control_group, &in_use, &why);
+    if (driver_fd < 0) {
+      spdlog::critical("driver socket: {}", why);
+      ::close(control_fd);
+      ::unlink(control_path.c_str());
+      return in_use ? kExitInUse : kExitFailure;
+    }
+  }
+
+  const int signal_fd = ::signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC);
+
+  // ---- real time ----------------------------------------------------------------------------------------
+  RealtimeReport rt;
+  rt.requested = options.realtime;
+  rt.priority = options.realtime_priority;
+  if (options.realtime) {
+    std::string e;
+    rt.memory_locked = lock_memory(&e);
+    if (!rt.memory_locked) rt.message = e;
+  }
+
+  // ---- threads ------------------------------------------------------------------------------------------
+  auto shared = std::make_unique<Shared>();
+  shared->last_durable.store(state.operations);
+  shared->next_operation.store(state.operations + 1);
+  shared->operation_limit.store(args.operations);
+  shared->heartbeat_ns.store(proto::monotonic_ns());
+  OutputQueue out(256, shared->wake_supervisor);
+  CommandQueue commands(shared->wake_worker);
+  StatusBoard board;
+
+  WorkerSetup ws;
+  ws.config = config;
+  ws.options = options;
+  ws.state = state;
+  ws.spec = spec;
+  ws.config_spec = config->strategy;
+  ws.strategy = std::move(made);
+  auto worker = std::make_unique<AdaptationWorker>(*shared, out, commands, board, std::move(ws));
+  worker->start();
+
+  const ExecutorSettings settings = make_executor_settings(*config, options);
+  const int samples = config->timeline.samples();
+  std::unique_ptr<Executor> executor;
+  if (options.plant == PlantKind::sim)
+    executor = std::make_unique<SimExecutor>(*shared, settings, samples, std::move(sim));
+  else
+    executor = std::make_unique<DriverExecutor>(*shared, settings, samples, driver_fd);
+
+  std::thread worker_thread([&worker] { worker->run(); });
+  std::thread executor_thread([&executor, &options] {
+    if (options.realtime) prefault_stack(256 * 1024);
+    executor->run();
+  });
+  if (options.realtime) {
+    std::string e;
+    rt.scheduled = make_fifo(executor_thread.native_handle(), options.realtime_priority, &e);
+    if (!rt.scheduled) rt.message += (rt.message.empty() ? "" : "; ") + e;
+    if (rt.ok()) {
+      rt.message = "plant thread SCHED_FIFO priority " + std::to_string(options.realtime_priority) +
+                   ", memory locked";
+      spdlog::info("real time: {}", rt.message);
+    } else if (options.realtime_required) {
+      spdlog::critical("real time is required (daemon.realtime.required) but the system refused: {}", rt.message);
+    } else {
+      spdlog::warn("real time requested but refused, running without: {}", rt.message);
+    }
+  }
+
+  int code = kExitOk;
+  if (options.realtime && options.realtime_required && !rt.ok()) {
+    shared->stop.store(true);
+    shared->wake_executor.signal();
+    code = kExitRealtime;
+  } else {
+    SupervisorSetup ss;
+    ss.config_path = args.config_path;
+    ss.config = config;
+    ss.options = options;
+    ss.state_store = std::move(store);
+    ss.history = std::move(history);
+    ss.recent = std::move(recent);
+    ss.committed = state;
+    nlohmann::json greeting = {{"r2rd", R2R_VERSION_STRING},
+                               {"protocol", kControlProtocol},
+                               {"plant", to_string(options.plant)},
+                               {"methods", control_method_names()}};
+    ss.control = std::make_unique<ControlServer>(
+        control_fd,
+        ControlServer::Limits{static_cast<std::size_t>(options.control_max_line), options.control_max_clients,
+                              static_cast<std::size_t>(options.control_event_queue)},
+        greeting);
+    ss.signal_fd = signal_fd;
+    ss.foreground = args.foreground;
+    ss.operation_limit = args.operations;
+    ss.realtime = rt;
+    ss.control_socket = control_path;
+    ss.driver_socket = driver_path;
+    ss.state_dir = state_dir;
+    ss.apply_overrides = [args](DaemonOptions* o) { apply(args, o); };
+    Supervisor supervisor(*shared, out, commands, board, std::move(ss));
+    code = supervisor.run();
+  }
+  shared->stop.store(true);
+  shared->wake_executor.signal();
+  executor_thread.join();
+  out.close();
+  shared->wake_worker.signal();
+  worker_thread.join();
+  ::unlink(control_path.c_str());
+  if (options.plant == PlantKind::socket) ::unlink(driver_path.c_str());
+  ::close(lock_fd);
+  return code;
+}
+
+}  // namespace r2r::daemon

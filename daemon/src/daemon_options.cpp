@@ -1,0 +1,187 @@
+#include "daemon_options.hpp"
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+
+#include "r2r/config/yaml_reader.hpp"
+
+namespace r2r::daemon {
+
+const char* to_string(PlantKind k) { return k == PlantKind::sim ? "sim" : "socket"; }
+const char* to_string(Trigger t) {
+  switch (t) {
+    case Trigger::periodic: return "periodic";
+    case Trigger::manual: return "manual";
+    case Trigger::continuous: return "continuous";
+  }
+  return "?";
+}
+const char* to_string(PullInRequest p) { return p == PullInRequest::always ? "always" : "never"; }
+
+namespace {
+
+const std::vector<std::string> kTop{"plant", "state_dir", "control", "sim", "driver", "safety", "history",
+                                    "persist", "realtime", "watchdog", "log"};
+const std::vector<std::string> kControl{"socket", "group", "max_line", "max_clients", "event_queue"};
+const std::vector<std::string> kSim{"trigger", "rate"};
+const std::vector<std::string> kDriver{"socket", "capture_timeout", "idle_timeout", "heartbeat_interval",
+                                       "pull_in", "max_unacked"};
+const std::vector<std::string> kSafety{"max_consecutive_failures"};
+const std::vector<std::string> kHistory{"segment_operations", "keep_segments", "memory"};
+const std::vector<std::string> kPersist{"fsync"};
+const std::vector<std::string> kRealtime{"enabled", "priority", "required"};
+const std::vector<std::string> kWatchdog{"heartbeat_timeout"};
+const std::vector<std::string> kLog{"operations", "level"};
+
+std::string env_or(const char* name, const std::string& fallback) {
+  const char* v = std::getenv(name);
+  if (v == nullptr || *v == '\0') return fallback;
+  // systemd passes colon-separated lists when several directories are configured: the first is ours.
+  std::string s(v);
+  return s.substr(0, s.find(':'));
+}
+
+}  // namespace
+
+const std::vector<std::string>& daemon_keys() {
+  static const std::vector<std::string> keys = [] {
+    std::vector<std::string> k{"daemon.plant", "daemon.state_dir"};
+    auto add = [&k](const char* section, const std::vector<std::string>& names) {
+      for (const auto& n : names) k.push_back(std::string("daemon.") + section + "." + n);
+    };
+    add("control", kControl);
+    add("sim", kSim);
+    add("driver", kDriver);
+    add("safety", kSafety);
+    add("history", kHistory);
+    add("persist", kPersist);
+    add("realtime", kRealtime);
+    add("watchdog", kWatchdog);
+    add("log", kLog);
+    return k;
+  }();
+  return keys;
+}
+
+std::string DaemonOptions::validate() const {
+  std::string p;
+  auto need = [&p](bool ok, const char* key, const std::string& message) {
+    if (!ok) p += std::string(key) + ": " + message + "\n";
+  };
+  need(control_max_line >= 1024 && control_max_line <= (16 << 20), "control.max_line",
+       "must be in 1024 .. 16777216 bytes");
+  need(control_max_clients >= 1 && control_max_clients <= 1024, "control.max_clients", "must be in 1 .. 1024");
+  need(control_event_queue >= 1 && control_event_queue <= 100000, "control.event_queue", "must be in 1 .. 100000");
+  need(std::isfinite(rate) && rate > 0.0 && rate <= 10000.0, "sim.rate", "must be in (0, 10000] Hz");
+  need(capture_timeout > 0.0 && capture_timeout <= 3600.0, "driver.capture_timeout", "must be in (0, 3600] s");
+  need(driver_idle_timeout > 0.0 && driver_idle_timeout <= 86400.0, "driver.idle_timeout",
+       "must be in (0, 86400] s");
+  need(heartbeat_interval > 0.0 && heartbeat_interval < driver_idle_timeout, "driver.heartbeat_interval",
+       "must be > 0 and below driver.idle_timeout");
+  need(max_unacked >= 1 && max_unacked <= 64, "driver.max_unacked", "must be in 1 .. 64");
+  need(max_consecutive_failures >= 1, "safety.max_consecutive_failures", "must be at least 1");
+  need(history_segment_operations >= 10, "history.segment_operations", "must be at least 10");
+  need(history_keep_segments >= 1, "history.keep_segments", "must be at least 1");
+  need(history_memory >= 1 && history_memory <= 1000000, "history.memory", "must be in 1 .. 1000000");
+  need(realtime_priority >= 1 && realtime_priority <= 99, "realtime.priority", "must be in 1 .. 99 (SCHED_FIFO)");
+  need(heartbeat_timeout > 0.0 && heartbeat_timeout <= 3600.0, "watchdog.heartbeat_timeout",
+       "must be in (0, 3600] s");
+  need(log_level == "trace" || log_level == "debug" || log_level == "info" || log_level == "warn" ||
+           log_level == "error",
+       "log.level", "expected one of trace, debug, info, warn, error, got '" + log_level + "'");
+  return p;
+}
+
+std::string DaemonOptions::resolved_state_dir() const {
+  return state_dir.empty() ? env_or("STATE_DIRECTORY", "/var/lib/r2rd") : state_dir;
+}
+std::string DaemonOptions::resolved_control_socket() const {
+  if (!control_socket.empty()) return control_socket;
+  return (std::filesystem::path(env_or("RUNTIME_DIRECTORY", "/run/r2rd")) / "control.sock").string();
+}
+std::string DaemonOptions::resolved_driver_socket() const {
+  if (!driver_socket.empty()) return driver_socket;
+  return (std::filesystem::path(resolved_control_socket()).parent_path() / "driver.sock").string();
+}
+
+DaemonOptionsLoad load_daemon_options(const Config& config) {
+  DaemonOptionsLoad out;
+  DaemonOptions& o = out.options;
+  const auto it = config.sections.find("daemon");
+  if (it == config.sections.end()) return out;
+
+  YamlContext ctx(section_source(config, "daemon"));
+  YAML::Node root;
+  if (parse_yaml(it->second, ctx, &root)) {
+    const MapReader d(root, "daemon", kTop, ctx);
+    std::string s;
+    if (d.read_choice("plant", {"sim", "socket"}, &s)) o.plant = s == "sim" ? PlantKind::sim : PlantKind::socket;
+    d.read("state_dir", &o.state_dir);
+
+    const MapReader c = d.child("control", kControl);
+    c.read("socket", &o.control_socket);
+    c.read("group", &o.control_group);
+    c.read("max_line", &o.control_max_line);
+    c.read("max_clients", &o.control_max_clients);
+    c.read("event_queue", &o.control_event_queue);
+
+    const MapReader sim = d.child("sim", kSim);
+    if (sim.read_choice("trigger", {"periodic", "manual", "continuous"}, &s))
+      o.trigger = s == "periodic" ? Trigger::periodic : s == "manual" ? Trigger::manual : Trigger::continuous;
+    sim.read("rate", &o.rate);
+
+    const MapReader drv = d.child("driver", kDriver);
+    drv.read("socket", &o.driver_socket);
+    drv.read("capture_timeout", &o.capture_timeout);
+    drv.read("idle_timeout", &o.driver_idle_timeout);
+    drv.read("heartbeat_interval", &o.heartbeat_interval);
+    if (drv.read_choice("pull_in", {"always", "never"}, &s))
+      o.pull_in = s == "always" ? PullInRequest::always : PullInRequest::never;
+    drv.read("max_unacked", &o.max_unacked);
+
+    d.child("safety", kSafety).read("max_consecutive_failures", &o.max_consecutive_failures);
+
+    const MapReader h = d.child("history", kHistory);
+    h.read("segment_operations", &o.history_segment_operations);
+    h.read("keep_segments", &o.history_keep_segments);
+    h.read("memory", &o.history_memory);
+
+    d.child("persist", kPersist).read("fsync", &o.fsync);
+
+    const MapReader rt = d.child("realtime", kRealtime);
+    rt.read("enabled", &o.realtime);
+    rt.read("priority", &o.realtime_priority);
+    rt.read("required", &o.realtime_required);
+
+    d.child("watchdog", kWatchdog).read("heartbeat_timeout", &o.heartbeat_timeout);
+
+    const MapReader lg = d.child("log", kLog);
+    lg.read("operations", &o.log_operations);
+    lg.read("level", &o.log_level);
+
+    // Range problems are reported at their key's line (or the section's when the key was not written).
+    const std::string problems = o.validate();
+    std::size_t start = 0;
+    while (start < problems.size()) {
+      const std::size_t end = problems.find('\n', start);
+      const std::string line = problems.substr(start, end - start);
+      start = end == std::string::npos ? problems.size() : end + 1;
+      const auto colon = line.find(": ");
+      const std::string key = "daemon." + line.substr(0, colon);
+      const auto pos = ctx.positions().find(key);
+      YAML::Mark mark;
+      if (pos != ctx.positions().end()) {
+        mark.line = pos->second.line - 1 - ctx.source().line_offset;
+        mark.column = pos->second.column - 1;
+      } else {
+        mark = d.mark();
+      }
+      ctx.error(mark, key, line.substr(colon + 2));
+    }
+  }
+  out.errors = ctx.errors();
+  return out;
+}
+
+}  // namespace r2r::daemon

@@ -1,0 +1,88 @@
+// The `daemon` section of the config file (docs/daemon.md): what r2rd does besides the operation itself —
+// which plant, when operations happen, where state and sockets live, safety, persistence, real time.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "r2r/config/config.hpp"
+
+namespace r2r::daemon {
+
+enum class PlantKind { sim, socket };
+enum class Trigger {
+  periodic,    // sim: an operation every 1/rate seconds
+  manual,      // sim: only on the `operate` command
+  continuous,  // sim: the next operation as soon as the previous one is durable (benchmarks, tests)
+};
+enum class PullInRequest { always, never };
+
+const char* to_string(PlantKind k);
+const char* to_string(Trigger t);
+const char* to_string(PullInRequest p);
+
+struct DaemonOptions {
+  PlantKind plant = PlantKind::sim;
+  std::string state_dir;                // "" : $STATE_DIRECTORY, else /var/lib/r2rd
+
+  // control socket
+  std::string control_socket;           // "" : $RUNTIME_DIRECTORY/control.sock, else /run/r2rd/control.sock
+  std::string control_group;            // group owning the sockets ("" : the process's)
+  int control_max_line = 65536;         // bytes of one request line
+  int control_max_clients = 16;
+  int control_event_queue = 256;        // events queued per subscriber before the oldest are dropped
+
+  // sim plant
+  Trigger trigger = Trigger::periodic;
+  double rate = 10.0;                   // Hz, periodic trigger
+
+  // socket plant
+  std::string driver_socket;            // "" : next to the control socket, driver.sock
+  double capture_timeout = 1.0;         // s from sending a profile to the end of its capture
+  double driver_idle_timeout = 30.0;    // s without any frame from the driver: it is considered gone
+  double heartbeat_interval = 1.0;      // s, announced to the driver
+  PullInRequest pull_in = PullInRequest::always;
+  int max_unacked = 4;                  // captures a driver may hold unacknowledged
+
+  // safety
+  int max_consecutive_failures = 50;    // operations not closed in the window before the safe profile
+
+  // history and persistence
+  int history_segment_operations = 10000;
+  int history_keep_segments = 10;
+  int history_memory = 1000;            // records kept in memory for `history` and subscribers
+  bool fsync = true;                    // false only for tests on throw-away directories
+
+  // real time (the plant thread)
+  bool realtime = false;                // SCHED_FIFO + mlockall
+  int realtime_priority = 50;           // 1..99
+  bool realtime_required = false;       // refuse to start when the system refuses real time
+
+  // watchdog and logs
+  double heartbeat_timeout = 5.0;       // s: the plant thread's heartbeat older than this stops WATCHDOG=1
+  bool log_operations = true;           // one log line per operation
+  std::string log_level = "info";       // trace, debug, info, warn, error
+
+  // Every problem, one "key: message" per line; "" when consistent.
+  std::string validate() const;
+
+  // The paths with the environment defaults applied (systemd's STATE_DIRECTORY / RUNTIME_DIRECTORY).
+  std::string resolved_state_dir() const;
+  std::string resolved_control_socket() const;
+  std::string resolved_driver_socket() const;
+};
+
+// Every key of the daemon section, dotted from "daemon." (documentation and tests).
+const std::vector<std::string>& daemon_keys();
+
+struct DaemonOptionsLoad {
+  DaemonOptions options;
+  std::vector<ConfigError> errors;
+  bool ok() const { return errors.empty(); }
+};
+
+// Parses config.sections["daemon"] (absent: all defaults) with the config reader: unknown keys, types and
+// ranges reported with the file's own line and column.
+DaemonOptionsLoad load_daemon_options(const Config& config);
+
+}  // namespace r2r::daemon

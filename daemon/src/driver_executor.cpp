@@ -1,0 +1,481 @@
+#include "driver_executor.hpp"
+
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+
+namespace r2r::daemon {
+
+namespace {
+constexpr std::int64_t kSendTimeoutMs = 1000;   // a driver that does not read for this long is gone
+constexpr std::int64_t kReplayWaitMs = 5000;    // how long a replayed capture waits for the next plan
+constexpr std::int64_t kStopAckWaitMs = 5000;   // SIGTERM: how long to wait for the last acks
+constexpr const char* kName = "r2rd " R2R_VERSION_STRING;
+}  // namespace
+
+DriverExecutor::DriverExecutor(Shared& shared, const ExecutorSettings& settings, int samples, int listen_fd)
+    : Executor(shared, settings, samples), listen_fd_(listen_fd), writer_(static_cast<std::size_t>(samples)) {}
+
+DriverExecutor::~DriverExecutor() {
+  if (fd_ >= 0) ::close(fd_);
+  if (listen_fd_ >= 0) ::close(listen_fd_);
+}
+
+bool DriverExecutor::send(std::span<const std::uint8_t> frame) {
+  if (fd_ < 0) return false;
+  if (proto::send_frame(fd_, frame, proto::monotonic_ms() + kSendTimeoutMs)) return true;
+  char why[96];
+  std::snprintf(why, sizeof why, "send failed: %s", std::strerror(errno));
+  disconnect(why);
+  return false;
+}
+
+void DriverExecutor::accept_driver() {
+  const int fd = ::accept4(listen_fd_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
+  if (fd < 0) return;
+  if (fd_ >= 0) {
+    // One driver at a time: a second one is told why and closed; the first keeps its connection.
+    proto::Fault f{proto::FaultCode::busy, 0, "another driver is attached to this r2rd"};
+    proto::send_frame(fd, writer_.fault(f), proto::monotonic_ms() + 100);
+    ::close(fd);
+    report(PlantEvent::Kind::error, 0, "refused a second driver connection (one is attached)");
+    return;
+  }
+  fd_ = fd;
+  reader_.clear();
+  hello_done_ = welcome_pending_ = request_pending_ = false;
+  last_frame_ms_ = proto::monotonic_ms();
+}
+
+void DriverExecutor::disconnect(const char* why) {
+  if (fd_ < 0) return;
+  const std::size_t partial = reader_.pending();
+  if (in_flight_ != nullptr) {
+    report(PlantEvent::Kind::error, in_flight_->operation,
+           "driver connection lost with operation %lld in flight (%s%s): it is served again when the driver "
+           "returns",
+           static_cast<long long>(in_flight_->operation), why, partial > 0 ? ", mid-frame" : "");
+    keep_for_retry(in_flight_);
+    in_flight_ = nullptr;
+  } else if (hello_done_) {
+    report(PlantEvent::Kind::disconnected, 0, "driver disconnected (%s)", why);
+  } else {
+    report(PlantEvent::Kind::error, 0, "driver connection closed before a hello (%s)", why);
+  }
+  if (replay_ != nullptr) {  // the driver replays it again on its next connection
+    release(replay_);
+    replay_ = nullptr;
+  }
+  ::close(fd_);
+  fd_ = -1;
+  reader_.clear();
+  hello_done_ = welcome_pending_ = request_pending_ = false;
+  shared_.driver_connected.store(false);
+}
+
+bool DriverExecutor::on_hello(const proto::Frame& f) {
+  proto::Hello h;
+  if (!proto::decode(f.payload, &h)) {
+    send(writer_.fault({proto::FaultCode::malformed, 0, "malformed hello"}));
+    disconnect("malformed hello");
+    return false;
+  }
+  if (h.version != proto::kVersion) {
+    char m[160];
+    std::snprintf(m, sizeof m, "unsupported driver protocol version %u: this r2rd speaks version %u", h.version,
+                  proto::kVersion);
+    report(PlantEvent::Kind::error, 0, "%s", m);
+    send(writer_.fault({proto::FaultCode::version, 0, m}));
+    if (fd_ >= 0) {
+      ::close(fd_);
+      fd_ = -1;
+      reader_.clear();
+    }
+    return false;
+  }
+  hello_done_ = true;
+  shared_.driver_connected.store(true);
+  report(PlantEvent::Kind::connected, 0, "driver '%.*s' attached (power-up R_hat %.6g ohm)",
+         static_cast<int>(std::min<std::size_t>(h.name.size(), 120)), h.name.data(), h.power_up_R_hat);
+  if (std::isfinite(h.power_up_R_hat) && h.power_up_R_hat > 0.0) {
+    ExecutorMessage m;
+    m.kind = ExecutorMessage::Kind::power_up_resistance;
+    m.R_hat = h.power_up_R_hat;
+    shared_.to_worker.push(m);
+    shared_.wake_worker.signal();
+  }
+  welcome_pending_ = true;
+  try_welcome();
+  return fd_ >= 0;
+}
+
+void DriverExecutor::try_welcome() {
+  // The welcome waits for something to serve (the very first plan needs the driver's power-up R̂).
+  if (!welcome_pending_ || (!next_ready() && !have_best())) return;
+  welcome_pending_ = false;
+  proto::Welcome w;
+  w.max_unacked = static_cast<std::uint32_t>(settings_.max_unacked);
+  w.f_s = settings_.f_s;
+  w.samples = static_cast<std::uint32_t>(samples_);
+  w.last_durable = shared_.last_durable.load();
+  w.capture_timeout = settings_.capture_timeout;
+  w.heartbeat_interval = settings_.heartbeat_interval;
+  w.name = kName;
+  send(writer_.welcome(w));
+}
+
+void DriverExecutor::try_serve() {
+  if (!request_pending_ || fd_ < 0 || welcome_pending_) return;
+  const std::int64_t now = proto::monotonic_ms();
+  OpSlot* s = nullptr;
+  if (in_flight_ != nullptr) {
+    // Asked again without a capture: the driver abandoned that switching (or restarted). Same id, same profile.
+    s = in_flight_;
+    ++s->attempts;
+    report(PlantEvent::Kind::info, s->operation, "driver asked again before sending the capture of operation %lld",
+           static_cast<long long>(s->operation));
+  } else {
+    if (unacked_count_ >= static_cast<std::size_t>(settings_.max_unacked)) return;  // wait for acks
+    s = serve();
+    if (s == nullptr) return;  // nothing ready yet (or the operation limit): the request waits
+  }
+  request_pending_ = false;
+  in_flight_ = s;
+  shared_.in_flight.store(s->operation, std::memory_order_relaxed);
+  capture_deadline_ms_ = now + static_cast<std::int64_t>(settings_.capture_timeout * 1000.0);
+  proto::ProfileHeader h;
+  h.operation = s->operation;
+  h.f_s = settings_.f_s;
+  h.profile_crc = s->crc;
+  if (!send(writer_.profile(h, s->planned.profile.u))) return;
+  if (settings_.pull_in_always)
+    send(writer_.pull_in({s->operation, settings_.pull_in_voltage, settings_.pull_in_duration}));
+}
+
+bool DriverExecutor::take_capture(const proto::CaptureHeader& h, std::span<const std::uint8_t> samples,
+                                  OpSlot* slot, FixedText* why) const {
+  char m[200];
+  if (h.samples != static_cast<std::uint32_t>(samples_)) {
+    std::snprintf(m, sizeof m, "short or long capture: %u samples, the window has %d", h.samples, samples_);
+    return why->set(m), false;
+  }
+  if (!(std::fabs(h.f_s - settings_.f_s) <= 1e-9 * settings_.f_s)) {
+    std::snprintf(m, sizeof m, "capture sampled at %.9g Hz, the profile at %.9g Hz", h.f_s, settings_.f_s);
+    return why->set(m), false;
+  }
+  Capture& c = slot->capture;
+  proto::decode_samples(samples, c.i.data());
+  for (int k = 0; k < samples_; ++k)
+    if (!std::isfinite(c.i[static_cast<std::size_t>(k)])) {
+      std::snprintf(m, sizeof m, "non-finite current at sample %d", k);
+      return why->set(m), false;
+    }
+  c.operation = h.operation;
+  c.R_hat = h.R_hat;
+  c.impact_measured = (h.flags & proto::kImpactMeasured) != 0;
+  c.v_c = c.impact_measured ? h.v_c : Capture::kNaN;
+  c.v_c_first = c.impact_measured ? h.v_c_first : Capture::kNaN;
+  c.closed_known = (h.flags & proto::kClosedKnown) != 0;
+  c.closed = (h.flags & proto::kClosed) != 0;
+  c.pull_in_applied = (h.flags & proto::kPullInApplied) != 0;
+  c.failure = (h.flags & proto::kFailureKnown) != 0 && (h.flags & proto::kFailure) != 0;
+  slot->has_truth = false;
+  return true;
+}
+
+void DriverExecutor::reject(std::int64_t operation, const FixedText& why) {
+  report(PlantEvent::Kind::error, operation, "capture of operation %lld rejected: %s",
+         static_cast<long long>(operation), why.s.data());
+  send(writer_.ack({operation, proto::AckStatus::rejected, why.view()}));
+}
+
+void DriverExecutor::accepted(OpSlot* slot) {
+  if (unacked_count_ < unacked_.size()) unacked_[unacked_count_++] = slot->operation;
+  hand_to_worker(slot);
+}
+
+bool DriverExecutor::on_capture(const proto::Frame& f) {
+  proto::CaptureHeader h;
+  std::span<const std::uint8_t> samples;
+  if (!proto::decode(f.payload, &h, &samples)) {
+    FixedText why;
+    why.set("malformed capture payload (its sample count does not match its length)");
+    proto::PayloadReader r(f.payload);
+    const std::int64_t op = r.i64();
+    if (in_flight_ != nullptr && op == in_flight_->operation) {
+      keep_for_retry(in_flight_);
+      in_flight_ = nullptr;
+    }
+    reject(op, why);
+    return fd_ >= 0;
+  }
+  const std::int64_t op = h.operation;
+  const std::int64_t durable = shared_.last_durable.load();
+  if (op <= durable) {
+    report(PlantEvent::Kind::info, op, "duplicate capture of operation %lld (already durable): acknowledged again",
+           static_cast<long long>(op));
+    return send(writer_.ack({op, proto::AckStatus::duplicate, "already durable"}));
+  }
+  if (std::find(unacked_.begin(), unacked_.begin() + static_cast<std::ptrdiff_t>(unacked_count_), op) !=
+      unacked_.begin() + static_cast<std::ptrdiff_t>(unacked_count_)) {
+    report(PlantEvent::Kind::info, op, "duplicate capture of operation %lld (being stored): ignored",
+           static_cast<long long>(op));
+    return true;
+  }
+  FixedText why;
+  OpSlot* target = nullptr;
+  if (in_flight_ != nullptr && op == in_flight_->operation) {
+    target = in_flight_;
+    in_flight_ = nullptr;
+    shared_.in_flight.store(0, std::memory_order_relaxed);
+  } else if (retry_ != nullptr && op == retry_->operation) {
+    target = retry_;  // the capture of an operation whose connection was lost (replayed on reconnect)
+    retry_ = nullptr;
+  }
+  if (target != nullptr) {
+    if (h.profile_crc != target->crc) {
+      char m[160];
+      std::snprintf(m, sizeof m, "the capture is of another profile (crc %08x, served %08x)", h.profile_crc,
+                    target->crc);
+      why.set(m);
+    } else if (take_capture(h, samples, target, &why)) {
+      accepted(target);
+      return true;
+    }
+    keep_for_retry(target);
+    reject(op, why);
+    return fd_ >= 0;
+  }
+  if (op == shared_.next_operation.load() && replay_ == nullptr) {
+    // A capture this daemon did not serve but whose id is the next one: the driver kept it across a daemon
+    // restart. It is matched to what the restored strategy would have served (try_replay).
+    OpSlot* s = free_slot();
+    if (s == nullptr) {
+      why.set("no free operation slot");
+      reject(op, why);
+      return fd_ >= 0;
+    }
+    if (!take_capture(h, samples, s, &why)) {
+      release(s);
+      reject(op, why);
+      return fd_ >= 0;
+    }
+    s->operation = op;
+    s->crc = h.profile_crc;
+    s->replayed = true;
+    s->attempts = 1;
+    s->served_ns = proto::monotonic_ns();
+    replay_ = s;
+    replay_deadline_ms_ = proto::monotonic_ms() + kReplayWaitMs;
+    try_replay();
+    return fd_ >= 0;
+  }
+  char m[200];
+  std::snprintf(m, sizeof m, "operation %lld is not one this daemon served or expects (next is %lld)",
+                static_cast<long long>(op), static_cast<long long>(shared_.next_operation.load()));
+  why.set(m);
+  reject(op, why);
+  return fd_ >= 0;
+}
+
+void DriverExecutor::try_replay() {
+  OpSlot* s = replay_;
+  if (s == nullptr) return;
+  collect();
+  const std::uint32_t crc = s->crc;
+  const PlanSlot* next = peek_next();
+  if (next == nullptr && proto::monotonic_ms() < replay_deadline_ms_) return;  // the worker is still planning
+  const PlanSlot* from = nullptr;
+  PlayedKind kind = PlayedKind::unknown;
+  if (next != nullptr && next->crc == crc) {
+    from = next, kind = PlayedKind::planned;
+  } else if (best_ != nullptr && best_->crc == crc) {
+    from = best_, kind = PlayedKind::late;
+  } else if (safe_ != nullptr && safe_->crc == crc) {
+    from = safe_, kind = PlayedKind::safe;
+  } else {
+    from = best_ != nullptr ? best_ : next;
+  }
+  if (from != nullptr) copy_plan(*from, s);
+  s->crc = crc;
+  s->kind = kind;
+  s->planned.operation = s->operation;
+  if (kind == PlayedKind::planned) take_next();
+  if (kind == PlayedKind::unknown)
+    report(PlantEvent::Kind::error, s->operation,
+           "replayed capture of operation %lld matches no profile this daemon can reconstruct: recorded, not told",
+           static_cast<long long>(s->operation));
+  else
+    report(PlantEvent::Kind::info, s->operation, "replayed capture of operation %lld accepted (%s)",
+           static_cast<long long>(s->operation), to_string(kind));
+  shared_.next_operation.store(s->operation + 1);
+  replay_ = nullptr;
+  accepted(s);
+}
+
+void DriverExecutor::send_acks() {
+  Ack a;
+  while (shared_.acks.pop(&a)) {
+    // Acks come in operation order, as the records are persisted.
+    std::size_t drop = 0;
+    while (drop < unacked_count_ && unacked_[drop] <= a.operation) ++drop;
+    std::move(unacked_.begin() + static_cast<std::ptrdiff_t>(drop),
+              unacked_.begin() + static_cast<std::ptrdiff_t>(unacked_count_), unacked_.begin());
+    unacked_count_ -= drop;
+    if (fd_ >= 0 && hello_done_) send(writer_.ack({a.operation, proto::AckStatus::durable, ""}));
+  }
+}
+
+bool DriverExecutor::handle(const proto::Frame& f) {
+  last_frame_ms_ = proto::monotonic_ms();
+  const auto type = static_cast<proto::Type>(f.type);
+  if (!hello_done_ && type != proto::Type::hello) {
+    send(writer_.fault({proto::FaultCode::unexpected, 0, "the first frame must be a hello"}));
+    disconnect("first frame was not a hello");
+    return false;
+  }
+  switch (type) {
+    case proto::Type::hello:
+      if (hello_done_) {
+        send(writer_.fault({proto::FaultCode::unexpected, 0, "a second hello"}));
+        disconnect("second hello");
+        return false;
+      }
+      return on_hello(f);
+    case proto::Type::profile_request:
+      if (shared_.stop.load()) return send(writer_.fault({proto::FaultCode::shutting_down, 0, "r2rd is stopping"}));
+      request_pending_ = true;
+      try_serve();
+      return fd_ >= 0;
+    case proto::Type::capture:
+      return on_capture(f);
+    case proto::Type::heartbeat: {
+      proto::Heartbeat hb;
+      if (!proto::decode(f.payload, &hb)) hb.sequence = ++heartbeat_seq_;
+      return send(writer_.heartbeat(hb));
+    }
+    case proto::Type::fault: {
+      proto::Fault fa;
+      if (!proto::decode(f.payload, &fa)) fa.message = "(malformed fault)";
+      report(PlantEvent::Kind::driver_fault, fa.operation, "driver fault %u (operation %lld): %.*s",
+             static_cast<unsigned>(fa.code), static_cast<long long>(fa.operation),
+             static_cast<int>(std::min<std::size_t>(fa.message.size(), 160)), fa.message.data());
+      if (in_flight_ != nullptr && fa.operation == in_flight_->operation) {
+        keep_for_retry(in_flight_);
+        in_flight_ = nullptr;
+        shared_.in_flight.store(0);
+      }
+      return true;
+    }
+    default: {
+      char m[96];
+      std::snprintf(m, sizeof m, "unexpected frame type %u (%s) from a driver", f.type,
+                    proto::to_string(static_cast<proto::Type>(f.type)));
+      report(PlantEvent::Kind::error, 0, "%s", m);
+      send(writer_.fault({proto::FaultCode::unexpected, 0, m}));
+      disconnect(m);
+      return false;
+    }
+  }
+}
+
+void DriverExecutor::read_driver() {
+  // Several reads per wake-up, but bounded, so that acks and timeouts are not starved by a chatty driver.
+  for (int round = 0; round < 8 && fd_ >= 0 && replay_ == nullptr; ++round) {
+    const auto r = reader_.read_from(fd_);
+    if (r == proto::FrameReader::Read::closed) {
+      // Frames already buffered are still handled (a capture sent just before closing counts).
+      proto::Frame f;
+      proto::FrameError err;
+      while (fd_ >= 0 && replay_ == nullptr && reader_.next(&f, &err)) handle(f);
+      disconnect("closed by the driver");
+      return;
+    }
+    if (r == proto::FrameReader::Read::error) {
+      disconnect(std::strerror(errno));
+      return;
+    }
+    proto::Frame f;
+    proto::FrameError err = proto::FrameError::none;
+    while (fd_ >= 0 && replay_ == nullptr && reader_.next(&f, &err))
+      if (!handle(f)) return;
+    if (err != proto::FrameError::none) {
+      char m[96];
+      std::snprintf(m, sizeof m, "corrupt frame from the driver: %s", proto::to_string(err));
+      report(PlantEvent::Kind::error, in_flight_ != nullptr ? in_flight_->operation : 0, "%s", m);
+      send(writer_.fault({proto::FaultCode::malformed, 0, m}));
+      disconnect(m);
+      return;
+    }
+    if (r == proto::FrameReader::Read::would_block) return;
+  }
+}
+
+void DriverExecutor::check_timeouts(std::int64_t now) {
+  if (in_flight_ != nullptr && now > capture_deadline_ms_) {
+    const std::int64_t op = in_flight_->operation;
+    report(PlantEvent::Kind::error, op, "timeout: no capture of operation %lld within %.3f s",
+           static_cast<long long>(op), settings_.capture_timeout);
+    send(writer_.fault({proto::FaultCode::timeout, op, "capture timeout"}));
+    disconnect("capture timeout");  // the driver's state is unknown: it reconnects and replays what it has
+  }
+  if (fd_ >= 0 && now - last_frame_ms_ > static_cast<std::int64_t>(settings_.idle_timeout * 1000.0))
+    disconnect("silent for longer than driver.idle_timeout");
+}
+
+bool DriverExecutor::stopping_done(std::int64_t now) const {
+  if (in_flight_ != nullptr && now <= capture_deadline_ms_) return false;
+  if (replay_ != nullptr) return false;
+  return unacked_count_ == 0 || now > stop_deadline_ms_;
+}
+
+void DriverExecutor::run() {
+  begin_audit();
+  for (;;) {
+    beat();
+    collect();
+    send_acks();
+    if (in_flight_ == nullptr) {
+      if (ExecutorReconfig* r = take_reconfig()) give_back(r);
+    }
+    const std::int64_t now = proto::monotonic_ms();
+    if (replay_ != nullptr) try_replay();
+    try_welcome();
+    try_serve();
+    check_timeouts(now);
+    if (shared_.stop.load(std::memory_order_acquire)) {
+      if (stop_deadline_ms_ == 0) stop_deadline_ms_ = now + kStopAckWaitMs;
+      if (stopping_done(now)) break;
+    }
+
+    pollfd p[3];
+    nfds_t n = 0;
+    p[n++] = {shared_.wake_executor.fd(), POLLIN, 0};
+    p[n++] = {listen_fd_, POLLIN, 0};
+    const bool reading = fd_ >= 0 && replay_ == nullptr;  // a pending replay pauses reading (backpressure)
+    if (reading) p[n++] = {fd_, POLLIN, 0};
+    std::int64_t timeout = 250;
+    if (in_flight_ != nullptr) timeout = std::min<std::int64_t>(timeout, std::max<std::int64_t>(0, capture_deadline_ms_ - now + 1));
+    if (replay_ != nullptr) timeout = std::min<std::int64_t>(timeout, 10);
+    if (::poll(p, n, static_cast<int>(timeout)) <= 0) continue;
+    if (p[0].revents & POLLIN) shared_.wake_executor.drain();
+    if (p[1].revents & POLLIN) accept_driver();
+    if (reading && (p[2].revents & (POLLIN | POLLHUP | POLLERR))) read_driver();
+  }
+  if (fd_ >= 0) {
+    send_acks();
+    ::close(fd_);
+    fd_ = -1;
+  }
+  shared_.driver_connected.store(false);
+  shared_.executor_done.store(true);
+  shared_.wake_supervisor.signal();
+  shared_.wake_worker.signal();
+}
+
+}  // namespace r2r::daemon

@@ -1,0 +1,63 @@
+// The plant thread with an external relay driver (docs/driver-protocol.md). The daemon listens on a Unix
+// socket; one driver at a time attaches, says hello, and pulls: it asks for a profile when the relay is about
+// to switch, plays it, and sends the capture tagged with the operation id. The daemon acks a capture once its
+// record is durable; the driver keeps it until then and replays it after a reconnect, so an operation counts
+// exactly once whatever dies when. Timeouts, disconnects, corrupt or implausible captures are plant errors:
+// reported, the operation served again, the daemon waits for the driver to come back.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "driver_protocol.hpp"
+#include "executor.hpp"
+#include "frame_io.hpp"
+
+namespace r2r::daemon {
+
+class DriverExecutor final : public Executor {
+ public:
+  // `listen_fd`: a bound, listening, non-blocking AF_UNIX stream socket (owned from now on).
+  DriverExecutor(Shared& shared, const ExecutorSettings& settings, int samples, int listen_fd);
+  ~DriverExecutor() override;
+  void run() override;
+
+ private:
+  void accept_driver();
+  void disconnect(const char* why);
+  void read_driver();
+  bool handle(const proto::Frame& f);  // false: the connection was closed
+  bool on_hello(const proto::Frame& f);
+  bool on_capture(const proto::Frame& f);
+  bool send(std::span<const std::uint8_t> frame);
+  void try_welcome();
+  void try_serve();
+  void try_replay();
+  void send_acks();
+  void check_timeouts(std::int64_t now_ms);
+  // Fills slot->capture from a capture frame and checks it; "" when usable, else why not (in *why).
+  bool take_capture(const proto::CaptureHeader& h, std::span<const std::uint8_t> samples, OpSlot* slot,
+                    FixedText* why) const;
+  void reject(std::int64_t operation, const FixedText& why);
+  void accepted(OpSlot* slot);
+  bool stopping_done(std::int64_t now_ms) const;
+
+  int listen_fd_;
+  int fd_ = -1;
+  proto::FrameReader reader_;
+  proto::FrameWriter writer_;
+  bool hello_done_ = false;
+  bool welcome_pending_ = false;
+  bool request_pending_ = false;
+  OpSlot* in_flight_ = nullptr;       // profile sent, capture awaited
+  std::int64_t capture_deadline_ms_ = 0;
+  OpSlot* replay_ = nullptr;          // a capture received after a restart, waiting for the next plan
+  std::int64_t replay_deadline_ms_ = 0;
+  std::int64_t last_frame_ms_ = 0;
+  std::int64_t stop_deadline_ms_ = 0;
+  std::array<std::int64_t, 64> unacked_{};  // handed to the worker, not yet durable (in id order)
+  std::size_t unacked_count_ = 0;
+  std::uint64_t heartbeat_seq_ = 0;
+};
+
+}  // namespace r2r::daemon

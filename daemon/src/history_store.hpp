@@ -1,0 +1,52 @@
+// The operation history on disk: one JSON line per operation in segment files history/<first op>.jsonl of
+// `segment_operations` lines each, the oldest deleted beyond `keep_segments` (a daemon lives for millions of
+// operations on flash). Lines are appended and synced before the state file commits the operation, so after a
+// crash the history holds every committed operation, perhaps one more (uncommitted) line, perhaps a torn one:
+// open() cuts both away, so that the history always ends at the state's operation count.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace r2r::daemon {
+
+class HistoryStore {
+ public:
+  HistoryStore(std::string dir, int segment_operations, int keep_segments, bool fsync);
+  HistoryStore(const HistoryStore&) = delete;
+  HistoryStore& operator=(const HistoryStore&) = delete;
+  ~HistoryStore();
+
+  // Reconciles the files with the committed operation count and loads the newest `memory` records into
+  // *recent (oldest first). Warnings (cut lines, gaps) go to *notes. False with *why on an I/O error.
+  bool open(std::int64_t committed, int memory, std::deque<nlohmann::json>* recent, std::vector<std::string>* notes,
+            std::string* why);
+
+  // Appends the record of operation k (must follow the last one) and syncs it.
+  bool append(std::int64_t k, const nlohmann::json& record, std::string* why);
+
+  std::int64_t last() const { return last_; }
+  std::string dir() const { return dir_; }
+  // Every stored record with first <= k <= last, oldest first (reads the segments; for `history` beyond memory).
+  bool read_range(std::int64_t first, std::int64_t last, std::vector<nlohmann::json>* out, std::string* why) const;
+  // Segment files present, oldest first.
+  std::vector<std::string> segments() const;
+
+ private:
+  bool start_segment(std::int64_t first_k, std::string* why);
+  void rotate();
+
+  std::string dir_;
+  int segment_operations_;
+  int keep_segments_;
+  bool fsync_;
+  int fd_ = -1;
+  int lines_in_segment_ = 0;
+  std::int64_t last_ = 0;
+};
+
+}  // namespace r2r::daemon

@@ -1,0 +1,64 @@
+#include "operation_record.hpp"
+
+#include <cmath>
+
+namespace r2r::daemon {
+
+using nlohmann::json;
+
+json number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+json theta_json(const Theta& theta) {
+  json a = json::array();
+  for (double v : theta.v) a.push_back(number(v));
+  return a;
+}
+
+json ratios(const Theta& theta, const StrategyProblem& problem) {
+  json a = json::array();
+  for (int j : problem.adapted_or_default()) a.push_back(number(theta(j) / problem.theta_nominal(j)));
+  return a;
+}
+
+json make_record(const RecordInput& in) {
+  const OpSlot& s = *in.slot;
+  const OperationMetrics& m = *in.metrics;
+  const Capture& c = s.capture;
+  json r;
+  r["k"] = s.operation;
+  r["time"] = in.time;
+  r["kind"] = to_string(s.kind);
+  r["strategy"] = in.strategy;
+  r["told"] = in.told;
+  r["J"] = number(m.J);
+  r["v_c"] = number(m.v_c);
+  r["v_c_first"] = number(m.v_c_first);
+  r["nrmse_z"] = number(m.nrmse_z);
+  r["t_c_error"] = number(m.t_c_error);
+  r["t_near_error"] = number(m.t_near_error);
+  r["impacts"] = in.ground_truth ? json(m.impacts) : json(nullptr);
+  r["bounces"] = in.ground_truth ? json(m.bounces) : json(nullptr);
+  r["closed"] = in.ground_truth || c.closed_known ? json(m.closed_in_window) : json(nullptr);
+  r["failure"] = in.ground_truth || c.closed_known ? json(m.failure) : json(nullptr);
+  r["pull_in"] = c.pull_in_applied;
+  r["clipped"] = m.clipped_samples;
+  r["R_hat"] = number(c.R_hat);
+  r["theta"] = theta_json(s.planned.used);
+  r["x"] = ratios(s.planned.used, *in.problem);
+  r["fallback"] = s.planned.fallback;
+  r["fallback_reason"] = std::string(s.reason.view());
+  r["asked_in_bounds"] = s.planned.asked_in_bounds;
+  r["asked_feasible"] = s.planned.asked_feasible;
+  if (s.planned.fallback) r["asked_x"] = ratios(s.planned.asked, *in.problem);
+  r["strategy_error"] = in.strategy_error;
+  r["attempts"] = s.attempts;
+  r["replayed"] = s.replayed;
+  r["ground_truth"] = in.ground_truth;
+  r["compute_us"] = number(in.compute_us);
+  r["adapt_us"] = number(in.adapt_us);
+  r["alarm"] = in.alarm;
+  r["consecutive_failures"] = in.consecutive_failures;
+  return r;
+}
+
+}  // namespace r2r::daemon

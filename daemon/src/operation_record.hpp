@@ -1,0 +1,38 @@
+// The record of one performed operation: the history line, the `operation` event and what `history` returns
+// (docs/daemon.md lists the fields). Built by the worker; NaN is written as null.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "operation_slots.hpp"
+#include "r2r/adapt/strategy_problem.hpp"
+#include "r2r/experiment/metrics.hpp"
+
+namespace r2r::daemon {
+
+struct RecordInput {
+  const OpSlot* slot = nullptr;
+  const OperationMetrics* metrics = nullptr;
+  bool ground_truth = false;        // metrics from the simulator's trace (else only what the capture carries)
+  const StrategyProblem* problem = nullptr;
+  std::string strategy;             // id
+  bool told = false;
+  std::string strategy_error;       // "" when ask/tell went fine
+  double compute_us = 0;            // capture received → next profile ready, µs
+  double adapt_us = 0;              // of which the worker's own computing, µs
+  bool alarm = false;
+  int consecutive_failures = 0;
+  double time = 0;                  // unix time of the capture, s
+};
+
+nlohmann::json make_record(const RecordInput& in);
+
+// θ̂_j / θ_nom,j of the adapted components, in the problem's order.
+nlohmann::json ratios(const Theta& theta, const StrategyProblem& problem);
+nlohmann::json theta_json(const Theta& theta);
+nlohmann::json number(double v);  // null for NaN/∞
+
+}  // namespace r2r::daemon

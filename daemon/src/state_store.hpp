@@ -1,0 +1,90 @@
+// The daemon's durable state (one file, state_dir/state): the strategy's saved state, R̂, the counters and the
+// alarm, replaced atomically after every operation (temp file, fsync, rename, fsync of the directory), so that
+// a kill -9 or a power cut at any instant leaves either the old or the new file, never a mix.
+//
+// File format: one header line, then a JSON payload of exactly that many bytes:
+//   r2rd-state <format> <payload bytes> <crc32 of the payload, 8 hex digits>\n{...}
+// A file that is not of this form (foreign), of another format, truncated or whose checksum fails is refused
+// with a message; the daemon never overwrites it unless told (--reset-state).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "r2r/config/config.hpp"
+#include "r2r/model/theta.hpp"
+
+namespace r2r::daemon {
+
+inline constexpr int kStateFormat = 1;
+
+struct Counters {
+  std::int64_t fallbacks = 0;        // the asked θ̂ could not be used (§7)
+  std::int64_t late = 0;             // the next profile was not ready: best θ̂ served, not told
+  std::int64_t paused = 0;           // played while paused (best θ̂, not told)
+  std::int64_t safe = 0;             // played with the safe constant-voltage profile
+  std::int64_t not_closed = 0;       // not closed in the window
+  std::int64_t failures = 0;         // not closed after the pull-in phase (when the plant knows)
+  std::int64_t strategy_errors = 0;  // ask/tell/best/save_state errors of the plugin
+  std::int64_t unknown_profile = 0;  // replayed captures whose profile could not be identified
+  std::int64_t clipped_operations = 0;
+};
+nlohmann::json to_json(const Counters& c);
+bool from_json(const nlohmann::json& j, Counters* c);
+
+// What survives a restart.
+struct PersistedState {
+  std::int64_t operations = 0;          // the last operation whose record is durable (ids are 1-based)
+  double R_hat = 0;                     // Ω, the latest measurement (NaN: none yet)
+  double planned_R_hat = 0;             // Ω, what the strategy's outstanding ask was planned with
+  StrategySpec strategy;                // the strategy running
+  StrategySpec config_strategy;         // the config's strategy when the running one was chosen
+  std::string problem_fingerprint;      // of the problem the running strategy was created with
+  std::string strategy_version;         // the plugin's version (informational)
+  std::string strategy_state;           // its save_state() bytes
+  Counters counters;
+  int consecutive_failures = 0;
+  bool alarm = false;                   // safe profile until reset
+  std::string alarm_reason;
+  std::optional<Theta> last_used;       // the last θ̂ played
+  std::string daemon_version;
+  double saved_at = 0;                  // unix time, s
+};
+
+nlohmann::json strategy_spec_json(const StrategySpec& s);
+bool strategy_spec_from_json(const nlohmann::json& j, StrategySpec* s);
+bool same_strategy(const StrategySpec& a, const StrategySpec& b);
+
+// Encodes/decodes the whole file (header + payload). decode fills *why with a sentence on failure.
+std::string encode_state(const PersistedState& s);
+bool decode_state(const std::string& bytes, PersistedState* out, std::string* why);
+
+class StateStore {
+ public:
+  // `dir` must exist. fsync false skips the syncs (tests on throw-away directories only).
+  StateStore(std::string dir, bool fsync);
+
+  std::string path() const;  // dir/state
+
+  enum class Load { absent, loaded, refused };
+  // refused: *why says what is wrong with the file and what to do.
+  Load load(PersistedState* out, std::string* why) const;
+
+  // Atomic replacement; false with *why (and errno's text) on an I/O error.
+  bool save(const PersistedState& s, std::string* why) const;
+
+ private:
+  std::string dir_;
+  bool fsync_;
+};
+
+// Writes `bytes` to dir/name atomically (temp, fsync, rename, fsync dir). Shared with the history's index.
+bool write_file_atomically(const std::string& dir, const std::string& name, const std::string& bytes, bool fsync,
+                           std::string* why);
+// fsync of a directory (after a rename or a new file in it).
+bool sync_directory(const std::string& dir, std::string* why);
+
+}  // namespace r2r::daemon

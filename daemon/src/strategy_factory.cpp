@@ -1,0 +1,57 @@
+#include "strategy_factory.hpp"
+
+#include <cstdio>
+
+#include <nlohmann/json.hpp>
+
+#include "crc32.hpp"
+#include "r2r/experiment/device_run.hpp"
+
+namespace r2r::daemon {
+
+StrategyProblem daemon_problem(const Config& config, const StrategySpec& spec) {
+  return strategy_problem(config, spec, config.device.seed);
+}
+
+std::string problem_fingerprint(const StrategyProblem& p) {
+  // Everything that changes what a strategy would ask or how it ranks: a state saved under another problem is
+  // not continued silently.
+  nlohmann::json j;
+  j["theta_nominal"] = p.theta_nominal.v;
+  j["mapping"] = to_string(p.mapping);
+  j["adapted"] = p.adapted_or_default();
+  j["lower"] = p.lower_or_default();
+  j["upper"] = p.upper_or_default();
+  j["initial_step"] = p.initial_step;
+  j["seed"] = p.seed;
+  j["options"] = p.options_yaml;
+  j["timeline"] = {p.timeline.t_p, p.timeline.T, p.timeline.t_f, p.timeline.f_s, p.timeline.margin,
+                   p.timeline.margin_ramp};
+  j["supply"] = {p.supply.u_min, p.supply.u_max};
+  j["stops"] = {p.z_min, p.z_max};
+  const std::string text = j.dump();
+  char hex[9];
+  std::snprintf(hex, sizeof hex, "%08x", crc32_of(text.data(), text.size()));
+  return hex;
+}
+
+MadeStrategy make_strategy(const Config& config, const StrategySpec& spec) {
+  MadeStrategy out;
+  const PluginLoad found = find_strategy(spec.id);
+  if (!found.ok()) {
+    out.error = found.error.message;
+    return out;
+  }
+  const StrategyProblem problem = daemon_problem(config, spec);
+  StrategyCreate made = StrategyInstance::create(*found.plugin, problem);
+  if (!made.ok()) {
+    out.error = made.error.message;
+    return out;
+  }
+  out.instance.emplace(std::move(*made.instance));
+  out.fingerprint = problem_fingerprint(problem);
+  out.version = found.plugin->version;
+  return out;
+}
+
+}  // namespace r2r::daemon

@@ -1,0 +1,373 @@
+#include "supervisor.hpp"
+
+#include <poll.h>
+#include <sys/signalfd.h>
+#include <systemd/sd-daemon.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+
+#include <spdlog/spdlog.h>
+
+#include "config_diff.hpp"
+#include "frame_io.hpp"
+#include "strategy_factory.hpp"
+
+namespace r2r::daemon {
+
+using nlohmann::json;
+
+namespace {
+constexpr std::int64_t kStatusIntervalNs = 1'000'000'000;  // STATUS= at most once a second
+
+std::string number_text(const json& j, const char* fmt) {
+  if (!j.is_number()) return "-";
+  char b[32];
+  std::snprintf(b, sizeof b, fmt, j.get<double>());
+  return b;
+}
+}  // namespace
+
+Supervisor::Supervisor(Shared& shared, OutputQueue& out, CommandQueue& commands, StatusBoard& board,
+                       SupervisorSetup setup)
+    : shared_(shared), out_(out), commands_(commands), board_(board), s_(std::move(setup)) {
+  started_ns_ = proto::monotonic_ns();
+  if (sd_watchdog_enabled(0, &watchdog_usec_) <= 0) watchdog_usec_ = 0;
+}
+
+Supervisor::~Supervisor() {
+  if (s_.signal_fd >= 0) ::close(s_.signal_fd);
+}
+
+void Supervisor::publish(const std::string& kind, json data) {
+  s_.control->publish(kind, {{"event", kind}, {"data", std::move(data)}});
+}
+
+std::int64_t Supervisor::send(WorkerCommand c, std::string what) {
+  const std::int64_t seq = commands_.push(std::move(c));
+  if (!what.empty()) sent_.emplace_back(seq, std::move(what));
+  while (sent_.size() > 64) sent_.pop_front();
+  return seq;
+}
+
+void Supervisor::check_command_waits() {
+  if (command_waits_.empty()) return;
+  const std::int64_t seen = board_.get().commands_seen;
+  for (auto it = command_waits_.begin(); it != command_waits_.end();) {
+    if (it->seq <= seen || shared_.worker_done.load()) {
+      s_.control->reply(it->client, it->id, it->result);
+      it = command_waits_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+}
+
+void Supervisor::begin_stop(int exit_code, const std::string& why) {
+  if (!stopping_) {
+    spdlog::info("stopping: {} (the operation in flight is finished and saved first)", why);
+    sd_notify(0, "STOPPING=1");
+    exit_code_ = exit_code;
+  }
+  if (exit_code != 0) exit_code_ = exit_code;
+  stopping_ = true;
+  shared_.stop.store(true);
+  shared_.wake_executor.signal();
+  shared_.wake_worker.signal();
+}
+
+void Supervisor::on_signal() {
+  signalfd_siginfo si{};
+  while (::read(s_.signal_fd, &si, sizeof si) == sizeof si) {
+    if (si.ssi_signo == SIGHUP) {
+      reload();
+    } else if (si.ssi_signo == SIGTERM || si.ssi_signo == SIGINT) {
+      begin_stop(0, si.ssi_signo == SIGTERM ? "SIGTERM" : "SIGINT");
+    }
+  }
+}
+
+void Supervisor::reload() {
+  sd_notify(0, "RELOADING=1");
+  auto done = [this](bool ok, const std::string& message) {
+    if (ok)
+      spdlog::info("reload: {}", message);
+    else
+      spdlog::error("reload refused, the running config stays: {}", message);
+    publish("config", {{"reloaded", ok}, {"message", message}});
+    sd_notify(0, "READY=1");
+  };
+  if (s_.config_path.empty()) return done(false, "no config file to reload (started without --config)");
+  ConfigLoad load = load_config_file(s_.config_path);
+  if (!load.ok()) return done(false, "\n" + load.message());
+  DaemonOptionsLoad dload = load_daemon_options(load.config);
+  if (!dload.ok()) {
+    std::string m;
+    for (const auto& e : dload.errors) m += e.str() + "\n";
+    return done(false, "\n" + m);
+  }
+  // Command-line overrides of the running daemon stay as they are.
+  DaemonOptions& no = dload.options;
+  if (s_.apply_overrides) s_.apply_overrides(&no);
+  const std::vector<std::string> restart = restart_only_changes(*s_.config, s_.options, load.config, no);
+  if (!restart.empty()) {
+    std::string m;
+    for (const auto& r : restart) m += (m.empty() ? "" : "; ") + r;
+    return done(false, m);
+  }
+  auto config = std::make_shared<const Config>(std::move(load.config));
+  WorkerCommand c;
+  c.kind = WorkerCommand::Kind::reload;
+  c.config = config;
+  c.options = no;
+  // A new strategy (the config's selection changed, or the problem it runs on): created here so that a bad
+  // plugin or option refuses the reload now, with the running one untouched.
+  const WorkerStatus w = board_.get();
+  const bool config_selection_changed = !same_strategy(config->strategy, s_.config->strategy);
+  const StrategySpec target = config_selection_changed ? config->strategy : w.spec;
+  const std::string fp = problem_fingerprint(daemon_problem(*config, target));
+  if (config_selection_changed || fp != problem_fingerprint(w.problem)) {
+    MadeStrategy made = make_strategy(*config, target);
+    if (!made.ok()) return done(false, "strategy '" + target.id + "': " + made.error);
+    c.strategy = std::make_shared<std::optional<StrategyInstance>>(std::move(made.instance));
+    c.spec = target;
+    c.fingerprint = made.fingerprint;
+    c.version = made.version;
+  }
+  send(std::move(c), "config reload");
+  s_.config = config;
+  s_.options = no;
+  done(true, "applied at the next operation boundary" +
+                 std::string(config_selection_changed ? " (new strategy " + target.id + ", fresh state)" : ""));
+}
+
+void Supervisor::drain_plant_events() {
+  PlantEvent e;
+  while (shared_.plant_events.pop(&e)) {
+    const std::string text(e.text.view());
+    json data = {{"kind", to_string(e.kind)}, {"operation", e.operation}, {"message", text}};
+    switch (e.kind) {
+      case PlantEvent::Kind::error:
+        spdlog::warn("plant error: {}", text);
+        last_plant_error_ = data;
+        (*last_plant_error_)["time"] = std::time(nullptr);
+        break;
+      case PlantEvent::Kind::driver_fault:
+        spdlog::warn("{}", text);
+        last_plant_error_ = data;
+        (*last_plant_error_)["time"] = std::time(nullptr);
+        break;
+      case PlantEvent::Kind::connected:
+      case PlantEvent::Kind::disconnected:
+        spdlog::info("{}", text);
+        break;
+      case PlantEvent::Kind::info:
+        if (text.find("duplicate") != std::string::npos) ++plant_duplicates_;
+        spdlog::info("plant: {}", text);
+        break;
+    }
+    publish("plant", std::move(data));
+  }
+}
+
+void Supervisor::progress(const json& r) {
+  if (s_.foreground) {
+    if (!progress_header_) {
+      std::printf("%8s  %-8s %-11s %-10s %-10s %-8s %s\n", "k", "kind", "J (A^2 s)", "v_c (m/s)", "NRMSE_z",
+                  "R_hat", "flags");
+      progress_header_ = true;
+    }
+    std::string flags;
+    if (r.value("fallback", false)) flags += " fallback";
+    if (!r["closed"].is_null() && !r["closed"].get<bool>()) flags += " not-closed";
+    if (r.value("alarm", false)) flags += " ALARM";
+    if (r.value("replayed", false)) flags += " replayed";
+    if (!r.value("strategy_error", std::string()).empty()) flags += " strategy-error";
+    std::printf("%8lld  %-8s %-11s %-10s %-10s %-8s%s\n", static_cast<long long>(r["k"].get<std::int64_t>()),
+                r["kind"].get<std::string>().c_str(), number_text(r["J"], "%.4e").c_str(),
+                number_text(r["v_c"], "%.4g").c_str(), number_text(r["nrmse_z"], "%.3e").c_str(),
+                number_text(r["R_hat"], "%.3f").c_str(), flags.c_str());
+    std::fflush(stdout);
+  } else if (s_.options.log_operations) {
+    spdlog::info("operation {} {}: J={} v_c={} NRMSE_z={} R_hat={}", r["k"].get<std::int64_t>(),
+                 r["kind"].get<std::string>(), number_text(r["J"], "%.4e"), number_text(r["v_c"], "%.4g"),
+                 number_text(r["nrmse_z"], "%.3e"), number_text(r["R_hat"], "%.3f"));
+  }
+}
+
+void Supervisor::persist(WorkerOutput& o) {
+  if (fatal_) return;
+  std::string why;
+  if (o.kind == WorkerOutput::Kind::record) {
+    // History first, then the state commits the operation: after a crash the history holds every committed
+    // operation (and perhaps one uncommitted line, cut on the next start).
+    if (!s_.history->append(o.operation, o.body, &why) || !s_.state_store->save(o.state, &why)) {
+      spdlog::critical("cannot persist operation {}: {}; stopping (the operation is not counted; a driver "
+                       "replays it after the restart)",
+                       o.operation, why);
+      fatal_ = true;
+      begin_stop(1, "persistence failed");
+      return;
+    }
+    s_.committed = std::move(o.state);
+    shared_.last_durable.store(o.operation, std::memory_order_release);
+    shared_.acks.push({o.operation});
+    shared_.wake_executor.signal();
+    s_.recent.push_back(o.body);
+    while (static_cast<int>(s_.recent.size()) > s_.options.history_memory) s_.recent.pop_front();
+    ++persisted_this_run_;
+    if (o.body["kind"] == "planned" && compute_us_.size() < 1000000) {
+      compute_us_.push_back(o.body["compute_us"].get<double>());
+      adapt_us_.push_back(o.body["adapt_us"].get<double>());
+    }
+    progress(o.body);
+    for (auto& w : operate_waits_) {
+      if (w.remaining <= 0) continue;
+      if (w.first == 0) w.first = o.operation;
+      w.last = o.operation;
+      w.records.push_back(o.body);
+      // The reply carries the newest records only: a burst of 100 000 would be a 100 MB line.
+      if (w.records.size() > kOperateRecords) w.records.erase(w.records.begin());
+      --w.remaining;
+    }
+    publish("operation", o.body);
+    notify_status(false);
+    if (s_.operation_limit >= 0 && persisted_this_run_ >= s_.operation_limit)
+      begin_stop(0, std::to_string(persisted_this_run_) + " operations done (--operations)");
+  } else if (o.kind == WorkerOutput::Kind::state) {
+    PersistedState st = std::move(o.state);
+    st.operations = s_.committed.operations;  // a state between operations commits nothing new
+    if (!s_.state_store->save(st, &why)) {
+      spdlog::error("cannot save the state: {}", why);
+      return;
+    }
+    s_.committed = std::move(st);
+  } else {
+    const std::string name = o.body.value("event", std::string("event"));
+    const json& data = o.body["data"];
+    if (name == "alarm" && data.value("active", false))
+      spdlog::error("ALARM: {}", data.value("reason", std::string()));
+    else if (name == "strategy_error")
+      spdlog::error("strategy error in {}: {}", data.value("call", std::string()), data.value("message", std::string()));
+    else
+      spdlog::info("{}: {}", name, data.dump());
+    publish(name, data);
+  }
+}
+
+void Supervisor::drain_worker() {
+  for (WorkerOutput& o : out_.take_all()) persist(o);
+  check_operate_waits();
+}
+
+void Supervisor::check_operate_waits() {
+  const std::int64_t now = proto::monotonic_ns();
+  for (auto it = operate_waits_.begin(); it != operate_waits_.end();) {
+    if (it->remaining <= 0) {
+      s_.control->reply(it->client, it->id,
+                        {{"count", it->count}, {"first", it->first}, {"last", it->last}, {"operations", it->records}});
+      it = operate_waits_.erase(it);
+    } else if (now > it->deadline_ns || stopping_) {
+      const bool plant_trouble = shared_.plant_errors.load() > it->errors_at_start;
+      s_.control->error(it->client, it->id, plant_trouble ? errors::kPlantError : errors::kBadState,
+                        stopping_ ? "the daemon is stopping"
+                        : plant_trouble
+                            ? "the operations did not complete: " +
+                                  (last_plant_error_ ? (*last_plant_error_)["message"].get<std::string>() : "")
+                            : "the operations did not complete in time");
+      it = operate_waits_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+}
+
+void Supervisor::watchdog() {
+  if (watchdog_usec_ == 0) return;
+  const std::int64_t now = proto::monotonic_ns();
+  if (now - last_watchdog_ns_ < static_cast<std::int64_t>(watchdog_usec_) * 1000 / 2) return;
+  // Liveness of the plant thread, not a count of operations: a relay may switch once an hour.
+  const double age = static_cast<double>(now - shared_.heartbeat_ns.load()) / 1e9;
+  if (age <= s_.options.heartbeat_timeout || shared_.executor_done.load()) {
+    sd_notify(0, "WATCHDOG=1");
+    last_watchdog_ns_ = now;
+    if (watchdog_withheld_) spdlog::info("plant thread heartbeat fresh again: watchdog resumed");
+    watchdog_withheld_ = false;
+  } else if (!watchdog_withheld_) {
+    spdlog::error("plant thread heartbeat is {:.1f} s old: WATCHDOG=1 withheld (systemd will restart r2rd)", age);
+    watchdog_withheld_ = true;
+  }
+}
+
+void Supervisor::notify_status(bool force) {
+  const std::int64_t now = proto::monotonic_ns();
+  if (!force && now - last_status_ns_ < kStatusIntervalNs) return;
+  last_status_ns_ = now;
+  const WorkerStatus w = board_.get();
+  std::string st = "STATUS=";
+  if (w.alarm)
+    st += "ALARM (safe profile) ";
+  else if (shared_.paused.load())
+    st += "paused ";
+  st += "operation " + std::to_string(shared_.last_durable.load()) + ", strategy " + w.strategy;
+  if (s_.options.plant == PlantKind::socket) st += shared_.driver_connected.load() ? ", driver attached" : ", waiting for a driver";
+  if (!s_.recent.empty()) st += ", J " + number_text(s_.recent.back()["J"], "%.3e");
+  sd_notify(0, st.c_str());
+}
+
+int Supervisor::run() {
+  sd_notify(0, "READY=1");
+  notify_status(true);
+  spdlog::info("r2rd {} ready: plant {}, strategy {}, {} operations durable, control socket {}", R2R_VERSION_STRING,
+               to_string(s_.options.plant), board_.get().strategy, shared_.last_durable.load(), s_.control_socket);
+  std::vector<pollfd> fds;
+  for (;;) {
+    fds.clear();
+    fds.push_back({s_.signal_fd, POLLIN, 0});
+    fds.push_back({shared_.wake_supervisor.fd(), POLLIN, 0});
+    const std::size_t control_first = fds.size();
+    s_.control->poll_fds(&fds);
+    ::poll(fds.data(), fds.size(), 200);
+    if (fds[0].revents & POLLIN) on_signal();
+    if (fds[1].revents & POLLIN) shared_.wake_supervisor.drain();
+    drain_plant_events();
+    drain_worker();
+    s_.control->handle(fds, control_first, *this);
+    check_operate_waits();
+    check_command_waits();
+    watchdog();
+    notify_status(false);
+    if (stopping_ && shared_.executor_done.load() && shared_.worker_done.load()) {
+      drain_plant_events();
+      drain_worker();
+      break;
+    }
+  }
+  out_.close();
+  std::string why;
+  if (!fatal_ && !s_.state_store->save(s_.committed, &why)) {
+    spdlog::error("final save failed: {}", why);
+    exit_code_ = 1;
+  }
+  check_operate_waits();
+  s_.control->close_all();
+  if (!compute_us_.empty()) {
+    auto q = [](std::vector<double>& v, double p) {
+      return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
+    };
+    std::sort(compute_us_.begin(), compute_us_.end());
+    std::sort(adapt_us_.begin(), adapt_us_.end());
+    spdlog::info("capture -> next profile over {} planned operations: p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us "
+                 "(of which the worker's computing: p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us)",
+                 compute_us_.size(), q(compute_us_, 0.5), q(compute_us_, 0.99), compute_us_.back(), q(adapt_us_, 0.5),
+                 q(adapt_us_, 0.99), adapt_us_.back());
+  }
+  spdlog::info("stopped after {} operations this run ({} durable in total)", persisted_this_run_,
+               shared_.last_durable.load());
+  return exit_code_;
+}
+
+}  // namespace r2r::daemon

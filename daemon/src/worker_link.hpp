@@ -1,0 +1,145 @@
+// What the adaptation worker and the supervisor exchange (neither is the plant thread, so these are plain
+// mutex-protected bounded queues): commands in, records and events out, and a status snapshot for `status`
+// and `params`.
+#pragma once
+
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "daemon_options.hpp"
+#include "r2r/adapt/strategy_host.hpp"
+#include "shared.hpp"
+#include "state_store.hpp"
+
+namespace r2r::daemon {
+
+struct WorkerCommand {
+  enum class Kind { select_strategy, reset, reload };
+  Kind kind = Kind::reset;
+  // select_strategy: a created instance (made on the supervisor so that a bad selection is refused at once)
+  std::shared_ptr<std::optional<StrategyInstance>> strategy;
+  StrategySpec spec;
+  std::string fingerprint, version;
+  // reset
+  bool reset_strategy = false;
+  // reload
+  std::shared_ptr<const Config> config;
+  DaemonOptions options;
+};
+
+struct WorkerOutput {
+  enum class Kind {
+    record,  // an operation: append to the history, commit the state, ack, publish
+    event,   // publish and log
+    state,   // the state changed between operations (alarm reset): commit it
+  };
+  Kind kind = Kind::event;
+  std::int64_t operation = 0;
+  nlohmann::json body;   // the record, or the event {"event": ..., "data": ...}
+  PersistedState state;  // record, state: the state file after this
+};
+
+// Bounded: the worker waits when the supervisor is this far behind (persistence is slower than operations).
+class OutputQueue {
+ public:
+  OutputQueue(std::size_t capacity, const WakeUp& wake) : capacity_(capacity), wake_(wake) {}
+  void push(WorkerOutput o) {
+    std::unique_lock lock(mutex_);
+    space_.wait(lock, [this] { return items_.size() < capacity_ || closed_; });
+    items_.push_back(std::move(o));
+    lock.unlock();
+    wake_.signal();
+  }
+  std::deque<WorkerOutput> take_all() {
+    std::lock_guard lock(mutex_);
+    std::deque<WorkerOutput> out;
+    out.swap(items_);
+    space_.notify_all();
+    return out;
+  }
+  void close() {
+    std::lock_guard lock(mutex_);
+    closed_ = true;
+    space_.notify_all();
+  }
+
+ private:
+  std::size_t capacity_;
+  const WakeUp& wake_;
+  std::mutex mutex_;
+  std::condition_variable space_;
+  std::deque<WorkerOutput> items_;
+  bool closed_ = false;
+};
+
+class CommandQueue {
+ public:
+  explicit CommandQueue(const WakeUp& wake) : wake_(wake) {}
+  // Returns the command's sequence number (1, 2, ...): WorkerStatus::commands_seen reaches it when taken.
+  std::int64_t push(WorkerCommand c) {
+    std::int64_t seq = 0;
+    {
+      std::lock_guard lock(mutex_);
+      items_.push_back(std::move(c));
+      seq = ++pushed_;
+    }
+    wake_.signal();
+    return seq;
+  }
+  std::deque<WorkerCommand> take_all() {
+    std::lock_guard lock(mutex_);
+    std::deque<WorkerCommand> out;
+    out.swap(items_);
+    return out;
+  }
+
+ private:
+  const WakeUp& wake_;
+  std::mutex mutex_;
+  std::deque<WorkerCommand> items_;
+  std::int64_t pushed_ = 0;
+};
+
+// The worker's view for `status` and `params`, refreshed after every operation and command.
+struct WorkerStatus {
+  std::string strategy, strategy_version;
+  StrategySpec spec;
+  StrategyProblem problem;
+  std::optional<Theta> last_used;
+  std::optional<Theta> best;
+  double best_cost = 0;
+  double R_hat = 0;
+  bool alarm = false;
+  std::string alarm_reason;
+  int consecutive_failures = 0;
+  Counters counters;
+  std::int64_t processed = 0;        // last operation processed by the worker
+  std::vector<std::string> pending;  // changes waiting for the next boundary
+  std::int64_t commands_seen = 0;    // commands taken from the queue so far
+  bool waiting_for_R_hat = false;    // socket plant, first start: no power-up R̂ yet
+};
+
+class StatusBoard {
+ public:
+  void set(WorkerStatus s) {
+    std::lock_guard lock(mutex_);
+    status_ = std::move(s);
+  }
+  WorkerStatus get() const {
+    std::lock_guard lock(mutex_);
+    return status_;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  WorkerStatus status_;
+};
+
+}  // namespace r2r::daemon

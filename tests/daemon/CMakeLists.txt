@@ -1,0 +1,18 @@
+# tests/daemon: r2rd, r2rctl and r2r-fake-driver. Unit tests of the daemon's pieces in-process, and process
+# tests that run the real binaries in scratch directories (tmpfs when available) and talk to them over their
+# sockets, as an operator, a driver and systemd would.
+set(_r2rd_test_defs R2R_BINARY_DIR="${PROJECT_BINARY_DIR}" R2R_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  R2R_VERSION_TEST="${PROJECT_VERSION}")
+
+r2r_add_test(r2rd_protocol_test SOURCES driver_protocol_test.cpp LIBS r2rd_protocol LABELS daemon)
+r2r_add_test(r2rd_unit_test
+  SOURCES state_store_test.cpp history_store_test.cpp daemon_options_test.cpp
+  LIBS r2rd_core nlohmann_json::nlohmann_json LABELS daemon)
+target_compile_definitions(r2rd_unit_test PRIVATE ${_r2rd_test_defs})
+
+r2r_add_test(r2rd_process_test
+  SOURCES end_to_end_test.cpp fault_injection_test.cpp crash_test.cpp control_protocol_test.cpp
+          lifecycle_test.cpp systemd_test.cpp
+  LIBS nlohmann_json::nlohmann_json LABELS daemon)
+target_compile_definitions(r2rd_process_test PRIVATE ${_r2rd_test_defs})
+add_dependencies(r2rd_process_test r2rd r2rctl r2r-fake-driver r2r_strategy_nelder_mead r2r_strategy_r2r_dm)

@@ -1,0 +1,195 @@
+// The control protocol against a corpus of malformed, oversized and out-of-order requests: every line gets a
+// reply with a stable error name, the daemon never crashes, and a slow subscriber never blocks it. The socket
+// file is mode 0660.
+#include <sys/stat.h>
+
+#include "daemon_test_support.hpp"
+
+using namespace r2r::daemon_test;
+
+namespace {
+
+class ControlProtocol : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    config_ = config_from(source("configs/r2rd.yaml"), d_ / "r2rd.yaml",
+                          {{"event_queue: 256 ", "event_queue: 8 "}, {"max_clients: 16", "max_clients: 6"},
+                           {"fsync: true ", "fsync: false"}});
+    daemon_ = std::make_unique<Daemon>(d_, config_);
+    daemon_->start({"--trigger", "manual"});
+    ASSERT_TRUE(c_.connect(daemon_->control())) << daemon_->process.err();
+  }
+  void TearDown() override {
+    ASSERT_TRUE(daemon_->process.alive()) << "r2rd died:\n" << daemon_->process.err();
+    daemon_->process.signal(SIGTERM);
+    EXPECT_EQ(daemon_->process.wait(10), 0) << daemon_->process.err();
+  }
+  // The error name the daemon answers `line` with ("" when it succeeded).
+  std::string error_of(const std::string& line) {
+    c_.send_raw(line + "\n");
+    const json r = c_.reply();
+    EXPECT_FALSE(r.is_null()) << "no reply to " << line;
+    if (r.contains("result")) return "";
+    return r["error"]["name"].get<std::string>();
+  }
+  TempDir d_;
+  std::string config_;
+  std::unique_ptr<Daemon> daemon_;
+  Control c_;
+};
+
+}  // namespace
+
+TEST_F(ControlProtocol, GreetingAndSocketMode) {
+  const json& g = c_.greeting();
+  EXPECT_EQ(g["protocol"], 1);
+  EXPECT_EQ(g["r2rd"], R2R_VERSION_TEST);
+  EXPECT_EQ(g["plant"], "sim");
+  for (const char* m : {"status", "params", "history", "strategy.select", "pause", "resume", "operate", "reset",
+                        "save", "subscribe"})
+    EXPECT_NE(std::find(g["methods"].begin(), g["methods"].end(), m), g["methods"].end()) << m;
+  struct stat st {};
+  ASSERT_EQ(::stat(daemon_->control().c_str(), &st), 0);
+  EXPECT_TRUE(S_ISSOCK(st.st_mode));
+  EXPECT_EQ(st.st_mode & 0777, 0660u);
+}
+
+TEST_F(ControlProtocol, MalformedRequestsGetStableErrorNames) {
+  const std::vector<std::pair<std::string, std::string>> corpus{
+      {"not json at all", "InvalidRequest"},
+      {"{\"method\": \"status\"", "InvalidRequest"},
+      {"[1, 2, 3]", "InvalidRequest"},
+      {"42", "InvalidRequest"},
+      {"{}", "InvalidRequest"},
+      {"{\"id\": 1}", "InvalidRequest"},
+      {"{\"method\": 5}", "InvalidRequest"},
+      {"{\"method\": null}", "InvalidRequest"},
+      {"{\"method\": \"status\", \"params\": [1]}", "InvalidRequest"},
+      {"{\"method\": \"status\", \"params\": \"x\"}", "InvalidRequest"},
+      {"{\"method\": \"status\", \"extra\": 1}", "InvalidRequest"},
+      {"{\"id\": {\"a\": 1}, \"method\": \"status\"}", "InvalidRequest"},
+      {"{\"id\": [1], \"method\": \"status\"}", "InvalidRequest"},
+      {"\xff\xfe\x00garbage\x01", "InvalidRequest"},
+      {"{\"method\": \"\xff\xfe\"}", "InvalidRequest"},
+      {"{\"method\": \"\"}", "MethodNotFound"},
+      {"{\"method\": \"shutdown\"}", "MethodNotFound"},
+      {"{\"method\": \"STATUS\"}", "MethodNotFound"},
+      {"{\"method\": \"status\", \"params\": {\"verbose\": true}}", "InvalidParameter"},
+      {"{\"method\": \"history\", \"params\": {\"n\": -1}}", "InvalidParameter"},
+      {"{\"method\": \"history\", \"params\": {\"n\": 1e9}}", "InvalidParameter"},
+      {"{\"method\": \"history\", \"params\": {\"n\": \"ten\"}}", "InvalidParameter"},
+      {"{\"method\": \"history\", \"params\": {\"n\": 2.5}}", "InvalidParameter"},
+      {"{\"method\": \"operate\", \"params\": {\"n\": 0}}", "InvalidParameter"},
+      {"{\"method\": \"operate\", \"params\": {\"wait\": \"yes\"}}", "InvalidParameter"},
+      {"{\"method\": \"reset\", \"params\": {\"strategy\": 1}}", "InvalidParameter"},
+      {"{\"method\": \"strategy.select\"}", "InvalidParameter"},
+      {"{\"method\": \"strategy.select\", \"params\": {\"id\": 3}}", "InvalidParameter"},
+      {"{\"method\": \"strategy.select\", \"params\": {\"id\": \"nelder_mead\", \"options\": 3}}", "InvalidParameter"},
+      {"{\"method\": \"strategy.select\", \"params\": {\"id\": \"no_such_plugin\"}}", "PluginError"},
+      {"{\"method\": \"strategy.select\", \"params\": {\"id\": \"nelder_mead\", \"options\": {\"bogus\": 1}}}",
+       "PluginError"},
+      {"{\"method\": \"subscribe\", \"params\": {\"events\": [\"nope\"]}}", "InvalidParameter"},
+      {"{\"method\": \"subscribe\", \"params\": {\"events\": \"operation\"}}", "InvalidParameter"},
+      {"{\"method\": \"save\", \"params\": {\"now\": true}}", "InvalidParameter"},
+  };
+  for (const auto& [line, name] : corpus) EXPECT_EQ(error_of(line), name) << line;
+  // NUL bytes inside a line.
+  c_.send_raw(std::string("{\"method\": \"sta\0tus\"}\n", 22));
+  EXPECT_TRUE(c_.reply().contains("error"));
+  // The id is echoed, whatever its type.
+  c_.send_raw("{\"id\": \"abc\", \"method\": \"nope\"}\n");
+  EXPECT_EQ(c_.reply()["id"], "abc");
+  c_.send_raw("{\"id\": 7.5, \"method\": \"status\"}\n");
+  EXPECT_EQ(c_.reply()["id"], 7.5);
+  // Blank lines are ignored; several requests in one write are answered in order.
+  c_.send_raw("\n\r\n{\"id\": 1, \"method\": \"params\"}\n{\"id\": 2, \"method\": \"status\"}\n");
+  EXPECT_EQ(c_.reply()["id"], 1);
+  EXPECT_EQ(c_.reply()["id"], 2);
+}
+
+TEST_F(ControlProtocol, OutOfOrderRequestsAreBadState) {
+  EXPECT_EQ(error_of("{\"method\": \"resume\"}"), "BadState");  // not paused
+  EXPECT_EQ(error_of("{\"method\": \"pause\"}"), "");
+  EXPECT_EQ(error_of("{\"method\": \"pause\"}"), "BadState");
+  EXPECT_EQ(error_of("{\"method\": \"operate\"}"), "BadState");  // paused
+  EXPECT_EQ(error_of("{\"method\": \"resume\"}"), "");
+  EXPECT_EQ(error_of("{\"method\": \"operate\", \"params\": {\"n\": 3}}"), "");
+  EXPECT_EQ(error_of("{\"method\": \"reset\"}"), "");  // no alarm: harmless
+  EXPECT_EQ(error_of("{\"method\": \"save\"}"), "");
+  EXPECT_EQ(error_of("{\"method\": \"strategy.select\", \"params\": {\"id\": \"r2r_dm\", \"options\": {\"impact\": \"first\"}}}"), "");
+  const json st = c_.result("status");
+  ASSERT_EQ(st["strategy"]["pending"].size(), 1u);  // takes effect at the next boundary
+  EXPECT_EQ(error_of("{\"method\": \"operate\", \"params\": {\"n\": 2}}"), "");
+  EXPECT_EQ(c_.result("status")["strategy"]["id"], "r2r_dm");
+  EXPECT_EQ(error_of("{\"method\": \"subscribe\"}"), "");
+  EXPECT_EQ(error_of("{\"method\": \"subscribe\"}"), "BadState");  // already
+  EXPECT_EQ(c_.result("status")["operations"]["durable"], 5);
+}
+
+TEST_F(ControlProtocol, OversizedLinesGetAnErrorAndTheConnectionGoesOn) {
+  c_.send_raw("{\"method\": \"status\", \"params\": {\"x\": \"" + std::string(70000, 'a') + "\"}}\n");
+  json r = c_.reply();
+  ASSERT_TRUE(r.contains("error")) << r.dump();
+  EXPECT_EQ(r["error"]["name"], "InvalidRequest");
+  EXPECT_NE(r["error"]["message"].get<std::string>().find("longer than 65536"), std::string::npos);
+  EXPECT_EQ(error_of("{\"method\": \"status\"}"), "");
+  // 8 MB without a newline, in pieces, then the newline: one error, nothing buffered without bound.
+  const std::string chunk(1 << 20, 'x');
+  for (int k = 0; k < 8; ++k) c_.send_raw(chunk);
+  c_.send_raw("\n");
+  r = c_.reply();
+  EXPECT_EQ(r["error"]["name"], "InvalidRequest");
+  EXPECT_EQ(error_of("{\"method\": \"status\"}"), "");
+}
+
+TEST_F(ControlProtocol, HalfLinesClosedConnectionsAndTooManyClients) {
+  {
+    Control half;
+    ASSERT_TRUE(half.connect(daemon_->control()));
+    half.send_raw("{\"method\": \"sta");
+  }  // closed mid-line
+  std::vector<std::unique_ptr<Control>> many;
+  for (int k = 0; k < 5; ++k) {
+    many.push_back(std::make_unique<Control>());
+    ASSERT_TRUE(many.back()->connect(daemon_->control()));
+  }
+  // Beyond max_clients (6 with this one's): an error line, then closed.
+  Control extra;
+  ASSERT_TRUE(extra.connect(daemon_->control()));
+  EXPECT_EQ(extra.greeting()["error"]["name"], "BadState");
+  many.clear();
+  EXPECT_EQ(error_of("{\"method\": \"status\"}"), "");
+}
+
+TEST_F(ControlProtocol, ASlowSubscriberNeverBlocksTheCycle) {
+  Control slow;
+  ASSERT_TRUE(slow.connect(daemon_->control()));
+  slow.send_raw("{\"id\": 1, \"method\": \"subscribe\"}\n");  // and then never reads
+  ASSERT_TRUE(wait_until([&] { return c_.result("status")["control"]["clients"] == 2; }, 5));
+  const json r = c_.call("operate", {{"n", 400}}, 60);
+  ASSERT_TRUE(r.contains("result")) << r.dump();
+  EXPECT_EQ(r["result"]["count"], 400);
+  EXPECT_EQ(r["result"]["last"], 400);
+  EXPECT_EQ(r["result"]["operations"].size(), 100u);  // the newest 100 records
+  const json st = c_.result("status");
+  EXPECT_EQ(st["operations"]["durable"], 400);
+  EXPECT_GT(st["control"]["events_dropped"].get<int>(), 0);
+  // The slow client learns how many it missed.
+  std::string line;
+  bool dropped_notice = false;
+  while (slow.line(&line, 1))
+    if (line.find("\"dropped\"") != std::string::npos) dropped_notice = true;
+  EXPECT_TRUE(dropped_notice);
+}
+
+TEST_F(ControlProtocol, OperateOnlyWhereItMeansSomething) {
+  TempDir d2;
+  Daemon other{d2, config_};
+  other.start({"--plant", "socket"});
+  Control c;
+  ASSERT_TRUE(c.connect(other.control())) << other.process.err();
+  const json r = c.call("operate");
+  EXPECT_EQ(r["error"]["name"], "BadState") << r.dump();
+  other.process.signal(SIGTERM);
+  EXPECT_EQ(other.process.wait(10), 0);
+}

@@ -1,0 +1,81 @@
+// kill -9 of r2rd at random moments over many cycles, restarted each time, with one fake driver running
+// throughout (it reconnects and replays what was not acknowledged): the state is never refused as corrupt,
+// the history is continuous, no operation is lost or counted twice — and the strategy continues exactly where
+// it stopped: every operation equals the one of an uninterrupted run.
+#include <random>
+
+#include "daemon_test_support.hpp"
+
+using namespace r2r::daemon_test;
+
+namespace {
+
+constexpr int kOperations = 120;
+
+std::vector<json> uninterrupted(const std::string& config) {
+  TempDir d;
+  Daemon daemon{d, config};
+  daemon.start({"--plant", "socket"});
+  EXPECT_TRUE(daemon.ready());
+  const Finished drv = run({exe("r2r-fake-driver"), "--socket", daemon.driver().string(), "--config", config,
+                       "--operations", std::to_string(kOperations)},
+                      d.path(), 60);
+  EXPECT_EQ(drv.code, 0) << drv.err;
+  daemon.process.signal(SIGTERM);
+  EXPECT_EQ(daemon.process.wait(10), 0);
+  return history_on_disk(daemon.state());
+}
+
+}  // namespace
+
+TEST(Crash, KillNineAtRandomMomentsLosesAndDuplicatesNothing) {
+  // On a real file system with fsync on: the kills test the write order (history, then the state's rename) of
+  // the real configuration, and the syncs widen the window between a capture and its ack that kills must hit.
+  TempDir d(true);
+  const std::string config = config_from(source("configs/r2rd.yaml"), d / "r2rd.yaml", {});
+  const std::vector<json> reference = uninterrupted(config);
+  ASSERT_EQ(reference.size(), static_cast<std::size_t>(kOperations));
+
+  Daemon daemon{d, config};
+  Process driver;
+  // Slow enough (period) that the kills land at every stage of an operation, not only between them.
+  driver.start({exe("r2r-fake-driver"), "--socket", daemon.driver().string(), "--config", config, "--operations",
+                std::to_string(kOperations), "--period", "0.004", "--reconnect-delay", "0.01", "--give-up", "30"},
+               d / "driver.out", d / "driver.err");
+  std::mt19937 random(20240517);
+  std::uniform_int_distribution<int> delay_ms(40, 200);
+  int kills = 0;
+  std::int64_t last_seen = 0;
+  for (; kills < 20 && driver.alive(); ++kills) {
+    daemon.start({"--plant", "socket"});
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms(random)));
+    daemon.process.signal(SIGKILL);
+    ASSERT_EQ(daemon.process.wait(10), 128 + SIGKILL);
+    const auto h = history_on_disk(daemon.state());
+    // Between lives the files may hold one uncommitted or torn line; the next start cuts it (checked below).
+    if (!h.empty()) last_seen = h.back()["k"].get<std::int64_t>();
+  }
+  // The last life runs to the end (the driver may have finished in the previous one).
+  daemon.start({"--plant", "socket"});
+  ASSERT_TRUE(daemon.ready()) << daemon.process.err();
+  ASSERT_EQ(driver.wait(60), 0) << driver.err() << daemon.process.err();
+  daemon.process.signal(SIGTERM);
+  ASSERT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
+  const std::string log = daemon.process.err();
+  EXPECT_EQ(log.find("refusing to start"), std::string::npos) << log;
+  EXPECT_GE(kills, 10);
+  EXPECT_GT(last_seen, 0) << "no kill came after the first durable operation";
+
+  const auto h = history_on_disk(daemon.state());
+  ASSERT_EQ(h.size(), static_cast<std::size_t>(kOperations)) << log;
+  EXPECT_TRUE(contiguous(h));
+  for (std::size_t k = 0; k < h.size(); ++k) {
+    EXPECT_EQ(h[k]["theta"], reference[k]["theta"]) << "operation " << k + 1 << " differs from the uninterrupted run";
+    EXPECT_EQ(h[k]["J"], reference[k]["J"]) << "operation " << k + 1;
+    EXPECT_TRUE(h[k]["told"].get<bool>()) << h[k].dump();
+  }
+  // Some operations were replayed by the driver after a restart: the mechanism was exercised.
+  int replayed = 0;
+  for (const auto& r : h) replayed += r["replayed"].get<bool>() ? 1 : 0;
+  std::printf("[ info ] %d kills, %d operations replayed from the driver after a restart\n", kills, replayed);
+}

@@ -1,0 +1,146 @@
+// r2rd and r2r-fake-driver as separate processes over the driver socket, on the non-nominal device of the
+// shipped configs: R2R-IM learns (J falls by more than 10x in 200 operations), R2R-DM by a config switch, and
+// r2rctl answers. Also the README's command on the built-in simulator.
+#include <cmath>
+
+#include "daemon_test_support.hpp"
+
+using namespace r2r::daemon_test;
+
+namespace {
+
+struct Outcome {
+  std::vector<json> history;
+  json status, params;
+};
+
+Outcome run_over_socket(TempDir& d, const std::string& config, int operations) {
+  Outcome o;
+  Daemon daemon{d, config};
+  daemon.start({"--plant", "socket"});
+  EXPECT_TRUE(daemon.ready()) << daemon.process.err();
+  const Finished drv = run({exe("r2r-fake-driver"), "--socket", daemon.driver().string(), "--config", config,
+                       "--operations", std::to_string(operations)},
+                      d.path(), 60);
+  EXPECT_EQ(drv.code, 0) << drv.err;
+  Control c;
+  EXPECT_TRUE(c.connect(daemon.control()));
+  o.status = c.result("status");
+  o.params = c.result("params");
+  daemon.process.signal(SIGTERM);
+  EXPECT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
+  o.history = history_on_disk(daemon.state());
+  return o;
+}
+
+std::vector<double> column(const std::vector<json>& h, const char* key, std::size_t from) {
+  std::vector<double> v;
+  for (std::size_t k = from; k < h.size(); ++k) v.push_back(h[k][key].is_number() ? h[k][key].get<double>() : INFINITY);
+  return v;
+}
+
+}  // namespace
+
+TEST(EndToEnd, ImLearnsOverTheDriverSocket) {
+  TempDir d;
+  const Outcome o = run_over_socket(d, source("configs/r2rd.yaml").string(), 200);
+  ASSERT_EQ(o.history.size(), 200u);
+  EXPECT_TRUE(contiguous(o.history));
+  const double J1 = o.history[0]["J"].get<double>();
+  const double last20 = median(column(o.history, "J", 180));
+  EXPECT_LE(last20, 0.1 * J1) << "J1 " << J1 << ", median J of 181..200 " << last20;
+  EXPECT_EQ(o.status["operations"]["durable"], 200);
+  EXPECT_EQ(o.status["strategy"]["id"], "nelder_mead");
+  EXPECT_EQ(o.status["plant"]["kind"], "socket");
+  EXPECT_EQ(o.status["plant"]["errors"], 0);
+  EXPECT_EQ(o.status["plant"]["allocations"], 0) << "the plant thread allocated on its path";
+  EXPECT_EQ(o.status["counters"]["late"], 0);
+  // Every operation was the strategy's ask, told (the driver waits for each ack: the next profile is ready).
+  for (const auto& r : o.history) EXPECT_TRUE(r["told"].get<bool>()) << r.dump();
+  EXPECT_EQ(o.params["adapted"].size(), 8u);  // stops: θ1..θ6, θ8, θ9
+}
+
+TEST(EndToEnd, DmByConfigSwitch) {
+  TempDir d;
+  const Outcome o = run_over_socket(d, source("configs/r2rd-dm.yaml").string(), 200);
+  ASSERT_EQ(o.history.size(), 200u);
+  EXPECT_TRUE(contiguous(o.history));
+  EXPECT_EQ(o.status["strategy"]["id"], "r2r_dm");
+  EXPECT_EQ(o.history.back()["strategy"], "r2r_dm");
+  const double v1 = o.history[0]["v_c"].get<double>();
+  const double last20 = median(column(o.history, "v_c", 180));
+  EXPECT_LE(last20, 0.25 * v1) << "v_c of operation 1 " << v1 << ", median of the last 20 " << last20;
+}
+
+TEST(EndToEnd, R2rctlAnswers) {
+  TempDir d;
+  Daemon daemon{d, source("configs/r2rd.yaml").string()};
+  daemon.start({"--trigger", "manual"});
+  ASSERT_TRUE(daemon.ready()) << daemon.process.err();
+  const std::string sock = daemon.control().string();
+  const Finished op = run({exe("r2rctl"), "--socket", sock, "operate", "-n", "5"}, d.path());
+  ASSERT_EQ(op.code, 0) << op.err;
+  EXPECT_NE(op.out.find("planned"), std::string::npos) << op.out;
+  for (const char* m : {"status", "params", "history"}) {
+    const Finished j = run({exe("r2rctl"), "--socket", sock, "--json", m}, d.path());
+    ASSERT_EQ(j.code, 0) << m << ": " << j.err;
+    const json parsed = json::parse(j.out, nullptr, false);
+    ASSERT_FALSE(parsed.is_discarded()) << j.out;
+    const Finished t = run({exe("r2rctl"), "--socket", sock, m}, d.path());
+    ASSERT_EQ(t.code, 0) << t.err;
+    EXPECT_FALSE(t.out.empty());
+    if (std::string(m) == "status") {
+      EXPECT_EQ(parsed["operations"]["durable"], 5);
+      EXPECT_NE(t.out.find("durable"), std::string::npos) << t.out;
+    }
+    if (std::string(m) == "params") {
+      EXPECT_EQ(parsed["theta"].size(), 9u);
+      EXPECT_NE(t.out.find("theta9"), std::string::npos) << t.out;
+    }
+    if (std::string(m) == "history") {
+      EXPECT_EQ(parsed["operations"].size(), 5u);
+    }
+  }
+  // Errors come back with their stable name and exit code 1; no daemon is exit code 3.
+  const Finished bad = run({exe("r2rctl"), "--socket", sock, "strategy", "select", "no_such_strategy"}, d.path());
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("PluginError"), std::string::npos) << bad.err;
+  const Finished none = run({exe("r2rctl"), "--socket", (d / "nothing.sock").string(), "status"}, d.path());
+  EXPECT_EQ(none.code, 3) << none.err;
+  // watch: the next operation arrives as an event.
+  Process watch;
+  watch.start({exe("r2rctl"), "--socket", sock, "--json", "watch", "--events", "operation", "--count", "2"},
+              d / "watch.out", d / "watch.err");
+  ASSERT_TRUE(wait_until([&] { return watch.out().find("subscribed") != std::string::npos; }, 5)) << watch.err();
+  ASSERT_EQ(run({exe("r2rctl"), "--socket", sock, "operate", "-n", "2"}, d.path()).code, 0);
+  EXPECT_EQ(watch.wait(10), 0) << watch.err();
+  EXPECT_NE(watch.out().find("\"k\":7"), std::string::npos) << watch.out();
+  daemon.process.signal(SIGTERM);
+  EXPECT_EQ(daemon.process.wait(10), 0);
+}
+
+TEST(EndToEnd, ReadmeCommandOnTheSimulator) {
+  // The README's command (with a scratch state directory and socket, and a faster rate to keep the test short).
+  TempDir d;
+  const Finished r = run({exe("r2rd"), "--config", source("configs/r2rd.yaml").string(), "--state-dir",
+                     (d / "state").string(), "--socket", (d / "r2rd.sock").string(), "--operations", "30", "--rate",
+                     "200", "--foreground"},
+                    d.path(), 60);
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::istringstream lines(r.out);
+  std::string header, line;
+  std::getline(lines, header);
+  EXPECT_NE(header.find("NRMSE_z"), std::string::npos) << header;
+  int n = 0;
+  while (std::getline(lines, line)) {
+    std::istringstream f(line);
+    std::int64_t k = 0;
+    std::string kind, J, v_c, nrmse;
+    f >> k >> kind >> J >> v_c >> nrmse;
+    ++n;
+    EXPECT_EQ(k, n) << line;
+    EXPECT_TRUE(std::isfinite(std::stod(J))) << line;
+    EXPECT_TRUE(std::isfinite(std::stod(nrmse))) << line;  // the simulator's ground truth
+  }
+  EXPECT_EQ(n, 30);
+}

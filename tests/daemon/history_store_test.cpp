@@ -1,0 +1,76 @@
+// The history files (daemon/src/history_store.hpp): append, rotation, and the reconciliation after a crash
+// (an uncommitted last line, a torn line) that keeps the history ending at the committed operation.
+#include <gtest/gtest.h>
+
+#include <deque>
+
+#include "daemon_test_support.hpp"
+#include "history_store.hpp"
+
+using namespace r2r::daemon;
+using r2r::daemon_test::TempDir;
+using nlohmann::json;
+
+namespace {
+
+json rec(std::int64_t k) { return {{"k", k}, {"J", 1.0 / static_cast<double>(k)}}; }
+
+void fill(HistoryStore& h, std::int64_t from, std::int64_t to) {
+  std::string why;
+  for (std::int64_t k = from; k <= to; ++k) ASSERT_TRUE(h.append(k, rec(k), &why)) << why;
+}
+
+}  // namespace
+
+TEST(HistoryStore, RotatesAndKeepsTheNewestSegments) {
+  TempDir d;
+  HistoryStore h((d / "history").string(), 10, 3, false);
+  std::deque<json> recent;
+  std::vector<std::string> notes;
+  std::string why;
+  ASSERT_TRUE(h.open(0, 100, &recent, &notes, &why)) << why;
+  fill(h, 1, 45);
+  const auto segs = h.segments();
+  ASSERT_EQ(segs.size(), 3u);  // 5 written, the 2 oldest deleted
+  EXPECT_EQ(segs.front(), "000000000021.jsonl");
+  EXPECT_EQ(segs.back(), "000000000041.jsonl");
+  std::string bad;
+  EXPECT_FALSE(h.append(47, rec(47), &bad));  // a gap is refused
+  HistoryStore again((d / "history").string(), 10, 3, false);
+  ASSERT_TRUE(again.open(45, 12, &recent, &notes, &why)) << why;
+  ASSERT_EQ(recent.size(), 12u);
+  EXPECT_EQ(recent.front()["k"], 34);
+  EXPECT_EQ(recent.back()["k"], 45);
+  EXPECT_TRUE(notes.empty());
+  fill(again, 46, 47);
+}
+
+TEST(HistoryStore, CutsUncommittedAndTornRecordsAfterACrash) {
+  TempDir d;
+  {
+    HistoryStore h((d / "history").string(), 100, 3, false);
+    std::deque<json> recent;
+    std::vector<std::string> notes;
+    std::string why;
+    ASSERT_TRUE(h.open(0, 100, &recent, &notes, &why));
+    fill(h, 1, 20);
+  }
+  // A torn line after 20 (power cut during append), and the state committed only 19.
+  {
+    std::ofstream f(d / "history" / "000000000001.jsonl", std::ios::app);
+    f << "{\"k\": 21, \"J\": 0.0";
+  }
+  HistoryStore h((d / "history").string(), 100, 3, false);
+  std::deque<json> recent;
+  std::vector<std::string> notes;
+  std::string why;
+  ASSERT_TRUE(h.open(19, 100, &recent, &notes, &why)) << why;
+  ASSERT_EQ(recent.size(), 19u);
+  EXPECT_EQ(recent.back()["k"], 19);
+  ASSERT_FALSE(notes.empty());
+  EXPECT_NE(notes[0].find("cut"), std::string::npos) << notes[0];
+  fill(h, 20, 22);
+  const auto all = r2r::daemon_test::history_on_disk(d.path());
+  EXPECT_EQ(all.size(), 22u);
+  EXPECT_TRUE(r2r::daemon_test::contiguous(all));
+}
