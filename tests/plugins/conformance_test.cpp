@@ -34,7 +34,7 @@ TEST(PluginDirectory, HoldsTheFirstPartyPluginsAndNothingBroken) {
   for (const PluginError& e : scan.errors) ADD_FAILURE() << to_string(e.kind) << ": " << e.message;
   std::vector<std::string> ids;
   for (const StrategyPlugin& p : scan.plugins) ids.push_back(p.id);
-  for (const char* id : {"nelder_mead", "r2r_dm", "nlopt"})
+  for (const char* id : {"nelder_mead", "r2r_dm", "nlopt", "ceres", "subspace"})
     EXPECT_NE(std::find(ids.begin(), ids.end(), id), ids.end()) << id << " not found in " R2R_TEST_PLUGIN_DIR;
 }
 
