@@ -14,3 +14,4 @@ target_compile_definitions(montecarlo_cli_test PRIVATE
   R2R_SIM_EXE="$<TARGET_FILE:r2r-sim>"
   R2R_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(montecarlo_cli_test r2r-sim r2r_strategy_nelder_mead r2r_strategy_r2r_dm)
+target_include_directories(montecarlo_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)

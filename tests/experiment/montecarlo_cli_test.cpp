@@ -14,29 +14,15 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "support/tool_process.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
 
-struct ToolRun {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-bool gnuplot_on_path() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
+using r2r::testing::gnuplot_on_path;
+using r2r::testing::read_text;
+using r2r::testing::ToolRun;
 
 // The files a single run writes whose bytes must not depend on how the run was done.
 const std::vector<std::string> kResultFiles{"r2r_im/percentiles.csv", "r2r_dm/percentiles.csv", "r2r_im/worst.csv",
@@ -44,34 +30,16 @@ const std::vector<std::string> kResultFiles{"r2r_im/percentiles.csv", "r2r_dm/pe
                                             "summary.json",           "report.md"};
 const std::vector<std::string> kFigures{"fig_a_v_c", "fig_b_nrmse_z", "fig_c_t_c_error", "fig_d_worst_z", "fig_e_theta"};
 
-class MonteCarloCli : public ::testing::Test {
+class MonteCarloCli : public r2r::testing::ToolTest {
  protected:
   void SetUp() override {
-    std::string tmpl = (fs::temp_directory_path() / "r2r-mc-test-XXXXXX").string();
-    ASSERT_NE(::mkdtemp(tmpl.data()), nullptr);
-    tmp_ = tmpl;
+    ToolTest::SetUp();
     // The shipped physics with a small experiment: 12 devices in chunks of 4, 40 operations.
     config_ = (tmp_ / "mc.yaml").string();
     std::ofstream(config_) << read_text(fs::path(R2R_SOURCE_DIR) / "configs" / "nominal.yaml")
                            << "\nmontecarlo:\n  devices: 12\n  operations: 40\n  seed: 1\n  chunk_devices: 4\n";
   }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(tmp_, ec);
-  }
-
-  ToolRun run(const std::vector<std::string>& args) {
-    std::string cmd = quote(R2R_SIM_EXE);
-    for (const auto& a : args) cmd += " " + quote(a);
-    const fs::path out = tmp_ / "stdout.txt", err = tmp_ / "stderr.txt";
-    cmd += " >" + quote(out.string()) + " 2>" + quote(err.string());
-    const int status = std::system(cmd.c_str());
-    ToolRun r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = read_text(out);
-    r.err = read_text(err);
-    return r;
-  }
+  ToolRun run(const std::vector<std::string>& args) { return run_exe(R2R_SIM_EXE, args); }
   ToolRun montecarlo(const std::string& dir, std::vector<std::string> extra = {}) {
     std::vector<std::string> args{"montecarlo", "--config", config_, "--out", (tmp_ / dir).string()};
     args.insert(args.end(), extra.begin(), extra.end());
@@ -91,7 +59,6 @@ class MonteCarloCli : public ::testing::Test {
       }
   }
 
-  fs::path tmp_;
   std::string config_;
 };
 

@@ -14,6 +14,7 @@ if(TARGET r2r-sim)
   target_compile_definitions(run_command_test PRIVATE
     R2R_SIM_EXE="$<TARGET_FILE:r2r-sim>" R2R_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(run_command_test r2r-sim ${_r2r_first_party})
+  target_include_directories(run_command_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 
   # The out-of-tree example plugin in the runner: the ctest fixture example_plugin_build (tests/plugins) builds it
   # into build/example-plugin; slow, like the fixture.
@@ -24,6 +25,7 @@ if(TARGET r2r-sim)
     R2R_SIM_EXE="$<TARGET_FILE:r2r-sim>" R2R_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     R2R_EXAMPLE_PLUGIN_DIR="${PROJECT_BINARY_DIR}/example-plugin/build/plugins")
   add_dependencies(run_example_plugin_test r2r-sim)
+  target_include_directories(run_example_plugin_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   add_test(NAME run_example_plugin_test COMMAND run_example_plugin_test)
   set_tests_properties(run_example_plugin_test PROPERTIES LABELS "slow" FIXTURES_REQUIRED r2r_example_plugin)
 endif()

@@ -1,18 +1,7 @@
 // Running the built r2r-sim as a separate process in a scratch directory, for the tests of `r2r-sim run`.
 #pragma once
 
-#include <sys/wait.h>
-#include <unistd.h>
-
-#include <algorithm>
-#include <cstdlib>
-#include <filesystem>
-#include <fstream>
-#include <sstream>
-#include <string>
-#include <vector>
-
-#include <gtest/gtest.h>
+#include "support/tool_process.hpp"
 
 #ifndef R2R_SIM_EXE
 #error "R2R_SIM_EXE must name the r2r-sim executable"
@@ -21,75 +10,17 @@
 namespace r2r::test {
 
 namespace fs = std::filesystem;
+using testing::gnuplot_on_path;
+using testing::is_png;
+using testing::read_text;
+using testing::shell_quote;
+using testing::split;
+using testing::ToolRun;
 
-struct ToolRun {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-inline std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-inline std::string shell_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-inline std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> parts;
-  std::string cur;
-  std::istringstream in(s);
-  while (std::getline(in, cur, sep)) parts.push_back(cur);
-  if (!s.empty() && s.back() == sep) parts.emplace_back();
-  return parts;
-}
-
-inline bool is_png(const fs::path& p) { return read_text(p).substr(0, 8) == std::string("\x89PNG\r\n\x1a\n", 8); }
-
-inline bool gnuplot_on_path() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
-
-class SimProcess : public ::testing::Test {
+class SimProcess : public testing::ToolTest {
  protected:
-  void SetUp() override {
-    std::string tmpl = (fs::temp_directory_path() / "r2r-run-test-XXXXXX").string();
-    ASSERT_NE(::mkdtemp(tmpl.data()), nullptr);
-    tmp_ = tmpl;
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(tmp_, ec);
-  }
-
-  // r2r-sim with `args`, optionally under `env` ("NAME=value ..."), both streams captured.
-  ToolRun run(const std::vector<std::string>& args, const std::string& env = "") {
-    std::string cmd = env.empty() ? "" : "env " + env + " ";
-    cmd += shell_quote(R2R_SIM_EXE);
-    for (const auto& a : args) cmd += " " + shell_quote(a);
-    const fs::path out = tmp_ / "stdout.txt", err = tmp_ / "stderr.txt";
-    cmd += " >" + shell_quote(out.string()) + " 2>" + shell_quote(err.string());
-    const int status = std::system(cmd.c_str());
-    ToolRun r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = read_text(out);
-    r.err = read_text(err);
-    return r;
-  }
-
-  // Names in `dir`, hidden temporaries included.
-  static std::vector<std::string> entries(const fs::path& dir) {
-    std::vector<std::string> names;
-    if (!fs::exists(dir)) return names;
-    for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
-    std::sort(names.begin(), names.end());
-    return names;
-  }
-
-  fs::path tmp_;
+  // r2r-sim with `args`, optionally under `env` ("NAME=value ...").
+  ToolRun run(const std::vector<std::string>& args, const std::string& env = "") { return run_exe(R2R_SIM_EXE, args, env); }
 };
 
 }  // namespace r2r::test

@@ -4,3 +4,4 @@ target_compile_definitions(r2r_sim_test PRIVATE
   R2R_SIM_EXE="$<TARGET_FILE:r2r-sim>"
   R2R_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(r2r_sim_test r2r-sim)
+target_include_directories(r2r_sim_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)

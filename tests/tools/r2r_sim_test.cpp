@@ -17,42 +17,18 @@
 #include "r2r/control/flat_controller.hpp"
 #include "r2r/model/device.hpp"
 #include "r2r/model/theta.hpp"
+#include "support/tool_process.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
 
-struct ToolRun {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-void write_text(const fs::path& p, const std::string& text) {
-  std::ofstream(p, std::ios::binary) << text;
-}
-
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> parts;
-  std::string cur;
-  std::istringstream in(s);
-  while (std::getline(in, cur, sep)) parts.push_back(cur);
-  if (!s.empty() && s.back() == sep) parts.emplace_back();
-  return parts;
-}
+using r2r::testing::gnuplot_on_path;
+using r2r::testing::read_text;
+using r2r::testing::split;
+using r2r::testing::ToolRun;
+using r2r::testing::write_text;
 
 std::string join_numbers(const std::vector<double>& v) {
   std::ostringstream s;
@@ -61,34 +37,11 @@ std::string join_numbers(const std::vector<double>& v) {
   return s.str();
 }
 
-bool gnuplot_on_path() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
 
-class R2rSim : public ::testing::Test {
+class R2rSim : public r2r::testing::ToolTest {
  protected:
-  void SetUp() override {
-    std::string tmpl = (fs::temp_directory_path() / "r2r-sim-test-XXXXXX").string();
-    ASSERT_NE(::mkdtemp(tmpl.data()), nullptr);
-    tmp_ = tmpl;
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(tmp_, ec);
-  }
-
   // Runs r2r-sim with `args` (and an optional environment prefix such as "PATH=/x"), capturing both streams.
-  ToolRun run(const std::vector<std::string>& args, const std::string& env = "") {
-    std::string cmd = env.empty() ? "" : "env " + env + " ";
-    cmd += quote(R2R_SIM_EXE);
-    for (const auto& a : args) cmd += " " + quote(a);
-    const fs::path out = tmp_ / "stdout.txt", err = tmp_ / "stderr.txt";
-    cmd += " >" + quote(out.string()) + " 2>" + quote(err.string());
-    const int status = std::system(cmd.c_str());
-    ToolRun r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = read_text(out);
-    r.err = read_text(err);
-    return r;
-  }
+  ToolRun run(const std::vector<std::string>& args, const std::string& env = "") { return run_exe(R2R_SIM_EXE, args, env); }
 
   // configs/nominal.yaml when present; otherwise an all-defaults config (the defaults are the nominal case).
   std::string nominal_config() {
@@ -109,15 +62,6 @@ class R2rSim : public ::testing::Test {
     return j.at(key).is_null() ? std::nan("") : j.at(key).get<double>();
   }
   // Names in `dir` (all of them, hidden temporaries included).
-  static std::vector<std::string> entries(const fs::path& dir) {
-    std::vector<std::string> names;
-    if (!fs::exists(dir)) return names;
-    for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
-    std::sort(names.begin(), names.end());
-    return names;
-  }
-
-  fs::path tmp_;
 };
 
 // The CSV as rows of fields (header excluded); checks the header.
