@@ -47,7 +47,7 @@ void expect_same_strategy(const StrategySpec& a, const StrategySpec& b) {
   EXPECT_EQ(a.initial_step, b.initial_step);
 }
 
-// Field by field: the lead's structs have no operator==, and comparing them here says what "equal" means.
+// Field by field: the config structs have no operator==, and comparing them here says what "equal" means.
 void expect_same(const Config& a, const Config& b) {
   EXPECT_EQ(a.device.kind, b.device.kind);
   expect_same_rho(a.device.resolve(), b.device.resolve());
