@@ -8,7 +8,7 @@ packages=(
   libeigen3-dev libsundials-dev libnlopt-dev libnlopt-cxx-dev libceres-dev
   libyaml-cpp-dev libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
-  libsystemd-dev systemd zlib1g-dev gnuplot-nox file
+  libsystemd-dev systemd zlib1g-dev gnuplot-nox file python3
 )
 
 missing=()
