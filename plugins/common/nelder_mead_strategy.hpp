@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "adapted_space.hpp"
+#include "nelder_mead_state.hpp"
 #include "online_nelder_mead.hpp"
 #include "r2r/adapt/cost.hpp"
 #include "r2r/sdk/options.hpp"
@@ -44,43 +45,16 @@ class NelderMeadStrategy : public sdk::Strategy {
   }
 
   std::string save_state() override {
-    const OnlineNelderMead::State& s = nm_.state();
     StateWriter w(id_, kFormat, fingerprint_);
-    w.integer("step", static_cast<int>(s.step));
-    w.integer("index", static_cast<std::int64_t>(s.index));
-    w.integer("evaluations", static_cast<std::int64_t>(s.evaluations));
-    w.numbers("vertices", s.vertices);
-    w.numbers("costs", s.costs);
-    w.numbers("centroid", s.centroid);
-    w.numbers("reflected", s.reflected);
-    w.number("reflected_cost", s.reflected_cost);
-    w.numbers("pending", s.pending);
-    w.numbers("best", s.best);
-    w.number("best_cost", s.best_cost);
+    write_nelder_mead(w, "", nm_);
     return w.finish();
   }
 
   void load_state(std::string_view bytes) override {
     StateReader r(bytes, id_, kFormat, fingerprint_);
-    const std::size_t n = nm_.dimension();
-    OnlineNelderMead::State s;
-    s.step = static_cast<OnlineNelderMead::Step>(r.integer("step"));
-    const std::int64_t index = r.integer("index"), evaluations = r.integer("evaluations");
-    if (index < 0 || evaluations < 0) r.fail("negative index or evaluation count");
-    s.index = static_cast<std::size_t>(index);
-    s.evaluations = static_cast<std::uint64_t>(evaluations);
-    s.vertices = r.numbers("vertices", (n + 1) * n);
-    s.costs = r.numbers("costs", n + 1);
-    s.centroid = r.numbers("centroid", n);
-    s.reflected = r.numbers("reflected", n);
-    s.reflected_cost = r.number("reflected_cost");
-    s.pending = r.numbers("pending", n);
-    s.best = r.numbers("best", n);
-    s.best_cost = r.number("best_cost");
+    OnlineNelderMead restored = nm_;  // a state that fails part-way leaves the strategy as it was
+    read_nelder_mead(r, "", &restored);
     r.finish();
-    OnlineNelderMead restored = nm_;
-    const std::string why = restored.restore(s);
-    if (!why.empty()) r.fail(why);
     nm_ = restored;
   }
 
