@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <thread>
 
 namespace r2r::fake_driver {
@@ -43,6 +44,19 @@ bool FakeDriver::once(std::int64_t at, std::int64_t op, const char* name) {
   fired_.insert(name);
   std::fprintf(stderr, "r2r-fake-driver: injecting '%s' at operation %lld\n", name, static_cast<long long>(op));
   return true;
+}
+
+bool FakeDriver::wait_for_close(double max_s) {
+  const std::int64_t deadline = proto::monotonic_ms() + static_cast<std::int64_t>(max_s * 1000.0);
+  for (;;) {
+    const std::int64_t left = deadline - proto::monotonic_ms();
+    if (left <= 0) return false;
+    pollfd p{fd_, POLLIN, 0};
+    if (::poll(&p, 1, static_cast<int>(left)) <= 0) continue;
+    const auto r = reader_.read_from(fd_);
+    if (r == proto::FrameReader::Read::closed || r == proto::FrameReader::Read::error) return true;
+    reader_.clear();
+  }
 }
 
 bool FakeDriver::connect_socket() {
@@ -141,10 +155,22 @@ bool FakeDriver::send_capture(const Kept& k, bool inject) {
   proto::CaptureHeader h = k.header;
   std::span<const double> samples(i);
   if (inject && once(o_.nan_at, op, "nan")) i[i.size() / 2] = std::nan("");
+  if (inject && once(o_.inf_at, op, "inf")) i[i.size() / 3] = std::numeric_limits<double>::infinity();
   if (inject && once(o_.short_at, op, "short")) samples = samples.first(samples.size() - 10);
+  if (inject && once(o_.long_at, op, "long")) {
+    i.resize(i.size() + 10, i.back());
+    samples = std::span<const double>(i);
+  }
   h.samples = static_cast<std::uint32_t>(samples.size());
   const auto frame = writer_.capture(h, samples);
   if (inject && once(o_.timeout_at, op, "timeout")) sleep_s(o_.stall >= 0 ? o_.stall : 2.0 * capture_timeout_);
+  if (inject && once(o_.oversized_at, op, "oversized")) {
+    // A header that claims a payload of ~4 GiB (the receiver must refuse it without allocating), then a
+    // little of the real frame.
+    std::vector<std::uint8_t> bad(frame.begin(), frame.begin() + 64);
+    bad[8] = bad[9] = bad[10] = bad[11] = 0xff;
+    return send(bad);
+  }
   if (inject && once(o_.corrupt_at, op, "corrupt")) {
     std::vector<std::uint8_t> bad(frame.begin(), frame.end());
     bad[bad.size() / 2] ^= 0x5a;
@@ -203,6 +229,11 @@ FakeDriver::Session FakeDriver::session() {
   hello.name = kName;
   // A daemon that refuses the connection (busy) says why and closes at once: read that even if the hello
   // could not be sent.
+  if (o_.no_hello && fired_.insert("no-hello").second) {
+    std::fprintf(stderr, "r2r-fake-driver: injecting 'no_hello' on the first connection\n");
+    wait_for_close(60);
+    return Session::lost;
+  }
   const bool sent = proto::send_frame(fd_, writer_.hello(hello), proto::monotonic_ms() + 2000);
 
   proto::Frame f;
@@ -259,6 +290,12 @@ FakeDriver::Session FakeDriver::session() {
         std::span<const std::uint8_t> samples;
         if (!proto::decode(f.payload, &h, &samples)) {
           std::fprintf(stderr, "r2r-fake-driver: malformed profile\n");
+          return Session::lost;
+        }
+        if (once(o_.silent_at, h.operation, "silent")) {
+          // The profile is taken and never played: no capture, no heartbeat. The daemon's capture timeout
+          // drops the connection; the operation is served again after the reconnect.
+          wait_for_close(60);
           return Session::lost;
         }
         if (!play(h.operation, samples, h)) return fd_ < 0 ? Session::lost : Session::fatal;

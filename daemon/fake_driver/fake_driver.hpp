@@ -38,6 +38,11 @@ struct Options {
   std::int64_t short_at = -1;         // 10 samples too few
   std::int64_t duplicate_at = -1;     // send the capture twice
   std::int64_t corrupt_at = -1;       // flip a byte of the capture frame (CRC mismatch)
+  std::int64_t inf_at = -1;           // a +Inf sample in the capture
+  std::int64_t long_at = -1;          // 10 samples too many
+  std::int64_t oversized_at = -1;     // a frame header declaring a payload beyond the protocol's maximum
+  std::int64_t silent_at = -1;        // take the profile, then send nothing until the daemon closes
+  bool no_hello = false;              // first connection: send nothing (no hello) until the daemon closes
   std::int64_t open_from = -1;        // report "not closed in the window" from this operation on
   std::uint32_t protocol_version = proto::kVersion;
 };
@@ -71,6 +76,8 @@ class FakeDriver {
   bool send_capture(const Kept& k, bool inject);
   bool play(std::int64_t op, std::span<const std::uint8_t> samples, const proto::ProfileHeader& h);
   bool once(std::int64_t at, std::int64_t op, const char* name);
+  // Reads (and drops) whatever comes until the daemon closes the connection or max_s pass; true if it closed.
+  bool wait_for_close(double max_s);
   void log(const std::string& s) const;
 
   Options o_;

@@ -43,6 +43,13 @@ int main(int argc, char** argv) {
   faults->add_option("--short-at", o.short_at, "Send 10 samples too few");
   faults->add_option("--duplicate-at", o.duplicate_at, "Send the capture twice");
   faults->add_option("--corrupt-at", o.corrupt_at, "Flip a byte of the capture frame (CRC mismatch)");
+  faults->add_option("--inf-at", o.inf_at, "Send an infinite sample");
+  faults->add_option("--long-at", o.long_at, "Send 10 samples too many");
+  faults->add_option("--oversized-at", o.oversized_at,
+                     "Send a frame header that declares a payload beyond the protocol's maximum");
+  faults->add_option("--silent-at", o.silent_at,
+                     "Take that operation's profile, then send nothing until the daemon closes the connection");
+  faults->add_flag("--no-hello", o.no_hello, "On the first connection send nothing (no hello) until it is closed");
   faults->add_option("--open-from", o.open_from, "Report 'not closed in the window' from this operation on");
   faults->add_option("--protocol-version", o.protocol_version, "Say this protocol version in the hello");
   app.footer("Exit codes: 0 done (or the daemon went away without --operations); 1 error; 3 the daemon refused "

@@ -15,6 +15,9 @@ namespace {
 constexpr std::int64_t kSendTimeoutMs = 1000;   // a driver that does not read for this long is gone
 constexpr std::int64_t kReplayWaitMs = 5000;    // how long a replayed capture waits for the next plan
 constexpr std::int64_t kStopAckWaitMs = 5000;   // SIGTERM: how long to wait for the last acks
+// A connection that has not said hello within this (or driver.idle_timeout if shorter) is dropped: until then
+// it holds the one driver place, so a stuck or stray client must not keep the real driver out for long.
+constexpr std::int64_t kHelloTimeoutMs = 5000;
 constexpr const char* kName = "r2rd " R2R_VERSION_STRING;
 }  // namespace
 
@@ -234,8 +237,12 @@ bool DriverExecutor::on_capture(const proto::Frame& f) {
     in_flight_ = nullptr;
     shared_.in_flight.store(0, std::memory_order_relaxed);
   } else if (retry_ != nullptr && op == retry_->operation) {
-    target = retry_;  // the capture of an operation whose connection was lost (replayed on reconnect)
+    // The capture of an operation whose connection was lost (a timeout: it came late; a disconnect), sent
+    // again on this connection: the same id and, checked below, the same profile, so it is that operation's
+    // measurement, counted once and flagged as replayed.
+    target = retry_;
     retry_ = nullptr;
+    target->replayed = true;
   }
   if (target != nullptr) {
     if (h.profile_crc != target->crc) {
@@ -424,8 +431,15 @@ void DriverExecutor::check_timeouts(std::int64_t now) {
     send(writer_.fault({proto::FaultCode::timeout, op, "capture timeout"}));
     disconnect("capture timeout");  // the driver's state is unknown: it reconnects and replays what it has
   }
-  if (fd_ >= 0 && now - last_frame_ms_ > static_cast<std::int64_t>(settings_.idle_timeout * 1000.0))
-    disconnect("silent for longer than driver.idle_timeout");
+  const auto idle_ms = static_cast<std::int64_t>(settings_.idle_timeout * 1000.0);
+  if (fd_ >= 0 && !hello_done_ && now - last_frame_ms_ > std::min(kHelloTimeoutMs, idle_ms)) {
+    char m[96];
+    std::snprintf(m, sizeof m, "no hello within %.1f s of connecting",
+                  static_cast<double>(std::min(kHelloTimeoutMs, idle_ms)) / 1000.0);
+    send(writer_.fault({proto::FaultCode::timeout, 0, m}));
+    disconnect(m);
+  }
+  if (fd_ >= 0 && now - last_frame_ms_ > idle_ms) disconnect("silent for longer than driver.idle_timeout");
 }
 
 bool DriverExecutor::stopping_done(std::int64_t now) const {

@@ -77,10 +77,6 @@ std::vector<Line> read_segment(const fs::path& p, std::int64_t first_k, std::str
 HistoryStore::HistoryStore(std::string dir, int segment_operations, int keep_segments, bool fsync)
     : dir_(std::move(dir)), segment_operations_(segment_operations), keep_segments_(keep_segments), fsync_(fsync) {}
 
-HistoryStore::~HistoryStore() {
-  if (fd_ >= 0) ::close(fd_);
-}
-
 std::vector<std::string> HistoryStore::segments() const {
   std::vector<std::pair<std::int64_t, std::string>> found;
   std::error_code ec;
@@ -159,26 +155,28 @@ bool HistoryStore::open(std::int64_t committed, int memory, std::deque<json>* re
     for (auto& l : *it) recent->push_back(std::move(l.record));
   while (static_cast<int>(recent->size()) > memory) recent->pop_front();
 
+  segment_.clear();
+  segment_bytes_ = 0;
   if (!names.empty()) {
     std::int64_t first = 0;
     is_segment(names.back(), &first);
-    const std::string p = (fs::path(dir_) / names.back()).string();
-    fd_ = ::open(p.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
-    if (fd_ < 0) return *why = "cannot open " + p + ": " + std::strerror(errno), false;
     // A gap (records lost from the segment) starts a new segment so that every file stays contiguous.
-    if (first + lines_in_segment_ - 1 != committed) {
-      ::close(fd_);
-      fd_ = -1;
+    if (first + lines_in_segment_ - 1 == committed) {
+      segment_ = (fs::path(dir_) / names.back()).string();
+      segment_bytes_ = fs::file_size(segment_, ec);
+      if (ec) return *why = "cannot stat " + segment_ + ": " + ec.message(), false;
     }
   }
   return true;
 }
 
 bool HistoryStore::start_segment(std::int64_t first_k, std::string* why) {
-  if (fd_ >= 0) ::close(fd_);
   const std::string p = (fs::path(dir_) / segment_name(first_k)).string();
-  fd_ = ::open(p.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_APPEND | O_CLOEXEC, 0640);
-  if (fd_ < 0) return *why = "cannot create " + p + ": " + std::strerror(errno), false;
+  const int fd = ::open(p.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0640);
+  if (fd < 0) return *why = "cannot create " + p + ": " + std::strerror(errno), false;
+  ::close(fd);
+  segment_ = p;
+  segment_bytes_ = 0;
   lines_in_segment_ = 0;
   if (fsync_ && !sync_directory(dir_, why)) return false;
   rotate();
@@ -196,17 +194,39 @@ void HistoryStore::rotate() {
 
 bool HistoryStore::append(std::int64_t k, const json& record, std::string* why) {
   if (k != last_ + 1) return *why = "history: operation " + std::to_string(k) + " after " + std::to_string(last_), false;
-  if (fd_ < 0 || lines_in_segment_ >= segment_operations_)
+  if (segment_.empty() || lines_in_segment_ >= segment_operations_)
     if (!start_segment(k, why)) return false;
+  const int fd = ::open(segment_.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
+  if (fd < 0) return *why = "cannot open " + segment_ + ": " + std::strerror(errno), false;
+  const auto fail = [&](const char* what) {
+    *why = std::string("history ") + what + " " + segment_ + ": " + std::strerror(errno);
+    // No partial line stays behind: cut back to the last whole line (a failed cut is redone before the next
+    // write, below; open() cuts a torn tail too).
+    if (::ftruncate(fd, static_cast<off_t>(segment_bytes_)) != 0) *why += " (and the cut back failed)";
+    ::close(fd);
+    return false;
+  };
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) return fail("fstat");
+  if (static_cast<std::uint64_t>(st.st_size) != segment_bytes_ &&
+      ::ftruncate(fd, static_cast<off_t>(segment_bytes_)) != 0)
+    return fail("cut back of a torn line in");
   const std::string line = record.dump() + "\n";
   std::size_t done = 0;
   while (done < line.size()) {
-    const ssize_t n = ::write(fd_, line.data() + done, line.size() - done);
+    const ssize_t n = ::write(fd, line.data() + done, line.size() - done);
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return *why = std::string("history write: ") + std::strerror(errno), false;
+    if (n == 0) errno = ENOSPC;  // a regular file writes nothing only when there is no room
+    if (n <= 0) return fail("write to");
     done += static_cast<std::size_t>(n);
   }
-  if (fsync_ && ::fdatasync(fd_) != 0) return *why = std::string("history fdatasync: ") + std::strerror(errno), false;
+  if (fsync_ && ::fdatasync(fd) != 0) return fail("fdatasync of");
+  if (::close(fd) != 0) {
+    *why = std::string("history close of ") + segment_ + ": " + std::strerror(errno);
+    if (::truncate(segment_.c_str(), static_cast<off_t>(segment_bytes_)) != 0) *why += " (and the cut back failed)";
+    return false;
+  }
+  segment_bytes_ += line.size();
   ++lines_in_segment_;
   last_ = k;
   return true;

@@ -19,6 +19,8 @@ SimExecutor::~SimExecutor() = default;
 bool SimExecutor::due(std::int64_t now_ns) const {
   if (retry_ != nullptr) return true;
   if (shared_.paused.load(std::memory_order_acquire) || limit_reached()) return false;
+  // Never further ahead of the disk than a driver may be (a full or read-only state directory stops the acks).
+  if (last_handed_ - shared_.last_durable.load(std::memory_order_acquire) >= settings_.max_unacked) return false;
   const auto trigger = static_cast<Trigger>(settings_.trigger);
   if (trigger == Trigger::periodic) return now_ns >= next_tick_ns_;
   if (trigger == Trigger::manual && shared_.operate_requests.load(std::memory_order_acquire) <= 0) return false;

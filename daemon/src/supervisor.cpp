@@ -22,6 +22,7 @@ using nlohmann::json;
 
 namespace {
 constexpr std::int64_t kStatusIntervalNs = 1'000'000'000;  // STATUS= at most once a second
+constexpr std::int64_t kPersistRetryNs = 1'000'000'000;    // a refused save is tried again after this
 
 std::string number_text(const json& j, const char* fmt) {
   if (!j.is_number()) return "-";
@@ -199,53 +200,7 @@ void Supervisor::progress(const json& r) {
 }
 
 void Supervisor::persist(WorkerOutput& o) {
-  if (fatal_) return;
-  std::string why;
-  if (o.kind == WorkerOutput::Kind::record) {
-    // History first, then the state commits the operation: after a crash the history holds every committed
-    // operation (and perhaps one uncommitted line, cut on the next start).
-    if (!s_.history->append(o.operation, o.body, &why) || !s_.state_store->save(o.state, &why)) {
-      spdlog::critical("cannot persist operation {}: {}; stopping (the operation is not counted; a driver "
-                       "replays it after the restart)",
-                       o.operation, why);
-      fatal_ = true;
-      begin_stop(1, "persistence failed");
-      return;
-    }
-    s_.committed = std::move(o.state);
-    shared_.last_durable.store(o.operation, std::memory_order_release);
-    shared_.acks.push({o.operation});
-    shared_.wake_executor.signal();
-    s_.recent.push_back(o.body);
-    while (static_cast<int>(s_.recent.size()) > s_.options.history_memory) s_.recent.pop_front();
-    ++persisted_this_run_;
-    if (o.body["kind"] == "planned" && compute_us_.size() < 1000000) {
-      compute_us_.push_back(o.body["compute_us"].get<double>());
-      adapt_us_.push_back(o.body["adapt_us"].get<double>());
-    }
-    progress(o.body);
-    for (auto& w : operate_waits_) {
-      if (w.remaining <= 0) continue;
-      if (w.first == 0) w.first = o.operation;
-      w.last = o.operation;
-      w.records.push_back(o.body);
-      // The reply carries the newest records only: a burst of 100 000 would be a 100 MB line.
-      if (w.records.size() > kOperateRecords) w.records.erase(w.records.begin());
-      --w.remaining;
-    }
-    publish("operation", o.body);
-    notify_status(false);
-    if (s_.operation_limit >= 0 && persisted_this_run_ >= s_.operation_limit)
-      begin_stop(0, std::to_string(persisted_this_run_) + " operations done (--operations)");
-  } else if (o.kind == WorkerOutput::Kind::state) {
-    PersistedState st = std::move(o.state);
-    st.operations = s_.committed.operations;  // a state between operations commits nothing new
-    if (!s_.state_store->save(st, &why)) {
-      spdlog::error("cannot save the state: {}", why);
-      return;
-    }
-    s_.committed = std::move(st);
-  } else {
+  if (o.kind == WorkerOutput::Kind::event) {
     const std::string name = o.body.value("event", std::string("event"));
     const json& data = o.body["data"];
     if (name == "alarm" && data.value("active", false))
@@ -255,7 +210,95 @@ void Supervisor::persist(WorkerOutput& o) {
     else
       spdlog::info("{}: {}", name, data.dump());
     publish(name, data);
+    return;
   }
+  unsaved_.push_back(std::move(o));
+  flush_unsaved();
+}
+
+bool Supervisor::write_one(WorkerOutput& o, std::string* why) {
+  if (o.kind == WorkerOutput::Kind::record) {
+    // History first, then the state commits the operation: after a crash the history holds every committed
+    // operation (and perhaps one uncommitted line, cut on the next start). A line already appended by a try
+    // whose state save failed is not appended again.
+    if (s_.history->last() < o.operation && !s_.history->append(o.operation, o.body, why)) return false;
+    return s_.state_store->save(o.state, why);
+  }
+  o.state.operations = s_.committed.operations;  // a state between operations commits nothing new
+  return s_.state_store->save(o.state, why);
+}
+
+bool Supervisor::flush_unsaved() {
+  last_persist_try_ns_ = proto::monotonic_ns();
+  std::int64_t saved = 0;
+  while (!unsaved_.empty()) {
+    std::string why;
+    if (!write_one(unsaved_.front(), &why)) {
+      if (why != persistence_error_) {
+        spdlog::error("cannot save to {}: {}; r2rd keeps running on the last saved state ({} operations) and "
+                      "retries every second ({} operations waiting, not acknowledged)",
+                      s_.state_dir, why, s_.committed.operations,
+                      persistence_status()["pending"].get<std::int64_t>());
+        if (persistence_error_.empty()) persistence_since_ = std::time(nullptr);
+        persistence_error_ = why;
+        publish("persistence", persistence_status());
+        notify_status(true);
+      }
+      return false;
+    }
+    WorkerOutput o = std::move(unsaved_.front());
+    unsaved_.pop_front();
+    if (o.kind == WorkerOutput::Kind::record) {
+      committed_record(o);
+      ++saved;
+    } else {
+      s_.committed = std::move(o.state);
+    }
+  }
+  if (!persistence_error_.empty()) {
+    spdlog::info("saving works again: {} waiting operations saved, {} durable", saved, s_.committed.operations);
+    persistence_error_.clear();
+    publish("persistence", persistence_status());
+  }
+  return true;
+}
+
+json Supervisor::persistence_status() const {
+  std::int64_t records = 0;
+  for (const auto& o : unsaved_) records += o.kind == WorkerOutput::Kind::record ? 1 : 0;
+  return {{"ok", persistence_error_.empty()},
+          {"error", persistence_error_.empty() ? json(nullptr) : json(persistence_error_)},
+          {"since", persistence_error_.empty() ? json(nullptr) : json(persistence_since_)},
+          {"pending", records},
+          {"state_dir", s_.state_dir}};
+}
+
+void Supervisor::committed_record(WorkerOutput& o) {
+  s_.committed = std::move(o.state);
+  shared_.last_durable.store(o.operation, std::memory_order_release);
+  shared_.acks.push({o.operation});
+  shared_.wake_executor.signal();
+  s_.recent.push_back(o.body);
+  while (static_cast<int>(s_.recent.size()) > s_.options.history_memory) s_.recent.pop_front();
+  ++persisted_this_run_;
+  if (o.body["kind"] == "planned" && compute_us_.size() < 1000000) {
+    compute_us_.push_back(o.body["compute_us"].get<double>());
+    adapt_us_.push_back(o.body["adapt_us"].get<double>());
+  }
+  progress(o.body);
+  for (auto& w : operate_waits_) {
+    if (w.remaining <= 0) continue;
+    if (w.first == 0) w.first = o.operation;
+    w.last = o.operation;
+    w.records.push_back(o.body);
+    // The reply carries the newest records only: a burst of 100 000 would be a 100 MB line.
+    if (w.records.size() > kOperateRecords) w.records.erase(w.records.begin());
+    --w.remaining;
+  }
+  publish("operation", o.body);
+  notify_status(false);
+  if (s_.operation_limit >= 0 && persisted_this_run_ >= s_.operation_limit)
+    begin_stop(0, std::to_string(persisted_this_run_) + " operations done (--operations)");
 }
 
 void Supervisor::drain_worker() {
@@ -274,6 +317,7 @@ void Supervisor::check_operate_waits() {
       const bool plant_trouble = shared_.plant_errors.load() > it->errors_at_start;
       s_.control->error(it->client, it->id, plant_trouble ? errors::kPlantError : errors::kBadState,
                         stopping_ ? "the daemon is stopping"
+                        : !persistence_error_.empty() ? "the operations are not saved: " + persistence_error_
                         : plant_trouble
                             ? "the operations did not complete: " +
                                   (last_plant_error_ ? (*last_plant_error_)["message"].get<std::string>() : "")
@@ -315,6 +359,7 @@ void Supervisor::notify_status(bool force) {
   st += "operation " + std::to_string(shared_.last_durable.load()) + ", strategy " + w.strategy;
   if (s_.options.plant == PlantKind::socket) st += shared_.driver_connected.load() ? ", driver attached" : ", waiting for a driver";
   if (!s_.recent.empty()) st += ", J " + number_text(s_.recent.back()["J"], "%.3e");
+  if (!persistence_error_.empty()) st += ", NOT SAVING: " + persistence_error_;
   sd_notify(0, st.c_str());
 }
 
@@ -335,6 +380,7 @@ int Supervisor::run() {
     if (fds[1].revents & POLLIN) shared_.wake_supervisor.drain();
     drain_plant_events();
     drain_worker();
+    if (!unsaved_.empty() && proto::monotonic_ns() - last_persist_try_ns_ >= kPersistRetryNs) flush_unsaved();
     s_.control->handle(fds, control_first, *this);
     check_operate_waits();
     check_command_waits();
@@ -347,10 +393,17 @@ int Supervisor::run() {
     }
   }
   out_.close();
+  for (WorkerOutput& o : out_.take_all()) persist(o);
   std::string why;
-  if (!fatal_ && !s_.state_store->save(s_.committed, &why)) {
-    spdlog::error("final save failed: {}", why);
+  if (!flush_unsaved()) {
+    const std::int64_t records = persistence_status()["pending"].get<std::int64_t>();
+    spdlog::error("{} operations could not be saved ({}): the state file keeps operation {} (a driver replays "
+                  "what it still holds to the next start)",
+                  records, persistence_error_, s_.committed.operations);
     exit_code_ = 1;
+  } else if (!s_.state_store->save(s_.committed, &why)) {
+    // The file on disk already holds s_.committed (it changes only after a successful save).
+    spdlog::warn("final save failed: {} (the state file holds operation {} already)", why, s_.committed.operations);
   }
   check_operate_waits();
   s_.control->close_all();

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <ctime>
 #include <deque>
 #include <functional>
 #include <memory>
@@ -46,7 +47,7 @@ class Supervisor final : public RequestHandler {
   Supervisor(Shared& shared, OutputQueue& out, CommandQueue& commands, StatusBoard& board, SupervisorSetup setup);
   ~Supervisor() override;
 
-  // Runs until the daemon stops; the exit code (0: asked to stop, 1: a fatal persistence error).
+  // Runs until the daemon stops; the exit code (0: asked to stop, 1: operations left unsaved at the stop).
   int run();
 
   void on_request(ClientId client, const nlohmann::json& id, const std::string& method,
@@ -61,6 +62,12 @@ class Supervisor final : public RequestHandler {
   void drain_plant_events();
   void drain_worker();
   void persist(WorkerOutput& o);
+  // Writes the unsaved outputs in order, each committed (and acked) as soon as it is on disk; stops at the
+  // first the disk refuses (ENOSPC, EROFS, EIO), which stays first for the next try. False while any is left.
+  bool flush_unsaved();
+  bool write_one(WorkerOutput& o, std::string* why);
+  void committed_record(WorkerOutput& o);
+  nlohmann::json persistence_status() const;
   void progress(const nlohmann::json& record);
   void watchdog();
   void notify_status(bool force);
@@ -85,7 +92,12 @@ class Supervisor final : public RequestHandler {
   std::int64_t persisted_this_run_ = 0;
   bool stopping_ = false;
   int exit_code_ = 0;
-  bool fatal_ = false;
+  // Records and states the disk refused, oldest first: not acked (a driver keeps the captures, the simulated
+  // plant waits), retried every second and with each new output, written in order once the disk takes them.
+  std::deque<WorkerOutput> unsaved_;
+  std::string persistence_error_;  // the last refusal ("" while saving works)
+  std::time_t persistence_since_ = 0;
+  std::int64_t last_persist_try_ns_ = 0;
   std::int64_t started_ns_ = 0;
   std::int64_t last_status_ns_ = 0;
   std::int64_t last_watchdog_ns_ = 0;

@@ -5,6 +5,7 @@
 #include <random>
 
 #include "daemon_test_support.hpp"
+#include "state_check.hpp"
 
 using namespace r2r::daemon_test;
 
@@ -51,8 +52,19 @@ TEST(Crash, KillNineAtRandomMomentsLosesAndDuplicatesNothing) {
     std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms(random)));
     daemon.process.signal(SIGKILL);
     ASSERT_EQ(daemon.process.wait(10), 128 + SIGKILL);
-    const auto h = history_on_disk(daemon.state());
-    // Between lives the files may hold one uncommitted or torn line; the next start cuts it (checked below).
+    // Whatever instant the kill hit, the state file is whole: the old one or the new one (absent only when
+    // the first life died before its first save).
+    if (fs::exists(daemon.state() / "state")) {
+      std::int64_t committed = -1;
+      EXPECT_TRUE(state_decodes(daemon.state(), &committed)) << "after kill " << kills + 1;
+    }
+    // Between lives the history may hold one uncommitted line, or a torn one, which history_on_disk cannot
+    // parse; the next start cuts it (checked below).
+    std::vector<json> h;
+    try {
+      h = history_on_disk(daemon.state());
+    } catch (const json::exception&) {
+    }
     if (!h.empty()) last_seen = h.back()["k"].get<std::int64_t>();
   }
   // The last life runs to the end (the driver may have finished in the previous one).

@@ -1,7 +1,14 @@
-// Fault injection through r2r-fake-driver: a timeout, a disconnect in the middle of a capture, NaN samples, a
-// short capture, a corrupt frame, a duplicate capture, a wrong protocol version. Each time the daemon stays
-// up, reports the error, and the operation count is continuous after the recovery (each operation once).
+// Fault injection through r2r-fake-driver: a late capture (after the capture timeout), a driver that goes
+// silent after taking a profile, one that never says hello, a disconnect in the middle of a capture, NaN and
+// Inf samples, short and long captures, a frame declaring a payload beyond the protocol's maximum, a corrupt
+// frame, a duplicate capture, a wrong protocol version, a second driver, a storm of broken connections. Each
+// time the daemon stays up, reports the error, keeps the last good state, and the operation count is
+// continuous after the recovery (each operation once).
+#include <sys/socket.h>
+#include <sys/un.h>
+
 #include "daemon_test_support.hpp"
+#include "state_check.hpp"
 
 using namespace r2r::daemon_test;
 
@@ -11,14 +18,22 @@ struct Fault {
   const char* name;
   std::vector<std::string> flags;
   const char* reported;  // in status.plant.last_error.message ("" : a duplicate, counted instead)
+  bool replayed = false;  // operation 5's capture arrived on a later connection than the one it was served on
+  int attempts = 1;       // operation 5 was served at least this often
 };
+
+// ctest names the cases by this, not by the struct's bytes.
+[[maybe_unused]] void PrintTo(const Fault& f, std::ostream* os) { *os << f.name; }
 
 class FaultInjection : public ::testing::TestWithParam<Fault> {};
 
 std::string quick_config(TempDir& d) {
-  // A short capture timeout keeps the timeout case fast; everything else is the shipped config.
+  // Short capture and idle timeouts keep the timeout cases fast (the hello timeout is the idle timeout when
+  // that is shorter than 5 s); everything else is the shipped config.
   return config_from(source("configs/r2rd.yaml"), d / "r2rd.yaml",
-                     {{"capture_timeout: 1.0 ", "capture_timeout: 0.3 "}, {"fsync: true ", "fsync: false"}});
+                     {{"capture_timeout: 1.0 ", "capture_timeout: 0.3 "},
+                      {"idle_timeout: 30.0 ", "idle_timeout: 3.0  "},
+                      {"fsync: true ", "fsync: false"}});
 }
 
 }  // namespace
@@ -41,6 +56,10 @@ TEST_P(FaultInjection, DaemonRecoversAndCountsEachOperationOnce) {
   ASSERT_TRUE(c.connect(daemon.control()));
   const json st = c.result("status");
   EXPECT_EQ(st["operations"]["durable"], 12) << st.dump(1);
+  EXPECT_EQ(st["state"], "running");
+  std::int64_t saved = -1;
+  EXPECT_TRUE(state_decodes(daemon.state(), &saved));
+  EXPECT_EQ(saved, 12);
   if (std::string(f.reported).empty()) {
     EXPECT_GE(st["plant"]["duplicates"].get<int>(), 1) << st["plant"].dump();
   } else {
@@ -58,6 +77,8 @@ TEST_P(FaultInjection, DaemonRecoversAndCountsEachOperationOnce) {
   int told = 0;
   for (const auto& r : ops) told += r["told"].get<bool>() ? 1 : 0;
   EXPECT_EQ(told, 12);
+  EXPECT_EQ(ops[4]["replayed"].get<bool>(), f.replayed) << ops[4].dump();
+  EXPECT_GE(ops[4]["attempts"].get<int>(), f.attempts) << ops[4].dump();
   daemon.process.signal(SIGTERM);
   EXPECT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
   EXPECT_TRUE(contiguous(history_on_disk(daemon.state())));
@@ -65,11 +86,18 @@ TEST_P(FaultInjection, DaemonRecoversAndCountsEachOperationOnce) {
 
 INSTANTIATE_TEST_SUITE_P(
     Faults, FaultInjection,
-    ::testing::Values(Fault{"timeout", {"--timeout-at", "5"}, "timeout"},
-                      Fault{"disconnect", {"--disconnect-at", "5"}, "connection lost"},
-                      Fault{"nan", {"--nan-at", "5"}, "non-finite current"},
-                      Fault{"short", {"--short-at", "5"}, "short or long capture"},
-                      Fault{"corrupt", {"--corrupt-at", "5"}, "CRC mismatch"},
+    // timeout: the capture comes late, after the timeout closed the connection; the driver sends it again on
+    // the next one, where it is matched by id and profile, stored once and flagged replayed.
+    ::testing::Values(Fault{"timeout", {"--timeout-at", "5"}, "timeout", true},
+                      Fault{"silent", {"--silent-at", "5"}, "operation 5 in flight (capture timeout)", false, 2},
+                      Fault{"no_hello", {"--no-hello"}, "no hello within 3.0 s"},
+                      Fault{"disconnect", {"--disconnect-at", "5"}, "connection lost", true},
+                      Fault{"nan", {"--nan-at", "5"}, "non-finite current", false, 2},
+                      Fault{"inf", {"--inf-at", "5"}, "non-finite current", false, 2},
+                      Fault{"short", {"--short-at", "5"}, "short or long capture", false, 2},
+                      Fault{"long", {"--long-at", "5"}, "short or long capture", false, 2},
+                      Fault{"oversized", {"--oversized-at", "5"}, "declared payload too long", true},
+                      Fault{"corrupt", {"--corrupt-at", "5"}, "CRC mismatch", true},
                       Fault{"duplicate", {"--duplicate-at", "5"}, ""}),
     [](const ::testing::TestParamInfo<Fault>& i) { return std::string(i.param.name); });
 
@@ -147,4 +175,75 @@ TEST(FaultInjectionProtocol, AProfileNotReadyInTimeIsServedLateAndNotTold) {
   }
   EXPECT_GT(late, 0);
   EXPECT_EQ(told + late, 60);
+}
+
+namespace {
+
+std::size_t open_fds(pid_t pid) {
+  std::size_t n = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator("/proc/" + std::to_string(pid) + "/fd")) ++n;
+  return n;
+}
+
+// One short-lived client of the driver socket: closes at once, or after half a hello, or after garbage.
+void broken_client(const fs::path& socket, int variant) {
+  sockaddr_un a{};
+  a.sun_family = AF_UNIX;
+  std::strncpy(a.sun_path, socket.c_str(), sizeof a.sun_path - 1);
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return;
+  timeval tv{1, 0};
+  ::setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0) {
+    // A hello header (magic 'R2RD', type 1) that announces 100 bytes of payload, followed by 10 of them.
+    const std::uint8_t half_hello[22] = {0x52, 0x32, 0x52, 0x44, 1, 0, 0, 0, 100, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+    std::uint8_t garbage[64];
+    for (std::size_t k = 0; k < sizeof garbage; ++k) garbage[k] = static_cast<std::uint8_t>(k * 37 + variant);
+    if (variant % 3 == 1) ::send(fd, half_hello, sizeof half_hello, MSG_NOSIGNAL);
+    if (variant % 3 == 2) ::send(fd, garbage, sizeof garbage, MSG_NOSIGNAL);
+  }
+  ::close(fd);
+}
+
+}  // namespace
+
+TEST(FaultInjectionProtocol, AReconnectStormLeavesNoTraceAndTheNextDriverCounts) {
+  TempDir d;
+  Daemon daemon{d, quick_config(d)};
+  daemon.start({"--plant", "socket"});
+  ASSERT_TRUE(daemon.ready()) << daemon.process.err();
+  const std::string drv = daemon.driver().string();
+  const Finished first = run({exe("r2r-fake-driver"), "--socket", drv, "--config", daemon.config, "--operations", "4"},
+                             d.path());
+  ASSERT_EQ(first.code, 0) << first.err;
+  Control c;
+  ASSERT_TRUE(c.connect(daemon.control()));
+  ASSERT_TRUE(wait_until([&] { return !c.result("status")["plant"]["connected"].get<bool>(); }, 10));
+  const std::size_t fds_before = open_fds(daemon.process.pid());
+
+  constexpr int kStorm = 300;
+  for (int k = 0; k < kStorm; ++k) broken_client(daemon.driver(), k);
+  ASSERT_TRUE(daemon.process.alive()) << daemon.process.err();
+  const json st = c.result("status");
+  EXPECT_EQ(st["state"], "running");
+  EXPECT_GE(st["plant"]["errors"].get<int>(), kStorm / 3) << st["plant"].dump();
+  ASSERT_FALSE(st["plant"]["last_error"].is_null());
+
+  const Finished next = run({exe("r2r-fake-driver"), "--socket", drv, "--config", daemon.config, "--operations", "8",
+                             "--reconnect-delay", "0.05"},
+                            d.path());
+  ASSERT_EQ(next.code, 0) << next.err;
+  const auto h = history_on_disk(daemon.state());
+  ASSERT_EQ(h.size(), 12u);
+  EXPECT_TRUE(contiguous(h));
+  std::int64_t saved = -1;
+  EXPECT_TRUE(state_decodes(daemon.state(), &saved));
+  EXPECT_EQ(saved, 12);
+  // Every connection of the storm was closed: the descriptor count is back where it was.
+  ASSERT_TRUE(wait_until([&] { return !c.result("status")["plant"]["connected"].get<bool>(); }, 10));
+  std::size_t fds_after = 0;
+  EXPECT_TRUE(wait_until([&] { return (fds_after = open_fds(daemon.process.pid())) == fds_before; }, 10))
+      << fds_before << " descriptors before the storm, " << fds_after << " after";
+  daemon.process.signal(SIGTERM);
+  EXPECT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
 }

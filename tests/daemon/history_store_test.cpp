@@ -1,7 +1,9 @@
 // The history files (daemon/src/history_store.hpp): append, rotation, and the reconciliation after a crash
 // (an uncommitted last line, a torn line) that keeps the history ending at the committed operation.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
+#include <csignal>
 #include <deque>
 
 #include "daemon_test_support.hpp"
@@ -73,4 +75,36 @@ TEST(HistoryStore, CutsUncommittedAndTornRecordsAfterACrash) {
   const auto all = r2r::daemon_test::history_on_disk(d.path());
   EXPECT_EQ(all.size(), 22u);
   EXPECT_TRUE(r2r::daemon_test::contiguous(all));
+}
+
+TEST(HistoryStore, AFailedAppendLeavesNoPartialLineAndTheSameOperationCanBeRetried) {
+  // RLIMIT_FSIZE stands for a full disk without root: the write stops part-way through the line (a short
+  // write, then EFBIG), as on a file system that runs out of space mid-line.
+  TempDir d;
+  HistoryStore h((d / "history").string(), 100, 3, false);
+  std::deque<json> recent;
+  std::vector<std::string> notes;
+  std::string why;
+  ASSERT_TRUE(h.open(0, 10, &recent, &notes, &why)) << why;
+  fill(h, 1, 3);
+  const auto segment = d / "history" / h.segments().back();
+  const auto good = std::filesystem::file_size(segment);
+  rlimit old{};
+  ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &old), 0);
+  const auto previous = std::signal(SIGXFSZ, SIG_IGN);
+  rlimit small = old;
+  small.rlim_cur = good + 5;  // room for 5 bytes of the next line
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &small), 0);
+  const bool appended = h.append(4, rec(4), &why);
+  ::setrlimit(RLIMIT_FSIZE, &old);
+  std::signal(SIGXFSZ, previous);
+  ASSERT_FALSE(appended);
+  EXPECT_NE(why.find("File too large"), std::string::npos) << why;
+  EXPECT_EQ(std::filesystem::file_size(segment), good) << "the partial line was not cut back";
+  EXPECT_EQ(h.last(), 3);
+  ASSERT_TRUE(h.append(4, rec(4), &why)) << why;
+  std::vector<json> all;
+  ASSERT_TRUE(h.read_range(1, 10, &all, &why));
+  ASSERT_EQ(all.size(), 4u);
+  for (std::size_t k = 0; k < all.size(); ++k) EXPECT_EQ(all[k]["k"], static_cast<int>(k) + 1);
 }

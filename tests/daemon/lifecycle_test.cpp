@@ -100,12 +100,24 @@ TEST(Lifecycle, SighupReloadsAtTheBoundaryAndKeepsTheOldConfigWhenBroken) {
   const json h = ops.result("history", {{"n", 5}});
   EXPECT_EQ(h["operations"][3]["strategy"], "nelder_mead");  // the boundary: operation 4 was planned before
   EXPECT_EQ(h["operations"][4]["strategy"], "r2r_dm");
-  // The subscriber saw both reloads.
+  // The subscriber saw both reloads: first the refusal with the parser's reason (file and line), then the
+  // applied one.
   std::string line;
-  int reloads = 0;
-  while (c.line(&line, 0.5))
-    if (line.find("\"reloaded\"") != std::string::npos) ++reloads;
-  EXPECT_GE(reloads, 2);
+  std::vector<json> reloads;
+  while (c.line(&line, 0.5)) {
+    const json e = json::parse(line, nullptr, false);
+    if (e.is_object() && e.value("event", "") == "config" && e["data"].contains("message"))
+      reloads.push_back(e["data"]);  // the answers to the two signals (the worker's later "applied" has none)
+  }
+  ASSERT_EQ(reloads.size(), 2u) << [&] {
+    std::string all;
+    for (const auto& r : reloads) all += r.dump() + "\n";
+    return all;
+  }();
+  EXPECT_FALSE(reloads[0]["reloaded"].get<bool>());
+  EXPECT_NE(reloads[0]["message"].get<std::string>().find("r2rd.yaml:"), std::string::npos) << reloads[0].dump();
+  EXPECT_TRUE(reloads[1]["reloaded"].get<bool>()) << reloads[1].dump();
+  EXPECT_NE(daemon.process.err().find("the running config stays"), std::string::npos);
   // A restart continues with r2r_dm, the config's choice now.
   daemon.process.signal(SIGTERM);
   ASSERT_EQ(daemon.process.wait(10), 0);
