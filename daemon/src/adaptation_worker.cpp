@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "config_diff.hpp"
 #include "driver_protocol.hpp"
@@ -20,6 +21,9 @@ using nlohmann::json;
 namespace {
 
 constexpr std::size_t kPlanSlots = 16;  // next (1) + best and safe (ring 4 + held 1 each) + spares
+// How long the worker waits for an ask before the plant gets a stand-in plan (the best θ̂, not told) instead:
+// long enough for any ask of a working strategy, short enough that a burst of operations barely notices.
+constexpr double kAskPatience = 0.25;  // s
 
 double unix_now() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -55,6 +59,7 @@ AdaptationWorker::AdaptationWorker(Shared& shared, OutputQueue& out, CommandQueu
       config_(std::move(setup.config)),
       options_(std::move(setup.options)),
       strategy_(std::move(setup.strategy.instance)),
+      asker_(shared.wake_worker),
       spec_(std::move(setup.spec)),
       config_spec_(std::move(setup.config_spec)),
       fingerprint_(std::move(setup.strategy.fingerprint)),
@@ -72,6 +77,7 @@ AdaptationWorker::AdaptationWorker(Shared& shared, OutputQueue& out, CommandQueu
   if (!(std::isfinite(planned_R_hat_) && planned_R_hat_ > 0.0)) planned_R_hat_ = R_hat_;
   if (state_.last_used) cycle_->set_last_used(*state_.last_used);
   shared_.safe_mode.store(state_.alarm);
+  cache_best();
 }
 
 AdaptationWorker::~AdaptationWorker() {
@@ -125,17 +131,68 @@ void AdaptationWorker::raise_alarm(const std::string& reason) {
   event("alarm", {{"active", true}, {"reason", reason}});
 }
 
+void AdaptationWorker::cache_best() {
+  Theta best;
+  double cost = 0.0;
+  const StrategyStatus st = strategy_->best(&best, &cost);
+  if (st.ok()) {
+    best_ = best;
+    best_cost_ = cost;
+  } else {
+    best_.reset();
+    plugin_error("best", st.message, st.code, state_.operations);
+  }
+}
+
+void AdaptationWorker::plugin_error(const char* call, const std::string& message, json code,
+                                    std::int64_t operation) {
+  ++state_.counters.strategy_errors;
+  last_error_ = {{"name", "PluginError"}, {"strategy", spec_.id}, {"call", call},       {"code", std::move(code)},
+                 {"message", message},    {"operation", operation}, {"time", unix_now()}};
+  event("strategy_error", last_error_);
+}
+
 void AdaptationWorker::plan_next(double R_hat) {
+  if (!asker_.busy()) {
+    // The ask runs alone: what the worker needs of the strategy meanwhile (best θ̂) is read now. An ask does
+    // not change the strategy's state, so this stays right until the next tell.
+    cache_best();
+    asker_.start(*strategy_);
+  }
+  const bool answered = asker_.wait(kAskPatience);
+  if (!answered && !stand_in_)
+    plugin_error("ask", "no answer after " + std::to_string(kAskPatience) +
+                            " s: the plant plays the best theta so far (not told) until it answers",
+                 nullptr, shared_.next_operation.load());
+  publish_next(R_hat, answered);
+}
+
+void AdaptationWorker::publish_next(double R_hat, bool answered) {
   PlanSlot* p = free_plan();
   if (p == nullptr) return;  // cannot happen with kPlanSlots; the executor would serve best θ̂ (late)
   p->kind = PlanKind::next;
-  const StrategyStatus st = cycle_->plan(*strategy_, R_hat, shared_.next_operation.load(), &p->planned);
-  if (!st.ok()) {
-    ++state_.counters.strategy_errors;
-    event("strategy_error", {{"strategy", spec_.id}, {"call", "ask"}, {"message", st.message}});
+  PlannedOperation& planned = p->planned;
+  const StrategyProblem& problem = strategy_->problem();
+  cycle_->begin(shared_.next_operation.load(), &planned);
+  bool accepted = false;
+  if (answered) {
+    const StrategyAsker::Answer a = asker_.take();
+    if (a.status.ok()) {
+      accepted = cycle_->accept(problem, a.theta, R_hat, &planned);
+    } else {
+      plugin_error("ask", a.status.message, a.status.code, planned.operation);
+      cycle_->reject(problem, "ask failed: " + a.status.message, R_hat, &planned);
+    }
+  } else {
+    char why[160];
+    std::snprintf(why, sizeof why, "strategy busy: its ask has not answered for %.2f s (best theta so far, not told)",
+                  asker_.running_s());
+    cycle_->reject(problem, why, R_hat, &planned);
   }
-  p->reason.set(p->planned.fallback_reason);
-  p->crc = proto::profile_crc(p->planned.profile.u);
+  if (!accepted) cycle_->fall_back(problem, best_ ? &*best_ : nullptr, R_hat, &planned);
+  stand_in_ = !answered;
+  p->reason.set(planned.fallback_reason);
+  p->crc = proto::profile_crc(planned.profile.u);
   p->planned_ns = proto::monotonic_ns();
   planned_R_hat_ = R_hat;
   ask_outstanding_ = true;
@@ -146,12 +203,10 @@ void AdaptationWorker::plan_next(double R_hat) {
 void AdaptationWorker::publish_best() {
   PlanSlot* p = free_plan();
   if (p == nullptr) return;
-  Theta best;
-  double cost = 0.0;
   const StrategyProblem& problem = strategy_->problem();
   const Theta nominal = normalised(problem.theta_nominal, R_hat_);
   std::vector<Theta> candidates;
-  if (strategy_->best(&best, &cost).ok()) candidates.push_back(normalised(best, R_hat_));
+  if (best_) candidates.push_back(normalised(*best_, R_hat_));
   if (cycle_->last_used().all_finite() && cycle_->last_used()(1) != 0.0)
     candidates.push_back(normalised(cycle_->last_used(), R_hat_));
   candidates.push_back(nominal);
@@ -215,12 +270,11 @@ void AdaptationWorker::refresh_status() {
   st.spec = spec_;
   st.problem = strategy_->problem();
   if (cycle_->last_used().all_finite() && cycle_->last_used()(1) != 0.0) st.last_used = cycle_->last_used();
-  Theta best;
-  double cost = 0;
-  if (strategy_->best(&best, &cost).ok()) {
-    st.best = normalised(best, R_hat_);
-    st.best_cost = cost;
+  if (best_) {
+    st.best = normalised(*best_, R_hat_);
+    st.best_cost = best_cost_;
   }
+  st.last_error = last_error_;
   st.R_hat = R_hat_;
   st.alarm = state_.alarm;
   st.alarm_reason = state_.alarm_reason;
@@ -286,7 +340,7 @@ void AdaptationWorker::apply_pending() {
       case WorkerCommand::Kind::reset: {
         MadeStrategy made = make_strategy(*config_, spec_);
         if (!made.ok()) {
-          event("strategy_error", {{"strategy", spec_.id}, {"call", "reset"}, {"message", made.error}});
+          plugin_error("reset", made.error, nullptr, state_.operations);
           break;
         }
         strategy_.emplace(std::move(*made.instance));
@@ -304,16 +358,18 @@ void AdaptationWorker::apply_pending() {
 }
 
 void AdaptationWorker::boundary() {
-  apply_pending();
-  // The state that is persisted is the strategy's after its last tell and before its next ask: on a restart
-  // it is loaded and asked again, which gives the same θ̂ (conformance: save/load round trip).
-  std::string bytes;
-  const StrategyStatus st = strategy_->save_state(&bytes);
-  if (st.ok()) {
-    state_.strategy_state = std::move(bytes);
-  } else {
-    ++state_.counters.strategy_errors;
-    event("strategy_error", {{"strategy", spec_.id}, {"call", "save_state"}, {"message", st.message}});
+  // While an ask is still running, the strategy cannot be changed or saved: that waits for its answer (the
+  // persisted state stays the one from before that ask, which a restart asks again).
+  if (!asker_.busy()) {
+    apply_pending();
+    // The state that is persisted is the strategy's after its last tell and before its next ask: on a restart
+    // it is loaded and asked again, which gives the same θ̂ (conformance: save/load round trip).
+    std::string bytes;
+    const StrategyStatus st = strategy_->save_state(&bytes);
+    if (st.ok())
+      state_.strategy_state = std::move(bytes);
+    else
+      plugin_error("save_state", st.message, st.code, state_.operations);
   }
   plan_next(R_hat_);
   publish_best();
@@ -355,12 +411,14 @@ void AdaptationWorker::process(OpSlot* slot) {
   bool told = false;
   std::string tell_error;
   if (slot->kind == PlayedKind::planned) {
-    const StrategyStatus st = cycle_->observe(*strategy_, slot->planned, c);
-    told = st.ok();
-    if (!st.ok()) {
-      tell_error = st.message;
-      ++state_.counters.strategy_errors;
-      event("strategy_error", {{"strategy", spec_.id}, {"call", "tell"}, {"message", st.message}});
+    // A stand-in was not asked by the strategy (its ask is still running): nothing to tell.
+    if (!stand_in_) {
+      const StrategyStatus st = cycle_->observe(*strategy_, slot->planned, c);
+      told = st.ok();
+      if (!st.ok()) {
+        tell_error = st.message;
+        plugin_error("tell", st.message, st.code, slot->operation);
+      }
     }
     ask_outstanding_ = false;
   }

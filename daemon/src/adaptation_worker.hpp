@@ -2,8 +2,14 @@
 // thread hands over it computes the costs and metrics, tells the strategy (only for the operation that played
 // the strategy's ask), updates R̂, counts failures and raises the alarm, then — at the operation boundary —
 // applies pending changes (strategy.select, reset, reload), saves the strategy's state, asks for the next θ̂
-// and computes its profile (OperationCycle::plan), refreshes the best-θ̂ profile, and hands the record to the
-// supervisor for persistence. It owns the strategy: no other thread calls into the plugin after start.
+// and computes its profile (OperationCycle), refreshes the best-θ̂ profile, and hands the record to the
+// supervisor for persistence. It owns the strategy: no other thread calls into the plugin after start, except
+// the asker's, which runs the ask alone (strategy_asker.hpp).
+//
+// A misbehaving plugin is contained here (docs/daemon.md, "A misbehaving strategy"): an error, an exception or a
+// non-finite θ̂ is a PluginError (event `strategy_error`, status.strategy.last_error) and the operation falls
+// back to the best θ̂ so far; an ask that has not answered within kAskPatience leaves the plant with stand-in
+// plans of the best θ̂ (not told) until it does.
 #pragma once
 
 #include <deque>
@@ -15,6 +21,7 @@
 #include "r2r/experiment/metrics.hpp"
 #include "r2r/experiment/operation_cycle.hpp"
 #include "shared.hpp"
+#include "strategy_asker.hpp"
 #include "strategy_factory.hpp"
 #include "worker_link.hpp"
 
@@ -51,6 +58,9 @@ class AdaptationWorker {
   void apply_pending();
   void apply_reload(const WorkerCommand& c);
   void plan_next(double R_hat);
+  void publish_next(double R_hat, bool answered);
+  void cache_best();
+  void plugin_error(const char* call, const std::string& message, nlohmann::json code, std::int64_t operation);
   void publish_best();
   void publish_safe();
   PlanSlot* free_plan();
@@ -68,6 +78,11 @@ class AdaptationWorker {
   std::shared_ptr<const Config> config_;
   DaemonOptions options_;
   std::optional<StrategyInstance> strategy_;
+  StrategyAsker asker_;  // after strategy_: destroyed first, it waits for an ask still running in the plugin
+  std::optional<Theta> best_;  // the strategy's best θ̂ (and cost) before its current ask: read while it runs
+  double best_cost_ = 0;
+  bool stand_in_ = false;      // the outstanding next plan is a stand-in for an ask still running: not told
+  nlohmann::json last_error_;  // the last PluginError (status.strategy.last_error), null when none
   StrategySpec spec_, config_spec_;
   std::string fingerprint_, version_;
   std::unique_ptr<OperationCycle> cycle_;

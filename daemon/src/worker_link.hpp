@@ -124,6 +124,7 @@ struct WorkerStatus {
   std::vector<std::string> pending;  // changes waiting for the next boundary
   std::int64_t commands_seen = 0;    // commands taken from the queue so far
   bool waiting_for_R_hat = false;    // socket plant, first start: no power-up R̂ yet
+  nlohmann::json last_error;         // the strategy's last PluginError (null: none this run)
 };
 
 class StatusBoard {

@@ -34,6 +34,15 @@ class OperationCycle {
   // operation falls back like a failed ask); a failure of best() falls back to the last θ̂ used.
   StrategyStatus plan(StrategyInstance& strategy, double R_hat, std::int64_t operation, PlannedOperation* out);
 
+  // plan() in pieces, for a host that asks the strategy itself (the daemon asks on another thread):
+  // begin() resets `out` for `operation`; accept() checks an asked θ̂ (bounds, feasibility) and computes its
+  // profile, false with the reason in `out` when it cannot be played; reject() records an ask that gave no θ̂;
+  // fall_back() then plays the first feasible of `best` (may be null), the last θ̂ used and θ_nom (§7).
+  void begin(std::int64_t operation, PlannedOperation* out) const;
+  bool accept(const StrategyProblem& problem, const Theta& asked, double R_hat, PlannedOperation* out);
+  void reject(const StrategyProblem& problem, const std::string& reason, double R_hat, PlannedOperation* out) const;
+  void fall_back(const StrategyProblem& problem, const Theta* best, double R_hat, PlannedOperation* out);
+
   // Tells the strategy what the operation did.
   StrategyStatus observe(StrategyInstance& strategy, const PlannedOperation& planned, const Capture& capture);
 

@@ -23,46 +23,66 @@ Theta OperationCycle::normalised(const StrategyProblem& problem, Theta theta, do
 StrategyStatus OperationCycle::plan(StrategyInstance& strategy, double R_hat, std::int64_t operation,
                                     PlannedOperation* out) {
   const StrategyProblem& problem = strategy.problem();
+  begin(operation, out);
+  Theta asked;
+  const StrategyStatus status = strategy.ask(&asked);
+  if (status.ok()) {
+    if (accept(problem, asked, R_hat, out)) return status;
+  } else {
+    reject(problem, "ask failed: " + status.message, R_hat, out);
+  }
+  Theta best;
+  double best_cost = 0.0;
+  const bool have_best = strategy.best(&best, &best_cost).ok();
+  fall_back(problem, have_best ? &best : nullptr, R_hat, out);
+  return status;
+}
+
+void OperationCycle::begin(std::int64_t operation, PlannedOperation* out) const {
   out->operation = operation;
   out->fallback = false;
   out->asked_in_bounds = out->asked_feasible = true;
   out->fallback_reason.clear();
+}
 
-  Theta asked;
-  StrategyStatus status = strategy.ask(&asked);
-  if (status.ok()) {
-    out->asked = normalised(problem, asked, R_hat);
-    int violation = 0;
-    if (!problem.in_bounds(out->asked, &violation)) {
-      out->asked_in_bounds = false;
-      out->fallback_reason = std::string(Theta::names()[static_cast<std::size_t>(violation - 1)]) + " out of bounds";
-    } else if (Feasibility f = controller_.compute(out->asked, &out->profile); !f.ok()) {
-      out->asked_feasible = false;
-      out->fallback_reason = "infeasible: " + f.reason;
-    } else {
-      out->used = out->asked;
-      set_last_used(out->used);
-      return status;
-    }
-  } else {
-    out->asked = normalised(problem, problem.theta_nominal, R_hat);
-    out->asked_feasible = false;
-    out->fallback_reason = "ask failed: " + status.message;
+bool OperationCycle::accept(const StrategyProblem& problem, const Theta& asked, double R_hat,
+                            PlannedOperation* out) {
+  out->asked = normalised(problem, asked, R_hat);
+  int violation = 0;
+  if (!problem.in_bounds(out->asked, &violation)) {
+    out->asked_in_bounds = false;
+    out->fallback_reason = std::string(Theta::names()[static_cast<std::size_t>(violation - 1)]) + " out of bounds";
+    return false;
   }
+  if (Feasibility f = controller_.compute(out->asked, &out->profile); !f.ok()) {
+    out->asked_feasible = false;
+    out->fallback_reason = "infeasible: " + f.reason;
+    return false;
+  }
+  out->used = out->asked;
+  set_last_used(out->used);
+  return true;
+}
 
+void OperationCycle::reject(const StrategyProblem& problem, const std::string& reason, double R_hat,
+                            PlannedOperation* out) const {
+  out->asked = normalised(problem, problem.theta_nominal, R_hat);
+  out->asked_feasible = false;
+  out->fallback_reason = reason;
+}
+
+void OperationCycle::fall_back(const StrategyProblem& problem, const Theta* best, double R_hat,
+                               PlannedOperation* out) {
   // §7: the operation still happens, with the best feasible θ̂ so far.
   out->fallback = true;
-  Theta best;
-  double best_cost = 0.0;
-  const bool have_best = strategy.best(&best, &best_cost).ok();
   const Theta nominal = normalised(problem, problem.theta_nominal, R_hat);
-  const Theta candidates[] = {have_best ? normalised(problem, best, R_hat) : nominal,
+  const Theta candidates[] = {best != nullptr ? normalised(problem, *best, R_hat) : nominal,
                               have_last_ ? normalised(problem, last_used_, R_hat) : nominal, nominal};
   for (const Theta& c : candidates) {
     if (problem.in_bounds(c) && controller_.compute(c, &out->profile).ok()) {
       out->used = c;
       set_last_used(c);
-      return status;
+      return;
     }
   }
   // Even the nominal model is infeasible with this R̂: nothing can be played; the caller skips the plant.
@@ -71,7 +91,6 @@ StrategyStatus OperationCycle::plan(StrategyInstance& strategy, double R_hat, st
   std::fill(out->profile.u.begin(), out->profile.u.end(), 0.0);
   std::fill(out->profile.y2_hat.begin(), out->profile.y2_hat.end(), 0.0);
   out->fallback_reason += "; no feasible fallback (nominal infeasible)";
-  return status;
 }
 
 StrategyStatus OperationCycle::observe(StrategyInstance& strategy, const PlannedOperation& planned,
