@@ -19,9 +19,12 @@ daemon:
   # state_dir: /var/lib/r2rd          # default: $STATE_DIRECTORY (systemd), else /var/lib/r2rd
   control:
     # socket: /run/r2rd/control.sock  # default: $RUNTIME_DIRECTORY/control.sock, else /run/r2rd/control.sock
-    # group: r2r                      # group of the sockets (mode 0660); default: the daemon's own group
+    # group: r2r                      # group of the sockets (may call every method); default: the daemon's own group
+    mode: 0660             # 0666: every local user may read (status, params, history, subscribe), only the group changes
     max_line: 65536        # bytes of one request line
     max_clients: 16
+    max_subscribers: 8
+    max_pending: 16        # requests of one connection waiting for their reply (operate, reset)
     event_queue: 256       # events queued per subscriber; older ones are dropped (counted), never blocking
   sim:
     trigger: periodic      # periodic | manual (only `r2rctl operate`) | continuous (back to back)

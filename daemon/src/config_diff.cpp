@@ -1,5 +1,7 @@
 #include "config_diff.hpp"
 
+#include <cstdio>
+
 namespace r2r::daemon {
 
 bool same_timeline(const Timeline& a, const Timeline& b) {
@@ -38,6 +40,12 @@ std::vector<std::string> restart_only_changes(const Config& a, const DaemonOptio
   check(ao.resolved_control_socket() == bo.resolved_control_socket(), "daemon.control.socket",
         ao.resolved_control_socket(), bo.resolved_control_socket());
   check(ao.control_group == bo.control_group, "daemon.control.group", ao.control_group, bo.control_group);
+  auto octal = [](unsigned m) {
+    char t[8];
+    std::snprintf(t, sizeof t, "%04o", m);
+    return std::string(t);
+  };
+  check(ao.control_mode == bo.control_mode, "daemon.control.mode", octal(ao.control_mode), octal(bo.control_mode));
   check(ao.resolved_driver_socket() == bo.resolved_driver_socket(), "daemon.driver.socket",
         ao.resolved_driver_socket(), bo.resolved_driver_socket());
   check(ao.realtime == bo.realtime && ao.realtime_priority == bo.realtime_priority, "daemon.realtime",

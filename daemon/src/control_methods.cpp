@@ -76,6 +76,13 @@ const std::vector<std::string>& control_method_names() {
   return m;
 }
 
+const std::vector<std::string>& control_read_only_methods() {
+  // subscribe only reads too (events are what status shows, as it happens); it is bounded by
+  // daemon.control.max_subscribers instead.
+  static const std::vector<std::string> m{"status", "params", "history", "subscribe"};
+  return m;
+}
+
 json Supervisor::status() const {
   const WorkerStatus w = board_.get();
   const std::int64_t now = proto::monotonic_ns();
@@ -113,6 +120,7 @@ json Supervisor::status() const {
                       {"this_run", persisted_this_run_},
                       {"next", shared_.next_operation.load()},
                       {"limit", s_.operation_limit >= 0 ? json(s_.operation_limit) : json(nullptr)}};
+  st["persistence"] = persistence_status();
   std::vector<std::string> pending = w.pending;
   for (const auto& [seq, what] : sent_)
     if (seq > w.commands_seen) pending.push_back(what);
@@ -120,7 +128,8 @@ json Supervisor::status() const {
                     {"version", w.strategy_version},
                     {"options", w.spec.options_yaml},
                     {"mapping", to_string(w.problem.mapping)},
-                    {"pending", pending}};
+                    {"pending", pending},
+                    {"last_error", w.last_error}};
   st["alarm"] = {{"active", w.alarm},
                  {"reason", w.alarm_reason},
                  {"consecutive_failures", w.consecutive_failures},
@@ -254,6 +263,12 @@ void Supervisor::m_operate(ClientId c, const json& id, const json& p) {
     return s_.control->error(c, id, errors::kBadState,
                              std::string("the simulator is triggered ") + to_string(s_.options.trigger) +
                                  " (daemon.sim.trigger); operate needs trigger: manual");
+  // Queued work is bounded like one request: repeated operate calls (wait: false) cannot pile up without end.
+  constexpr std::int64_t kMaxQueued = 100000;
+  if (const std::int64_t queued = shared_.operate_requests.load(); queued + n > kMaxQueued)
+    return s_.control->error(c, id, errors::kBadState,
+                             std::to_string(queued) + " operations are already queued; at most " +
+                                 std::to_string(kMaxQueued) + " may wait at once");
   shared_.operate_requests.fetch_add(n);
   shared_.wake_executor.signal();
   if (!wait) return s_.control->reply(c, id, {{"queued", n}});
@@ -284,7 +299,8 @@ void Supervisor::m_save(ClientId c, const json& id, const json& p) {
 }
 
 void Supervisor::m_subscribe(ClientId c, const json& id, const json& p) {
-  static const std::set<std::string> kinds{"operation", "plant", "alarm", "strategy", "strategy_error", "config"};
+  static const std::set<std::string> kinds{"operation", "plant", "alarm", "strategy", "strategy_error", "config",
+                                           "persistence"};
   Params a(p, {"events"});
   if (!a.ok()) return s_.control->error(c, id, errors::kInvalidParameter, a.error());
   std::set<std::string> events;
@@ -302,6 +318,10 @@ void Supervisor::m_subscribe(ClientId c, const json& id, const json& p) {
     }
   }
   if (s_.control->subscribed(c)) return s_.control->error(c, id, errors::kBadState, "already subscribed");
+  if (s_.control->subscribers() >= static_cast<std::size_t>(s_.options.control_max_subscribers))
+    return s_.control->error(c, id, errors::kBadState,
+                             "too many subscribers (daemon.control.max_subscribers = " +
+                                 std::to_string(s_.options.control_max_subscribers) + ")");
   json names = json::array();
   for (const auto& e : events) names.push_back(e);
   s_.control->reply(c, id, {{"subscribed", events.empty() ? json(kinds) : names}, {"queue", s_.options.control_event_queue}});

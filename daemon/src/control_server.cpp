@@ -1,10 +1,17 @@
 #include "control_server.hpp"
 
+#include <grp.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cstring>
+
+#include <spdlog/spdlog.h>
+
+#include "unix_socket.hpp"
 
 namespace r2r::daemon {
 
@@ -13,10 +20,63 @@ using nlohmann::json;
 namespace {
 constexpr std::size_t kOutHighWater = 64 * 1024;    // events wait in the queue beyond this much unsent output
 constexpr std::size_t kOutHardLimit = 8 << 20;      // a client that reads nothing of this many reply bytes is cut
+constexpr std::int64_t kRefusalLogInterval = 10'000'000'000;  // ns: a peer hammering mutations cannot flood the log
+
+std::int64_t now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+std::string method_list(const std::vector<std::string>& methods) {
+  std::string list;
+  for (const auto& m : methods) list += (list.empty() ? "" : ", ") + m;
+  return list;
+}
 }  // namespace
 
-ControlServer::ControlServer(int listen_fd, Limits limits, json greeting)
-    : listen_fd_(listen_fd), limits_(limits), greeting_(std::move(greeting)) {}
+bool control_method_mutates(const std::string& method) {
+  const auto& all = control_method_names();
+  const auto& ro = control_read_only_methods();
+  return std::find(all.begin(), all.end(), method) != all.end() && std::find(ro.begin(), ro.end(), method) == ro.end();
+}
+
+ControlServer::Access ControlServer::Access::of_process() {
+  Access a{::geteuid(), ::getegid(), std::to_string(::getegid())};
+  std::vector<char> buf(16384);
+  struct group g {};
+  struct group* found = nullptr;
+  if (::getgrgid_r(a.group, &g, buf.data(), buf.size(), &found) == 0 && found != nullptr) a.group_name = found->gr_name;
+  return a;
+}
+
+ControlServer::Access ControlServer::Access::of_group(const std::string& group) {
+  Access a = of_process();
+  std::string why;
+  if (!group.empty() && resolve_group(group, &a.group, &why)) a.group_name = group;
+  return a;
+}
+
+ControlServer::ControlServer(int listen_fd, Limits limits, json greeting, Access access)
+    : listen_fd_(listen_fd), limits_(limits), greeting_(std::move(greeting)), access_(std::move(access)) {}
+
+bool ControlServer::may_mutate(const PeerCredentials& peer) const {
+  if (!peer.known) return false;
+  if (peer.uid == 0 || peer.uid == access_.owner || peer.gid == access_.group) return true;
+  return std::find(peer.groups.begin(), peer.groups.end(), access_.group) != peer.groups.end();
+}
+
+void ControlServer::log_refusal(const Client& c, const std::string& method) {
+  const std::int64_t now = now_ns();
+  if (refusal_logged_ns_ != 0 && now - refusal_logged_ns_ < kRefusalLogInterval) {
+    ++refusals_unlogged_;
+    return;
+  }
+  spdlog::warn("control: refused {} to uid {} (pid {}): not in group {}{}", method, c.uid, c.pid,
+               access_.group_name,
+               refusals_unlogged_ > 0 ? " (and " + std::to_string(refusals_unlogged_) + " refusals not logged)" : "");
+  refusal_logged_ns_ = now;
+  refusals_unlogged_ = 0;
+}
 
 ControlServer::~ControlServer() {
   for (auto& [id, c] : clients_) ::close(c.fd);
@@ -52,7 +112,14 @@ void ControlServer::accept_clients(RequestHandler& handler) {
     const ClientId id = next_id_++;
     Client& c = clients_[id];
     c.fd = fd;
-    send_line(c, greeting_);
+    const PeerCredentials peer = peer_credentials(fd);
+    c.uid = peer.uid;
+    c.pid = peer.pid;
+    c.may_mutate = may_mutate(peer);
+    // The greeting tells this peer what it may call, so a client can say so before trying.
+    json greeting = greeting_;
+    greeting["allowed"] = c.may_mutate ? control_method_names() : control_read_only_methods();
+    send_line(c, greeting);
     (void)handler;
   }
 }
@@ -60,13 +127,19 @@ void ControlServer::accept_clients(RequestHandler& handler) {
 void ControlServer::reply(ClientId client, const json& id, const json& result) {
   const auto it = clients_.find(client);
   if (it == clients_.end()) return;
+  if (it->second.pending > 0) --it->second.pending;
   send_line(it->second, {{"id", id}, {"result", result}});
 }
 
 void ControlServer::error(ClientId client, const json& id, const char* name, const std::string& message) {
   const auto it = clients_.find(client);
   if (it == clients_.end()) return;
+  if (it->second.pending > 0) --it->second.pending;
   send_line(it->second, {{"id", id}, {"error", {{"name", name}, {"message", message}}}});
+}
+
+void ControlServer::refuse(Client& c, const json& id, const char* name, const std::string& message) {
+  send_line(c, {{"id", id}, {"error", {{"name", name}, {"message", message}}}});
 }
 
 bool ControlServer::subscribe(ClientId client, std::set<std::string> events) {
@@ -80,6 +153,11 @@ bool ControlServer::subscribe(ClientId client, std::set<std::string> events) {
 bool ControlServer::subscribed(ClientId client) const {
   const auto it = clients_.find(client);
   return it != clients_.end() && it->second.subscribed;
+}
+
+std::size_t ControlServer::subscribers() const {
+  return static_cast<std::size_t>(
+      std::count_if(clients_.begin(), clients_.end(), [](const auto& kv) { return kv.second.subscribed; }));
 }
 
 void ControlServer::pump(Client& c) {
@@ -125,38 +203,57 @@ bool ControlServer::flush(Client& c) {
 
 void ControlServer::line(ClientId id, const std::string& text, RequestHandler& handler) {
   if (text.find_first_not_of(" \t\r") == std::string::npos) return;  // blank lines are ignored
+  Client& c = clients_.at(id);
   json req;
   try {
     req = json::parse(text);
   } catch (const json::parse_error& e) {
-    error(id, nullptr, errors::kInvalidRequest, std::string("not JSON: ") + e.what());
+    refuse(c, nullptr, errors::kInvalidRequest, std::string("not JSON: ") + e.what());
     return;
   }
   if (!req.is_object()) {
-    error(id, nullptr, errors::kInvalidRequest,
+    refuse(c, nullptr, errors::kInvalidRequest,
           "a request is a JSON object {\"id\": ..., \"method\": \"...\", \"params\": {...}}");
     return;
   }
   const json rid = req.contains("id") ? req["id"] : json(nullptr);
   if (!rid.is_null() && !rid.is_number() && !rid.is_string()) {
-    error(id, nullptr, errors::kInvalidRequest, "id must be a number, a string or null");
+    refuse(c, nullptr, errors::kInvalidRequest, "id must be a number, a string or null");
     return;
   }
   for (const auto& [k, v] : req.items())
     if (k != "id" && k != "method" && k != "params") {
-      error(id, rid, errors::kInvalidRequest, "unknown member '" + k + "' (a request has id, method, params)");
+      refuse(c, rid, errors::kInvalidRequest, "unknown member '" + k + "' (a request has id, method, params)");
       return;
     }
   if (!req.contains("method") || !req["method"].is_string()) {
-    error(id, rid, errors::kInvalidRequest, "missing method (a string)");
+    refuse(c, rid, errors::kInvalidRequest, "missing method (a string)");
     return;
   }
   const json params = req.contains("params") ? req["params"] : json::object();
   if (!params.is_object()) {
-    error(id, rid, errors::kInvalidRequest, "params must be an object");
+    refuse(c, rid, errors::kInvalidRequest, "params must be an object");
     return;
   }
-  handler.on_request(id, rid, req["method"].get<std::string>(), params);
+  const std::string method = req["method"].get<std::string>();
+  if (!c.may_mutate && control_method_mutates(method)) {
+    log_refusal(c, method);
+    refuse(c, rid, errors::kPermissionDenied,
+           method + " changes the daemon: only its user, root and group " + access_.group_name + " (gid " +
+               std::to_string(access_.group) + ") may call it; this peer is uid " +
+               (c.uid == static_cast<uid_t>(-1) ? std::string("unknown") : std::to_string(c.uid)) +
+               ". Allowed: " + method_list(control_read_only_methods()));
+    return;
+  }
+  // Deferred replies (operate, reset) hold state until answered: a client cannot pile them up unboundedly.
+  if (c.pending >= limits_.max_pending) {
+    refuse(c, rid, errors::kBadState,
+           std::to_string(c.pending) + " requests of this connection are still in progress "
+           "(daemon.control.max_pending = " + std::to_string(limits_.max_pending) + "): wait for their replies");
+    return;
+  }
+  ++c.pending;
+  handler.on_request(id, rid, method, params);
 }
 
 bool ControlServer::read_client(ClientId id, Client& c, RequestHandler& handler) {
@@ -171,7 +268,7 @@ bool ControlServer::read_client(ClientId id, Client& c, RequestHandler& handler)
       if (c.discarding) {
         c.discarding = false;
       } else if (c.in.size() + (k - start) > limits_.max_line) {
-        error(id, nullptr, errors::kInvalidRequest,
+        refuse(c, nullptr, errors::kInvalidRequest,
               "request line longer than " + std::to_string(limits_.max_line) +
                   " bytes (daemon.control.max_line): discarded");
       } else {
@@ -184,7 +281,7 @@ bool ControlServer::read_client(ClientId id, Client& c, RequestHandler& handler)
     }
     if (!c.discarding) c.in.append(buf + start, static_cast<std::size_t>(n) - start);
     if (!c.discarding && c.in.size() > limits_.max_line) {
-      error(id, nullptr, errors::kInvalidRequest,
+      refuse(c, nullptr, errors::kInvalidRequest,
             "request line longer than " + std::to_string(limits_.max_line) +
                 " bytes (daemon.control.max_line): discarded up to its newline");
       c.in.clear();

@@ -3,9 +3,14 @@
 // events to subscribers through a bounded queue per client (a slow client loses old events, with a count,
 // and never blocks the daemon). Oversized or malformed lines get an error reply; nothing a client sends
 // can crash the daemon. Runs on the supervisor thread, non-blocking throughout.
+//
+// Access: whoever can connect (the socket's mode, daemon.control.mode) may call the read-only methods; the
+// methods that change the daemon are answered only to peers of the socket's group, as the kernel reports the
+// peer at connect() (SO_PEERCRED / SO_PEERGROUPS). Others get PermissionDenied.
 #pragma once
 
 #include <poll.h>
+#include <sys/types.h>
 
 #include <cstdint>
 #include <deque>
@@ -28,12 +33,17 @@ inline constexpr const char* kInvalidParameter = "InvalidParameter";
 inline constexpr const char* kBadState = "BadState";
 inline constexpr const char* kPluginError = "PluginError";
 inline constexpr const char* kPlantError = "PlantError";
+inline constexpr const char* kPermissionDenied = "PermissionDenied";
 }  // namespace errors
 
 using ClientId = std::uint64_t;
+struct PeerCredentials;  // unix_socket.hpp
 
 // The methods r2rd answers (also listed in the greeting).
 const std::vector<std::string>& control_method_names();
+// Those of them that only read (status, params, history, subscribe): answered to anyone who can connect.
+const std::vector<std::string>& control_read_only_methods();
+bool control_method_mutates(const std::string& method);  // a known method that is not read-only
 
 class RequestHandler {
  public:
@@ -51,10 +61,20 @@ class ControlServer {
     std::size_t max_line = 65536;
     int max_clients = 16;
     std::size_t event_queue = 256;
+    int max_pending = 16;  // requests of one client handed to the handler and not answered yet
+  };
+  // Who may call the methods that change the daemon: the daemon's own uid, root, and members of `group`
+  // (by primary or supplementary group).
+  struct Access {
+    uid_t owner = 0;
+    gid_t group = 0;
+    std::string group_name;  // for messages
+    static Access of_process();                      // the process's effective uid and gid
+    static Access of_group(const std::string& group);  // daemon.control.group ("" : the process's gid)
   };
 
   // `listen_fd`: bound, listening, non-blocking AF_UNIX stream socket (owned from now on).
-  ControlServer(int listen_fd, Limits limits, nlohmann::json greeting);
+  ControlServer(int listen_fd, Limits limits, nlohmann::json greeting, Access access = Access::of_process());
   ~ControlServer();
   ControlServer(const ControlServer&) = delete;
   ControlServer& operator=(const ControlServer&) = delete;
@@ -68,6 +88,7 @@ class ControlServer {
   // Subscriptions: `events` empty means all kinds.
   bool subscribe(ClientId client, std::set<std::string> events);
   bool subscribed(ClientId client) const;
+  std::size_t subscribers() const;
   // An event line to every subscriber of its kind.
   void publish(const std::string& kind, const nlohmann::json& event);
   std::size_t clients() const { return clients_.size(); }
@@ -78,6 +99,10 @@ class ControlServer {
  private:
   struct Client {
     int fd = -1;
+    uid_t uid = static_cast<uid_t>(-1);  // the peer at connect() (-1: unknown)
+    pid_t pid = 0;
+    bool may_mutate = false;
+    int pending = 0;               // requests handed to the handler, not answered yet
     std::string in;
     bool discarding = false;       // inside an oversized line: skip to its newline
     std::string out;               // replies and events being written
@@ -94,10 +119,17 @@ class ControlServer {
   void pump(Client& c);   // move queued events into out while it is small
   void drop(ClientId id, RequestHandler& handler);
   void send_line(Client& c, const nlohmann::json& j);
+  // An error that answers no request the handler saw (bad line, refused): does not count against `pending`.
+  void refuse(Client& c, const nlohmann::json& id, const char* name, const std::string& message);
+  bool may_mutate(const PeerCredentials& peer) const;
+  void log_refusal(const Client& c, const std::string& method);
 
   int listen_fd_;
   Limits limits_;
   nlohmann::json greeting_;
+  Access access_;
+  std::int64_t refusal_logged_ns_ = 0;  // refusals are logged at most once per interval,
+  std::int64_t refusals_unlogged_ = 0;  // with the count of those not logged in between
   std::map<ClientId, Client> clients_;
   ClientId next_id_ = 1;
   std::int64_t dropped_total_ = 0;

@@ -128,7 +128,9 @@ int run_daemon(const DaemonArgs& args) {
     spdlog::critical("cannot create the state directory {}: {}", state_dir, ec.message());
     return kExitFailure;
   }
-  const int lock_fd = ::open((fs::path(state_dir) / "lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0640);
+  // Read-only: flock needs no write access, and a file open for writing would stop an operator from
+  // remounting the state directory read-only.
+  const int lock_fd = ::open((fs::path(state_dir) / "lock").c_str(), O_RDONLY | O_CREAT | O_CLOEXEC, 0640);
   if (lock_fd < 0 || ::flock(lock_fd, LOCK_EX | LOCK_NB) != 0) {
     spdlog::critical("another r2rd is using the state directory {} (it holds {}/lock)", state_dir, state_dir);
     return kExitInUse;
@@ -235,7 +237,7 @@ int run_daemon(const DaemonArgs& args) {
 
   // ---- sockets ------------------------------------------------------------------------------------------
   bool in_use = false;
-  const int control_fd = listen_unix(control_path, 0660, options.control_group, &in_use, &why);
+  const int control_fd = listen_unix(control_path, options.control_mode, options.control_group, &in_use, &why);
   if (control_fd < 0) {
     spdlog::critical("control socket: {}", why);
     return in_use ? kExitInUse : kExitFailure;
@@ -332,8 +334,8 @@ int run_daemon(const DaemonArgs& args) {
     ss.control = std::make_unique<ControlServer>(
         control_fd,
         ControlServer::Limits{static_cast<std::size_t>(options.control_max_line), options.control_max_clients,
-                              static_cast<std::size_t>(options.control_event_queue)},
-        greeting);
+                              static_cast<std::size_t>(options.control_event_queue), options.control_max_pending},
+        greeting, ControlServer::Access::of_group(options.control_group));
     ss.signal_fd = signal_fd;
     ss.foreground = args.foreground;
     ss.operation_limit = args.operations;

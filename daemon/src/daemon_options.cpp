@@ -23,7 +23,8 @@ namespace {
 
 const std::vector<std::string> kTop{"plant", "state_dir", "control", "sim", "driver", "safety", "history",
                                     "persist", "realtime", "watchdog", "log"};
-const std::vector<std::string> kControl{"socket", "group", "max_line", "max_clients", "event_queue"};
+const std::vector<std::string> kControl{"socket",      "group",           "mode",       "max_line",
+                                        "max_clients", "max_subscribers", "max_pending", "event_queue"};
 const std::vector<std::string> kSim{"trigger", "rate"};
 const std::vector<std::string> kDriver{"socket", "capture_timeout", "idle_timeout", "heartbeat_interval",
                                        "pull_in", "max_unacked"};
@@ -73,6 +74,11 @@ std::string DaemonOptions::validate() const {
        "must be in 1024 .. 16777216 bytes");
   need(control_max_clients >= 1 && control_max_clients <= 1024, "control.max_clients", "must be in 1 .. 1024");
   need(control_event_queue >= 1 && control_event_queue <= 100000, "control.event_queue", "must be in 1 .. 100000");
+  need(control_mode == 0600 || control_mode == 0660 || control_mode == 0666, "control.mode",
+       "must be 0600, 0660 or 0666");
+  need(control_max_subscribers >= 1 && control_max_subscribers <= 1024, "control.max_subscribers",
+       "must be in 1 .. 1024");
+  need(control_max_pending >= 1 && control_max_pending <= 1024, "control.max_pending", "must be in 1 .. 1024");
   need(std::isfinite(rate) && rate > 0.0 && rate <= 10000.0, "sim.rate", "must be in (0, 10000] Hz");
   need(capture_timeout > 0.0 && capture_timeout <= 3600.0, "driver.capture_timeout", "must be in (0, 3600] s");
   need(driver_idle_timeout > 0.0 && driver_idle_timeout <= 86400.0, "driver.idle_timeout",
@@ -122,8 +128,12 @@ DaemonOptionsLoad load_daemon_options(const Config& config) {
     const MapReader c = d.child("control", kControl);
     c.read("socket", &o.control_socket);
     c.read("group", &o.control_group);
+    // Written as in chmod (0660); YAML would read an unquoted 0660 as decimal 660, so it is taken as text.
+    if (c.read_choice("mode", {"0600", "0660", "0666"}, &s)) o.control_mode = static_cast<unsigned>(std::stoul(s, nullptr, 8));
     c.read("max_line", &o.control_max_line);
     c.read("max_clients", &o.control_max_clients);
+    c.read("max_subscribers", &o.control_max_subscribers);
+    c.read("max_pending", &o.control_max_pending);
     c.read("event_queue", &o.control_event_queue);
 
     const MapReader sim = d.child("sim", kSim);

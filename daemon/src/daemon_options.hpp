@@ -28,9 +28,12 @@ struct DaemonOptions {
   // control socket
   std::string control_socket;           // "" : $RUNTIME_DIRECTORY/control.sock, else /run/r2rd/control.sock
   std::string control_group;            // group owning the sockets ("" : the process's)
+  unsigned control_mode = 0660;         // of the control socket: 0600, 0660, or 0666 (read-only for outsiders)
   int control_max_line = 65536;         // bytes of one request line
   int control_max_clients = 16;
   int control_event_queue = 256;        // events queued per subscriber before the oldest are dropped
+  int control_max_subscribers = 8;      // clients subscribed at once
+  int control_max_pending = 16;         // requests of one client waiting for their (deferred) reply
 
   // sim plant
   Trigger trigger = Trigger::periodic;

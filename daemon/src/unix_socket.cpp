@@ -10,8 +10,52 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <vector>
+
+// Linux >= 4.13; older C libraries do not name it.
+#ifndef SO_PEERGROUPS
+#define SO_PEERGROUPS 59
+#endif
 
 namespace r2r::daemon {
+
+bool resolve_group(const std::string& group, gid_t* gid, std::string* why) {
+  if (group.empty()) {
+    *gid = ::getegid();
+    return true;
+  }
+  std::vector<char> buf(16384);
+  struct group g {};
+  struct group* found = nullptr;
+  const int e = ::getgrnam_r(group.c_str(), &g, buf.data(), buf.size(), &found);
+  if (found == nullptr) return *why = "group '" + group + "': " + (e != 0 ? std::strerror(e) : "no such group"), false;
+  *gid = found->gr_gid;
+  return true;
+}
+
+PeerCredentials peer_credentials(int fd) {
+  PeerCredentials p;
+  ucred cred{};
+  socklen_t len = sizeof cred;
+  if (::getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cred, &len) != 0 || len != sizeof cred) return p;
+  p.known = true;
+  p.pid = cred.pid;
+  p.uid = cred.uid;
+  p.gid = cred.gid;
+  // The kernel says how much room it needs when the first guess is too small (ERANGE with len updated).
+  std::vector<gid_t> groups(64);
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    socklen_t glen = static_cast<socklen_t>(groups.size() * sizeof(gid_t));
+    if (::getsockopt(fd, SOL_SOCKET, SO_PEERGROUPS, groups.data(), &glen) == 0) {
+      groups.resize(glen / sizeof(gid_t));
+      p.groups = std::move(groups);
+      return p;
+    }
+    if (errno != ERANGE) break;
+    groups.resize(glen / sizeof(gid_t) + 1);
+  }
+  return p;  // supplementary groups unknown: only the uid and the primary gid count
+}
 
 int listen_unix(const std::string& path, unsigned mode, const std::string& group, bool* in_use, std::string* why) {
   *in_use = false;
@@ -23,6 +67,17 @@ int listen_unix(const std::string& path, unsigned mode, const std::string& group
   std::error_code ec;
   const auto parent = std::filesystem::path(path).parent_path();
   if (!parent.empty()) std::filesystem::create_directories(parent, ec);
+  // In a directory everyone may write without the sticky bit, anyone can unlink our socket and bind their own
+  // in its place (clients would then talk to an impostor), and the stale-socket replacement below could be
+  // raced. /tmp-like directories (sticky) are safe: only the owner may remove its entries.
+  const std::string dir = parent.empty() ? "." : parent.string();
+  struct stat ds {};
+  if (::stat(dir.c_str(), &ds) != 0) return *why = "socket directory " + dir + ": " + std::strerror(errno), -1;
+  if ((ds.st_mode & S_IWOTH) != 0 && (ds.st_mode & S_ISVTX) == 0)
+    return *why = "socket directory " + dir +
+                  " is writable by everyone without the sticky bit (anyone could replace the socket): use a "
+                  "directory only r2rd's user may write, such as /run/r2rd",
+           -1;
 
   struct stat st {};
   if (::lstat(path.c_str(), &st) == 0) {
@@ -40,6 +95,7 @@ int listen_unix(const std::string& path, unsigned mode, const std::string& group
   const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (fd < 0) return *why = std::string("socket: ") + std::strerror(errno), -1;
   // Created with no permission for others from the start, then set exactly (no window with a wider mode).
+  // umask is per process: this runs before r2rd starts any thread, so nothing else creates files meanwhile.
   const mode_t old = ::umask(0177);
   const int b = ::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
   const int bind_errno = errno;
@@ -49,12 +105,13 @@ int listen_unix(const std::string& path, unsigned mode, const std::string& group
     return *why = "bind " + path + ": " + std::strerror(bind_errno), -1;
   }
   if (!group.empty()) {
-    const struct group* g = ::getgrnam(group.c_str());
-    if (g == nullptr || ::chown(path.c_str(), static_cast<uid_t>(-1), g->gr_gid) != 0) {
-      const std::string e = g == nullptr ? "no such group" : std::strerror(errno);
+    gid_t gid = 0;
+    std::string e;
+    if (!resolve_group(group, &gid, &e) || ::chown(path.c_str(), static_cast<uid_t>(-1), gid) != 0) {
+      if (e.empty()) e = "group '" + group + "': " + std::strerror(errno);
       ::close(fd);
       ::unlink(path.c_str());
-      return *why = "group '" + group + "' for " + path + ": " + e, -1;
+      return *why = e + " (for " + path + ")", -1;
     }
   }
   if (::chmod(path.c_str(), static_cast<mode_t>(mode)) != 0 || ::listen(fd, 16) != 0) {

@@ -14,6 +14,7 @@ class ControlProtocol : public ::testing::Test {
   void SetUp() override {
     config_ = config_from(source("configs/r2rd.yaml"), d_ / "r2rd.yaml",
                           {{"event_queue: 256 ", "event_queue: 8 "}, {"max_clients: 16", "max_clients: 6"},
+                           {"max_subscribers: 8", "max_subscribers: 2"}, {"max_pending: 16", "max_pending: 2"},
                            {"fsync: true ", "fsync: false"}});
     daemon_ = std::make_unique<Daemon>(d_, config_);
     daemon_->start({"--trigger", "manual"});
@@ -48,6 +49,7 @@ TEST_F(ControlProtocol, GreetingAndSocketMode) {
   for (const char* m : {"status", "params", "history", "strategy.select", "pause", "resume", "operate", "reset",
                         "save", "subscribe"})
     EXPECT_NE(std::find(g["methods"].begin(), g["methods"].end(), m), g["methods"].end()) << m;
+  EXPECT_EQ(g["allowed"], g["methods"]) << "the daemon's own user may call every method";
   struct stat st {};
   ASSERT_EQ(::stat(daemon_->control().c_str(), &st), 0);
   EXPECT_TRUE(S_ISSOCK(st.st_mode));
@@ -192,4 +194,44 @@ TEST_F(ControlProtocol, OperateOnlyWhereItMeansSomething) {
   EXPECT_EQ(r["error"]["name"], "BadState") << r.dump();
   other.process.signal(SIGTERM);
   EXPECT_EQ(other.process.wait(10), 0);
+}
+
+TEST_F(ControlProtocol, SubscribersAreBounded) {
+  // max_subscribers: 2 here.
+  std::vector<std::unique_ptr<Control>> subs;
+  for (int k = 0; k < 2; ++k) {
+    subs.push_back(std::make_unique<Control>());
+    ASSERT_TRUE(subs.back()->connect(daemon_->control()));
+    EXPECT_TRUE(subs.back()->call("subscribe", {{"events", {"alarm"}}}).contains("result"));
+  }
+  const json r = c_.call("subscribe");
+  ASSERT_TRUE(r.contains("error")) << r.dump();
+  EXPECT_EQ(r["error"]["name"], "BadState");
+  EXPECT_NE(r["error"]["message"].get<std::string>().find("daemon.control.max_subscribers = 2"), std::string::npos)
+      << r.dump();
+  // A subscriber that leaves frees its place.
+  subs.pop_back();
+  ASSERT_TRUE(wait_until([&] { return c_.result("status")["control"]["clients"] == 2; }, 5));
+  EXPECT_TRUE(c_.call("subscribe").contains("result"));
+}
+
+TEST_F(ControlProtocol, RequestsInProgressAndQueuedOperationsAreBounded) {
+  // max_pending: 2 here. Two operate calls that wait for many operations each are in progress; a third request
+  // on the same connection is refused until they are answered, while other connections go on.
+  c_.send_raw("{\"id\": 1, \"method\": \"operate\", \"params\": {\"n\": 50000}}\n"
+              "{\"id\": 2, \"method\": \"operate\", \"params\": {\"n\": 1}}\n"
+              "{\"id\": 3, \"method\": \"status\"}\n");
+  const json third = c_.reply();
+  EXPECT_EQ(third["id"], 3) << third.dump();
+  EXPECT_EQ(third["error"]["name"], "BadState") << third.dump();
+  EXPECT_NE(third["error"]["message"].get<std::string>().find("daemon.control.max_pending = 2"), std::string::npos)
+      << third.dump();
+  Control other;
+  ASSERT_TRUE(other.connect(daemon_->control()));
+  EXPECT_TRUE(other.call("status").contains("result"));
+  // Operations queued are bounded too: 50000 wait, so 100000 more are refused.
+  const json more = other.call("operate", {{"n", 100000}, {"wait", false}});
+  EXPECT_EQ(more["error"]["name"], "BadState") << more.dump();
+  EXPECT_NE(more["error"]["message"].get<std::string>().find("at most 100000 may wait at once"), std::string::npos)
+      << more.dump();
 }
