@@ -7,10 +7,41 @@
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
+#include <optional>
+#include <sstream>
+
+#include <yaml-cpp/eventhandler.h>
 
 namespace r2r {
 
 namespace {
+
+// Finds where the second document of a stream starts, without building nodes. YAML::LoadAll is not used
+// because yaml-cpp 0.7 loops forever on some malformed input there (the parser keeps reporting an empty
+// document without consuming a token, LoadAll keeps collecting them: jbeder/yaml-cpp#1319); one call of
+// HandleNextDocument per document, and only two of them, cannot loop.
+class SecondDocument : public YAML::EventHandler {
+ public:
+  std::optional<YAML::Mark> mark;  // of the second document's first node
+  void OnDocumentStart(const YAML::Mark&) override {}
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& m, YAML::anchor_t) override { note(m); }
+  void OnAlias(const YAML::Mark& m, YAML::anchor_t) override { note(m); }
+  void OnScalar(const YAML::Mark& m, const std::string&, YAML::anchor_t, const std::string&) override { note(m); }
+  void OnSequenceStart(const YAML::Mark& m, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+    note(m);
+  }
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark& m, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+    note(m);
+  }
+  void OnMapEnd() override {}
+
+ private:
+  void note(const YAML::Mark& m) {
+    if (!mark) mark = m;
+  }
+};
 
 // yaml-cpp tags a quoted scalar "!" and a plain one "?": a quoted "2e-3" is a string in YAML, not a number.
 bool is_plain_scalar(const YAML::Node& n) { return n.IsScalar() && n.Tag() != "!"; }
@@ -98,12 +129,14 @@ void YamlContext::record(const std::string& key, const YAML::Mark& mark) { posit
 
 bool parse_yaml(const std::string& text, YamlContext& ctx, YAML::Node* out) {
   try {
-    const std::vector<YAML::Node> docs = YAML::LoadAll(text);
-    if (docs.size() > 1) {
-      ctx.error(docs[1].Mark(), "", "expected one YAML document, found " + std::to_string(docs.size()));
+    std::istringstream in(text);
+    YAML::Parser parser(in);
+    SecondDocument first, second;
+    if (parser.HandleNextDocument(first) && parser.HandleNextDocument(second)) {
+      ctx.error(second.mark.value_or(YAML::Mark::null_mark()), "", "expected one YAML document, found more");
       return false;
     }
-    *out = docs.empty() ? YAML::Node(YAML::NodeType::Null) : docs[0];
+    *out = YAML::Load(text);  // the first (only) document; null when there is none
     return true;
   } catch (const YAML::Exception& e) {
     ctx.error(e.mark, "", "YAML syntax error: " + e.msg);
