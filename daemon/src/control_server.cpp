@@ -207,7 +207,8 @@ void ControlServer::line(ClientId id, const std::string& text, RequestHandler& h
   json req;
   try {
     req = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
+    // Not only parse_error: a number out of range (1e400) is an out_of_range thrown by the parser.
     refuse(c, nullptr, errors::kInvalidRequest, std::string("not JSON: ") + e.what());
     return;
   }
@@ -318,7 +319,11 @@ void ControlServer::handle(const std::vector<pollfd>& fds, std::size_t first, Re
     it = clients_.find(id);
     if (it == clients_.end()) continue;
     if (keep) keep = flush(it->second);
-    if (!keep) drop(id, handler);
+    if (!keep) {
+      // A client that sends its requests and then shuts down its side still gets the replies already made.
+      flush(it->second);
+      drop(id, handler);
+    }
   }
   // Replies produced outside this client's turn (deferred replies, events) are flushed too.
   std::vector<ClientId> bad;

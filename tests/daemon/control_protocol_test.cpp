@@ -93,6 +93,9 @@ TEST_F(ControlProtocol, MalformedRequestsGetStableErrorNames) {
       {"{\"method\": \"subscribe\", \"params\": {\"events\": [\"nope\"]}}", "InvalidParameter"},
       {"{\"method\": \"subscribe\", \"params\": {\"events\": \"operation\"}}", "InvalidParameter"},
       {"{\"method\": \"save\", \"params\": {\"now\": true}}", "InvalidParameter"},
+      // Numbers beyond a double are refused by the parser with an exception of their own (out_of_range).
+      {"{\"id\": 1e400, \"method\": \"status\"}", "InvalidRequest"},
+      {"{\"method\": \"history\", \"params\": {\"n\": -1e400}}", "InvalidRequest"},
   };
   for (const auto& [line, name] : corpus) EXPECT_EQ(error_of(line), name) << line;
   // NUL bytes inside a line.
@@ -107,6 +110,20 @@ TEST_F(ControlProtocol, MalformedRequestsGetStableErrorNames) {
   c_.send_raw("\n\r\n{\"id\": 1, \"method\": \"params\"}\n{\"id\": 2, \"method\": \"status\"}\n");
   EXPECT_EQ(c_.reply()["id"], 1);
   EXPECT_EQ(c_.reply()["id"], 2);
+}
+
+TEST_F(ControlProtocol, AClientThatShutsDownItsSideStillGetsItsReplies) {
+  // As `printf '{"method":"status"}\n' | socat - UNIX-CONNECT:...` does: requests, then end of stream.
+  Control c;
+  ASSERT_TRUE(c.connect(daemon_->control()));
+  c.send_raw("{\"id\": 1, \"method\": \"params\"}\n{\"id\": 2, \"method\": \"status\"}\n");
+  c.shutdown_write();
+  const json first = c.reply();
+  const json second = c.reply();
+  EXPECT_EQ(first["id"], 1) << first.dump();
+  EXPECT_TRUE(first.contains("result")) << first.dump();
+  EXPECT_EQ(second["id"], 2) << second.dump();
+  EXPECT_TRUE(second.contains("result")) << second.dump();
 }
 
 TEST_F(ControlProtocol, OutOfOrderRequestsAreBadState) {

@@ -182,6 +182,8 @@ class Control {
       done += static_cast<std::size_t>(n);
     }
   }
+  // End of stream towards the daemon; replies can still be read.
+  void shutdown_write() { ::shutdown(fd_, SHUT_WR); }
   bool line(std::string* out, double timeout_s) {
     const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
     for (;;) {
