@@ -24,6 +24,8 @@ set(R2R_PLUGIN_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib/r2r/plugins)
 # r2r_add_strategy_plugin(): how every strategy plugin is built, in the tree and out of it.
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(R2RStrategyPlugin)
+# R2R_FUZZ: the libFuzzer executables of fuzz/ (clang); also before the first target.
+include(R2RFuzz)
 
 add_library(r2r_warnings INTERFACE)
 target_compile_options(r2r_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${R2R_WERROR}>:-Werror>)
@@ -47,6 +49,8 @@ if(R2R_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+  # Fuzz harnesses: replayed over their corpus as tests; fuzzers too with R2R_FUZZ=ON.
+  add_subdirectory(fuzz)
 endif()
 if(R2R_BUILD_BENCH)
   find_package(benchmark REQUIRED)
