@@ -24,6 +24,8 @@ set(R2R_PLUGIN_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib/r2r/plugins)
 # r2r_add_strategy_plugin(): how every strategy plugin is built, in the tree and out of it.
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(R2RStrategyPlugin)
+# R2R_SANITIZE (ASan + UBSan, or TSan) for every target: before the first one is defined.
+include(R2RSanitizers)
 # R2R_FUZZ: the libFuzzer executables of fuzz/ (clang); also before the first target.
 include(R2RFuzz)
 

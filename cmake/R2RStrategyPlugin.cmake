@@ -7,7 +7,8 @@
 #   - linked to r2r::sdk (headers: the C ABI, the C++ adapter, the options reader; yaml-cpp; C++20) and LIBS;
 #   - hidden visibility, and a version script exporting r2r_strategy_plugin_init only, so that two plugins
 #     bundling different versions of a library never see each other;
-#   - -Wl,-z,defs: an unresolved symbol is a link error, not a dlopen failure in the field;
+#   - -Wl,-z,defs: an unresolved symbol is a link error, not a dlopen failure in the field (not under
+#     R2R_SANITIZE, see below);
 #   - written to OUTPUT_DIRECTORY, else ${R2R_PLUGIN_OUTPUT_DIRECTORY} (in the r2r tree: build/lib/r2r/plugins),
 #     else ${CMAKE_CURRENT_BINARY_DIR};
 #   - installed to ${R2R_PLUGIN_INSTALL_DIR} (default ${CMAKE_INSTALL_LIBDIR}/r2r/plugins, component "plugins")
@@ -58,7 +59,12 @@ function(r2r_add_strategy_plugin id)
     CXX_VISIBILITY_PRESET hidden
     VISIBILITY_INLINES_HIDDEN ON
     LINK_DEPENDS "${_R2R_PLUGIN_VERSION_SCRIPT}")
-  target_link_options(${target} PRIVATE "LINKER:-z,defs" "LINKER:--version-script=${_R2R_PLUGIN_VERSION_SCRIPT}")
+  target_link_options(${target} PRIVATE "LINKER:--version-script=${_R2R_PLUGIN_VERSION_SCRIPT}")
+  # Under R2R_SANITIZE the plugin calls the sanitizer runtime, which clang links into the executable only, not
+  # into shared libraries: those symbols are resolved by the host at dlopen(), so -z,defs would reject them.
+  if(NOT R2R_SANITIZE)
+    target_link_options(${target} PRIVATE "LINKER:-z,defs")
+  endif()
   set_property(GLOBAL APPEND PROPERTY R2R_STRATEGY_PLUGIN_TARGETS ${target})
   if(NOT ARG_NO_INSTALL)
     install(TARGETS ${target} LIBRARY DESTINATION "${R2R_PLUGIN_INSTALL_DIR}" COMPONENT plugins)

@@ -9,6 +9,7 @@ packages=(
   libyaml-cpp-dev libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   libsystemd-dev systemd zlib1g-dev gnuplot-nox file python3
+  clang-14 libclang-rt-14-dev llvm-14
 )
 
 missing=()

@@ -12,6 +12,13 @@ using namespace r2r::daemon_test;
 namespace {
 
 constexpr int kOperations = 120;
+#if defined(__has_feature)
+constexpr bool kSanitized = __has_feature(address_sanitizer) || __has_feature(thread_sanitizer);
+#elif defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
 
 std::vector<json> uninterrupted(const std::string& config) {
   TempDir d;
@@ -44,11 +51,17 @@ TEST(Crash, KillNineAtRandomMomentsLosesAndDuplicatesNothing) {
                 std::to_string(kOperations), "--period", "0.004", "--reconnect-delay", "0.01", "--give-up", "30"},
                d / "driver.out", d / "driver.err");
   std::mt19937 random(20240517);
-  std::uniform_int_distribution<int> delay_ms(40, 200);
+  // From the start in the plain build; from ready, and shorter (operations come at once), under a sanitizer.
+  std::uniform_int_distribution<int> delay_ms(kSanitized ? 10 : 40, kSanitized ? 100 : 200);
   int kills = 0;
   std::int64_t last_seen = 0;
   for (; kills < 20 && driver.alive(); ++kills) {
     daemon.start({"--plant", "socket"});
+    // Under a sanitizer r2rd takes seconds to start, so that every kill would land before the first operation:
+    // there the kills are timed from the moment it answers (startup kills are the plain build's part).
+    if (kSanitized) {
+      ASSERT_TRUE(daemon.ready()) << daemon.process.err();
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms(random)));
     daemon.process.signal(SIGKILL);
     ASSERT_EQ(daemon.process.wait(10), 128 + SIGKILL);

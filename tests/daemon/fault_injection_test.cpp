@@ -134,9 +134,11 @@ TEST(FaultInjectionProtocol, ASecondDriverIsRefusedWhileOneIsAttached) {
   Daemon daemon{d, quick_config(d)};
   daemon.start({"--plant", "socket"});
   ASSERT_TRUE(daemon.ready()) << daemon.process.err();
+  // Attached for 5 s: the second driver must find it there even when starting it takes a second (a loaded
+  // machine, a sanitizer build); otherwise it is refused, retries, and gets in once this one is done.
   Process slow;
   slow.start({exe("r2r-fake-driver"), "--socket", daemon.driver().string(), "--config", daemon.config, "--period",
-              "0.2", "--operations", "5"},
+              "0.2", "--operations", "25"},
              d / "slow.out", d / "slow.err");
   Control c;
   ASSERT_TRUE(c.connect(daemon.control()));

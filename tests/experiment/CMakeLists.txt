@@ -9,7 +9,8 @@ target_compile_definitions(montecarlo_library_test PRIVATE
   R2R_TEST_PLUGIN_DIR="${R2R_PLUGIN_OUTPUT_DIRECTORY}")
 add_dependencies(montecarlo_library_test r2r_strategy_nelder_mead r2r_strategy_r2r_dm)
 
-r2r_add_test(montecarlo_cli_test SOURCES montecarlo_cli_test.cpp LIBS nlohmann_json::nlohmann_json)
+# Label "threads": r2r-sim montecarlo runs its units on a thread pool (the ThreadSanitizer job runs these).
+r2r_add_test(montecarlo_cli_test SOURCES montecarlo_cli_test.cpp LIBS nlohmann_json::nlohmann_json LABELS threads)
 target_compile_definitions(montecarlo_cli_test PRIVATE
   R2R_SIM_EXE="$<TARGET_FILE:r2r-sim>"
   R2R_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
