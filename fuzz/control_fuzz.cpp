@@ -158,8 +158,7 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   Rig& r = rig();
   // The input, then a last request whose reply tells the client that the daemon has read everything (the
-  // newline ends whatever line the input left open). A client that closes at once would lose its replies:
-  // the daemon drops a connection when it reads the end of the stream.
+  // newline ends whatever line the input left open): the daemon must still answer after any input.
   std::string bytes(reinterpret_cast<const char*>(data), size);
   bytes += "\n{\"id\": \"" + std::string(kSentinel) + "\", \"method\": \"fuzz.end\"}\n";  // MethodNotFound
   const int fd = connect_client(r.socket_path);

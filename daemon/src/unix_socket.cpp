@@ -95,7 +95,8 @@ int listen_unix(const std::string& path, unsigned mode, const std::string& group
   const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (fd < 0) return *why = std::string("socket: ") + std::strerror(errno), -1;
   // Created with no permission for others from the start, then set exactly (no window with a wider mode).
-  // umask is per process: this runs before r2rd starts any thread, so nothing else creates files meanwhile.
+  // umask is per process: this runs before the plant and worker threads start, and no other thread (a
+  // plugin's own worker, say) creates files, so nothing else is created under the narrow mask meanwhile.
   const mode_t old = ::umask(0177);
   const int b = ::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
   const int bind_errno = errno;
