@@ -6,6 +6,7 @@
 #include <cmath>
 #include <set>
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include "allocation_audit.hpp"
@@ -26,9 +27,9 @@ class Params {
   Params(const json& p, std::vector<std::string> allowed) : p_(p) {
     for (const auto& [k, v] : p.items())
       if (std::find(allowed.begin(), allowed.end(), k) == allowed.end()) {
-        std::string list;
-        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-        error_ = "unknown parameter '" + k + "'" + (allowed.empty() ? " (this method takes none)" : " (allowed: " + list + ")");
+        error_ = "unknown parameter '" + k + "'" +
+                 (allowed.empty() ? " (this method takes none)"
+                                  : " (allowed: " + fmt::format("{}", fmt::join(allowed, ", ")) + ")");
         return;
       }
   }
@@ -309,10 +310,9 @@ void Supervisor::m_subscribe(ClientId c, const json& id, const json& p) {
     if (!e.is_array()) return s_.control->error(c, id, errors::kInvalidParameter, "events must be a list of names");
     for (const auto& n : e) {
       if (!n.is_string() || kinds.count(n.get<std::string>()) == 0) {
-        std::string list;
-        for (const auto& k : kinds) list += (list.empty() ? "" : ", ") + k;
         return s_.control->error(c, id, errors::kInvalidParameter,
-                                 "unknown event " + n.dump() + " (events: " + list + ")");
+                                 "unknown event " + n.dump() + " (events: " + fmt::format("{}", fmt::join(kinds, ", ")) +
+                                     ")");
       }
       events.insert(n.get<std::string>());
     }
@@ -354,9 +354,9 @@ void Supervisor::on_request(ClientId c, const json& id, const std::string& metho
     if (method == "reset") return m_reset(c, id, params);
     if (method == "save") return m_save(c, id, params);
     if (method == "subscribe") return m_subscribe(c, id, params);
-    std::string list;
-    for (const auto& m : control_method_names()) list += (list.empty() ? "" : ", ") + m;
-    s_.control->error(c, id, errors::kMethodNotFound, "no method '" + method + "' (methods: " + list + ")");
+    s_.control->error(c, id, errors::kMethodNotFound,
+                      "no method '" + method + "' (methods: " + fmt::format("{}", fmt::join(control_method_names(), ", ")) +
+                          ")");
   } catch (const std::exception& e) {
     // A bug in a method must not take the daemon down with it: the client gets the reason.
     spdlog::error("control method {} failed: {}", method, e.what());

@@ -6,11 +6,12 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <chrono>
 #include <cstring>
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "frame_io.hpp"
 #include "unix_socket.hpp"
 
 namespace r2r::daemon {
@@ -22,16 +23,6 @@ constexpr std::size_t kOutHighWater = 64 * 1024;    // events wait in the queue 
 constexpr std::size_t kOutHardLimit = 8 << 20;      // a client that reads nothing of this many reply bytes is cut
 constexpr std::int64_t kRefusalLogInterval = 10'000'000'000;  // ns: a peer hammering mutations cannot flood the log
 
-std::int64_t now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
-std::string method_list(const std::vector<std::string>& methods) {
-  std::string list;
-  for (const auto& m : methods) list += (list.empty() ? "" : ", ") + m;
-  return list;
-}
 }  // namespace
 
 bool control_method_mutates(const std::string& method) {
@@ -66,7 +57,7 @@ bool ControlServer::may_mutate(const PeerCredentials& peer) const {
 }
 
 void ControlServer::log_refusal(const Client& c, const std::string& method) {
-  const std::int64_t now = now_ns();
+  const std::int64_t now = proto::monotonic_ns();
   if (refusal_logged_ns_ != 0 && now - refusal_logged_ns_ < kRefusalLogInterval) {
     ++refusals_unlogged_;
     return;
@@ -243,7 +234,7 @@ void ControlServer::line(ClientId id, const std::string& text, RequestHandler& h
            method + " changes the daemon: only its user, root and group " + access_.group_name + " (gid " +
                std::to_string(access_.group) + ") may call it; this peer is uid " +
                (c.uid == static_cast<uid_t>(-1) ? std::string("unknown") : std::to_string(c.uid)) +
-               ". Allowed: " + method_list(control_read_only_methods()));
+               ". Allowed: " + fmt::format("{}", fmt::join(control_read_only_methods(), ", ")));
     return;
   }
   // Deferred replies (operate, reset) hold state until answered: a client cannot pile them up unboundedly.
