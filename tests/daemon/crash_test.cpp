@@ -2,6 +2,7 @@
 // throughout (it reconnects and replays what was not acknowledged): the state is never refused as corrupt,
 // the history is continuous, no operation is lost or counted twice — and the strategy continues exactly where
 // it stopped: every operation equals the one of an uninterrupted run.
+#include <algorithm>
 #include <random>
 
 #include "daemon_test_support.hpp"
@@ -11,7 +12,7 @@ using namespace r2r::daemon_test;
 
 namespace {
 
-constexpr int kOperations = 120;
+constexpr int kOperations = 160;
 #if defined(__has_feature)
 constexpr bool kSanitized = __has_feature(address_sanitizer) || __has_feature(thread_sanitizer);
 #elif defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
@@ -19,6 +20,21 @@ constexpr bool kSanitized = true;
 #else
 constexpr bool kSanitized = false;
 #endif
+
+// Operations whose record line is complete in the history files (a torn last line does not count). Cheap enough
+// to poll: the kill loop below waits on this count, so that what a life does is counted in operations, not in
+// milliseconds, and the test means the same on a slow disk and a fast one.
+std::int64_t durable_operations(const fs::path& state_dir) {
+  std::int64_t n = 0;
+  std::error_code ec;
+  if (!fs::exists(state_dir / "history", ec)) return 0;
+  for (const auto& e : fs::directory_iterator(state_dir / "history", ec))
+    if (e.path().extension() == ".jsonl") {
+      const std::string text = read_text(e.path());
+      n += static_cast<std::int64_t>(std::count(text.begin(), text.end(), '\n'));
+    }
+  return n;
+}
 
 std::vector<json> uninterrupted(const std::string& config) {
   TempDir d;
@@ -50,19 +66,34 @@ TEST(Crash, KillNineAtRandomMomentsLosesAndDuplicatesNothing) {
   driver.start({exe("r2r-fake-driver"), "--socket", daemon.driver().string(), "--config", config, "--operations",
                 std::to_string(kOperations), "--period", "0.004", "--reconnect-delay", "0.01", "--give-up", "30"},
                d / "driver.out", d / "driver.err");
+  // Each life is killed after a random number of further durable operations, 0..kMaxPerLife (0: during
+  // start-up, or before the first operation of the life), then a random fraction of an operation period later,
+  // so that the kills land at every stage of an operation (capture, record, state rename, ack). At most
+  // kKills × (kMaxPerLife + 2) operations pass before the last kill (one more may land while the poll sleeps,
+  // one during the offset), fewer than kOperations, so the driver is still running for all of them, on any
+  // machine.
+  constexpr int kKills = 20, kMaxPerLife = 4;
+  static_assert(kKills * (kMaxPerLife + 2) < kOperations);
   std::mt19937 random(20240517);
-  // From the start in the plain build; from ready, and shorter (operations come at once), under a sanitizer.
-  std::uniform_int_distribution<int> delay_ms(kSanitized ? 10 : 40, kSanitized ? 100 : 200);
+  std::uniform_int_distribution<int> per_life(0, kMaxPerLife);
+  std::uniform_int_distribution<int> offset_us(0, 4000);  // within one period of the driver
   int kills = 0;
   std::int64_t last_seen = 0;
-  for (; kills < 20 && driver.alive(); ++kills) {
+  for (; kills < kKills && driver.alive(); ++kills) {
+    const std::int64_t durable_before = durable_operations(daemon.state());
+    const int target = per_life(random);
     daemon.start({"--plant", "socket"});
-    // Under a sanitizer r2rd takes seconds to start, so that every kill would land before the first operation:
-    // there the kills are timed from the moment it answers (startup kills are the plain build's part).
+    // Under a sanitizer r2rd takes seconds to start: there the life starts counting once it answers (startup
+    // kills are the plain build's part).
     if (kSanitized) {
       ASSERT_TRUE(daemon.ready()) << daemon.process.err();
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms(random)));
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (durable_operations(daemon.state()) < durable_before + target && driver.alive()) {
+      ASSERT_LT(std::chrono::steady_clock::now(), give_up) << "life " << kills + 1 << " made no progress";
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(offset_us(random)));
     daemon.process.signal(SIGKILL);
     ASSERT_EQ(daemon.process.wait(10), 128 + SIGKILL);
     // Whatever instant the kill hit, the state file is whole: the old one or the new one (absent only when
@@ -88,7 +119,7 @@ TEST(Crash, KillNineAtRandomMomentsLosesAndDuplicatesNothing) {
   ASSERT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
   const std::string log = daemon.process.err();
   EXPECT_EQ(log.find("refusing to start"), std::string::npos) << log;
-  EXPECT_GE(kills, 10);
+  EXPECT_EQ(kills, kKills) << "the driver finished before every kill landed";
   EXPECT_GT(last_seen, 0) << "no kill came after the first durable operation";
 
   const auto h = history_on_disk(daemon.state());
