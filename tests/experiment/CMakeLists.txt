@@ -16,3 +16,12 @@ target_compile_definitions(montecarlo_cli_test PRIVATE
   R2R_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(montecarlo_cli_test r2r-sim r2r_strategy_nelder_mead r2r_strategy_r2r_dm)
 target_include_directories(montecarlo_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+
+# The exit codes a batch system acts on, real signals, and scripts/r2r-sim-array.sbatch with a stand-in scontrol.
+r2r_add_test(montecarlo_exit_test SOURCES montecarlo_exit_test.cpp LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(montecarlo_exit_test PRIVATE
+  R2R_SIM_EXE="$<TARGET_FILE:r2r-sim>"
+  R2R_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  R2R_BINARY_DIR="${PROJECT_BINARY_DIR}")  # for daemon/daemon_test_support.hpp (its Process)
+add_dependencies(montecarlo_exit_test r2r-sim r2r_strategy_nelder_mead r2r_strategy_r2r_dm)
+target_include_directories(montecarlo_exit_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)

@@ -26,13 +26,39 @@ struct MonteCarloOptions {
   bool resume = false;
   bool progress = false;
   bool no_plot = false;
-  std::int64_t stop_after_devices = -1;  // hidden test hook
+  std::int64_t stop_after_devices = -1;  // hidden test hooks
+  std::int64_t hold_after_devices = -1;
 };
 
-// SIGINT/SIGTERM: finish the units in flight, write complete chunks, exit 5. A second signal exits at once.
+// SIGINT/SIGTERM: finish the units in flight, write complete chunks, exit 5. A SIGINT after that (Ctrl-C twice)
+// exits at once with 130. A repeated SIGTERM changes nothing: a batch system may deliver it to every process of
+// the job and through the job script as well, and follows it with SIGKILL when it stops waiting.
 std::atomic<bool> g_interrupt{false};
-extern "C" void on_signal(int) {
-  if (g_interrupt.exchange(true)) ::_exit(130);
+extern "C" void on_signal(int sig) {
+  if (g_interrupt.exchange(true) && sig == SIGINT) ::_exit(130);
+}
+
+// The --hold-after-devices hook: blocks until SIGINT or SIGTERM has been received (sigsuspend unblocks and waits
+// in one step, so a signal that arrives between the check and the wait is not missed).
+void wait_for_interrupt() {
+  sigset_t block, old;
+  sigemptyset(&block);
+  sigaddset(&block, SIGINT);
+  sigaddset(&block, SIGTERM);
+  ::pthread_sigmask(SIG_BLOCK, &block, &old);
+  sigdelset(&old, SIGINT);
+  sigdelset(&old, SIGTERM);
+  while (!g_interrupt.load()) ::sigsuspend(&old);
+  ::pthread_sigmask(SIG_UNBLOCK, &block, nullptr);
+}
+
+// Whether DIR/records holds no record file yet (a run with nothing to resume).
+bool no_records_yet(const std::filesystem::path& records_dir) {
+  std::error_code ec;
+  for (auto it = std::filesystem::recursive_directory_iterator(records_dir, ec);
+       !ec && it != std::filesystem::recursive_directory_iterator(); it.increment(ec))
+    if (it->path().extension() == ".rec") return false;
+  return true;
 }
 
 class SignalGuard {
@@ -76,6 +102,24 @@ const char* kFooter =
     "  sensitivity.csv|md, summary.json, report.md (last), manifest.json, records/\n"
     "  With --shard k/n only devices i = k (mod n) are run and only records/ and manifest.json are written:\n"
     "  combine the shard directories with 'r2r-sim merge'.\n\n";
+
+const char* kExitCodes =
+    "Exit codes:\n"
+    "  0    complete: every device of the run (of the shard with --shard) is recorded and manifest.json says\n"
+    "       \"complete\": true; a run without --shard also wrote its results (figures skipped with a warning when\n"
+    "       gnuplot is missing)\n"
+    "  1    internal error: a strategy could not be created or failed on a device, or the simulator refused a\n"
+    "       profile (named)\n"
+    "  2    bad input: a flag, the config file (file:line and key), a strategy that cannot be found or created, a\n"
+    "       record file that is corrupt or of another run, records of an earlier run without --resume, a\n"
+    "       manifest of another run with --resume; nothing is run\n"
+    "  3    infeasible: the sensitivity table at the nominal theta cannot be computed (records are kept)\n"
+    "  4    I/O error: a record, manifest or result file could not be written (named)\n"
+    "  5    incomplete: interrupted by SIGINT or SIGTERM: the devices in flight were finished, every complete\n"
+    "       chunk is on disk, manifest.json says \"complete\": false; the same command with --resume continues\n"
+    "       (scripts/r2r-sim-array.sbatch requeues a Slurm task that exits so; docs/cluster.md)\n"
+    "  130  stopped at once by a SIGINT after the first SIGINT/SIGTERM: complete chunks are on disk, --resume\n"
+    "       continues (a repeated SIGTERM only repeats the request)\n";
 
 Status parse_overrides(const MonteCarloOptions& o, MonteCarloSettings* s) {
   auto u64 = [](const CLI::Option* opt, const std::string& text, const char* flag, std::uint64_t* out) -> Status {
@@ -144,6 +188,8 @@ Status run_montecarlo_command(const MonteCarloOptions& o) {
   ro.records_dir = dir / kRecordsDir;
   ro.resume = o.resume;
   ro.stop_after_units = o.stop_after_devices;
+  const bool hold = o.hold_after_devices >= 0 && no_records_yet(ro.records_dir);
+  if (hold) ro.stop_after_units = o.hold_after_devices;
   ro.interrupt = &g_interrupt;
   ProgressMeter meter("montecarlo", o.progress || ProgressMeter::stderr_is_tty());
   ro.progress = [&meter](const RunProgress& p) { meter.update(p); };
@@ -158,6 +204,12 @@ Status run_montecarlo_command(const MonteCarloOptions& o) {
     g_interrupt.store(false);
     SignalGuard guard;
     outcome = run_montecarlo(job.config, job.strategies, ro, &records);
+    if (hold && outcome.interrupted) {
+      std::fprintf(stderr, "montecarlo: holding after %lld work units until SIGINT or SIGTERM (test hook)\n",
+                   static_cast<long long>(o.hold_after_devices));
+      std::fflush(stderr);
+      wait_for_interrupt();
+    }
   }
   meter.finish();
   const double ops_per_s = outcome.seconds > 0 ? static_cast<double>(outcome.operations_run) / outcome.seconds : 0.0;
@@ -173,7 +225,7 @@ Status run_montecarlo_command(const MonteCarloOptions& o) {
     case RunnerOutcome::Failure::simulation: return fail(ExitCode::internal, outcome.error);
   }
   if (!outcome.complete)
-    return fail(ExitCode::interrupted, "interrupted: " + std::to_string(outcome.chunks_written) +
+    return fail(ExitCode::incomplete, "interrupted: " + std::to_string(outcome.chunks_written) +
                                            " chunk files written in this run are kept in " + ro.records_dir.string() +
                                            "; run the same command with --resume to continue");
   if (Status s = write_manifest(dir, manifest_json(job, shard, true, outcome.seconds, outcome.operations_run, threads));
@@ -212,10 +264,12 @@ Registration register_montecarlo(CLI::App& app) {
                                        "that they belong to this run), the rest is run.");
   cmd->add_flag("--progress", o->progress, "Draw the progress bar even when stderr is not a terminal.");
   cmd->add_flag("--no-plot", o->no_plot, "Do not write the figures.");
-  // Test hook: stop after dispatching M work units, as an interrupt would.
+  // Test hooks: stop after dispatching M work units, as an interrupt would; or, in a run that finds no record
+  // file to resume, run M work units and then wait for SIGINT/SIGTERM (a task that is certainly mid-run when the
+  // cluster test signals it, and completes when requeued).
   cmd->add_option("--stop-after-devices", o->stop_after_devices)->group("");
-  cmd->footer(std::string(kFooter) + common_footer() +
-              "\n  5  interrupted (SIGINT/SIGTERM): complete chunks are kept; --resume continues");
+  cmd->add_option("--hold-after-devices", o->hold_after_devices)->group("");
+  cmd->footer(std::string(kFooter) + kExitCodes + common_conventions());
   return {cmd, [o] { return run_montecarlo_command(*o); }};
 }
 

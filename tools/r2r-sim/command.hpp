@@ -35,5 +35,7 @@ const std::vector<Registrar>& registrars();
 
 // The footer shared by every --help: exit codes and conventions.
 const char* common_footer();
+// The conventions alone, for a subcommand that lists its own exit codes (montecarlo, merge).
+const char* common_conventions();
 
 }  // namespace r2r::sim

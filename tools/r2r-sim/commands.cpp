@@ -1,5 +1,7 @@
 #include "command.hpp"
 
+#include <string>
+
 namespace r2r::sim {
 
 const std::vector<Registrar>& registrars() {
@@ -8,16 +10,28 @@ const std::vector<Registrar>& registrars() {
   return list;
 }
 
+namespace {
+
+const char* const kExitCodes =
+    "Exit codes:\n"
+    "  0  success (also when gnuplot is missing: the PNG is skipped with a warning)\n"
+    "  1  internal error (the simulator refused the voltage profile)\n"
+    "  2  bad input: a flag, the config file (the loader's messages name file:line and key)\n"
+    "  3  infeasible theta-hat: the flatness inversion fails at a sample (printed); nothing is written\n"
+    "  4  I/O error: an output file could not be written (named); no output files are left behind\n";
+
+const char* const kConventions =
+    "Output is atomic: each file is written to DIR/.NAME.tmp, synced, then renamed into place only after\n"
+    "every file was written; on any failure the temporaries are removed. DIR is created when missing.\n"
+    "Units are SI throughout (s, V, A, m, m/s, Wb, Ohm) unless a name says otherwise.";
+
+}  // namespace
+
 const char* common_footer() {
-  return "Exit codes:\n"
-         "  0  success (also when gnuplot is missing: the PNG is skipped with a warning)\n"
-         "  1  internal error (the simulator refused the voltage profile)\n"
-         "  2  bad input: a flag, the config file (the loader's messages name file:line and key)\n"
-         "  3  infeasible theta-hat: the flatness inversion fails at a sample (printed); nothing is written\n"
-         "  4  I/O error: an output file could not be written (named); no output files are left behind\n"
-         "Output is atomic: each file is written to DIR/.NAME.tmp, synced, then renamed into place only after\n"
-         "every file was written; on any failure the temporaries are removed. DIR is created when missing.\n"
-         "Units are SI throughout (s, V, A, m, m/s, Wb, Ohm) unless a name says otherwise.";
+  static const std::string footer = std::string(kExitCodes) + kConventions;
+  return footer.c_str();
 }
+
+const char* common_conventions() { return kConventions; }
 
 }  // namespace r2r::sim

@@ -15,7 +15,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", R2R_VERSION_STRING);
   app.require_subcommand(1, 1);
   app.footer(std::string("Run 'r2r-sim SUBCOMMAND --help' for what each subcommand reads and writes.\n\n") +
-             common_footer());
+             common_footer() + "\nmontecarlo and merge also exit 5 (incomplete) and montecarlo 130: see their --help.");
 
   std::vector<Registration> commands;
   for (Registrar registrar : registrars()) commands.push_back(registrar(app));

@@ -13,7 +13,8 @@ enum class ExitCode : int {
   bad_input = 2,   // bad flag, unreadable or invalid config
   infeasible = 3,  // θ̂ cannot be inverted (§3): nothing written
   io_error = 4,    // an output file could not be written: nothing left behind
-  interrupted = 5, // montecarlo stopped early (SIGINT/SIGTERM): complete chunks are kept, --resume continues
+  incomplete = 5,  // devices not recorded yet: montecarlo interrupted (SIGINT/SIGTERM; complete chunks are kept,
+                   // --resume continues), or merge given a shard that is not complete (nothing written)
 };
 
 struct Status {
