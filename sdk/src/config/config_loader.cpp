@@ -207,9 +207,52 @@ void read_config(const YAML::Node& root, const std::string& yaml, YamlContext& c
   read_sections(top, root, yaml, c);
 }
 
+// YAML files are UTF-8 here: anything else (a UTF-16 file saved by an editor, Latin-1 bytes) would reach the
+// parser as mojibake and give errors that point at nothing the author wrote. "" when `text` is valid UTF-8,
+// else what it is and where (*line, *column: 1-based, of the first offending byte).
+std::string not_utf8(const std::string& text, int* line, int* column) {
+  const auto* b = reinterpret_cast<const unsigned char*>(text.data());
+  const std::size_t n = text.size();
+  *line = 1, *column = 1;
+  if (n >= 2 && ((b[0] == 0xff && b[1] == 0xfe) || (b[0] == 0xfe && b[1] == 0xff)))
+    return "not UTF-8: the file starts with a UTF-16 byte order mark; save it as UTF-8";
+  for (std::size_t k = 0; k < n;) {
+    const unsigned char c = b[k];
+    std::size_t len = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xe ? 3 : (c >> 3) == 0x1e ? 4 : 0;
+    bool ok = len > 0 && k + len <= n && !(len == 2 && c < 0xc2);
+    for (std::size_t j = 1; ok && j < len; ++j) ok = (b[k + j] & 0xc0) == 0x80;
+    if (ok && len == 3) {  // no overlong forms, no UTF-16 surrogates
+      const unsigned v = ((c & 0x0fu) << 12) | ((b[k + 1] & 0x3fu) << 6);
+      ok = v >= 0x800 && !(v >= 0xd800 && v <= 0xdfff);
+    }
+    if (ok && len == 4) {
+      const unsigned v = ((c & 0x07u) << 18) | ((b[k + 1] & 0x3fu) << 12);
+      ok = v >= 0x10000 && v <= 0x10ffff;
+    }
+    if (c == 0) ok = false;  // NUL: every other byte of UTF-16 text
+    if (!ok) {
+      char m[160];
+      std::snprintf(m, sizeof m, "not UTF-8: byte 0x%02x at offset %zu%s; save the file as UTF-8", c, k,
+                    c == 0 ? " (a NUL byte: UTF-16 text?)" : "");
+      return m;
+    }
+    if (c == '\n')
+      ++*line, *column = 1;
+    else
+      ++*column;
+    k += len;
+  }
+  return "";
+}
+
 ConfigLoad load(const std::string& yaml, const std::string& source_name) {
   ConfigLoad out;
   out.config.source = source_name;
+  int line = 0, column = 0;
+  if (std::string why = not_utf8(yaml, &line, &column); !why.empty()) {
+    out.errors.push_back(ConfigError{source_name, line, column, "", std::move(why)});
+    return out;
+  }
   YamlContext ctx(YamlSource{source_name, 0});
   YAML::Node root;
   if (parse_yaml(yaml, ctx, &root)) {
