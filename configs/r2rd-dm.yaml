@@ -26,6 +26,7 @@ daemon:
     max_subscribers: 8
     max_pending: 16        # requests of one connection waiting for their reply (operate, reset)
     event_queue: 256       # events queued per subscriber; older ones are dropped (counted), never blocking
+    idle_timeout: 30       # s: a client that neither sends nor reads (and is not subscribed) is closed
   sim:
     trigger: periodic      # periodic | manual (only `r2rctl operate`) | continuous (back to back)
     rate: 20               # operations per second (periodic)
@@ -36,9 +37,13 @@ daemon:
     heartbeat_interval: 1.0  # s, announced to the driver (it sends heartbeats when idle)
     pull_in: always        # ask the driver for the rated-voltage pulse after every window | never
     max_unacked: 4         # captures a driver may hold unacknowledged
+    # user: r2r-driver                # the driver's peer must be this user (default: the daemon's own) ...
+    # group: r2r                      # ... or in this group (default: the sockets' group, daemon.control.group)
   safety:
     max_consecutive_failures: 50  # not closed in the window this many times in a row: safe profile + alarm
                                   # (learning from θ_nom misses the window up to ~30 times in a row, docs/daemon.md)
+    R_hat_factor: 2.0             # a capture's R̂ beyond power-up R̂ ×/÷ this is implausible: the previous is kept
+    stop_timeout: 5.0             # s a stop waits for a strategy call still running before abandoning it
   history:
     segment_operations: 10000     # records per history file
     keep_segments: 10             # history files kept (the oldest are deleted)

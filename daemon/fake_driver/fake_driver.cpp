@@ -217,6 +217,13 @@ bool FakeDriver::play(std::int64_t op, std::span<const std::uint8_t> samples, co
   k.header.flags = flags;
   k.header.samples = static_cast<std::uint32_t>(samples_);
   k.i = capture_.i;
+  if (once(o_.r_hat_at, op, "r_hat")) k.header.R_hat = o_.r_hat;
+  if (once(o_.wrong_id_at, op, "wrong_id")) k.header.operation = op + 1;
+  if (once(o_.fault_then_next_at, op, "fault_then_next")) {
+    // A confused driver: it gives up on operation `op`, then claims to have played the one after it.
+    if (!send(writer_.fault({proto::FaultCode::driver, op, "injected fault"}))) return false;
+    k.header.operation = op + 1;
+  }
   unacked_.push_back(k);
   return send_capture(unacked_.back(), true);
 }

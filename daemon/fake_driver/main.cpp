@@ -51,6 +51,11 @@ int main(int argc, char** argv) {
                      "Take that operation's profile, then send nothing until the daemon closes the connection");
   faults->add_flag("--no-hello", o.no_hello, "On the first connection send nothing (no hello) until it is closed");
   faults->add_option("--open-from", o.open_from, "Report 'not closed in the window' from this operation on");
+  faults->add_option("--fault-then-next-at", o.fault_then_next_at,
+                     "Report a driver fault for that operation, then send a capture claiming the next id");
+  faults->add_option("--wrong-id-at", o.wrong_id_at, "Send that operation's capture tagged with the next id");
+  faults->add_option("--r-hat-at", o.r_hat_at, "Report the resistance --r-hat in that operation's capture");
+  faults->add_option("--r-hat", o.r_hat, "Ohm reported by --r-hat-at (default 1e12)");
   faults->add_option("--protocol-version", o.protocol_version, "Say this protocol version in the hello");
   app.footer("Exit codes: 0 done (or the daemon went away without --operations); 1 error; 3 the daemon refused "
              "the protocol version; 4 no daemon within --give-up seconds before --operations were done.");

@@ -32,6 +32,13 @@ bool ControlClient::connect(const std::string& path, double timeout_s, std::stri
   std::string line;
   if (!read_line(&line, timeout_s, why)) return false;
   greeting_ = json::parse(line, nullptr, false);
+  if (greeting_.is_object() && greeting_.contains("error") && greeting_["error"].is_object()) {
+    // r2rd runs, but every one of its control places is taken: it says so instead of greeting, and closes.
+    busy_ = true;
+    return *why = "daemon busy: " + greeting_["error"].value("message", std::string("too many control clients")) +
+                  "; try again later",
+           false;
+  }
   if (greeting_.is_discarded() || !greeting_.contains("r2rd")) return *why = "not an r2rd greeting: " + line, false;
   return true;
 }

@@ -19,6 +19,8 @@ class ControlClient {
   // False with *why when there is no daemon at `path` (or it does not greet).
   bool connect(const std::string& path, double timeout_s, std::string* why);
   const nlohmann::json& greeting() const { return greeting_; }
+  // After a failed connect(): a daemon answered, but refused the connection (all its control places taken).
+  bool busy() const { return busy_; }
 
   // Sends {"id", "method", "params"} and waits for the reply with that id. Returns the whole reply object
   // ({"result": ...} or {"error": {...}}); an empty object when the connection failed (*why says why).
@@ -33,6 +35,7 @@ class ControlClient {
   std::string buffer_;
   nlohmann::json greeting_;
   int next_id_ = 1;
+  bool busy_ = false;
 };
 
 }  // namespace r2r::ctl

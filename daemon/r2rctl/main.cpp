@@ -144,7 +144,7 @@ int main(int argc, char** argv) {
   std::string why;
   if (!client.connect(socket, timeout, &why)) {
     std::fprintf(stderr, "r2rctl: %s\n", why.c_str());
-    return kNoDaemon;
+    return client.busy() ? kDaemonError : kNoDaemon;
   }
   const double wait = method == "operate" ? timeout + 30.0 + count : timeout;
   const json reply = client.call(method, params, wait, &why);

@@ -36,6 +36,8 @@ std::string render_status(const json& s) {
   std::ostringstream o;
   o << "r2rd " << text(s, "version") << " (pid " << text(s, "pid") << ", up " << num(s["uptime_s"], "%.0f")
     << " s): " << text(s, "state") << "\n";
+  if (s.contains("paused") && s["paused"].value("active", false))
+    o << "  paused: stays paused across restarts of r2rd until `r2rctl resume`\n";
   const json& ops = s["operations"];
   o << "operations\n";
   row(o, "durable", text(ops, "durable"));

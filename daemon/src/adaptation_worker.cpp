@@ -40,6 +40,13 @@ ExecutorSettings executor_settings(const Config& c, const DaemonOptions& o) {
   s.pull_in_voltage = c.pull_in.rated_voltage;
   s.pull_in_duration = c.pull_in.driver_pulse;
   s.max_unacked = o.max_unacked;
+  // Checked at start and on reload, where a name that does not resolve is a config error; here it would
+  // refuse every driver (fail closed).
+  std::string why;
+  if (!o.resolve_driver_peer(&s.driver_uid, &s.driver_gid, &why)) {
+    s.driver_uid = static_cast<uid_t>(-1);
+    s.driver_gid = static_cast<gid_t>(-1);
+  }
   s.f_s = c.timeline.f_s;
   s.samples = c.timeline.samples();
   return s;
@@ -68,6 +75,7 @@ AdaptationWorker::AdaptationWorker(Shared& shared, OutputQueue& out, CommandQueu
       samples_(config_->timeline.samples()),
       R_hat_(setup.state.R_hat),
       planned_R_hat_(setup.state.planned_R_hat),
+      power_up_R_hat_(setup.state.power_up_R_hat),
       have_R_hat_(std::isfinite(setup.state.R_hat) && setup.state.R_hat > 0.0),
       state_(std::move(setup.state)) {
   for (std::size_t k = 0; k < kPlanSlots; ++k) {
@@ -75,6 +83,7 @@ AdaptationWorker::AdaptationWorker(Shared& shared, OutputQueue& out, CommandQueu
     free_plans_.push_back(plans_.back().get());
   }
   if (!(std::isfinite(planned_R_hat_) && planned_R_hat_ > 0.0)) planned_R_hat_ = R_hat_;
+  if (!(std::isfinite(power_up_R_hat_) && power_up_R_hat_ > 0.0)) power_up_R_hat_ = have_R_hat_ ? R_hat_ : std::nan("");
   if (state_.last_used) cycle_->set_last_used(*state_.last_used);
   shared_.safe_mode.store(state_.alarm);
   cache_best();
@@ -123,9 +132,32 @@ void AdaptationWorker::event(const char* name, json data) {
   out_.push(std::move(o));
 }
 
+void AdaptationWorker::plant_error(std::int64_t operation, const std::string& message) {
+  shared_.plant_errors.fetch_add(1, std::memory_order_relaxed);
+  event("plant", {{"kind", "error"}, {"operation", operation}, {"message", message}});
+}
+
+bool AdaptationWorker::plausible_R_hat(double R_hat, std::string* why) const {
+  const double f = options_.R_hat_factor;
+  char m[240];
+  if (!(std::isfinite(R_hat) && R_hat > 0.0)) {
+    std::snprintf(m, sizeof m, "R_hat %g ohm is not a resistance", R_hat);
+    return *why = m, false;
+  }
+  if (!std::isfinite(power_up_R_hat_)) return true;  // nothing to compare with yet
+  const double lo = power_up_R_hat_ / f, hi = power_up_R_hat_ * f;
+  if (R_hat >= lo && R_hat <= hi) return true;
+  std::snprintf(m, sizeof m,
+                "R_hat %.6g ohm is outside the plausible %.6g .. %.6g ohm (daemon.safety.R_hat_factor %g around the "
+                "power-up %.6g ohm): the previous %.6g ohm is kept",
+                R_hat, lo, hi, f, power_up_R_hat_, R_hat_);
+  return *why = m, false;
+}
+
 void AdaptationWorker::raise_alarm(const std::string& reason) {
   state_.alarm = true;
   state_.alarm_reason = reason;
+  publish_safe();  // with the current R̂ as θ7 of its records
   shared_.safe_mode.store(true, std::memory_order_release);
   shared_.wake_executor.signal();
   event("alarm", {{"active", true}, {"reason", reason}});
@@ -219,7 +251,7 @@ void AdaptationWorker::publish_best() {
       p->reason.set("best theta so far (not told to the strategy)");
       p->crc = proto::profile_crc(p->planned.profile.u);
       p->planned_ns = proto::monotonic_ns();
-      shared_.best_plans.push(p);
+      if (!shared_.best_plans.push(p)) return free_plans_.push_back(p);  // as in publish_safe
       shared_.wake_executor.signal();
       return;
     }
@@ -245,7 +277,9 @@ void AdaptationWorker::publish_safe() {
   p->planned.asked_in_bounds = p->planned.asked_feasible = true;
   p->reason.set("safe profile: constant rated voltage (alarm raised)");
   p->crc = proto::profile_crc(pr.u);
-  shared_.safe_plans.push(p);
+  // The plant thread takes the newest and gives the older ones back; while it has not collected them (no
+  // driver attached) the ring may be full, and the slot goes back to the pool instead of being lost.
+  if (!shared_.safe_plans.push(p)) return free_plans_.push_back(p);
   shared_.wake_executor.signal();
 }
 
@@ -253,6 +287,7 @@ PersistedState AdaptationWorker::snapshot() const {
   PersistedState s = state_;
   s.R_hat = R_hat_;
   s.planned_R_hat = planned_R_hat_;
+  s.power_up_R_hat = power_up_R_hat_;
   s.strategy = spec_;
   s.config_strategy = config_spec_;
   s.problem_fingerprint = fingerprint_;
@@ -422,10 +457,26 @@ void AdaptationWorker::process(OpSlot* slot) {
     }
     ask_outstanding_ = false;
   }
-  // §5: the next operation uses this operation's R̂ (a failed measurement keeps the previous one).
-  if (std::isfinite(c.R_hat) && c.R_hat > 0.0) R_hat_ = c.R_hat;
-
+  // §5: the next operation uses this operation's R̂. A failed measurement (NaN) keeps the previous one, and
+  // so does an implausible one, which is counted and reported as a plant error: a resistance off by orders of
+  // magnitude would otherwise clip the whole next profile at the supply limit, or become θ7 as it is.
   Counters& n = state_.counters;
+  bool R_hat_rejected = false;
+  if (!std::isnan(c.R_hat)) {
+    std::string why;
+    if (plausible_R_hat(c.R_hat, &why)) {
+      if (c.R_hat != R_hat_ && state_.alarm) {
+        R_hat_ = c.R_hat;
+        publish_safe();  // the safe records carry the R̂ in effect
+      }
+      R_hat_ = c.R_hat;
+    } else {
+      R_hat_rejected = true;
+      ++n.R_hat_rejected;
+      plant_error(slot->operation, "capture of operation " + std::to_string(slot->operation) + ": " + why);
+    }
+  }
+
   switch (slot->kind) {
     case PlayedKind::planned: n.fallbacks += slot->planned.fallback ? 1 : 0; break;
     case PlayedKind::late: ++n.late; break;
@@ -462,6 +513,7 @@ void AdaptationWorker::process(OpSlot* slot) {
   in.strategy_error = tell_error;
   in.alarm = state_.alarm;
   in.consecutive_failures = state_.consecutive_failures;
+  in.R_hat_rejected = R_hat_rejected;
   in.time = unix_now();
   WorkerOutput o;
   o.kind = WorkerOutput::Kind::record;
@@ -522,6 +574,8 @@ void AdaptationWorker::run() {
         if (!have_R_hat_) {
           R_hat_ = planned_R_hat_ = m.R_hat;
           have_R_hat_ = true;
+          if (!std::isfinite(power_up_R_hat_)) power_up_R_hat_ = m.R_hat;
+          publish_safe();  // the one of start() had no R̂ for θ7
         }
       } else {
         process(m.slot);
@@ -540,6 +594,19 @@ void AdaptationWorker::run() {
     if (shared_.executor_done.load() && shared_.to_worker.empty()) break;
     pollfd p{shared_.wake_worker.fd(), POLLIN, 0};
     if (::poll(&p, 1, 250) > 0) shared_.wake_worker.drain();
+  }
+  // An ask still running at the stop is waited for daemon.safety.stop_timeout, then abandoned: the plugin's
+  // thread cannot be interrupted, so it is left running (and the strategy with it) until the process exits.
+  // Nothing is lost: the state file holds the strategy from before that ask (save_state waits for answers),
+  // which a restart asks again.
+  if (asker_.busy() && !asker_.wait(options_.stop_timeout)) {
+    abandoned_ = true;
+    char m[200];
+    std::snprintf(m, sizeof m,
+                  "no answer at the stop after %.2f s (daemon.safety.stop_timeout %.3g s): the ask is abandoned; the "
+                  "state file keeps the strategy from before it",
+                  asker_.running_s(), options_.stop_timeout);
+    plugin_error("ask", m, nullptr, shared_.next_operation.load());
   }
   shared_.worker_done.store(true);
   shared_.wake_supervisor.signal();

@@ -48,8 +48,12 @@ class AdaptationWorker {
 
   // Publishes the first plans (when R̂ is known); called before the plant thread starts.
   void start();
-  // The thread's body; returns when the plant thread is done and every operation it handed over is processed.
+  // The thread's body; returns when the plant thread is done and every operation it handed over is processed
+  // (and an ask still running has answered, or daemon.safety.stop_timeout has passed).
   void run();
+  // The strategy's ask did not answer by the stop: its thread still runs inside the plugin, so this worker,
+  // which owns the strategy and the asker, must not be destroyed (the process exits around it).
+  bool abandoned() const { return abandoned_; }
 
  private:
   bool take_commands();
@@ -67,6 +71,10 @@ class AdaptationWorker {
   void reclaim();
   void event(const char* name, nlohmann::json data);
   void raise_alarm(const std::string& reason);
+  // Whether a capture's R̂ may be used (§5: θ7 of the next operation): within daemon.safety.R_hat_factor of
+  // the power-up measurement. *why says what was wrong when not.
+  bool plausible_R_hat(double R_hat, std::string* why) const;
+  void plant_error(std::int64_t operation, const std::string& message);
   void refresh_status();
   PersistedState snapshot() const;
   Theta normalised(Theta theta, double R_hat) const;
@@ -91,9 +99,11 @@ class AdaptationWorker {
   std::vector<PlanSlot*> free_plans_;
   double R_hat_;
   double planned_R_hat_;
+  double power_up_R_hat_;  // the centre of the plausible range of a capture's R̂ (NaN: not known yet)
   bool have_R_hat_;
   bool ask_outstanding_ = false;
   bool started_ = false;
+  bool abandoned_ = false;
   PersistedState state_;
   std::deque<WorkerCommand> pending_;
   std::int64_t commands_seen_ = 0;

@@ -92,7 +92,12 @@ json Supervisor::status() const {
   st["protocol"] = kControlProtocol;
   st["pid"] = static_cast<std::int64_t>(::getpid());
   st["uptime_s"] = static_cast<double>(now - started_ns_) / 1e9;
-  st["state"] = stopping_ ? "stopping" : w.alarm ? "alarm" : shared_.paused.load() ? "paused" : "running";
+  // not_saving: operations go on but are neither durable nor acknowledged (persistence says why).
+  st["state"] = stopping_                     ? "stopping"
+                : !persistence_error_.empty() ? "not_saving"
+                : w.alarm                     ? "alarm"
+                : shared_.paused.load()       ? "paused"
+                                              : "running";
   json plant = {{"kind", to_string(s_.options.plant)},
                 {"errors", shared_.plant_errors.load()},
                 {"duplicates", plant_duplicates_},
@@ -113,6 +118,7 @@ json Supervisor::status() const {
                        {"rho", rho.vector()}};
   } else {
     plant["connected"] = shared_.driver_connected.load();
+    plant["refused"] = shared_.driver_refused.load();  // connections whose peer is not the driver user/group
     plant["socket"] = s_.driver_socket;
     plant["waiting_for_power_up_R_hat"] = w.waiting_for_R_hat;
   }
@@ -122,6 +128,9 @@ json Supervisor::status() const {
                       {"next", shared_.next_operation.load()},
                       {"limit", s_.operation_limit >= 0 ? json(s_.operation_limit) : json(nullptr)}};
   st["persistence"] = persistence_status();
+  st["paused"] = {{"active", shared_.paused.load()},
+                  {"since", paused_since_ > 0 ? json(paused_since_) : json(nullptr)},
+                  {"survives_restart", true}};  // in the state file: kept until `resume`
   std::vector<std::string> pending = w.pending;
   for (const auto& [seq, what] : sent_)
     if (seq > w.commands_seen) pending.push_back(what);
@@ -345,10 +354,16 @@ void Supervisor::on_request(ClientId c, const json& id, const std::string& metho
         return s_.control->error(c, id, errors::kBadState, pause ? "already paused" : "not paused");
       shared_.paused.store(pause);
       shared_.wake_executor.signal();
-      spdlog::info("{}", pause ? "paused: the best theta so far is served, nothing is told (sim: no operations)"
-                               : "resumed");
-      publish("config", {{"paused", pause}});
-      return s_.control->reply(c, id, {{"paused", pause}});
+      paused_since_ = pause ? std::time(nullptr) : 0;
+      // Persisted before the reply: a pause outlives a crash or a reboot until someone resumes.
+      const bool saved = save_pause();
+      spdlog::info("{}{}",
+                   pause ? "paused: the best theta so far is served, nothing is told (sim: no operations); it stays "
+                           "paused across restarts until resumed"
+                         : "resumed",
+                   saved ? "" : " (not saved: " + persistence_error_ + "; a restart now would not know)");
+      publish("config", {{"paused", pause}, {"saved", saved}});
+      return s_.control->reply(c, id, {{"paused", pause}, {"saved", saved}});
     }
     if (method == "operate") return m_operate(c, id, params);
     if (method == "reset") return m_reset(c, id, params);

@@ -20,7 +20,11 @@ using nlohmann::json;
 
 namespace {
 constexpr std::size_t kOutHighWater = 64 * 1024;    // events wait in the queue beyond this much unsent output
-constexpr std::size_t kOutHardLimit = 8 << 20;      // a client that reads nothing of this many reply bytes is cut
+// A client's requests are handled one at a time, each only while its unsent replies are below this: a client
+// that sends many requests and reads none of the replies costs at most one reply beyond it, and its further
+// requests wait in its own socket buffer (backpressure), never in the daemon.
+constexpr std::size_t kReplyBacklog = 1 << 20;
+constexpr int kRequestsPerTurn = 32;                // per client and supervisor loop: one client cannot hog it
 constexpr std::int64_t kRefusalLogInterval = 10'000'000'000;  // ns: a peer hammering mutations cannot flood the log
 
 }  // namespace
@@ -76,8 +80,18 @@ ControlServer::~ControlServer() {
 
 void ControlServer::poll_fds(std::vector<pollfd>* fds) const {
   fds->push_back({listen_fd_, POLLIN, 0});
+  for (const auto& [id, c] : clients_) {
+    // No POLLIN while its replies pile up (or after its end of stream): nothing more is read from it until
+    // it reads; POLLHUP and POLLERR are reported anyway.
+    const short in = c.out.size() < kReplyBacklog && !c.eof ? POLLIN : 0;
+    fds->push_back({c.fd, static_cast<short>(in | (c.out.empty() && c.queue.empty() ? 0 : POLLOUT)), 0});
+  }
+}
+
+bool ControlServer::has_work() const {
   for (const auto& [id, c] : clients_)
-    fds->push_back({c.fd, static_cast<short>(POLLIN | (c.out.empty() && c.queue.empty() ? 0 : POLLOUT)), 0});
+    if (c.out.size() < kReplyBacklog && c.in.find('\n') != std::string::npos) return true;
+  return false;
 }
 
 void ControlServer::send_line(Client& c, const json& j) {
@@ -107,6 +121,7 @@ void ControlServer::accept_clients(RequestHandler& handler) {
     c.uid = peer.uid;
     c.pid = peer.pid;
     c.may_mutate = may_mutate(peer);
+    c.active_ns = proto::monotonic_ns();
     // The greeting tells this peer what it may call, so a client can say so before trying.
     json greeting = greeting_;
     greeting["allowed"] = c.may_mutate ? control_method_names() : control_read_only_methods();
@@ -184,9 +199,10 @@ bool ControlServer::flush(Client& c) {
     const ssize_t n = ::send(c.fd, c.out.data(), c.out.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
     if (n > 0) {
       c.out.erase(0, static_cast<std::size_t>(n));
+      c.active_ns = proto::monotonic_ns();
       continue;
     }
-    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) return c.out.size() < kOutHardLimit;
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) return true;
     if (n < 0 && errno == EINTR) continue;
     return false;
   }
@@ -248,37 +264,56 @@ void ControlServer::line(ClientId id, const std::string& text, RequestHandler& h
   handler.on_request(id, rid, method, params);
 }
 
+bool ControlServer::take_lines(ClientId id, Client& c, RequestHandler& handler) {
+  std::size_t start = 0;
+  for (int handled = 0; handled < kRequestsPerTurn && c.out.size() < kReplyBacklog; ++handled) {
+    const std::size_t nl = c.in.find('\n', start);
+    if (nl == std::string::npos) break;
+    if (nl - start > limits_.max_line)
+      refuse(c, nullptr, errors::kInvalidRequest,
+             "request line longer than " + std::to_string(limits_.max_line) +
+                 " bytes (daemon.control.max_line): discarded");
+    else
+      line(id, c.in.substr(start, nl - start), handler);
+    if (clients_.find(id) == clients_.end()) return false;
+    start = nl + 1;
+  }
+  c.in.erase(0, start);
+  if (c.in.size() > limits_.max_line && c.in.find('\n') == std::string::npos) {
+    refuse(c, nullptr, errors::kInvalidRequest,
+           "request line longer than " + std::to_string(limits_.max_line) +
+               " bytes (daemon.control.max_line): discarded up to its newline");
+    c.in.clear();
+    c.discarding = true;
+  }
+  return true;
+}
+
 bool ControlServer::read_client(ClientId id, Client& c, RequestHandler& handler) {
   char buf[16384];
-  for (int round = 0; round < 16; ++round) {
+  for (int round = 0; round < 16 && !c.eof; ++round) {
+    // Nothing is read while replies pile up or unhandled requests wait: what the client sends stays in its
+    // socket (backpressure), so one client's requests never take the daemon's memory.
+    if (c.out.size() >= kReplyBacklog || c.in.find('\n') != std::string::npos) break;
     const ssize_t n = ::recv(c.fd, buf, sizeof buf, MSG_DONTWAIT);
-    if (n == 0) return false;
-    if (n < 0) return errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR;
-    std::size_t start = 0;
-    for (std::size_t k = 0; k < static_cast<std::size_t>(n); ++k) {
-      if (buf[k] != '\n') continue;
-      if (c.discarding) {
-        c.discarding = false;
-      } else if (c.in.size() + (k - start) > limits_.max_line) {
-        refuse(c, nullptr, errors::kInvalidRequest,
-              "request line longer than " + std::to_string(limits_.max_line) +
-                  " bytes (daemon.control.max_line): discarded");
-      } else {
-        c.in.append(buf + start, k - start);
-        line(id, c.in, handler);
-        if (clients_.find(id) == clients_.end()) return false;
-      }
-      c.in.clear();
-      start = k + 1;
+    if (n == 0) {
+      c.eof = true;  // its requests already sent are still answered (take_lines, then closed in handle())
+      break;
     }
-    if (!c.discarding) c.in.append(buf + start, static_cast<std::size_t>(n) - start);
-    if (!c.discarding && c.in.size() > limits_.max_line) {
-      refuse(c, nullptr, errors::kInvalidRequest,
-            "request line longer than " + std::to_string(limits_.max_line) +
-                " bytes (daemon.control.max_line): discarded up to its newline");
-      c.in.clear();
-      c.discarding = true;
+    if (n < 0) {
+      if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) break;
+      return false;
     }
+    c.active_ns = proto::monotonic_ns();
+    std::size_t from = 0;
+    if (c.discarding) {  // inside an oversized line: skip to its newline
+      const void* nl = std::memchr(buf, '\n', static_cast<std::size_t>(n));
+      if (nl == nullptr) continue;
+      from = static_cast<std::size_t>(static_cast<const char*>(nl) - buf) + 1;
+      c.discarding = false;
+    }
+    c.in.append(buf + from, static_cast<std::size_t>(n) - from);
+    if (!take_lines(id, c, handler)) return false;
   }
   return true;
 }
@@ -310,17 +345,47 @@ void ControlServer::handle(const std::vector<pollfd>& fds, std::size_t first, Re
     it = clients_.find(id);
     if (it == clients_.end()) continue;
     if (keep) keep = flush(it->second);
+    // Hung up entirely (not only its sending side): nothing more can reach it.
+    if (revents & (POLLHUP | POLLERR)) keep = false;
     if (!keep) {
-      // A client that sends its requests and then shuts down its side still gets the replies already made.
       flush(it->second);
       drop(id, handler);
     }
   }
-  // Replies produced outside this client's turn (deferred replies, events) are flushed too.
-  std::vector<ClientId> bad;
-  for (auto& [id, c] : clients_)
-    if (!flush(c)) bad.push_back(id);
-  for (ClientId id : bad) drop(id, handler);
+  // Requests that waited for a client's backlog to drain, replies produced outside this client's turn
+  // (deferred replies, events), clients at their end of stream, and idle ones.
+  const std::int64_t now = proto::monotonic_ns();
+  const auto idle_ns = static_cast<std::int64_t>(limits_.idle_timeout_s * 1e9);
+  std::vector<ClientId> gone;
+  for (auto& [id, c] : clients_) {
+    if (!flush(c)) {
+      gone.push_back(id);
+      continue;
+    }
+    if (c.out.size() < kReplyBacklog && c.in.find('\n') != std::string::npos) {
+      take_lines(id, c, handler);
+      if (!flush(c)) {
+        gone.push_back(id);
+        continue;
+      }
+    }
+    // A client that said all it had to say gets its replies, then is closed (a half-closed client, as
+    // `printf ... | socat`, is served in full first).
+    const bool answered = c.in.find('\n') == std::string::npos && c.pending == 0;
+    if (c.eof && answered && c.out.empty() && c.queue.empty()) {
+      gone.push_back(id);
+      continue;
+    }
+    // Idle: nothing received and nothing of its replies taken for idle_timeout, no reply owed, no
+    // subscription. It holds one of max_clients places for nothing (or reads none of what it asked for).
+    if (!c.subscribed && c.pending == 0 && now - c.active_ns > idle_ns) {
+      spdlog::info("control: closed a client idle for {:.0f} s (uid {}, pid {}; daemon.control.idle_timeout){}",
+                   limits_.idle_timeout_s, c.uid, c.pid,
+                   c.out.empty() ? "" : fmt::format(", {} bytes of replies unread", c.out.size()));
+      gone.push_back(id);
+    }
+  }
+  for (ClientId id : gone) drop(id, handler);
 }
 
 void ControlServer::close_all() {

@@ -62,6 +62,7 @@ class ControlServer {
     int max_clients = 16;
     std::size_t event_queue = 256;
     int max_pending = 16;  // requests of one client handed to the handler and not answered yet
+    double idle_timeout_s = 30.0;  // a client neither sending nor reading for this long is closed
   };
   // Who may call the methods that change the daemon: the daemon's own uid, root, and members of `group`
   // (by primary or supplementary group).
@@ -82,6 +83,8 @@ class ControlServer {
   // poll() integration: append the fds to watch, then hand back the results from `first`.
   void poll_fds(std::vector<pollfd>* fds) const;
   void handle(const std::vector<pollfd>& fds, std::size_t first, RequestHandler& handler);
+  // Requests already received wait to be handled (a client's backlog drained): poll without sleeping.
+  bool has_work() const;
 
   void reply(ClientId client, const nlohmann::json& id, const nlohmann::json& result);
   void error(ClientId client, const nlohmann::json& id, const char* name, const std::string& message);
@@ -103,8 +106,10 @@ class ControlServer {
     pid_t pid = 0;
     bool may_mutate = false;
     int pending = 0;               // requests handed to the handler, not answered yet
-    std::string in;
+    std::string in;                // received, not yet handled (whole lines are handled one at a time)
     bool discarding = false;       // inside an oversized line: skip to its newline
+    bool eof = false;              // the client shut down its side: answer what it sent, then close
+    std::int64_t active_ns = 0;    // the last byte received from it or taken by its socket (idle timeout)
     std::string out;               // replies and events being written
     bool subscribed = false;
     std::set<std::string> events;
@@ -114,6 +119,8 @@ class ControlServer {
 
   void accept_clients(RequestHandler& handler);
   bool read_client(ClientId id, Client& c, RequestHandler& handler);  // false: close it
+  // Handles the whole lines of c.in while its reply backlog allows; false when the client is gone.
+  bool take_lines(ClientId id, Client& c, RequestHandler& handler);
   void line(ClientId id, const std::string& text, RequestHandler& handler);
   bool flush(Client& c);  // false: write error
   void pump(Client& c);   // move queued events into out while it is small

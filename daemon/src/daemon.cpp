@@ -9,6 +9,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <algorithm>
 #include <filesystem>
 #include <memory>
 #include <thread>
@@ -79,6 +80,45 @@ bool discard_state(const std::string& dir, std::string* note, std::string* why) 
 
 }  // namespace
 
+std::vector<ConfigError> check_config(const DaemonArgs& args, ConfigLoad* load, DaemonOptions* options,
+                                      MadeStrategy* strategy) {
+  *load = load_config_file(args.config_path);
+  // The core sections and the daemon section in one pass: the daemon section is kept verbatim by the core
+  // loader even when other sections have errors, so every error of the file is listed at once.
+  std::vector<ConfigError> errors = load->errors;
+  DaemonOptionsLoad dload = load_daemon_options(load->config);
+  errors.insert(errors.end(), dload.errors.begin(), dload.errors.end());
+  std::stable_sort(errors.begin(), errors.end(), [](const ConfigError& a, const ConfigError& b) {
+    return a.line != b.line ? a.line < b.line : a.column < b.column;
+  });
+  if (!errors.empty()) return errors;
+  *options = dload.options;
+  apply(args, options);
+  if (const std::string p = options->validate(); !p.empty()) {
+    // Only the command line's overrides can be out of range here (the file's values were checked above).
+    std::size_t start = 0;
+    while (start < p.size()) {
+      const std::size_t end = p.find('\n', start);
+      const std::string line = p.substr(start, end - start);
+      start = end == std::string::npos ? p.size() : end + 1;
+      const auto colon = line.find(": ");
+      errors.push_back({"command line", 0, 0, "daemon." + line.substr(0, colon), line.substr(colon + 2)});
+    }
+    return errors;
+  }
+  // What the start would find next: the strategy plugin (by id) and whether it takes the options.
+  *strategy = make_strategy(load->config, load->config.strategy);
+  if (!strategy->ok()) {
+    const auto& pos = load->config.positions;
+    auto at = pos.find(strategy->error_key);
+    if (at == pos.end()) at = pos.find("strategy");
+    ConfigError e{args.config_path, 0, 0, strategy->error_key, strategy->error};
+    if (at != pos.end()) e.line = at->second.line, e.column = at->second.column;
+    errors.push_back(e);
+  }
+  return errors;
+}
+
 int run_daemon(const DaemonArgs& args) {
   // Signals first: a SIGTERM during start-up stays pending and stops the daemon cleanly once it runs (every
   // thread inherits the mask; the supervisor reads them from a signalfd).
@@ -91,20 +131,12 @@ int run_daemon(const DaemonArgs& args) {
   std::signal(SIGPIPE, SIG_IGN);
 
   // ---- config --------------------------------------------------------------------------------------------
-  ConfigLoad load = load_config_file(args.config_path);
-  if (!load.ok()) {
-    std::fprintf(stderr, "r2rd: %s", load.message().c_str());
-    return kExitBadConfig;
-  }
-  DaemonOptionsLoad dload = load_daemon_options(load.config);
-  if (!dload.ok()) {
-    for (const auto& e : dload.errors) std::fprintf(stderr, "r2rd: %s\n", e.str().c_str());
-    return kExitBadConfig;
-  }
-  DaemonOptions options = dload.options;
-  apply(args, &options);
-  if (const std::string p = options.validate(); !p.empty()) {
-    std::fprintf(stderr, "r2rd: %s", p.c_str());
+  ConfigLoad load;
+  DaemonOptions options;
+  MadeStrategy checked;
+  const std::vector<ConfigError> errors = check_config(args, &load, &options, &checked);
+  if (!errors.empty()) {
+    for (const auto& e : errors) std::fprintf(stderr, "r2rd: %s\n", e.str().c_str());
     return kExitBadConfig;
   }
   auto config = std::make_shared<const Config>(std::move(load.config));
@@ -112,9 +144,10 @@ int run_daemon(const DaemonArgs& args) {
   const std::string control_path = options.resolved_control_socket();
   const std::string driver_path = options.resolved_driver_socket();
   if (args.check_only) {
-    std::printf("%s: ok (plant %s, strategy %s, mapping %s, state %s, control %s%s%s)\n", args.config_path.c_str(),
-                to_string(options.plant), config->strategy.id.c_str(), to_string(config->mapping), state_dir.c_str(),
-                control_path.c_str(), options.plant == PlantKind::socket ? ", driver " : "",
+    std::printf("%s: ok (plant %s, strategy %s %s, mapping %s, state %s, control %s%s%s)\n",
+                args.config_path.c_str(), to_string(options.plant), config->strategy.id.c_str(),
+                checked.version.c_str(), to_string(config->mapping), state_dir.c_str(), control_path.c_str(),
+                options.plant == PlantKind::socket ? ", driver " : "",
                 options.plant == PlantKind::socket ? driver_path.c_str() : "");
     return kExitOk;
   }
@@ -156,7 +189,7 @@ int run_daemon(const DaemonArgs& args) {
   const bool restored = loaded == StateStore::Load::loaded;
   if (!restored) {
     state = PersistedState{};
-    state.R_hat = state.planned_R_hat = std::nan("");
+    state.R_hat = state.planned_R_hat = state.power_up_R_hat = std::nan("");
   }
 
   // ---- strategy -----------------------------------------------------------------------------------------
@@ -174,7 +207,7 @@ int run_daemon(const DaemonArgs& args) {
                    config->strategy.id, state.config_strategy.id, config->strategy.id);
     }
   }
-  MadeStrategy made = make_strategy(*config, spec);
+  MadeStrategy made = same_strategy(spec, config->strategy) ? std::move(checked) : make_strategy(*config, spec);
   if (!made.ok()) {
     spdlog::critical("strategy '{}': {}", spec.id, made.error);
     return kExitBadConfig;
@@ -225,7 +258,7 @@ int run_daemon(const DaemonArgs& args) {
     sim = std::make_unique<SimulatedRelay>(config->device.resolve(), config->timeline, config->pull_in,
                                            config->plant);
     if (!(std::isfinite(state.R_hat) && state.R_hat > 0.0)) {
-      state.R_hat = state.planned_R_hat = sim->power_up_resistance();
+      state.R_hat = state.planned_R_hat = state.power_up_R_hat = sim->power_up_resistance();
       spdlog::info("power-up R_hat = {:.6g} ohm", state.R_hat);
     }
   }
@@ -271,6 +304,10 @@ int run_daemon(const DaemonArgs& args) {
   shared->next_operation.store(state.operations + 1);
   shared->operation_limit.store(args.operations);
   shared->heartbeat_ns.store(proto::monotonic_ns());
+  // An operator's pause survives restarts: the relay stays paused until someone resumes it.
+  shared->paused.store(state.paused);
+  if (state.paused)
+    spdlog::warn("paused (as saved in {}): no adaptation until `r2rctl resume`", store->path());
   OutputQueue out(256, shared->wake_supervisor);
   CommandQueue commands(shared->wake_worker);
   StatusBoard board;
@@ -334,7 +371,8 @@ int run_daemon(const DaemonArgs& args) {
     ss.control = std::make_unique<ControlServer>(
         control_fd,
         ControlServer::Limits{static_cast<std::size_t>(options.control_max_line), options.control_max_clients,
-                              static_cast<std::size_t>(options.control_event_queue), options.control_max_pending},
+                              static_cast<std::size_t>(options.control_event_queue), options.control_max_pending,
+                              options.control_idle_timeout},
         greeting, ControlServer::Access::of_group(options.control_group));
     ss.signal_fd = signal_fd;
     ss.foreground = args.foreground;
@@ -353,6 +391,17 @@ int run_daemon(const DaemonArgs& args) {
   out.close();
   shared->wake_worker.signal();
   worker_thread.join();
+  if (worker->abandoned()) {
+    // A plugin call that never returned is still running on the asker's thread, inside the strategy that the
+    // worker owns, and signals the worker's wake-up in `shared` when it returns: both are left alive (reachable
+    // from here, so no leak checker counts them) while the process exits.
+    static struct Abandoned {
+      std::unique_ptr<Shared> shared;
+      std::unique_ptr<AdaptationWorker> worker;
+    }* const abandoned = new Abandoned{std::move(shared), std::move(worker)};
+    (void)abandoned;
+    spdlog::warn("exiting with the strategy's ask still running (abandoned)");
+  }
   ::unlink(control_path.c_str());
   if (options.plant == PlantKind::socket) ::unlink(driver_path.c_str());
   ::close(lock_fd);

@@ -7,7 +7,10 @@
 #include <optional>
 #include <string>
 
+#include <vector>
+
 #include "daemon_options.hpp"
+#include "strategy_factory.hpp"
 
 namespace r2r::daemon {
 
@@ -34,5 +37,12 @@ struct DaemonArgs {
 };
 
 int run_daemon(const DaemonArgs& args);
+
+// Everything --check checks, which is everything the start checks before it touches the state directory:
+// the config file (core and daemon sections in one pass, sorted by line), users and groups, the command
+// line's overrides, the strategy plugin of the config and its options. Empty when the start would accept it;
+// *strategy is then the config's strategy, created.
+std::vector<ConfigError> check_config(const DaemonArgs& args, ConfigLoad* load, DaemonOptions* options,
+                                      MadeStrategy* strategy);
 
 }  // namespace r2r::daemon

@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "r2r/config/yaml_reader.hpp"
+#include "unix_socket.hpp"
 
 namespace r2r::daemon {
 
@@ -23,12 +24,12 @@ namespace {
 
 const std::vector<std::string> kTop{"plant", "state_dir", "control", "sim", "driver", "safety", "history",
                                     "persist", "realtime", "watchdog", "log"};
-const std::vector<std::string> kControl{"socket",      "group",           "mode",       "max_line",
-                                        "max_clients", "max_subscribers", "max_pending", "event_queue"};
+const std::vector<std::string> kControl{"socket",          "group",       "mode",        "max_line",    "max_clients",
+                                        "max_subscribers", "max_pending", "event_queue", "idle_timeout"};
 const std::vector<std::string> kSim{"trigger", "rate"};
 const std::vector<std::string> kDriver{"socket", "capture_timeout", "idle_timeout", "heartbeat_interval",
-                                       "pull_in", "max_unacked"};
-const std::vector<std::string> kSafety{"max_consecutive_failures"};
+                                       "pull_in", "max_unacked", "user",         "group"};
+const std::vector<std::string> kSafety{"max_consecutive_failures", "R_hat_factor", "stop_timeout"};
 const std::vector<std::string> kHistory{"segment_operations", "keep_segments", "memory"};
 const std::vector<std::string> kPersist{"fsync"};
 const std::vector<std::string> kRealtime{"enabled", "priority", "required"};
@@ -79,6 +80,8 @@ std::string DaemonOptions::validate() const {
   need(control_max_subscribers >= 1 && control_max_subscribers <= 1024, "control.max_subscribers",
        "must be in 1 .. 1024");
   need(control_max_pending >= 1 && control_max_pending <= 1024, "control.max_pending", "must be in 1 .. 1024");
+  need(control_idle_timeout > 0.0 && control_idle_timeout <= 86400.0, "control.idle_timeout",
+       "must be in (0, 86400] s");
   need(std::isfinite(rate) && rate > 0.0 && rate <= 10000.0, "sim.rate", "must be in (0, 10000] Hz");
   need(capture_timeout > 0.0 && capture_timeout <= 3600.0, "driver.capture_timeout", "must be in (0, 3600] s");
   need(driver_idle_timeout > 0.0 && driver_idle_timeout <= 86400.0, "driver.idle_timeout",
@@ -87,6 +90,8 @@ std::string DaemonOptions::validate() const {
        "must be > 0 and below driver.idle_timeout");
   need(max_unacked >= 1 && max_unacked <= 64, "driver.max_unacked", "must be in 1 .. 64");
   need(max_consecutive_failures >= 1, "safety.max_consecutive_failures", "must be at least 1");
+  need(R_hat_factor > 1.0 && R_hat_factor <= 1000.0, "safety.R_hat_factor", "must be in (1, 1000]");
+  need(stop_timeout > 0.0 && stop_timeout <= 3600.0, "safety.stop_timeout", "must be in (0, 3600] s");
   need(history_segment_operations >= 10, "history.segment_operations", "must be at least 10");
   need(history_keep_segments >= 1, "history.keep_segments", "must be at least 1");
   need(history_memory >= 1 && history_memory <= 1000000, "history.memory", "must be in 1 .. 1000000");
@@ -109,6 +114,14 @@ std::string DaemonOptions::resolved_control_socket() const {
 std::string DaemonOptions::resolved_driver_socket() const {
   if (!driver_socket.empty()) return driver_socket;
   return (std::filesystem::path(resolved_control_socket()).parent_path() / "driver.sock").string();
+}
+
+bool DaemonOptions::resolve_driver_peer(uid_t* uid, gid_t* gid, std::string* why) const {
+  std::string e;
+  if (!resolve_user(driver_user, uid, &e)) return *why = "daemon.driver.user: " + e, false;
+  if (!resolve_group(driver_group.empty() ? control_group : driver_group, gid, &e))
+    return *why = std::string(driver_group.empty() ? "daemon.control.group" : "daemon.driver.group") + ": " + e, false;
+  return true;
 }
 
 DaemonOptionsLoad load_daemon_options(const Config& config) {
@@ -135,6 +148,7 @@ DaemonOptionsLoad load_daemon_options(const Config& config) {
     c.read("max_subscribers", &o.control_max_subscribers);
     c.read("max_pending", &o.control_max_pending);
     c.read("event_queue", &o.control_event_queue);
+    c.read("idle_timeout", &o.control_idle_timeout);
 
     const MapReader sim = d.child("sim", kSim);
     if (sim.read_choice("trigger", {"periodic", "manual", "continuous"}, &s))
@@ -149,8 +163,13 @@ DaemonOptionsLoad load_daemon_options(const Config& config) {
     if (drv.read_choice("pull_in", {"always", "never"}, &s))
       o.pull_in = s == "always" ? PullInRequest::always : PullInRequest::never;
     drv.read("max_unacked", &o.max_unacked);
+    drv.read("user", &o.driver_user);
+    drv.read("group", &o.driver_group);
 
-    d.child("safety", kSafety).read("max_consecutive_failures", &o.max_consecutive_failures);
+    const MapReader safety = d.child("safety", kSafety);
+    safety.read("max_consecutive_failures", &o.max_consecutive_failures);
+    safety.read("R_hat_factor", &o.R_hat_factor);
+    safety.read("stop_timeout", &o.stop_timeout);
 
     const MapReader h = d.child("history", kHistory);
     h.read("segment_operations", &o.history_segment_operations);
@@ -170,15 +189,8 @@ DaemonOptionsLoad load_daemon_options(const Config& config) {
     lg.read("operations", &o.log_operations);
     lg.read("level", &o.log_level);
 
-    // Range problems are reported at their key's line (or the section's when the key was not written).
-    const std::string problems = o.validate();
-    std::size_t start = 0;
-    while (start < problems.size()) {
-      const std::size_t end = problems.find('\n', start);
-      const std::string line = problems.substr(start, end - start);
-      start = end == std::string::npos ? problems.size() : end + 1;
-      const auto colon = line.find(": ");
-      const std::string key = "daemon." + line.substr(0, colon);
+    // Problems are reported at their key's line (or the section's when the key was not written).
+    auto error_at = [&](const std::string& key, const std::string& message) {
       const auto pos = ctx.positions().find(key);
       YAML::Mark mark;
       if (pos != ctx.positions().end()) {
@@ -187,8 +199,25 @@ DaemonOptionsLoad load_daemon_options(const Config& config) {
       } else {
         mark = d.mark();
       }
-      ctx.error(mark, key, line.substr(colon + 2));
+      ctx.error(mark, key, message);
+    };
+    const std::string problems = o.validate();
+    std::size_t start = 0;
+    while (start < problems.size()) {
+      const std::size_t end = problems.find('\n', start);
+      const std::string line = problems.substr(start, end - start);
+      start = end == std::string::npos ? problems.size() : end + 1;
+      const auto colon = line.find(": ");
+      error_at("daemon." + line.substr(0, colon), line.substr(colon + 2));
     }
+    // Names of users and groups must exist on this machine: the start would refuse them otherwise.
+    gid_t gid = 0;
+    uid_t uid = 0;
+    std::string why;
+    if (!o.control_group.empty() && !resolve_group(o.control_group, &gid, &why))
+      error_at("daemon.control.group", why);
+    if (!o.driver_group.empty() && !resolve_group(o.driver_group, &gid, &why)) error_at("daemon.driver.group", why);
+    if (!o.driver_user.empty() && !resolve_user(o.driver_user, &uid, &why)) error_at("daemon.driver.user", why);
   }
   out.errors = ctx.errors();
   return out;

@@ -2,6 +2,8 @@
 // which plant, when operations happen, where state and sockets live, safety, persistence, real time.
 #pragma once
 
+#include <sys/types.h>
+
 #include <string>
 #include <vector>
 
@@ -34,6 +36,7 @@ struct DaemonOptions {
   int control_event_queue = 256;        // events queued per subscriber before the oldest are dropped
   int control_max_subscribers = 8;      // clients subscribed at once
   int control_max_pending = 16;         // requests of one client waiting for their (deferred) reply
+  double control_idle_timeout = 30.0;   // s: a client that sends nothing, awaits no reply and is not subscribed
 
   // sim plant
   Trigger trigger = Trigger::periodic;
@@ -46,9 +49,13 @@ struct DaemonOptions {
   double heartbeat_interval = 1.0;      // s, announced to the driver
   PullInRequest pull_in = PullInRequest::always;
   int max_unacked = 4;                  // captures a driver may hold unacknowledged
+  std::string driver_user;              // the driver's peer may be this user ("" : the daemon's own) ...
+  std::string driver_group;             // ... or a member of this group ("" : the sockets' group)
 
   // safety
   int max_consecutive_failures = 50;    // operations not closed in the window before the safe profile
+  double R_hat_factor = 2.0;            // a capture's R̂ outside [R̂₀/f, R̂₀·f] (R̂₀: power-up) is implausible
+  double stop_timeout = 5.0;            // s a stop waits for a strategy call in progress before abandoning it
 
   // history and persistence
   int history_segment_operations = 10000;
@@ -73,6 +80,9 @@ struct DaemonOptions {
   std::string resolved_state_dir() const;
   std::string resolved_control_socket() const;
   std::string resolved_driver_socket() const;
+  // Who may attach as the driver (daemon.driver.user / .group, their defaults applied); false with *why when
+  // a name does not resolve.
+  bool resolve_driver_peer(uid_t* uid, gid_t* gid, std::string* why) const;
 };
 
 // Every key of the daemon section, dotted from "daemon." (documentation and tests).

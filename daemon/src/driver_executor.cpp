@@ -9,6 +9,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "unix_socket.hpp"
+
 namespace r2r::daemon {
 
 namespace {
@@ -19,6 +21,9 @@ constexpr std::int64_t kStopAckWaitMs = 5000;   // SIGTERM: how long to wait for
 // it holds the one driver place, so a stuck or stray client must not keep the real driver out for long.
 constexpr std::int64_t kHelloTimeoutMs = 5000;
 constexpr const char* kName = "r2rd " R2R_VERSION_STRING;
+// Refused peers are logged at most once per this interval (with the count of those refused in between): a
+// peer that connects in a loop cannot flood the journal.
+constexpr std::int64_t kRefusalReportMs = 10'000;
 }  // namespace
 
 DriverExecutor::DriverExecutor(Shared& shared, const ExecutorSettings& settings, int samples, int listen_fd)
@@ -41,6 +46,32 @@ bool DriverExecutor::send(std::span<const std::uint8_t> frame) {
 void DriverExecutor::accept_driver() {
   const int fd = ::accept4(listen_fd_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
   if (fd < 0) return;
+  // Whoever can connect is not yet a driver: the kernel's record of the peer (SO_PEERCRED, taken at connect())
+  // must be the configured driver user or a member of the driver group.
+  pid_t pid = -1;
+  uid_t uid = static_cast<uid_t>(-1);
+  gid_t gid = static_cast<gid_t>(-1);
+  if (!peer_is_user_or_group(fd, settings_.driver_uid, settings_.driver_gid, &pid, &uid, &gid)) {
+    proto::Fault f{proto::FaultCode::refused, 0, "this peer may not attach as the driver (daemon.driver.user/group)"};
+    proto::send_frame(fd, writer_.fault(f), proto::monotonic_ms() + 100);
+    ::close(fd);
+    shared_.driver_refused.fetch_add(1, std::memory_order_relaxed);
+    const std::int64_t now = proto::monotonic_ms();
+    if (refusal_reported_ms_ == 0 || now - refusal_reported_ms_ >= kRefusalReportMs) {
+      report(PlantEvent::Kind::error, 0,
+             "refused a driver connection from pid %d uid %d gid %d: not user %d nor in group %d "
+             "(daemon.driver.user, daemon.driver.group)%s",
+             static_cast<int>(pid), static_cast<int>(uid), static_cast<int>(gid),
+             static_cast<int>(settings_.driver_uid), static_cast<int>(settings_.driver_gid),
+             refusals_unreported_ > 0 ? "; more refused since the last report" : "");
+      refusal_reported_ms_ = now;
+      refusals_unreported_ = 0;
+    } else {
+      ++refusals_unreported_;
+      shared_.plant_errors.fetch_add(1, std::memory_order_relaxed);
+    }
+    return;
+  }
   if (fd_ >= 0) {
     // One driver at a time: a second one is told why and closed; the first keeps its connection.
     proto::Fault f{proto::FaultCode::busy, 0, "another driver is attached to this r2rd"};
@@ -65,6 +96,7 @@ void DriverExecutor::disconnect(const char* why) {
            static_cast<long long>(in_flight_->operation), why, partial > 0 ? ", mid-frame" : "");
     keep_for_retry(in_flight_);
     in_flight_ = nullptr;
+    shared_.in_flight.store(0, std::memory_order_relaxed);
   } else if (hello_done_) {
     report(PlantEvent::Kind::disconnected, 0, "driver disconnected (%s)", why);
   } else {
@@ -213,6 +245,7 @@ bool DriverExecutor::on_capture(const proto::Frame& f) {
     if (in_flight_ != nullptr && op == in_flight_->operation) {
       keep_for_retry(in_flight_);
       in_flight_ = nullptr;
+      shared_.in_flight.store(0, std::memory_order_relaxed);
     }
     reject(op, why);
     return fd_ >= 0;
@@ -258,9 +291,11 @@ bool DriverExecutor::on_capture(const proto::Frame& f) {
     reject(op, why);
     return fd_ >= 0;
   }
-  if (op == shared_.next_operation.load() && replay_ == nullptr) {
+  if (op == shared_.next_operation.load() && replay_ == nullptr && in_flight_ == nullptr && retry_ == nullptr) {
     // A capture this daemon did not serve but whose id is the next one: the driver kept it across a daemon
-    // restart. It is matched to what the restored strategy would have served (try_replay).
+    // restart. It is matched to what the restored strategy would have served (try_replay). Only while this
+    // daemon has no operation of its own in flight or waiting to be served again: a driver that has been served
+    // operation k cannot hold a capture of k + 1 (no one served it), and storing one would put k + 1 before k.
     OpSlot* s = free_slot();
     if (s == nullptr) {
       why.set("no free operation slot");
@@ -282,9 +317,17 @@ bool DriverExecutor::on_capture(const proto::Frame& f) {
     try_replay();
     return fd_ >= 0;
   }
+  // Rejected without touching anything: an operation in flight stays in flight (its own capture may follow),
+  // one waiting to be served again stays waiting.
+  const OpSlot* expected = in_flight_ != nullptr ? in_flight_ : retry_;
   char m[200];
-  std::snprintf(m, sizeof m, "operation %lld is not one this daemon served or expects (next is %lld)",
-                static_cast<long long>(op), static_cast<long long>(shared_.next_operation.load()));
+  if (expected != nullptr)
+    std::snprintf(m, sizeof m, "operation %lld is not one this daemon served or expects (operation %lld is %s)",
+                  static_cast<long long>(op), static_cast<long long>(expected->operation),
+                  expected == in_flight_ ? "in flight" : "to be served again");
+  else
+    std::snprintf(m, sizeof m, "operation %lld is not one this daemon served or expects (next is %lld)",
+                  static_cast<long long>(op), static_cast<long long>(shared_.next_operation.load()));
   why.set(m);
   reject(op, why);
   return fd_ >= 0;
@@ -349,6 +392,8 @@ bool DriverExecutor::handle(const proto::Frame& f) {
   switch (type) {
     case proto::Type::hello:
       if (hello_done_) {
+        report(PlantEvent::Kind::error, in_flight_ != nullptr ? in_flight_->operation : 0,
+               "protocol error: a second hello on the same driver connection (closed)");
         send(writer_.fault({proto::FaultCode::unexpected, 0, "a second hello"}));
         disconnect("second hello");
         return false;

@@ -58,6 +58,8 @@ class DriverExecutor final : public Executor {
   std::array<std::int64_t, 64> unacked_{};  // handed to the worker, not yet durable (in id order)
   std::size_t unacked_count_ = 0;
   std::uint64_t heartbeat_seq_ = 0;
+  std::int64_t refusal_reported_ms_ = 0;  // the last refused peer that was reported (0: none yet)
+  std::int64_t refusals_unreported_ = 0;
 };
 
 }  // namespace r2r::daemon

@@ -43,6 +43,7 @@ const char* to_string(FaultCode c) {
     case FaultCode::shutting_down: return "shutting_down";
     case FaultCode::timeout: return "timeout";
     case FaultCode::unexpected: return "unexpected";
+    case FaultCode::refused: return "refused";
     case FaultCode::driver: return "driver";
   }
   return "unknown";

@@ -60,6 +60,7 @@ enum class FaultCode : std::uint32_t {
   shutting_down = 5,  // the daemon is stopping: no new profiles
   timeout = 6,        // the capture did not come in time (closed)
   unexpected = 7,     // a frame that makes no sense now (e.g. a capture before hello; closed)
+  refused = 8,        // the peer is not the configured driver user or group (closed)
   driver = 100,       // driver → daemon: a hardware or driver-side problem
 };
 const char* to_string(FaultCode c);

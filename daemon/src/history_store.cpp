@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -72,7 +73,89 @@ std::vector<Line> read_segment(const fs::path& p, std::int64_t first_k, std::str
   return lines;
 }
 
+// A segment line by line: the records that parse, with a k that follows the previous one's (a gap is allowed,
+// going back is not), and the complete lines that do not (unreadable, foreign, or out of order). A last line
+// without its newline is a torn append, not an unreadable line.
+struct Scan {
+  std::vector<Line> good;
+  int bad = 0;
+  int first_bad_line = 0;         // 1-based line number in the file
+  std::int64_t bad_after = 0;     // the last good operation before the first bad line
+  bool torn_tail = false;
+};
+
+Scan scan_segment(const fs::path& p, std::int64_t first_k) {
+  Scan s;
+  std::ifstream in(p, std::ios::binary);
+  std::string text;
+  std::uint64_t offset = 0;
+  std::int64_t last = first_k - 1;
+  int number = 0;
+  while (std::getline(in, text)) {
+    ++number;
+    offset += text.size() + 1;
+    if (in.eof()) {
+      s.torn_tail = true;
+      break;
+    }
+    json j = json::parse(text, nullptr, false);
+    const bool readable = !j.is_discarded() && j.is_object() && j.contains("k") && j["k"].is_number_integer();
+    const std::int64_t k = readable ? j["k"].get<std::int64_t>() : 0;
+    if (!readable || k <= last) {
+      if (s.bad++ == 0) s.first_bad_line = number, s.bad_after = last;
+      continue;
+    }
+    s.good.push_back({k, std::move(j), offset});
+    last = k;
+  }
+  return s;
+}
+
 }  // namespace
+
+bool HistoryStore::quarantine(const std::string& name, std::int64_t first_k, std::vector<std::string>* notes,
+                              std::string* why) {
+  const fs::path p = fs::path(dir_) / name;
+  const Scan scan = scan_segment(p, first_k);
+  if (scan.bad == 0) return true;
+  // The file is kept as it was, beside the history, for a person to look at; the history itself keeps every
+  // readable record, in segments that are each contiguous (one per run of consecutive operations).
+  std::error_code ec;
+  const fs::path aside_dir = fs::path(dir_) / "quarantine";
+  fs::create_directories(aside_dir, ec);
+  const auto stamp = std::chrono::duration_cast<std::chrono::seconds>(
+                         std::chrono::system_clock::now().time_since_epoch())
+                         .count();
+  const fs::path aside = aside_dir / (name + "." + std::to_string(stamp));
+  fs::copy_file(p, aside, fs::copy_options::overwrite_existing, ec);
+  if (ec) return *why = "cannot keep " + p.string() + " aside as " + aside.string() + ": " + ec.message(), false;
+  if (fsync_ && !sync_directory(aside_dir.string(), why)) return false;
+  struct Run {
+    std::int64_t first = 0, next = 0;
+    std::string text;
+  };
+  std::vector<Run> runs;
+  for (const Line& l : scan.good) {
+    if (runs.empty() || l.k != runs.back().next) runs.push_back({l.k, l.k, ""});
+    runs.back().text += l.record.dump() + "\n";
+    runs.back().next = l.k + 1;
+  }
+  bool kept_name = false;
+  for (const Run& r : runs) {
+    if (r.first == first_k) kept_name = true;
+    if (!write_file_atomically(dir_, segment_name(r.first), r.text, fsync_, why)) return false;
+  }
+  if (!kept_name) {
+    fs::remove(p, ec);
+    if (fsync_ && !sync_directory(dir_, why)) return false;
+  }
+  notes->push_back("history: " + name + " had " + std::to_string(scan.bad) + " unreadable line" +
+                   (scan.bad == 1 ? "" : "s") + " (the first is line " + std::to_string(scan.first_bad_line) +
+                   ", after operation " + std::to_string(scan.bad_after) + "); the file as it was is kept as " +
+                   aside.string() + ", and its " + std::to_string(scan.good.size()) + " readable records stay in the history" +
+                   (scan.torn_tail ? " (its torn last line is cut as after a crash)" : ""));
+  return true;
+}
 
 HistoryStore::HistoryStore(std::string dir, int segment_operations, int keep_segments, bool fsync)
     : dir_(std::move(dir)), segment_operations_(segment_operations), keep_segments_(keep_segments), fsync_(fsync) {}
@@ -98,6 +181,13 @@ bool HistoryStore::open(std::int64_t committed, int memory, std::deque<json>* re
     fs::permissions(dir_, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec, ec);
   if (ec) return *why = "cannot create " + dir_ + ": " + ec.message(), false;
 
+  // Only a torn last line is what a crash leaves; an unreadable line anywhere else is damage, and cutting the
+  // file there would delete every committed record after it: such a file is quarantined instead.
+  for (const std::string& name : segments()) {
+    std::int64_t first = 0;
+    is_segment(name, &first);
+    if (!quarantine(name, first, notes, why)) return false;
+  }
   // Segments that start after the committed count hold only uncommitted operations.
   std::vector<std::string> names = segments();
   while (!names.empty()) {
@@ -109,6 +199,7 @@ bool HistoryStore::open(std::int64_t committed, int memory, std::deque<json>* re
                      std::to_string(committed) + ")");
     names.pop_back();
   }
+
 
   last_ = 0;
   lines_in_segment_ = 0;

@@ -2,7 +2,9 @@
 // `segment_operations` lines each, the oldest deleted beyond `keep_segments` (a daemon lives for millions of
 // operations on flash). Lines are appended and synced before the state file commits the operation, so after a
 // crash the history holds every committed operation, perhaps one more (uncommitted) line, perhaps a torn one:
-// open() cuts both away, so that the history always ends at the state's operation count.
+// open() cuts both away, so that the history always ends at the state's operation count. An unreadable line
+// anywhere else is not what a crash leaves: that file is kept aside (history/quarantine/) and its readable
+// records stay.
 //
 // No file stays open between appends: an operator can remount the state directory read-only (the kernel
 // refuses that while a file on it is open for writing), and a failed append (ENOSPC, EROFS, EIO) cuts the
@@ -42,6 +44,9 @@ class HistoryStore {
 
  private:
   bool start_segment(std::int64_t first_k, std::string* why);
+  // A segment with unreadable lines (not a torn last line): copied to history/quarantine/<name>.<unix time>,
+  // and its readable records written back as contiguous segments. A note says where the copy is.
+  bool quarantine(const std::string& name, std::int64_t first_k, std::vector<std::string>* notes, std::string* why);
   void rotate();
 
   std::string dir_;

@@ -43,6 +43,7 @@ json make_record(const RecordInput& in) {
   r["pull_in"] = c.pull_in_applied;
   r["clipped"] = m.clipped_samples;
   r["R_hat"] = number(c.R_hat);
+  r["R_hat_rejected"] = in.R_hat_rejected;
   r["theta"] = theta_json(s.planned.used);
   r["x"] = ratios(s.planned.used, *in.problem);
   r["fallback"] = s.planned.fallback;

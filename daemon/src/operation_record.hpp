@@ -25,6 +25,7 @@ struct RecordInput {
   double adapt_us = 0;              // of which the worker's own computing, µs
   bool alarm = false;
   int consecutive_failures = 0;
+  bool R_hat_rejected = false;      // the capture's R̂ was implausible: the next operation keeps the previous
   double time = 0;                  // unix time of the capture, s
 };
 

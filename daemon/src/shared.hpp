@@ -8,6 +8,7 @@
 #pragma once
 
 #include <sys/eventfd.h>
+#include <sys/types.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -74,6 +75,8 @@ struct ExecutorSettings {
   double pull_in_voltage = 30.0;
   double pull_in_duration = 10e-3;
   int max_unacked = 4;
+  uid_t driver_uid = static_cast<uid_t>(-1);  // who may attach as the driver: this user ...
+  gid_t driver_gid = static_cast<gid_t>(-1);  // ... or a member of this group
   double f_s = 100e3;
   int samples = 800;
 };
@@ -124,6 +127,7 @@ struct Shared {
   std::atomic<bool> driver_connected{false};
   std::atomic<std::int64_t> plant_errors{0};
   std::atomic<std::int64_t> in_flight{0};          // operation being played (0: none)
+  std::atomic<std::int64_t> driver_refused{0};     // driver connections refused for their credentials
 };
 
 }  // namespace r2r::daemon

@@ -67,7 +67,7 @@ json to_json(const Counters& c) {
           {"paused", c.paused},             {"safe", c.safe},
           {"not_closed", c.not_closed},     {"failures", c.failures},
           {"strategy_errors", c.strategy_errors}, {"unknown_profile", c.unknown_profile},
-          {"clipped_operations", c.clipped_operations}};
+          {"clipped_operations", c.clipped_operations}, {"R_hat_rejected", c.R_hat_rejected}};
 }
 
 bool from_json(const json& j, Counters* c) {
@@ -82,6 +82,7 @@ bool from_json(const json& j, Counters* c) {
     c->strategy_errors = j.at("strategy_errors").get<std::int64_t>();
     c->unknown_profile = j.at("unknown_profile").get<std::int64_t>();
     c->clipped_operations = j.at("clipped_operations").get<std::int64_t>();
+    c->R_hat_rejected = j.value("R_hat_rejected", std::int64_t{0});  // absent in states of r2rd 0.1.0
   } catch (const json::exception&) {
     return false;
   }
@@ -122,6 +123,9 @@ std::string encode_state(const PersistedState& s) {
   j["operations"] = s.operations;
   j["R_hat"] = number_or_null(s.R_hat);
   j["planned_R_hat"] = number_or_null(s.planned_R_hat);
+  j["power_up_R_hat"] = number_or_null(s.power_up_R_hat);
+  j["paused"] = s.paused;
+  j["paused_since"] = s.paused_since;
   j["strategy"] = strategy_spec_json(s.strategy);
   j["config_strategy"] = strategy_spec_json(s.config_strategy);
   j["problem_fingerprint"] = s.problem_fingerprint;
@@ -189,6 +193,10 @@ bool decode_state(const std::string& bytes, PersistedState* out, std::string* wh
     s.operations = j.at("operations").get<std::int64_t>();
     s.R_hat = number_of(j.at("R_hat"));
     s.planned_R_hat = number_of(j.at("planned_R_hat"));
+    // Both absent in the states of r2rd 0.1.0: the reference R̂ is then the latest one, and it was not paused.
+    s.power_up_R_hat = j.contains("power_up_R_hat") ? number_of(j.at("power_up_R_hat")) : s.R_hat;
+    s.paused = j.contains("paused") && j.at("paused").get<bool>();
+    s.paused_since = j.contains("paused_since") ? j.at("paused_since").get<double>() : 0.0;
     if (!strategy_spec_from_json(j.at("strategy"), &s.strategy) ||
         !strategy_spec_from_json(j.at("config_strategy"), &s.config_strategy))
       throw std::runtime_error("bad strategy section");

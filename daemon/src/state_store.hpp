@@ -31,6 +31,7 @@ struct Counters {
   std::int64_t strategy_errors = 0;  // ask/tell/best/save_state errors of the plugin
   std::int64_t unknown_profile = 0;  // replayed captures whose profile could not be identified
   std::int64_t clipped_operations = 0;
+  std::int64_t R_hat_rejected = 0;   // captures whose R̂ was implausible (daemon.safety.R_hat_factor): not used
 };
 nlohmann::json to_json(const Counters& c);
 bool from_json(const nlohmann::json& j, Counters* c);
@@ -40,6 +41,10 @@ struct PersistedState {
   std::int64_t operations = 0;          // the last operation whose record is durable (ids are 1-based)
   double R_hat = 0;                     // Ω, the latest measurement (NaN: none yet)
   double planned_R_hat = 0;             // Ω, what the strategy's outstanding ask was planned with
+  double power_up_R_hat = 0;            // Ω, the first power-up measurement of this state directory (NaN: none
+                                        // yet): the centre of the plausible range of a capture's R̂
+  bool paused = false;                  // `pause`d by an operator: stays paused across restarts until `resume`
+  double paused_since = 0;              // unix time of that pause, s
   StrategySpec strategy;                // the strategy running
   StrategySpec config_strategy;         // the config's strategy when the running one was chosen
   std::string problem_fingerprint;      // of the problem the running strategy was created with

@@ -40,12 +40,14 @@ MadeStrategy make_strategy(const Config& config, const StrategySpec& spec) {
   const PluginLoad found = find_strategy(spec.id);
   if (!found.ok()) {
     out.error = found.error.message;
+    out.error_key = "strategy.id";
     return out;
   }
   const StrategyProblem problem = daemon_problem(config, spec);
   StrategyCreate made = StrategyInstance::create(*found.plugin, problem);
   if (!made.ok()) {
     out.error = made.error.message;
+    out.error_key = "strategy.options";
     return out;
   }
   out.instance.emplace(std::move(*made.instance));

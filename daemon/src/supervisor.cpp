@@ -23,6 +23,7 @@ using nlohmann::json;
 namespace {
 constexpr std::int64_t kStatusIntervalNs = 1'000'000'000;  // STATUS= at most once a second
 constexpr std::int64_t kPersistRetryNs = 1'000'000'000;    // a refused save is tried again after this
+constexpr std::int64_t kLateReportIntervalNs = 10'000'000'000;  // late operations: one log line per 10 s at most
 
 std::string number_text(const json& j, const char* fmt) {
   if (!j.is_number()) return "-";
@@ -36,6 +37,7 @@ Supervisor::Supervisor(Shared& shared, OutputQueue& out, CommandQueue& commands,
                        SupervisorSetup setup)
     : shared_(shared), out_(out), commands_(commands), board_(board), s_(std::move(setup)) {
   started_ns_ = proto::monotonic_ns();
+  if (shared_.paused.load()) paused_since_ = static_cast<std::time_t>(s_.committed.paused_since);
   if (sd_watchdog_enabled(0, &watchdog_usec_) <= 0) watchdog_usec_ = 0;
 }
 
@@ -145,33 +147,26 @@ void Supervisor::reload() {
                  std::string(config_selection_changed ? " (new strategy " + target.id + ", fresh state)" : ""));
 }
 
+void Supervisor::plant_event(json data) {
+  const std::string kind = data.value("kind", std::string("info"));
+  const std::string text = data.value("message", std::string());
+  if (kind == "error" || kind == "driver_fault") {
+    spdlog::warn("{}{}", kind == "error" ? "plant error: " : "", text);
+    last_plant_error_ = data;
+    (*last_plant_error_)["time"] = std::time(nullptr);
+  } else if (kind == "connected" || kind == "disconnected") {
+    spdlog::info("{}", text);
+  } else {
+    if (text.find("duplicate") != std::string::npos) ++plant_duplicates_;
+    spdlog::info("plant: {}", text);
+  }
+  publish("plant", std::move(data));
+}
+
 void Supervisor::drain_plant_events() {
   PlantEvent e;
-  while (shared_.plant_events.pop(&e)) {
-    const std::string text(e.text.view());
-    json data = {{"kind", to_string(e.kind)}, {"operation", e.operation}, {"message", text}};
-    switch (e.kind) {
-      case PlantEvent::Kind::error:
-        spdlog::warn("plant error: {}", text);
-        last_plant_error_ = data;
-        (*last_plant_error_)["time"] = std::time(nullptr);
-        break;
-      case PlantEvent::Kind::driver_fault:
-        spdlog::warn("{}", text);
-        last_plant_error_ = data;
-        (*last_plant_error_)["time"] = std::time(nullptr);
-        break;
-      case PlantEvent::Kind::connected:
-      case PlantEvent::Kind::disconnected:
-        spdlog::info("{}", text);
-        break;
-      case PlantEvent::Kind::info:
-        if (text.find("duplicate") != std::string::npos) ++plant_duplicates_;
-        spdlog::info("plant: {}", text);
-        break;
-    }
-    publish("plant", std::move(data));
-  }
+  while (shared_.plant_events.pop(&e))
+    plant_event({{"kind", to_string(e.kind)}, {"operation", e.operation}, {"message", std::string(e.text.view())}});
 }
 
 void Supervisor::progress(const json& r) {
@@ -203,6 +198,7 @@ void Supervisor::persist(WorkerOutput& o) {
   if (o.kind == WorkerOutput::Kind::event) {
     const std::string name = o.body.value("event", std::string("event"));
     const json& data = o.body["data"];
+    if (name == "plant") return plant_event(data);  // the worker's plant errors (an implausible R̂)
     if (name == "alarm" && data.value("active", false))
       spdlog::error("ALARM: {}", data.value("reason", std::string()));
     else if (name == "strategy_error")
@@ -218,14 +214,42 @@ void Supervisor::persist(WorkerOutput& o) {
 
 bool Supervisor::write_one(WorkerOutput& o, std::string* why) {
   if (o.kind == WorkerOutput::Kind::record) {
+    // Records come in operation order (the plant thread serves ids in order and rejects any capture of another
+    // id). One that skips an id can never be saved: rather than wedge every later save behind it, r2rd stops
+    // with exit 1 (systemd restarts it, and a driver replays what was not acknowledged).
+    if (o.operation > s_.history->last() + 1) {
+      *why = "internal error: the record of operation " + std::to_string(o.operation) + " came before operation " +
+             std::to_string(s_.history->last() + 1);
+      if (!stopping_) {
+        spdlog::critical("{}: stopping (exit 1) so that a restart takes over", *why);
+        begin_stop(1, "persistence cannot continue");
+      }
+      return false;
+    }
     // History first, then the state commits the operation: after a crash the history holds every committed
     // operation (and perhaps one uncommitted line, cut on the next start). A line already appended by a try
     // whose state save failed is not appended again.
     if (s_.history->last() < o.operation && !s_.history->append(o.operation, o.body, why)) return false;
+    o.state.paused = shared_.paused.load();
+    o.state.paused_since = paused_since_;
     return s_.state_store->save(o.state, why);
   }
   o.state.operations = s_.committed.operations;  // a state between operations commits nothing new
+  o.state.paused = shared_.paused.load();
+  o.state.paused_since = paused_since_;
   return s_.state_store->save(o.state, why);
+}
+
+bool Supervisor::save_pause() {
+  // The state file as it is, with the new pause. Records waiting for the disk get it too when they are
+  // written (write_one), so a refusal now is repaired by the next successful save.
+  PersistedState st = s_.committed;
+  st.paused = shared_.paused.load();
+  st.paused_since = paused_since_;
+  std::string why;
+  if (!unsaved_.empty() || !s_.state_store->save(st, &why)) return false;
+  s_.committed = std::move(st);
+  return true;
 }
 
 bool Supervisor::flush_unsaved() {
@@ -286,6 +310,7 @@ void Supervisor::committed_record(WorkerOutput& o) {
     adapt_us_.push_back(o.body["adapt_us"].get<double>());
   }
   progress(o.body);
+  if (o.body["kind"] == "late") report_late(o.operation);
   for (auto& w : operate_waits_) {
     if (w.remaining <= 0) continue;
     if (w.first == 0) w.first = o.operation;
@@ -299,6 +324,20 @@ void Supervisor::committed_record(WorkerOutput& o) {
   notify_status(false);
   if (s_.operation_limit >= 0 && persisted_this_run_ >= s_.operation_limit)
     begin_stop(0, std::to_string(persisted_this_run_) + " operations done (--operations)");
+}
+
+void Supervisor::report_late(std::int64_t operation) {
+  // A late operation is not told to the strategy: its measurement is lost to the adaptation. Said in the log
+  // (at most once per interval, with how many since), besides counters.late and the record's kind: after a
+  // restart, at high rates, the first operations often find the worker not warmed up yet.
+  ++late_unreported_;
+  const std::int64_t now = proto::monotonic_ns();
+  if (late_reported_ns_ != 0 && now - late_reported_ns_ < kLateReportIntervalNs) return;
+  spdlog::warn("operation {} was late: its profile was not ready when the plant needed it, so the best theta so far "
+               "was played and not told to the strategy ({} late since the last such line, {} in all)",
+               operation, late_unreported_, board_.get().counters.late);
+  late_reported_ns_ = now;
+  late_unreported_ = 0;
 }
 
 void Supervisor::drain_worker() {
@@ -375,7 +414,7 @@ int Supervisor::run() {
     fds.push_back({shared_.wake_supervisor.fd(), POLLIN, 0});
     const std::size_t control_first = fds.size();
     s_.control->poll_fds(&fds);
-    ::poll(fds.data(), fds.size(), 200);
+    ::poll(fds.data(), fds.size(), s_.control->has_work() ? 0 : 200);
     if (fds[0].revents & POLLIN) on_signal();
     if (fds[1].revents & POLLIN) shared_.wake_supervisor.drain();
     drain_plant_events();

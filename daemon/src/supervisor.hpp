@@ -60,15 +60,18 @@ class Supervisor final : public RequestHandler {
   void reload();
   void begin_stop(int exit_code, const std::string& why);
   void drain_plant_events();
+  void plant_event(nlohmann::json data);  // log, status.plant.last_error, the `plant` event
   void drain_worker();
   void persist(WorkerOutput& o);
   // Writes the unsaved outputs in order, each committed (and acked) as soon as it is on disk; stops at the
   // first the disk refuses (ENOSPC, EROFS, EIO), which stays first for the next try. False while any is left.
   bool flush_unsaved();
   bool write_one(WorkerOutput& o, std::string* why);
+  bool save_pause();  // the state file with the current pause; false when it could not be written now
   void committed_record(WorkerOutput& o);
   nlohmann::json persistence_status() const;
   void progress(const nlohmann::json& record);
+  void report_late(std::int64_t operation);
   void watchdog();
   void notify_status(bool force);
   void publish(const std::string& kind, nlohmann::json data);
@@ -97,6 +100,7 @@ class Supervisor final : public RequestHandler {
   std::deque<WorkerOutput> unsaved_;
   std::string persistence_error_;  // the last refusal ("" while saving works)
   std::time_t persistence_since_ = 0;
+  std::time_t paused_since_ = 0;   // unix time of the `pause` in effect (0: not paused)
   std::int64_t last_persist_try_ns_ = 0;
   std::int64_t started_ns_ = 0;
   std::int64_t last_status_ns_ = 0;
@@ -108,6 +112,8 @@ class Supervisor final : public RequestHandler {
   // capture → next profile of this run's planned operations (the first million), for the exit summary.
   std::vector<double> compute_us_, adapt_us_;
   bool progress_header_ = false;
+  std::int64_t late_reported_ns_ = 0;  // the last log line about late operations (0: none yet)
+  std::int64_t late_unreported_ = 0;
 
   static constexpr std::size_t kOperateRecords = 100;  // records in an `operate` reply (the newest)
   struct OperateWait {

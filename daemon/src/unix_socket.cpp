@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <grp.h>
+#include <pwd.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
@@ -19,9 +20,23 @@
 
 namespace r2r::daemon {
 
+namespace {
+// A decimal id ("65534"), as chown(1) accepts for a user or group that has no name.
+bool numeric_id(const std::string& s, unsigned long* v) {
+  if (s.empty() || s.size() > 10 || s.find_first_not_of("0123456789") != std::string::npos) return false;
+  *v = std::stoul(s);
+  return *v < 0xffffffffUL;
+}
+}  // namespace
+
 bool resolve_group(const std::string& group, gid_t* gid, std::string* why) {
   if (group.empty()) {
     *gid = ::getegid();
+    return true;
+  }
+  unsigned long id = 0;
+  if (numeric_id(group, &id)) {
+    *gid = static_cast<gid_t>(id);
     return true;
   }
   std::vector<char> buf(16384);
@@ -31,6 +46,44 @@ bool resolve_group(const std::string& group, gid_t* gid, std::string* why) {
   if (found == nullptr) return *why = "group '" + group + "': " + (e != 0 ? std::strerror(e) : "no such group"), false;
   *gid = found->gr_gid;
   return true;
+}
+
+bool resolve_user(const std::string& user, uid_t* uid, std::string* why) {
+  if (user.empty()) {
+    *uid = ::geteuid();
+    return true;
+  }
+  unsigned long id = 0;
+  if (numeric_id(user, &id)) {
+    *uid = static_cast<uid_t>(id);
+    return true;
+  }
+  std::vector<char> buf(16384);
+  struct passwd pw {};
+  struct passwd* found = nullptr;
+  const int e = ::getpwnam_r(user.c_str(), &pw, buf.data(), buf.size(), &found);
+  if (found == nullptr) return *why = "user '" + user + "': " + (e != 0 ? std::strerror(e) : "no such user"), false;
+  *uid = found->pw_uid;
+  return true;
+}
+
+bool peer_is_user_or_group(int fd, uid_t uid, gid_t gid, pid_t* pid, uid_t* peer_uid, gid_t* peer_gid) {
+  *pid = -1;
+  *peer_uid = static_cast<uid_t>(-1);
+  *peer_gid = static_cast<gid_t>(-1);
+  ucred cred{};
+  socklen_t len = sizeof cred;
+  if (::getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cred, &len) != 0 || len != sizeof cred) return false;
+  *pid = cred.pid;
+  *peer_uid = cred.uid;
+  *peer_gid = cred.gid;
+  if (cred.uid == uid || cred.gid == gid) return true;
+  gid_t groups[kMaxPeerGroups];
+  socklen_t glen = sizeof groups;
+  if (::getsockopt(fd, SOL_SOCKET, SO_PEERGROUPS, groups, &glen) != 0) return false;  // more groups: fail closed
+  for (std::size_t k = 0; k < glen / sizeof(gid_t); ++k)
+    if (groups[k] == gid) return true;
+  return false;
 }
 
 PeerCredentials peer_credentials(int fd) {

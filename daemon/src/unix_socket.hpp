@@ -16,8 +16,11 @@ namespace r2r::daemon {
 // writable by everyone without the sticky bit (anyone could replace the socket with their own).
 int listen_unix(const std::string& path, unsigned mode, const std::string& group, bool* in_use, std::string* why);
 
-// The gid of `group`, or the process's effective gid when `group` is empty; false when there is no such group.
+// The gid of `group` (a name or a number), or the process's effective gid when `group` is empty; false when
+// there is no such group.
 bool resolve_group(const std::string& group, gid_t* gid, std::string* why);
+// The uid of `user` (a name or a number), or the process's effective uid when `user` is empty.
+bool resolve_user(const std::string& user, uid_t* uid, std::string* why);
 
 // Who connected, as the kernel recorded it at connect() (SO_PEERCRED, SO_PEERGROUPS): the peer cannot change
 // these afterwards, and nothing is read from /proc, so a peer that exits and whose pid is reused cannot lend
@@ -31,5 +34,11 @@ struct PeerCredentials {
   bool known = false;         // false: SO_PEERCRED failed, the peer is treated as nobody in particular
 };
 PeerCredentials peer_credentials(int fd);
+
+// The same record without allocating (the plant thread checks the driver socket's peers): whether the peer is
+// user `uid` or a member of group `gid` (primary or supplementary; at most kMaxPeerGroups are looked at).
+// *pid, *peer_uid, *peer_gid say who it was (-1 when the kernel could not say: such a peer is refused).
+inline constexpr int kMaxPeerGroups = 256;
+bool peer_is_user_or_group(int fd, uid_t uid, gid_t gid, pid_t* pid, uid_t* peer_uid, gid_t* peer_gid);
 
 }  // namespace r2r::daemon

@@ -252,3 +252,110 @@ TEST_F(ControlProtocol, RequestsInProgressAndQueuedOperationsAreBounded) {
   EXPECT_NE(more["error"]["message"].get<std::string>().find("at most 100000 may wait at once"), std::string::npos)
       << more.dump();
 }
+
+namespace {
+
+// Resident memory of a process, in MiB (VmRSS of /proc/<pid>/status).
+double rss_mib(pid_t pid) {
+  std::istringstream in(read_text("/proc/" + std::to_string(pid) + "/status"));
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+  return -1;
+}
+
+}  // namespace
+
+TEST_F(ControlProtocol, AFloodOfRequestsThatIsNeverReadCostsABoundedBacklog) {
+  // 1000 operations in memory, then one client writes 1000 `history n=1000` requests (a 1 MB reply each) in
+  // one go and reads nothing. Its replies beyond a backlog wait as its unhandled requests in its own socket:
+  // the daemon's memory stays put, and every other client and the operations go on meanwhile.
+  ASSERT_TRUE(c_.call("operate", {{"n", 1000}}, 300).contains("result"));
+  const double rss_before = rss_mib(daemon_->process.pid());
+  Control flood;
+  ASSERT_TRUE(flood.connect(daemon_->control()));
+  std::string requests;
+  for (int k = 1; k <= 1000; ++k)
+    requests += "{\"id\": " + std::to_string(k) + ", \"method\": \"history\", \"params\": {\"n\": 1000}}\n";
+  flood.send_raw(requests);
+  // The others are answered, and operations continue, while the flood is outstanding.
+  for (int k = 0; k < 20; ++k) ASSERT_TRUE(c_.call("status").contains("result")) << "status " << k;
+  const json more = c_.call("operate", {{"n", 20}}, 60);
+  ASSERT_TRUE(more.contains("result")) << more.dump();
+  EXPECT_EQ(more["result"]["last"], 1020);
+  const double rss_after = rss_mib(daemon_->process.pid());
+  std::printf("[ info ] r2rd RSS %.1f MiB before the flood, %.1f MiB with it outstanding\n", rss_before, rss_after);
+  EXPECT_LT(rss_after - rss_before, 64.0) << "the replies of a client that does not read must not pile up";
+  // The flood's client is served in order once it reads.
+  for (int k = 1; k <= 3; ++k) {
+    const json r = flood.reply(30);
+    EXPECT_EQ(r["id"], k);
+    EXPECT_EQ(r["result"]["operations"].size(), 1000u);
+  }
+}
+
+namespace {
+
+std::string idle_config(TempDir& d, const std::string& idle_timeout) {
+  return config_from(source("configs/r2rd.yaml"), d / "r2rd.yaml",
+                     {{"max_clients: 16", "max_clients: 4"},
+                      {"idle_timeout: 30 ", "idle_timeout: " + idle_timeout + " "},
+                      {"fsync: true ", "fsync: false"}});
+}
+
+}  // namespace
+
+TEST(ControlIdle, AFullDaemonSaysItIsBusy) {
+  // 4 places, all taken: the next connection is told so, and r2rctl says the daemon is busy (exit 1), not
+  // that there is none (exit 3).
+  TempDir d;
+  Daemon daemon{d, idle_config(d, "3600")};
+  daemon.start({"--trigger", "manual"});
+  ASSERT_TRUE(daemon.ready()) << daemon.process.err();
+  std::vector<std::unique_ptr<Control>> taken;
+  for (int k = 0; k < 4; ++k) {
+    taken.push_back(std::make_unique<Control>());
+    ASSERT_TRUE(taken.back()->connect(daemon.control()));
+  }
+  Control extra;
+  ASSERT_TRUE(extra.connect(daemon.control()));
+  ASSERT_TRUE(extra.greeting().contains("error")) << extra.greeting().dump();
+  EXPECT_NE(extra.greeting()["error"]["message"].get<std::string>().find("too many control clients"),
+            std::string::npos);
+  const Finished busy = run({exe("r2rctl"), "--socket", daemon.control().string(), "status"}, d.path());
+  EXPECT_EQ(busy.code, 1) << busy.err;
+  EXPECT_NE(busy.err.find("daemon busy: too many control clients"), std::string::npos) << busy.err;
+  taken.pop_back();  // a place frees up
+  EXPECT_TRUE(wait_until(
+      [&] { return run({exe("r2rctl"), "--socket", daemon.control().string(), "status"}, d.path()).code == 0; }, 20));
+  daemon.process.signal(SIGTERM);
+  EXPECT_EQ(daemon.process.wait(10), 0);
+}
+
+TEST(ControlIdle, IdleClientsAreClosedSubscribersAreNot) {
+  // An idle timeout of 0.5 s: connections that say nothing cannot hold the control socket's places forever;
+  // a subscriber (silent by nature) keeps its place.
+  TempDir d;
+  Daemon daemon{d, idle_config(d, "0.5")};
+  daemon.start({"--trigger", "manual"});
+  ASSERT_TRUE(daemon.ready()) << daemon.process.err();
+  Control subscriber;
+  ASSERT_TRUE(subscriber.connect(daemon.control()));
+  ASSERT_TRUE(subscriber.call("subscribe", {{"events", {"operation"}}}).contains("result"));
+  std::vector<std::unique_ptr<Control>> idle;
+  for (int k = 0; k < 3; ++k) {
+    idle.push_back(std::make_unique<Control>());
+    ASSERT_TRUE(idle.back()->connect(daemon.control()));
+  }
+  // Each idle one sees the end of its connection (20 s: a safety net, not the measure).
+  for (auto& c : idle) EXPECT_TRUE(c->closed_by_peer(20)) << "an idle client is still connected";
+  const Finished later = run({exe("r2rctl"), "--socket", daemon.control().string(), "operate", "-n", "2"}, d.path());
+  EXPECT_EQ(later.code, 0) << later.err;
+  int operations = 0;
+  std::string line;
+  while (operations < 2 && subscriber.line(&line, 10))
+    if (line.find("\"event\":\"operation\"") != std::string::npos) ++operations;
+  EXPECT_EQ(operations, 2) << "the subscriber was closed";
+  EXPECT_NE(daemon.process.err().find("closed a client idle"), std::string::npos) << daemon.process.err();
+  daemon.process.signal(SIGTERM);
+  EXPECT_EQ(daemon.process.wait(10), 0);
+}

@@ -202,6 +202,19 @@ class Control {
       if (n > 0) buf_.append(b, static_cast<std::size_t>(n));
     }
   }
+  // True once the daemon has closed this connection (whatever it sent before is read and dropped); false if it
+  // is still open after timeout_s.
+  bool closed_by_peer(double timeout_s) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (std::chrono::steady_clock::now() < end) {
+      char b[4096];
+      timeval tv{0, 50000};
+      ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+      const ssize_t n = ::recv(fd_, b, sizeof b, 0);
+      if (n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)) return true;
+    }
+    return false;
+  }
   // The next line that is a reply (has "id"), skipping events.
   json reply(double timeout_s = 10) {
     std::string l;

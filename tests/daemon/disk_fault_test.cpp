@@ -161,7 +161,8 @@ TEST_P(DiskFault, ReportedNothingAckedUnsavedAndAllSavedOnceTheDiskIsBack) {
   st = c.result("status");
   EXPECT_EQ(st["operations"]["durable"].get<std::int64_t>(), held);
   EXPECT_GE(st["persistence"]["pending"].get<int>(), 1) << st["persistence"].dump();
-  EXPECT_EQ(st["state"], "running");
+  // The daemon is up but not saving, and says so in its state, not only in the persistence object.
+  EXPECT_EQ(st["state"], "not_saving");
   EXPECT_TRUE(daemon.process.alive());
   EXPECT_NE(daemon.process.err().find(expected_error()), std::string::npos) << daemon.process.err();
   std::int64_t saved = 0;
@@ -173,6 +174,7 @@ TEST_P(DiskFault, ReportedNothingAckedUnsavedAndAllSavedOnceTheDiskIsBack) {
   ASSERT_TRUE(wait_until([&] { return c.result("status")["persistence"]["ok"].get<bool>(); }, 10))
       << daemon.process.err();
   ASSERT_TRUE(wait_until([&] { return durable(c) >= held + 5; }, 20)) << daemon.process.err();
+  EXPECT_EQ(c.result("status")["state"], "running");
   // The subscriber heard of both: the refusal (with the reason) and the recovery.
   std::vector<json> heard;
   std::string line;

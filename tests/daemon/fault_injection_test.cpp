@@ -4,10 +4,14 @@
 // frame, a duplicate capture, a wrong protocol version, a second driver, a storm of broken connections. Each
 // time the daemon stays up, reports the error, keeps the last good state, and the operation count is
 // continuous after the recovery (each operation once).
+#include <poll.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 
+#include <cmath>
+
 #include "daemon_test_support.hpp"
+#include "frame_io.hpp"
 #include "state_check.hpp"
 
 using namespace r2r::daemon_test;
@@ -57,6 +61,8 @@ TEST_P(FaultInjection, DaemonRecoversAndCountsEachOperationOnce) {
   const json st = c.result("status");
   EXPECT_EQ(st["operations"]["durable"], 12) << st.dump(1);
   EXPECT_EQ(st["state"], "running");
+  EXPECT_TRUE(st["persistence"]["ok"].get<bool>()) << st["persistence"].dump();
+  EXPECT_EQ(st["plant"]["in_flight"], 0) << "nothing is in flight once the driver is done";
   std::int64_t saved = -1;
   EXPECT_TRUE(state_decodes(daemon.state(), &saved));
   EXPECT_EQ(saved, 12);
@@ -98,7 +104,11 @@ INSTANTIATE_TEST_SUITE_P(
                       Fault{"long", {"--long-at", "5"}, "short or long capture", false, 2},
                       Fault{"oversized", {"--oversized-at", "5"}, "declared payload too long", true},
                       Fault{"corrupt", {"--corrupt-at", "5"}, "CRC mismatch", true},
-                      Fault{"duplicate", {"--duplicate-at", "5"}, ""}),
+                      Fault{"duplicate", {"--duplicate-at", "5"}, ""},
+                      // A driver that gives up on operation 5 and then claims operation 6, or tags the capture of
+                      // 5 with 6: never stored (6 was served to no one), operation 5 served again, nothing wedged.
+                      Fault{"fault_then_next", {"--fault-then-next-at", "5"}, "is not one this daemon served", false, 2},
+                      Fault{"wrong_id", {"--wrong-id-at", "5"}, "is not one this daemon served", false, 2}),
     [](const ::testing::TestParamInfo<Fault>& i) { return std::string(i.param.name); });
 
 TEST(FaultInjectionProtocol, WrongVersionIsRefusedAndTheNextDriverContinues) {
@@ -177,6 +187,9 @@ TEST(FaultInjectionProtocol, AProfileNotReadyInTimeIsServedLateAndNotTold) {
   }
   EXPECT_GT(late, 0);
   EXPECT_EQ(told + late, 60);
+  // And the operator is told: late operations are lost to the adaptation.
+  EXPECT_NE(daemon.process.err().find("was late: its profile was not ready"), std::string::npos)
+      << daemon.process.err();
 }
 
 namespace {
@@ -248,4 +261,225 @@ TEST(FaultInjectionProtocol, AReconnectStormLeavesNoTraceAndTheNextDriverCounts)
       << fds_before << " descriptors before the storm, " << fds_after << " after";
   daemon.process.signal(SIGTERM);
   EXPECT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
+}
+
+namespace {
+
+using Replace = std::vector<std::pair<std::string, std::string>>;
+
+// A daemon on the socket plant with the quick config plus `replace`; started and answering.
+struct SocketDaemon {
+  explicit SocketDaemon(const Replace& replace = {}) : daemon{d, config(replace)} {
+    daemon.start({"--plant", "socket"});
+    ready = daemon.ready();
+  }
+  std::string config(Replace replace) {
+    replace.insert(replace.begin(), {{"capture_timeout: 1.0 ", "capture_timeout: 0.3 "},
+                                     {"idle_timeout: 30.0 ", "idle_timeout: 3.0  "},
+                                     {"fsync: true ", "fsync: false"}});
+    return config_from(source("configs/r2rd.yaml"), d / "r2rd.yaml", replace);
+  }
+  Finished driver(const std::vector<std::string>& extra, double timeout_s = 30) {
+    std::vector<std::string> argv{exe("r2r-fake-driver"), "--socket", daemon.driver().string(), "--config",
+                                  daemon.config, "--reconnect-delay", "0.05"};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return run(argv, d.path(), timeout_s);
+  }
+  TempDir d;
+  Daemon daemon;
+  bool ready = false;
+};
+
+}  // namespace
+
+TEST(FaultInjectionProtocol, AnImplausibleRHatIsCountedReportedAndNotUsed) {
+  // 1e12 Ω would clip the whole next profile at the supply limit; 1e-12 Ω would become θ7 as it is. Both are
+  // outside daemon.safety.R_hat_factor (2) around the power-up R̂: the previous R̂ is kept for operation 6.
+  for (const char* value : {"1e12", "1e-12"}) {
+    SCOPED_TRACE(value);
+    SocketDaemon s;
+    ASSERT_TRUE(s.ready) << s.daemon.process.err();
+    const Finished drv = s.driver({"--operations", "10", "--r-hat-at", "5", "--r-hat", value});
+    ASSERT_EQ(drv.code, 0) << drv.err;
+    Control c;
+    ASSERT_TRUE(c.connect(s.daemon.control()));
+    const json st = c.result("status");
+    EXPECT_EQ(st["counters"]["R_hat_rejected"], 1) << st["counters"].dump();
+    EXPECT_GE(st["plant"]["errors"].get<int>(), 1);
+    ASSERT_TRUE(st["plant"]["last_error"].is_object()) << st["plant"].dump();
+    EXPECT_NE(st["plant"]["last_error"]["message"].get<std::string>().find("outside the plausible"),
+              std::string::npos)
+        << st["plant"]["last_error"].dump();
+    EXPECT_NE(s.daemon.process.err().find("outside the plausible"), std::string::npos) << "not in the log";
+    const auto h = history_on_disk(s.daemon.state());
+    ASSERT_EQ(h.size(), 10u);
+    EXPECT_TRUE(h[4]["R_hat_rejected"].get<bool>()) << h[4].dump();
+    EXPECT_DOUBLE_EQ(h[4]["R_hat"].get<double>(), std::stod(value)) << "the record keeps what was measured";
+    // Operation 6 was planned with operation 4's R̂ (θ7 = R̂ of the previous operation, §5), not with 5's.
+    EXPECT_DOUBLE_EQ(h[5]["theta"][6].get<double>(), h[3]["R_hat"].get<double>()) << h[5].dump();
+    EXPECT_EQ(h[5]["clipped"], 0) << h[5].dump();
+    for (std::size_t k = 0; k < h.size(); ++k)
+      EXPECT_EQ(h[k]["R_hat_rejected"].get<bool>(), k == 4) << h[k].dump();
+    s.daemon.process.signal(SIGTERM);
+    EXPECT_EQ(s.daemon.process.wait(10), 0);
+  }
+}
+
+TEST(FaultInjectionProtocol, SafeRecordsCarryTheRHatInEffect) {
+  // A fresh state directory on the socket plant learns its first R̂ from the driver's hello: the safe profile
+  // made before it must not stay without θ7. The relay never closes, so the alarm comes after 3 operations.
+  SocketDaemon s(Replace{{"max_consecutive_failures: 50", "max_consecutive_failures: 3"}});
+  ASSERT_TRUE(s.ready) << s.daemon.process.err();
+  const Finished drv = s.driver({"--operations", "8", "--open-from", "1"});
+  ASSERT_EQ(drv.code, 0) << drv.err;
+  const auto h = history_on_disk(s.daemon.state());
+  ASSERT_EQ(h.size(), 8u);
+  int safe = 0;
+  for (const auto& r : h) {
+    for (const auto& v : r["theta"]) EXPECT_TRUE(v.is_number()) << r.dump();
+    if (r["kind"] != "safe") continue;
+    ++safe;
+    // θ7 of a safe record is the R̂ of the operation before it.
+    const auto k = r["k"].get<std::size_t>();
+    EXPECT_DOUBLE_EQ(r["theta"][6].get<double>(), h[k - 2]["R_hat"].get<double>()) << r.dump();
+  }
+  EXPECT_GE(safe, 4);
+}
+
+TEST(FaultInjectionProtocol, InFlightIsClearedWhenTheDriverGoesAway) {
+  // A capture timeout long enough that only the driver's death ends operation 3 (and the driver's silence
+  // until then is shorter than the idle timeout).
+  SocketDaemon s(Replace{{"capture_timeout: 0.3 ", "capture_timeout: 60  "}});
+  ASSERT_TRUE(s.ready) << s.daemon.process.err();
+  // The driver takes operation 3's profile and goes silent; it is killed there, so it never comes back.
+  Process driver;
+  driver.start({exe("r2r-fake-driver"), "--socket", s.daemon.driver().string(), "--config", s.daemon.config,
+                "--silent-at", "3"},
+               s.d / "drv.out", s.d / "drv.err");
+  Control c;
+  ASSERT_TRUE(c.connect(s.daemon.control()));
+  ASSERT_TRUE(wait_until([&] { return c.result("status")["plant"]["in_flight"] == 3; }, 20)) << driver.err();
+  driver.signal(SIGKILL);
+  driver.wait(10);
+  json st;
+  ASSERT_TRUE(wait_until(
+      [&] {
+        st = c.result("status");
+        return !st["plant"]["connected"].get<bool>();
+      },
+      20));
+  EXPECT_EQ(st["plant"]["in_flight"], 0) << st["plant"].dump();
+  EXPECT_EQ(st["operations"]["durable"], 2);
+}
+
+namespace {
+
+// A raw driver connection: frames built with the protocol's own writer.
+class RawDriver {
+ public:
+  explicit RawDriver(const fs::path& socket) : writer_(800) {
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::strncpy(a.sun_path, socket.c_str(), sizeof a.sun_path - 1);
+    fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    if (::connect(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) ::close(fd_), fd_ = -1;
+  }
+  ~RawDriver() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  bool connected() const { return fd_ >= 0; }
+  bool hello() {
+    r2r::daemon::proto::Hello h;
+    h.power_up_R_hat = 4.0;
+    h.name = "raw test driver";
+    return r2r::daemon::proto::send_frame(fd_, writer_.hello(h), r2r::daemon::proto::monotonic_ms() + 2000);
+  }
+  // The type of the next frame, or -1 when the daemon closed the connection (or nothing came in timeout_s).
+  int next_type(double timeout_s) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (std::chrono::steady_clock::now() < end) {
+      r2r::daemon::proto::Frame f;
+      r2r::daemon::proto::FrameError e;
+      if (reader_.next(&f, &e)) return f.type;
+      pollfd p{fd_, POLLIN, 0};
+      if (::poll(&p, 1, 50) <= 0) continue;
+      const auto r = reader_.read_from(fd_);
+      if (r == r2r::daemon::proto::FrameReader::Read::closed || r == r2r::daemon::proto::FrameReader::Read::error)
+        return reader_.next(&f, &e) ? f.type : -1;
+    }
+    return -1;
+  }
+
+ private:
+  int fd_ = -1;
+  r2r::daemon::proto::FrameWriter writer_;
+  r2r::daemon::proto::FrameReader reader_;
+};
+
+}  // namespace
+
+TEST(FaultInjectionProtocol, ASecondHelloIsAPlantError) {
+  SocketDaemon s;
+  ASSERT_TRUE(s.ready) << s.daemon.process.err();
+  Control c;
+  ASSERT_TRUE(c.connect(s.daemon.control()));
+  const int errors_before = c.result("status")["plant"]["errors"].get<int>();
+  RawDriver raw(s.daemon.driver());
+  ASSERT_TRUE(raw.connected());
+  ASSERT_TRUE(raw.hello());
+  ASSERT_EQ(raw.next_type(10), static_cast<int>(r2r::daemon::proto::Type::welcome));
+  ASSERT_TRUE(raw.hello());
+  int type = 0;
+  while ((type = raw.next_type(10)) >= 0 && type != static_cast<int>(r2r::daemon::proto::Type::fault)) {
+  }
+  EXPECT_EQ(type, static_cast<int>(r2r::daemon::proto::Type::fault));
+  EXPECT_EQ(raw.next_type(10), -1) << "the connection is closed after the fault";
+  json st;
+  ASSERT_TRUE(wait_until(
+      [&] {
+        st = c.result("status");
+        return !st["plant"]["connected"].get<bool>();
+      },
+      10));
+  EXPECT_EQ(st["plant"]["errors"].get<int>(), errors_before + 1) << st["plant"].dump();
+  EXPECT_NE(st["plant"]["last_error"]["message"].get<std::string>().find("second hello"), std::string::npos)
+      << st["plant"].dump();
+}
+
+TEST(FaultInjectionProtocol, APeerThatIsNotTheDriverUserOrGroupIsRefused) {
+  // Whoever can connect to the driver socket is not a driver yet: the kernel's record of the peer must be
+  // daemon.driver.user or in daemon.driver.group. Ids no account has, so the test's own uid is neither.
+  SocketDaemon s(Replace{{"max_unacked: 4", "max_unacked: 4\n    user: \"4000000001\"\n    group: \"4000000002\""}});
+  ASSERT_TRUE(s.ready) << s.daemon.process.err();
+  const Finished refused = s.driver({"--operations", "3", "--give-up", "0.5"});
+  EXPECT_EQ(refused.code, 4) << refused.err;
+  EXPECT_NE(refused.err.find("refused by the daemon (refused)"), std::string::npos) << refused.err;
+  Control c;
+  ASSERT_TRUE(c.connect(s.daemon.control()));
+  const json st = c.result("status");
+  EXPECT_GE(st["plant"]["refused"].get<int>(), 1) << st["plant"].dump();
+  EXPECT_FALSE(st["plant"]["connected"].get<bool>());
+  EXPECT_EQ(st["operations"]["durable"], 0);
+  const std::string message = st["plant"]["last_error"]["message"].get<std::string>();
+  EXPECT_NE(message.find("uid " + std::to_string(::getuid())), std::string::npos) << message;
+  EXPECT_NE(message.find("pid "), std::string::npos) << message;
+  // Logged once for the burst of retries (at most one line per 10 s), counted each time.
+  const std::string log = s.daemon.process.err();
+  std::size_t lines = 0;
+  for (std::size_t at = log.find("refused a driver connection"); at != std::string::npos;
+       at = log.find("refused a driver connection", at + 1))
+    ++lines;
+  EXPECT_EQ(lines, 1u) << log;
+  s.daemon.process.signal(SIGTERM);
+  EXPECT_EQ(s.daemon.process.wait(10), 0);
+}
+
+TEST(FaultInjectionProtocol, TheDriverUserOrGroupMayAttach) {
+  // The same daemon.driver.* keys naming this process's own user: accepted.
+  SocketDaemon s(Replace{{"max_unacked: 4", "max_unacked: 4\n    user: \"" + std::to_string(::getuid()) +
+                                          "\"\n    group: \"4000000002\""}});
+  ASSERT_TRUE(s.ready) << s.daemon.process.err();
+  const Finished drv = s.driver({"--operations", "3"});
+  EXPECT_EQ(drv.code, 0) << drv.err;
+  EXPECT_EQ(history_on_disk(s.daemon.state()).size(), 3u);
 }

@@ -77,6 +77,56 @@ TEST(HistoryStore, CutsUncommittedAndTornRecordsAfterACrash) {
   EXPECT_TRUE(r2r::daemon_test::contiguous(all));
 }
 
+TEST(HistoryStore, UnreadableLinesInTheMiddleAreQuarantinedAndTheRecordsAfterThemKept) {
+  // Two damaged lines (records 5 and 12) in the newest segment, and a torn last line as a crash leaves: the
+  // torn line is cut, the damaged ones are removed, every readable record stays, in contiguous segments.
+  TempDir d;
+  {
+    HistoryStore h((d / "history").string(), 100, 10, false);
+    std::deque<json> recent;
+    std::vector<std::string> notes;
+    std::string why;
+    ASSERT_TRUE(h.open(0, 100, &recent, &notes, &why));
+    fill(h, 1, 20);
+  }
+  const auto segment = d / "history" / "000000000001.jsonl";
+  std::string text = r2r::daemon_test::read_text(segment);
+  auto line_start = [&text](int k) {
+    std::size_t at = 0;
+    for (int j = 1; j < k; ++j) at = text.find('\n', at) + 1;
+    return at;
+  };
+  text.replace(line_start(12), 1, "\x01");  // not JSON any more
+  text.replace(line_start(5), text.find('\n', line_start(5)) - line_start(5), "{\"k\": 3}");  // goes back
+  text += "{\"k\": 21, \"J\"";
+  r2r::daemon_test::write_text(segment, text);
+
+  HistoryStore h((d / "history").string(), 100, 10, false);
+  std::deque<json> recent;
+  std::vector<std::string> notes;
+  std::string why;
+  ASSERT_TRUE(h.open(20, 100, &recent, &notes, &why)) << why;
+  ASSERT_EQ(recent.size(), 18u);
+  std::vector<std::int64_t> ks;
+  for (const auto& r : recent) ks.push_back(r["k"].get<std::int64_t>());
+  EXPECT_EQ(ks, (std::vector<std::int64_t>{1, 2, 3, 4, 6, 7, 8, 9, 10, 11, 13, 14, 15, 16, 17, 18, 19, 20}));
+  EXPECT_EQ(h.segments(), (std::vector<std::string>{"000000000001.jsonl", "000000000006.jsonl", "000000000013.jsonl"}));
+  std::string all;
+  for (const auto& n : notes) all += n + "\n";
+  EXPECT_NE(all.find("2 unreadable lines (the first is line 5, after operation 4)"), std::string::npos) << all;
+  EXPECT_NE(all.find("quarantine"), std::string::npos) << all;
+  std::vector<std::filesystem::path> aside;
+  for (const auto& e : std::filesystem::directory_iterator(d / "history" / "quarantine")) aside.push_back(e.path());
+  ASSERT_EQ(aside.size(), 1u);
+  EXPECT_EQ(r2r::daemon_test::read_text(aside[0]), text) << "the file is kept as it was";
+  // Appends continue in the newest segment, and every segment is readable through read_range.
+  fill(h, 21, 22);
+  std::vector<json> range;
+  ASSERT_TRUE(h.read_range(1, 22, &range, &why));
+  EXPECT_EQ(range.size(), 20u);
+  EXPECT_EQ(range.back()["k"], 22);
+}
+
 TEST(HistoryStore, AFailedAppendLeavesNoPartialLineAndTheSameOperationCanBeRetried) {
   // RLIMIT_FSIZE stands for a full disk without root: the write stops part-way through the line (a short
   // write, then EFBIG), as on a file system that runs out of space mid-line.

@@ -47,6 +47,191 @@ TEST(Lifecycle, ConfigErrorsNameFileAndLine) {
   EXPECT_EQ(ok.code, 0) << ok.err;
 }
 
+namespace {
+
+// The `file:line:column: key: message` lines of r2rd's stderr that name `key`.
+std::vector<std::string> error_lines(const std::string& err, const std::string& file) {
+  std::vector<std::string> out;
+  std::istringstream in(err);
+  for (std::string l; std::getline(in, l);)
+    if (l.find(file + ":") != std::string::npos) out.push_back(l);
+  return out;
+}
+
+int line_of(const std::string& error_line, const std::string& file) {
+  const auto at = error_line.find(file + ":");
+  return std::atoi(error_line.c_str() + at + file.size() + 1);
+}
+
+}  // namespace
+
+TEST(Lifecycle, CheckRefusesWhatTheStartRefuses) {
+  // --check loads the strategy plugin, hands it its options and resolves the group, as the start does: each
+  // of these passed --check and then failed to start (the start's message for the options had no file:line).
+  TempDir d;
+  struct Case {
+    const char* name;
+    std::vector<std::pair<std::string, std::string>> replace;
+    const char* key;
+  };
+  const std::vector<Case> cases{
+      {"unknown strategy", {{"  id: nelder_mead", "  id: no_such_strategy"}}, "strategy.id"},
+      {"refused options", {{"  id: nelder_mead", "  id: nelder_mead\n  options: {no_such_option: 1}\n  #"}},
+       "strategy.options"},
+      {"unknown group", {{"    # group: r2r ", "    group: no_such_group_r2r "}}, "daemon.control.group"}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const std::string file = "case.yaml";
+    const std::string config = config_from(source("configs/r2rd.yaml"), d / file, c.replace);
+    const Finished check = run({exe("r2rd"), "--config", config, "--check"}, d.path());
+    EXPECT_EQ(check.code, 2) << check.out << check.err;
+    const auto lines = error_lines(check.err, file);
+    ASSERT_EQ(lines.size(), 1u) << check.err;
+    EXPECT_NE(lines[0].find(std::string(c.key) + ": "), std::string::npos) << lines[0];
+    EXPECT_GT(line_of(lines[0], file), 0) << lines[0];
+    // The start refuses it with the same message, before it touches the state directory.
+    const Finished start = run({exe("r2rd"), "--config", config, "--state-dir", (d / "state").string(), "--socket",
+                                (d / "c.sock").string(), "--operations", "1"},
+                               d.path());
+    EXPECT_EQ(start.code, 2) << start.err;
+    EXPECT_NE(start.err.find(lines[0].substr(lines[0].find(file))), std::string::npos) << start.err;
+    EXPECT_FALSE(fs::exists(d / "state")) << "the state directory was touched";
+  }
+}
+
+TEST(Lifecycle, ConfigErrorsComeInOnePassSortedByLine) {
+  // A core section's error used to hide the daemon section's: all of them, in the file's order, at once.
+  TempDir d;
+  const std::string config = config_from(source("configs/r2rd.yaml"), d / "many.yaml",
+                                         {{"  bounds: [0.5, 2.0]", "  bounds: [2.0, 0.5]"},
+                                          {"    max_clients: 16", "    max_clients: 0"},
+                                          {"    rate: 20 ", "    rate: -5 "},
+                                          {"    level: info", "    level: loud"}});
+  const Finished r = run({exe("r2rd"), "--config", config, "--check"}, d.path());
+  EXPECT_EQ(r.code, 2);
+  const auto lines = error_lines(r.err, "many.yaml");
+  ASSERT_GE(lines.size(), 4u) << r.err;
+  for (const char* key : {"strategy.bounds", "daemon.control.max_clients", "daemon.sim.rate", "daemon.log.level"})
+    EXPECT_NE(r.err.find(key), std::string::npos) << key << " missing in\n" << r.err;
+  for (std::size_t k = 1; k < lines.size(); ++k)
+    EXPECT_LE(line_of(lines[k - 1], "many.yaml"), line_of(lines[k], "many.yaml")) << r.err;
+}
+
+TEST(Lifecycle, AConfigThatIsNotUtf8IsSaidToBe) {
+  TempDir d;
+  const std::string text = read_text(source("configs/r2rd.yaml"));
+  // As an editor saves "Unicode" on some systems: UTF-16 little-endian with a byte order mark.
+  std::string utf16 = "\xff\xfe";
+  for (char ch : text) utf16 += std::string(1, ch) + std::string(1, '\0');  // ASCII of the file is enough here
+  write_text(d / "utf16.yaml", utf16);
+  Finished r = run({exe("r2rd"), "--config", (d / "utf16.yaml").string(), "--check"}, d.path());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("utf16.yaml:1:1: not UTF-8"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("UTF-16"), std::string::npos) << r.err;
+  // A Latin-1 byte in a comment on line 3: its position.
+  std::string latin1 = text;
+  const auto third = latin1.find('\n', latin1.find('\n') + 1) + 1;
+  latin1.insert(third, "# caf\xe9\n");
+  write_text(d / "latin1.yaml", latin1);
+  r = run({exe("r2rd"), "--config", (d / "latin1.yaml").string(), "--check"}, d.path());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("latin1.yaml:3:6: not UTF-8: byte 0xe9"), std::string::npos) << r.err;
+}
+
+TEST(Lifecycle, APauseSurvivesARestartUntilResumed) {
+  // An operator who paused the relay expects it to stay paused after a crash or a reboot.
+  TempDir d;
+  Daemon daemon{d, test_config(d)};
+  daemon.start({"--rate", "100"});
+  ASSERT_TRUE(daemon.ready());
+  Control c;
+  ASSERT_TRUE(c.connect(daemon.control()));
+  ASSERT_TRUE(wait_until([&] { return c.result("status")["operations"]["durable"].get<int>() >= 5; }, 10));
+  const json paused = c.result("pause");
+  EXPECT_TRUE(paused["saved"].get<bool>()) << paused.dump();
+  // Killed, not stopped: the pause must be on disk already.
+  daemon.process.signal(SIGKILL);
+  ASSERT_EQ(daemon.process.wait(10), 128 + SIGKILL);
+  for (int life = 0; life < 2; ++life) {
+    daemon.start({"--rate", "100"});
+    Control c2;
+    ASSERT_TRUE(c2.connect(daemon.control())) << daemon.process.err();
+    const json st = c2.result("status");
+    EXPECT_EQ(st["state"], "paused") << st.dump(1);
+    EXPECT_TRUE(st["paused"]["active"].get<bool>());
+    EXPECT_TRUE(st["paused"]["since"].is_number()) << st["paused"].dump();
+    const Finished table = run({exe("r2rctl"), "--socket", daemon.control().string(), "status"}, d.path());
+    EXPECT_NE(table.out.find("stays paused across restarts"), std::string::npos) << table.out;
+    EXPECT_NE(daemon.process.err().find("paused (as saved in"), std::string::npos) << daemon.process.err();
+    daemon.process.signal(SIGTERM);  // the second life: a clean stop keeps it too
+    ASSERT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
+  }
+  const std::size_t durable = history_on_disk(daemon.state()).size();
+  daemon.start({"--rate", "100"});
+  Control c3;
+  ASSERT_TRUE(c3.connect(daemon.control())) << daemon.process.err();
+  EXPECT_EQ(c3.result("status")["operations"]["durable"].get<std::size_t>(), durable) << "no operation while paused";
+  EXPECT_FALSE(c3.result("resume")["paused"].get<bool>());
+  ASSERT_TRUE(wait_until(
+      [&] { return c3.result("status")["operations"]["durable"].get<std::size_t>() >= durable + 5; }, 10));
+  daemon.process.signal(SIGTERM);
+  ASSERT_EQ(daemon.process.wait(10), 0);
+  daemon.start({"--trigger", "manual"});
+  Control c4;
+  ASSERT_TRUE(c4.connect(daemon.control())) << daemon.process.err();
+  EXPECT_EQ(c4.result("status")["state"], "running") << "resumed is saved too";
+  daemon.process.signal(SIGTERM);
+  EXPECT_EQ(daemon.process.wait(10), 0);
+}
+
+TEST(Lifecycle, AHistoryLineDamagedInTheMiddleIsQuarantinedNotCut) {
+  // Only a torn last line is what a crash leaves: one unreadable line in the middle used to take every
+  // committed record after it along when the start cut the file there.
+  TempDir d;
+  Daemon daemon{d, test_config(d)};
+  daemon.start({"--trigger", "manual"});
+  Control c;
+  ASSERT_TRUE(c.connect(daemon.control())) << daemon.process.err();
+  ASSERT_TRUE(c.call("operate", {{"n", 30}}, 60).contains("result"));
+  daemon.process.signal(SIGTERM);
+  ASSERT_EQ(daemon.process.wait(10), 0);
+  const fs::path segment = daemon.state() / "history" / "000000000001.jsonl";
+  std::string text = read_text(segment);
+  std::size_t at = 0;
+  for (int k = 0; k < 9; ++k) at = text.find('\n', at) + 1;  // the start of record 10
+  text.replace(at, 20, std::string(20, '#'));
+  write_text(segment, text);
+  const std::string damaged = text;
+
+  daemon.start({"--trigger", "manual"});
+  Control c2;
+  ASSERT_TRUE(c2.connect(daemon.control())) << daemon.process.err();
+  EXPECT_EQ(c2.result("status")["operations"]["durable"], 30);
+  const json h = c2.result("history", {{"n", 100}});
+  std::vector<std::int64_t> ks;
+  for (const auto& r : h["operations"]) ks.push_back(r["k"].get<std::int64_t>());
+  ASSERT_EQ(ks.size(), 29u) << h.dump();
+  EXPECT_EQ(ks[8], 9);
+  EXPECT_EQ(ks[9], 11) << "the records after the damaged one are kept";
+  EXPECT_EQ(ks.back(), 30);
+  // The damaged file is kept as it was, and the log says where.
+  const std::string log = daemon.process.err();
+  const auto q = log.find("quarantine/000000000001.jsonl.");
+  ASSERT_NE(q, std::string::npos) << log;
+  std::vector<fs::path> aside;
+  for (const auto& e : fs::directory_iterator(daemon.state() / "history" / "quarantine")) aside.push_back(e.path());
+  ASSERT_EQ(aside.size(), 1u);
+  EXPECT_EQ(read_text(aside[0]), damaged);
+  // New operations continue after 30, and what is on disk is what `history` said (plus them).
+  ASSERT_TRUE(c2.call("operate", {{"n", 2}}, 60).contains("result"));
+  daemon.process.signal(SIGTERM);
+  ASSERT_EQ(daemon.process.wait(10), 0);
+  const auto disk = history_on_disk(daemon.state());
+  ASSERT_EQ(disk.size(), 31u);
+  EXPECT_EQ(disk.back()["k"], 32);
+  EXPECT_TRUE(contiguous(std::vector<json>(disk.begin() + 9, disk.end()), 11));
+}
+
 TEST(Lifecycle, SigtermFinishesSavesAndExitsZero) {
   TempDir d;
   Daemon daemon{d, test_config(d)};

@@ -239,3 +239,43 @@ TEST(PluginFaultCrash, RestartedDaemonResumesFromThePersistedState) {
     EXPECT_DOUBLE_EQ(x1(r), x1_of_cycle(r["k"].get<std::int64_t>())) << r.dump();
   }
 }
+
+TEST(PluginFaultHang, AStopIsBoundedWhenTheAskNeverAnswers) {
+  // An ask that sleeps for 10 minutes: SIGTERM still stops r2rd within daemon.safety.stop_timeout (1 s here)
+  // of the operation in flight, with exit 0, the abandoned call reported, and the last good state saved.
+  TempDir d;
+  const std::string config = config_from(
+      source("configs/r2rd.yaml"), d / "r2rd.yaml",
+      {{"  id: nelder_mead", "  id: fixture_faulty\n  options: {mode: slow_ask, at: 4, seconds: 600}\n  #"},
+       {"trigger: periodic", "trigger: continuous"},
+       {"stop_timeout: 5.0 ", "stop_timeout: 1.0 "},
+       {"fsync: true ", "fsync: false"}});
+  ::setenv("R2R_PLUGIN_PATH", R2R_FAULTY_PLUGIN_DIR, 1);
+  Daemon daemon{d, config};
+  daemon.start();
+  ASSERT_TRUE(daemon.ready()) << daemon.process.err();
+  Control c;
+  ASSERT_TRUE(c.connect(daemon.control()));
+  json st;
+  ASSERT_TRUE(wait_until(
+      [&] {
+        st = c.result("status");
+        return st["strategy"]["last_error"].is_object() && st["operations"]["durable"].get<int>() >= 6;
+      },
+      20))
+      << st.dump(1);
+  daemon.process.signal(SIGTERM);
+  // 60 s: a safety net far beyond the bound; without the bound the stop waits the ask's 600 s.
+  ASSERT_EQ(daemon.process.wait(60), 0) << daemon.process.err();
+  const std::string log = daemon.process.err();
+  EXPECT_NE(log.find("abandoned"), std::string::npos) << log;
+  EXPECT_NE(log.find("daemon.safety.stop_timeout"), std::string::npos) << log;
+  // The state saved is the last good one: it holds every durable operation and restores the strategy from
+  // before the abandoned ask (a restart asks it again).
+  const std::vector<json> h = history_on_disk(daemon.state());
+  ASSERT_GE(h.size(), 6u);
+  EXPECT_TRUE(contiguous(h));
+  const std::string state = read_text(daemon.state() / "state");
+  const auto payload = json::parse(state.substr(state.find('\n') + 1));
+  EXPECT_EQ(payload["operations"].get<std::size_t>(), h.size());
+}
