@@ -1,6 +1,6 @@
 // r2rd and r2r-fake-driver as separate processes over the driver socket, on the non-nominal device of the
-// shipped configs: R2R-IM learns (J falls by more than 10x in 200 operations), R2R-DM by a config switch, and
-// r2rctl answers. Also the README's command on the built-in simulator.
+// shipped configs: R2R-IM learns (J falls by more than 10x in 200 operations), R2R-DM by a config switch (v_c
+// falls by more than 50x), and r2rctl answers. Also the README's command on the built-in simulator.
 #include <cmath>
 
 #include "daemon_test_support.hpp"
@@ -67,9 +67,12 @@ TEST(EndToEnd, DmByConfigSwitch) {
   EXPECT_TRUE(contiguous(o.history));
   EXPECT_EQ(o.status["strategy"]["id"], "r2r_dm");
   EXPECT_EQ(o.history.back()["strategy"], "r2r_dm");
+  EXPECT_EQ(o.status["counters"]["late"], 0) << "every operation was the strategy's own ask";
   const double v1 = o.history[0]["v_c"].get<double>();
   const double last20 = median(column(o.history, "v_c", 180));
-  EXPECT_LE(last20, 0.25 * v1) << "v_c of operation 1 " << v1 << ", median of the last 20 " << last20;
+  // Measured: 0.47 m/s at operation 1, a median of 3.9 mm/s over 181..200 (×0.0083). The bound leaves a
+  // factor of 2.4 for another compiler's rounding, and fails for a strategy that merely halves the speed.
+  EXPECT_LE(last20, 0.02 * v1) << "v_c of operation 1 " << v1 << ", median of the last 20 " << last20;
 }
 
 TEST(EndToEnd, R2rctlAnswers) {

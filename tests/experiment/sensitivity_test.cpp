@@ -2,6 +2,7 @@
 // step check of the plant part.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -70,6 +71,33 @@ TEST(Sensitivity, RowsNormalisationAndStepCheck) {
   EXPECT_LT(t.rows[1].y1_free, 1e-6);
   // Before the touch-down the plant's response is smooth: the central differences do not depend on the step.
   EXPECT_LT(t.max_free_step_change, 0.05);
+}
+
+TEST(Sensitivity, TheStepCheckReportsWhatTheColumnsSay) {
+  // The table reports, per row, S^y1 with the step and with the two check steps, and its summary says how much
+  // they differ: the summary must be those columns' spread (rows with S ≥ 1e-3), recomputed here. Over the
+  // whole window the value is not a derivative (at θ_nom the armature grazes the stop) and moves with the
+  // step; over the free flight it does not. docs/results/paper/sensitivity.md quotes both figures.
+  Config paper;
+  const SensitivityTable t = sensitivity_table(paper);
+  ASSERT_EQ(t.error, "");
+  double window = 0.0, free = 0.0;
+  for (const SensitivityRow& r : t.rows) {
+    double row_window = 0.0, row_free = 0.0;
+    ASSERT_EQ(r.y1_check.size(), 2u);
+    ASSERT_EQ(r.y1_free_check.size(), 2u);
+    for (double v : r.y1_check) row_window = std::max(row_window, std::abs(v - r.y1) / r.y1);
+    for (double v : r.y1_free_check) row_free = std::max(row_free, std::abs(v - r.y1_free) / r.y1_free);
+    EXPECT_NEAR(r.y1_step_change, row_window, 1e-12) << "theta" << r.j;
+    EXPECT_NEAR(r.y1_free_step_change, row_free, 1e-12) << "theta" << r.j;
+    if (r.y1 >= 1e-3) window = std::max(window, row_window);
+    if (r.y1_free >= 1e-3) free = std::max(free, row_free);
+  }
+  EXPECT_NEAR(t.max_step_change, window, 1e-12);
+  EXPECT_NEAR(t.max_free_step_change, free, 1e-12);
+  // The figures the results quote: "up to 57 %" over the whole window, "up to 1.8 %" over the free flight.
+  EXPECT_EQ(std::lround(100.0 * t.max_step_change), 57) << t.max_step_change;
+  EXPECT_EQ(std::lround(1000.0 * t.max_free_step_change), 18) << t.max_free_step_change;
 }
 
 }  // namespace

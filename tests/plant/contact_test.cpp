@@ -41,13 +41,23 @@ TEST_P(ContactIntegrators, HoveringWithoutMarginIsClassifiedByItsTrajectory) {
   const auto r = operate(rho, theta_of(rho), testing::with_integrator(GetParam()), tl);
   ASSERT_FALSE(r.trace.impacts.empty());
   EXPECT_LT(r.metrics.v_c_first, 5e-3);
-  EXPECT_EQ(r.metrics.bounces, static_cast<int>(r.trace.take_offs.size()));
+  // Bounces counted from the sampled trajectory alone, independently of the integrator's take-off events:
+  // each departure from the stop beyond the contact resolution after the first contact is one (no departure
+  // can go beyond 1 µm and back within one 10 µs sample at these forces: < 0.03 µm). A classification that
+  // called a lift within the resolution a bounce, or missed one beyond it, disagrees with this count.
+  const double resolution = testing::with_integrator(GetParam()).contact.resolution;
+  int departures = 0;
+  bool away = false;
   double highest_after_contact = 0;
-  for (std::size_t k = 0; k < r.trace.z.size(); ++k)
-    if (tl.t(static_cast<int>(k)) > r.trace.impacts.front().t) highest_after_contact = std::max(highest_after_contact, r.trace.z[k]);
-  // A take-off is recorded exactly when the sampled gap shows a departure beyond the resolution (no departure
-  // can go beyond 1 µm and back within one 10 µs sample at these forces: < 0.03 µm).
-  EXPECT_EQ(r.metrics.bounces > 0, highest_after_contact > 1e-6);
+  for (std::size_t k = 0; k < r.trace.z.size(); ++k) {
+    if (tl.t(static_cast<int>(k)) <= r.trace.impacts.front().t) continue;
+    const double gap = r.trace.z[k] - rho.z_min;
+    highest_after_contact = std::max(highest_after_contact, gap);
+    if (gap > resolution && !away) ++departures;
+    away = gap > resolution;
+  }
+  EXPECT_EQ(r.metrics.bounces, departures) << "highest gap after the first contact " << highest_after_contact << " m";
+  EXPECT_EQ(r.metrics.bounces > 0, highest_after_contact > resolution);
   if (!std::isnan(r.metrics.t_c) && r.metrics.bounces > 0) {
     EXPECT_GT(r.metrics.t_c, r.trace.take_offs.back());
   }

@@ -3,7 +3,9 @@
 // physical and identifiable representations drawing the same current for the same input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "r2r/model/device.hpp"
 #include "r2r/model/noise.hpp"
@@ -33,9 +35,9 @@ struct Case {
   Theta theta_hat;
 };
 
-std::vector<Case> cases() {
+std::vector<Case> cases(std::uint64_t n = 6) {
   std::vector<Case> c;
-  for (std::uint64_t i = 0; i < 6; ++i) {
+  for (std::uint64_t i = 0; i < n; ++i) {
     const Rho rho = device_rho(11, i);
     c.push_back({rho, random_theta_hat(rho, i)});
   }
@@ -62,19 +64,25 @@ TEST(IntegratorAgreement, CvodeAgreesWithTheIndependentReference) {
 }
 
 TEST(IntegratorAgreement, FastAgreesWithCvode) {
-  for (const Case& c : cases()) {
+  // docs/model.md quotes this agreement of the default RK4 (one 10 µs step per sample) with CVODE on 30 random
+  // devices and θ̂: the test checks those figures on the same 30, each bound the quoted worst case rounded up.
+  double di = 0, dv = 0, dt = 0;
+  for (const Case& c : cases(30)) {
     const auto cv = testing::operate(c.rho, c.theta_hat, testing::with_integrator(Integrator::cvode));
     const auto fa = testing::operate(c.rho, c.theta_hat, testing::with_integrator(Integrator::fast));
-    EXPECT_NEAR(fa.metrics.v_c, cv.metrics.v_c, 1e-3 * cv.metrics.v_c + 1e-5);  // m/s
-    EXPECT_NEAR(fa.trace.t_near, cv.trace.t_near, 0.2e-6);                       // s
-    EXPECT_NEAR(fa.trace.impacts.front().t, cv.trace.impacts.front().t, 0.2e-6); // s
-    EXPECT_NEAR(fa.metrics.t_c, cv.metrics.t_c, 0.2e-6);                         // s
     EXPECT_EQ(fa.metrics.closed_in_window, cv.metrics.closed_in_window);
     EXPECT_EQ(fa.metrics.bounces, cv.metrics.bounces);
-    EXPECT_LT(max_abs_diff(fa.trace.i, cv.trace.i), 1e-5);                       // A
-    EXPECT_NEAR(fa.metrics.J, cv.metrics.J, 1e-3 * cv.metrics.J + 1e-14);        // A²·s
+    EXPECT_NEAR(fa.metrics.J, cv.metrics.J, 1e-3 * cv.metrics.J + 1e-14);  // A²·s
     EXPECT_NEAR(fa.metrics.nrmse_z, cv.metrics.nrmse_z, 1e-6);
+    di = std::max(di, max_abs_diff(fa.trace.i, cv.trace.i));                                     // A
+    dv = std::max(dv, std::abs(fa.metrics.v_c - cv.metrics.v_c) / cv.metrics.v_c);              // relative
+    dt = std::max({dt, std::abs(fa.trace.t_near - cv.trace.t_near), std::abs(fa.metrics.t_c - cv.metrics.t_c),
+                   std::abs(fa.trace.impacts.front().t - cv.trace.impacts.front().t)});          // s
   }
+  std::printf("[ info ] RK4 vs CVODE on 30 devices: current %.3g A, v_c %.3g relative, times %.3g s\n", di, dv, dt);
+  EXPECT_LT(di, 8e-7);  // A: "7.6e-7 A in the current"
+  EXPECT_LT(dv, 5e-6);  // "4e-6 relative in v_c"
+  EXPECT_LT(dt, 4e-9);  // s: "3 ns in t_c, t_near"
 }
 
 TEST(IntegratorAgreement, PhysicalAndIdentifiableModelsDrawTheSameCurrent) {
