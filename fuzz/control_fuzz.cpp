@@ -176,7 +176,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     fds.clear();
     r.server->poll_fds(&fds);
-    R2R_FUZZ_CHECK(::poll(fds.data(), fds.size(), 100) >= 0 || errno == EINTR, "poll");
+    // As the supervisor does: no sleep while requests already received wait to be handled.
+    R2R_FUZZ_CHECK(::poll(fds.data(), fds.size(), r.server->has_work() ? 0 : 100) >= 0 || errno == EINTR, "poll");
     r.server->handle(fds, 0, *r.supervisor);
     for (;;) {
       const ssize_t n = ::recv(fd, buf.data(), buf.size(), MSG_DONTWAIT);

@@ -369,10 +369,9 @@ void ControlServer::handle(const std::vector<pollfd>& fds, std::size_t first, Re
         continue;
       }
     }
-    // A client that said all it had to say gets its replies, then is closed (a half-closed client, as
-    // `printf ... | socat`, is served in full first).
-    const bool answered = c.in.find('\n') == std::string::npos && c.pending == 0;
-    if (c.eof && answered && c.out.empty() && c.queue.empty()) {
+    // A client that said all it had to say gets the replies to what it sent, then is closed (a half-closed
+    // client, as `printf ... | socat`, is served in full first). Deferred replies (operate) are not waited for.
+    if (c.eof && c.in.find('\n') == std::string::npos && c.out.empty()) {
       gone.push_back(id);
       continue;
     }
