@@ -465,11 +465,9 @@ void AdaptationWorker::process(OpSlot* slot) {
   if (!std::isnan(c.R_hat)) {
     std::string why;
     if (plausible_R_hat(c.R_hat, &why)) {
-      if (c.R_hat != R_hat_ && state_.alarm) {
-        R_hat_ = c.R_hat;
-        publish_safe();  // the safe records carry the R̂ in effect
-      }
+      const bool changed = c.R_hat != R_hat_;
       R_hat_ = c.R_hat;
+      if (changed && state_.alarm) publish_safe();  // the safe records carry the R̂ in effect
     } else {
       R_hat_rejected = true;
       ++n.R_hat_rejected;
