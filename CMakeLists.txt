@@ -21,6 +21,11 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
 set(R2R_PLUGIN_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib/r2r/plugins)
+# Installed executables find libr2r relative to themselves, so that an install under any prefix (and a copy of
+# it) runs without LD_LIBRARY_PATH: RUNPATH $ORIGIN/../lib (bin and sbin are siblings of the libdir's top).
+# Plugins get theirs from r2r_add_strategy_plugin.
+file(RELATIVE_PATH _r2r_bin_to_lib "/prefix/${CMAKE_INSTALL_BINDIR}" "/prefix/${CMAKE_INSTALL_LIBDIR}")
+set(CMAKE_INSTALL_RPATH "$ORIGIN/${_r2r_bin_to_lib}")
 # r2r_add_strategy_plugin(): how every strategy plugin is built, in the tree and out of it.
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(R2RStrategyPlugin)
@@ -61,3 +66,6 @@ endif()
 
 # Install rules of headers, libr2r, the CMake package (find_package(r2r)); plugins install themselves.
 include(R2RInstall)
+
+# Debian packages (cpack -G DEB): r2r and r2r-dev.
+include(R2RPackage)

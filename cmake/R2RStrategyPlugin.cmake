@@ -11,8 +11,11 @@
 #     R2R_SANITIZE, see below);
 #   - written to OUTPUT_DIRECTORY, else ${R2R_PLUGIN_OUTPUT_DIRECTORY} (in the r2r tree: build/lib/r2r/plugins),
 #     else ${CMAKE_CURRENT_BINARY_DIR};
-#   - installed to ${R2R_PLUGIN_INSTALL_DIR} (default ${CMAKE_INSTALL_LIBDIR}/r2r/plugins, component "plugins")
-#     unless NO_INSTALL.
+#   - installed to ${R2R_PLUGIN_INSTALL_DIR} (component "plugins") unless NO_INSTALL. In the r2r tree that is
+#     ${CMAKE_INSTALL_LIBDIR}/r2r/plugins; after find_package(r2r) it is the plugin directory of the r2r found
+#     (r2r_PLUGIN_DIR), the one its r2rd and tools search by default, so that `cmake --install` of a plugin
+#     project deploys it. Set R2R_PLUGIN_INSTALL_DIR to install elsewhere (then name it in R2R_PLUGIN_PATH);
+#   - an install RUNPATH from the plugin directory to libr2r's, for plugins that link r2r::r2r.
 include_guard(GLOBAL)
 include(GNUInstallDirs)
 
@@ -20,11 +23,31 @@ set(_R2R_PLUGIN_VERSION_SCRIPT "${CMAKE_CURRENT_LIST_DIR}/r2r_strategy_plugin.ma
 if(NOT DEFINED R2R_PLUGIN_INSTALL_DIR)
   set(R2R_PLUGIN_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/r2r/plugins")
 endif()
+if(NOT DEFINED R2R_LIBRARY_INSTALL_DIR)
+  set(R2R_LIBRARY_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}")
+endif()
+
+# "$ORIGIN/<plugin dir to libdir>" when both are relative to one prefix or both absolute, else "".
+function(_r2r_plugin_install_rpath out)
+  set(dir "${R2R_PLUGIN_INSTALL_DIR}")
+  set(lib "${R2R_LIBRARY_INSTALL_DIR}")
+  set(rpath "")
+  if(NOT IS_ABSOLUTE "${dir}" AND NOT IS_ABSOLUTE "${lib}")
+    file(RELATIVE_PATH rel "/prefix/${dir}" "/prefix/${lib}")
+    set(rpath "$ORIGIN/${rel}")
+  elseif(IS_ABSOLUTE "${dir}" AND IS_ABSOLUTE "${lib}")
+    file(RELATIVE_PATH rel "${dir}" "${lib}")
+    set(rpath "$ORIGIN/${rel}")
+  endif()
+  set(${out} "${rpath}" PARENT_SCOPE)
+endfunction()
 
 function(r2r_add_strategy_plugin id)
   cmake_parse_arguments(ARG "NO_INSTALL" "OUTPUT_DIRECTORY" "SOURCES;LIBS" ${ARGN})
-  if(NOT id MATCHES "^[a-z][a-z0-9_]*$")
-    message(FATAL_ERROR "r2r_add_strategy_plugin: id '${id}' must match [a-z][a-z0-9_]*")
+  # The loader's rule (r2r::is_valid_strategy_id), which the config's strategy.id follows too.
+  string(LENGTH "${id}" id_length)
+  if(NOT id MATCHES "^[a-z][a-z0-9_]*$" OR id_length GREATER 64)
+    message(FATAL_ERROR "r2r_add_strategy_plugin: id '${id}' must match [a-z][a-z0-9_]* (at most 64 characters)")
   endif()
   if(NOT ARG_SOURCES)
     message(FATAL_ERROR "r2r_add_strategy_plugin(${id}): no SOURCES")
@@ -66,6 +89,8 @@ function(r2r_add_strategy_plugin id)
     target_link_options(${target} PRIVATE "LINKER:-z,defs")
   endif()
   set_property(GLOBAL APPEND PROPERTY R2R_STRATEGY_PLUGIN_TARGETS ${target})
+  _r2r_plugin_install_rpath(rpath)
+  set_target_properties(${target} PROPERTIES INSTALL_RPATH "${rpath}")
   if(NOT ARG_NO_INSTALL)
     install(TARGETS ${target} LIBRARY DESTINATION "${R2R_PLUGIN_INSTALL_DIR}" COMPONENT plugins)
   endif()

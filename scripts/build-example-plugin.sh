@@ -1,9 +1,13 @@
 #!/usr/bin/env bash
-# Builds the out-of-tree example strategy plugin against an *installed* r2r SDK, as a third party would:
-#   1. cmake --install <build> --prefix <work>/prefix --component sdk
-#   2. configure sdk/examples/strategy_example with -DCMAKE_PREFIX_PATH=<work>/prefix, in <work>/build
+# Builds the out-of-tree example strategy plugin against an *installed* r2r, as a third party would:
+#   1. cmake --install <build> --prefix <work>/prefix                  (all of r2r: libr2r, SDK, r2rd, tools, plugins)
+#   2. configure sdk/examples/strategy_example with -DCMAKE_PREFIX_PATH=<work>/prefix in <work>/build, with no
+#      build type given (the example defaults it)
 #   3. build it: <work>/build/plugins/r2r_strategy_coordinate_search.so
-# Usage: scripts/build-example-plugin.sh [build-dir (default: build)] [work-dir (default: <build>/example-plugin)]
+#   4. cmake --install <work>/build, with no prefix given: the plugin goes to the plugin directory of the r2r
+#      found, <work>/prefix/lib/r2r/plugins
+# scripts/install-test.sh then checks the installed tree. Usage:
+#   scripts/build-example-plugin.sh [build-dir (default: build)] [work-dir (default: <build>/example-plugin)]
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -16,10 +20,11 @@ mkdir -p "$work_dir"
 generator=()
 if command -v ninja >/dev/null 2>&1; then generator=(-G Ninja); fi
 
-cmake --install "$build_dir" --prefix "$work_dir/prefix" --component sdk
+cmake --install "$build_dir" --prefix "$work_dir/prefix" >"$work_dir/install.log"
 cmake -S "$source_dir/sdk/examples/strategy_example" -B "$work_dir/build" "${generator[@]}" \
-      -DCMAKE_PREFIX_PATH="$work_dir/prefix" -DCMAKE_BUILD_TYPE=RelWithDebInfo
+      -DCMAKE_PREFIX_PATH="$work_dir/prefix"
 cmake --build "$work_dir/build" -j 2
+cmake --install "$work_dir/build"
 
 plugin="$work_dir/build/plugins/r2r_strategy_coordinate_search.so"
 test -f "$plugin"

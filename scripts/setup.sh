@@ -10,6 +10,9 @@ packages=(
   nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   libsystemd-dev systemd zlib1g-dev gnuplot-nox file python3
   clang-14 libclang-rt-14-dev llvm-14
+  # r2r-sim export (HDF5 C API) and its read-back test (h5py, pandas from Debian's python3); the Debian package
+  # build and smoke test (cpack: dpkg-shlibdeps; scripts/deb-test.sh).
+  libhdf5-dev python3-h5py python3-pandas dpkg-dev
 )
 
 missing=()

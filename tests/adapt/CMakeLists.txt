@@ -2,3 +2,6 @@
 r2r_add_test(sdk_options_test SOURCES sdk_options_test.cpp LIBS yaml-cpp)
 r2r_add_test(sdk_adapter_test SOURCES sdk_adapter_test.cpp)
 r2r_add_test(strategy_problem_test SOURCES strategy_problem_test.cpp)
+# One id rule for the loader, the config and the docs.
+r2r_add_test(strategy_id_test SOURCES strategy_id_test.cpp)
+target_compile_definitions(strategy_id_test PRIVATE R2R_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

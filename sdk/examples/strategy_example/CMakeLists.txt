@@ -1,8 +1,15 @@
 # An out-of-tree strategy plugin, built against an installed r2r:
-#   cmake -S . -B build -DCMAKE_PREFIX_PATH=<r2r prefix> && cmake --build build
-#   R2R_PLUGIN_PATH=$PWD/build/plugins r2rd ...   (strategy id: coordinate_search)
+#   cmake -S . -B build -DCMAKE_PREFIX_PATH=<r2r prefix> && cmake --build build && cmake --install build
+# The install puts r2r_strategy_coordinate_search.so into the plugin directory of that r2r (r2r_PLUGIN_DIR),
+# where its r2rd and tools find it by id (coordinate_search) without any R2R_PLUGIN_PATH. Before installing, or
+# for a plugin kept elsewhere: R2R_PLUGIN_PATH=$PWD/build/plugins r2rd ...
 cmake_minimum_required(VERSION 3.25)
 project(r2r_strategy_example LANGUAGES CXX)
+
+# Optimized unless told otherwise: CMake's empty default build type compiles without any -O.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
 
 find_package(r2r 0.1 REQUIRED)
 

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "r2r/adapt/plugin_loader.hpp"
+#include "r2r/adapt/strategy_id.hpp"
 
 namespace fs = std::filesystem;
 
@@ -34,12 +35,7 @@ std::string dl_message() {
   return e != nullptr ? std::string(e) : std::string("no reason given");
 }
 
-bool valid_id(const char* id) {
-  if (id == nullptr || id[0] < 'a' || id[0] > 'z') return false;
-  for (const char* c = id; *c != '\0'; ++c)
-    if (!((*c >= 'a' && *c <= 'z') || (*c >= '0' && *c <= '9') || *c == '_')) return false;
-  return std::strlen(id) <= 64;
-}
+bool valid_id(const char* id) { return id != nullptr && is_valid_strategy_id(id); }
 
 bool plugin_file(const fs::path& p) {
   const std::string name = p.filename().string();

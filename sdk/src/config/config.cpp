@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "problems.hpp"
+#include "r2r/adapt/strategy_id.hpp"
 #include "r2r/config/yaml_reader.hpp"
 #include "r2r/model/device.hpp"
 
@@ -36,13 +37,6 @@ std::vector<std::pair<std::string, std::string>> split_problems(const std::strin
 std::string parent_key(const std::string& key) {
   const auto cut = key.find_last_of(".[");
   return cut == std::string::npos ? std::string() : key.substr(0, cut);
-}
-
-bool valid_plugin_id(const std::string& id) {
-  if (id.empty()) return false;
-  return std::all_of(id.begin(), id.end(), [](char c) {
-    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
-  });
 }
 
 void validate_adapted(const std::vector<int>& adapted, Mapping mapping, Problems* p) {
@@ -106,7 +100,8 @@ std::string DeviceSpec::validate() const {
 
 std::string StrategySpec::validate(Mapping mapping) const {
   Problems p;
-  if (!valid_plugin_id(id)) p.add("id", "must be a plugin id (letters, digits, '_', '-'), got '" + id + "'");
+  if (!is_valid_strategy_id(id))
+    p.add("id", std::string("must be a plugin id (") + kStrategyIdRule + "), got '" + id + "'");
   validate_adapted(adapted, mapping, &p);
   bool bounds_ok = p.finite("bounds", bound_lower) && p.finite("bounds", bound_upper);
   // x = θ̂/θ_nom starts at 1 (operation 1 uses θ_nom), so the box must contain 1 strictly and stay positive.
