@@ -11,6 +11,11 @@ add_library(r2rd_protocol STATIC src/crc32.cpp src/driver_protocol.cpp src/frame
 target_include_directories(r2rd_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(r2rd_protocol PUBLIC r2r::r2r PRIVATE r2r_warnings ZLIB::ZLIB)
 
+# One operation record as a table row: r2rd --foreground and r2rctl watch/history print the same columns.
+add_library(r2r_record_table STATIC r2rctl/record_table.cpp)
+target_include_directories(r2r_record_table PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/r2rctl)
+target_link_libraries(r2r_record_table PUBLIC nlohmann_json::nlohmann_json PRIVATE r2r_warnings)
+
 # Everything of r2rd but main(), so that tests can drive pieces of it in-process.
 add_library(r2rd_core STATIC
   src/daemon_options.cpp
@@ -33,39 +38,46 @@ add_library(r2rd_core STATIC
   src/daemon.cpp)
 target_link_libraries(r2rd_core
   PUBLIC r2rd_protocol r2r::r2r nlohmann_json::nlohmann_json spdlog::spdlog Threads::Threads
-  PRIVATE r2r_warnings PkgConfig::SYSTEMD)
+  PRIVATE r2r_warnings PkgConfig::SYSTEMD r2r_record_table)
 target_compile_definitions(r2rd_core PUBLIC R2R_VERSION_STRING="${PROJECT_VERSION}")
 
 add_executable(r2rd src/r2rd_main.cpp)
 target_link_libraries(r2rd PRIVATE r2rd_core r2r_warnings CLI11::CLI11)
 
-add_executable(r2rctl r2rctl/main.cpp r2rctl/control_client.cpp r2rctl/tables.cpp)
-target_link_libraries(r2rctl PRIVATE r2r_warnings CLI11::CLI11 nlohmann_json::nlohmann_json)
+add_executable(r2rctl r2rctl/main.cpp r2rctl/control_client.cpp r2rctl/tables.cpp r2rctl/instances.cpp)
+target_link_libraries(r2rctl PRIVATE r2r_warnings CLI11::CLI11 nlohmann_json::nlohmann_json r2r_record_table)
 target_compile_definitions(r2rctl PRIVATE R2R_VERSION_STRING="${PROJECT_VERSION}")
 
 add_executable(r2r-fake-driver fake_driver/main.cpp fake_driver/fake_driver.cpp)
 target_link_libraries(r2r-fake-driver PRIVATE r2rd_protocol r2r::r2r r2r_warnings CLI11::CLI11)
 target_compile_definitions(r2r-fake-driver PRIVATE R2R_VERSION_STRING="${PROJECT_VERSION}")
 
-# Installed: binaries in bin (r2rd in sbin, it is a system daemon), the shipped configs in etc/r2r (r2rd.yaml is
-# the default --config), the unit in the systemd system unit directory, the sysusers entry that creates the r2r
-# user, the daemon's documentation. The unit names the absolute paths of the prefix configured here: configure
-# with the prefix you install to (packagers: -DCMAKE_INSTALL_PREFIX=/usr -DCMAKE_INSTALL_SYSCONFDIR=/etc).
+# Installed: binaries in bin (r2rd in sbin, it is a system daemon), the shipped configs in the configuration
+# directory (<prefix>/etc/r2r, /etc/r2r under /usr; r2rd.yaml is the default --config), the units r2rd.service
+# (one relay) and r2rd@.service (one instance per relay, /etc/r2r/<instance>.yaml) in the systemd system unit
+# directory, the sysusers entry that creates the r2r user, the daemon's documentation. The units name the
+# absolute paths of the prefix installed to, rendered at install time (cmake --install --prefix, cpack).
 install(TARGETS r2rd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR} COMPONENT daemon)
 install(TARGETS r2rctl r2r-fake-driver RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT daemon)
 set(R2R_SYSTEMD_UNIT_DIR "lib/systemd/system" CACHE PATH "systemd system unit directory (relative to the prefix)")
 set(R2R_SYSUSERS_DIR "lib/sysusers.d" CACHE PATH "sysusers.d directory (relative to the prefix)")
-install(FILES ${PROJECT_SOURCE_DIR}/configs/r2rd.yaml ${PROJECT_SOURCE_DIR}/configs/r2rd-dm.yaml
-  DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/r2r COMPONENT daemon)
-# systemd/r2rd.service names the usual paths (/usr/sbin/r2rd, /etc/r2r/r2rd.yaml); the installed copy names
-# this prefix's (the tests render one with build-tree paths the same way).
-file(READ ${PROJECT_SOURCE_DIR}/systemd/r2rd.service _r2rd_unit)
-string(REPLACE "/usr/sbin/r2rd" "${CMAKE_INSTALL_FULL_SBINDIR}/r2rd" _r2rd_unit "${_r2rd_unit}")
-string(REPLACE "/etc/r2r/r2rd.yaml" "${CMAKE_INSTALL_FULL_SYSCONFDIR}/r2r/r2rd.yaml" _r2rd_unit "${_r2rd_unit}")
-string(REPLACE "file:///usr/share/doc/r2r/" "file://${CMAKE_INSTALL_FULL_DOCDIR}/" _r2rd_unit "${_r2rd_unit}")
-file(WRITE ${PROJECT_BINARY_DIR}/systemd/r2rd.service "${_r2rd_unit}")
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/systemd/r2rd.service)
-install(FILES ${PROJECT_BINARY_DIR}/systemd/r2rd.service DESTINATION ${R2R_SYSTEMD_UNIT_DIR} COMPONENT daemon)
+# systemd/r2rd.service and r2rd@.service name the usual paths (/usr/sbin/r2rd, /etc/r2r/...); the installed
+# copies name this prefix's (tests/daemon/systemd_test.cpp renders build-tree copies the same way).
+set(_r2rd_install_code [==[
+  include("@PROJECT_SOURCE_DIR@/cmake/R2RInstallTime.cmake")
+  r2r_install_full_dir(_etc "@CMAKE_INSTALL_SYSCONFDIR@")
+  r2r_install_full_dir(_sbin "@CMAKE_INSTALL_SBINDIR@")
+  r2r_install_full_dir(_doc "@CMAKE_INSTALL_DOCDIR@")
+  r2r_install_full_dir(_units "@R2R_SYSTEMD_UNIT_DIR@")
+  r2r_install_files("${_etc}/r2r" "@PROJECT_SOURCE_DIR@/configs/r2rd.yaml" "@PROJECT_SOURCE_DIR@/configs/r2rd-dm.yaml")
+  foreach(_unit r2rd.service r2rd@.service)
+    r2r_install_rendered("@PROJECT_SOURCE_DIR@/systemd/${_unit}" "${_units}" "${_unit}" "@PROJECT_BINARY_DIR@/install-time"
+                         "/usr/sbin/r2rd=>${_sbin}/r2rd" "/etc/r2r/=>${_etc}/r2r/"
+                         "file:///usr/share/doc/r2r/=>file://${_doc}/")
+  endforeach()
+]==])
+string(CONFIGURE "${_r2rd_install_code}" _r2rd_install_code @ONLY)
+install(CODE "${_r2rd_install_code}" COMPONENT daemon)
 install(FILES ${PROJECT_SOURCE_DIR}/systemd/r2rd.sysusers DESTINATION ${R2R_SYSUSERS_DIR} RENAME r2rd.conf
   COMPONENT daemon)
 install(FILES ${PROJECT_SOURCE_DIR}/docs/daemon.md ${PROJECT_SOURCE_DIR}/docs/driver-protocol.md

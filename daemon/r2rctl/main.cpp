@@ -1,6 +1,11 @@
 // r2rctl: the command-line client of r2rd's control socket (docs/daemon.md, "Control protocol").
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -8,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "control_client.hpp"
+#include "instances.hpp"
 #include "tables.hpp"
 
 using nlohmann::json;
@@ -16,9 +22,15 @@ namespace {
 
 enum Exit { kOk = 0, kDaemonError = 1, kUsage = 2, kNoDaemon = 3 };
 
-std::string default_socket() {
+// The most records one `history` reply carries (r2rd refuses more).
+constexpr int kMaxHistory = 5000;
+
+// --socket, else --instance NAME (RUNDIR/NAME/control.sock), else $R2RD_SOCKET, else RUNDIR/control.sock.
+std::string resolve_socket(const std::string& socket, const std::string& instance, const std::string& runtime_dir) {
+  if (!socket.empty()) return socket;
+  if (!instance.empty()) return r2r::ctl::instance_socket(runtime_dir, instance);
   if (const char* s = std::getenv("R2RD_SOCKET"); s != nullptr && *s != '\0') return s;
-  return "/run/r2rd/control.sock";
+  return r2r::ctl::instance_socket(runtime_dir, "");
 }
 
 // "key=value" pairs into a JSON object; values parsed as JSON when they are JSON (numbers, true), else strings.
@@ -40,10 +52,20 @@ int main(int argc, char** argv) {
                "r2rctl"};
   app.set_version_flag("--version", R2R_VERSION_STRING);
   app.require_subcommand(1, 1);
-  std::string socket = default_socket();
+  // The options below are accepted before and after the subcommand (r2rctl status --json).
+  app.fallthrough();
+  std::string socket, instance, runtime_dir = r2r::ctl::kDefaultRuntimeDir;
   bool as_json = false;
   double timeout = 10.0;
-  app.add_option("-s,--socket", socket, "r2rd's control socket (default: $R2RD_SOCKET, else /run/r2rd/control.sock)");
+  auto* socket_opt = app.add_option("-s,--socket", socket,
+                                    "r2rd's control socket (default: --instance's, else $R2RD_SOCKET, else "
+                                    "RUNDIR/control.sock)");
+  app.add_option("-i,--instance", instance,
+                 "The r2rd of instance NAME (systemd unit r2rd@NAME.service): socket RUNDIR/NAME/control.sock")
+      ->type_name("NAME")
+      ->excludes(socket_opt);
+  app.add_option("--runtime-dir", runtime_dir, "Where the instances' sockets are (RUNDIR; default /run/r2rd)")
+      ->type_name("RUNDIR");
   app.add_flag("-j,--json", as_json, "Print the daemon's JSON (one object per line) instead of tables");
   app.add_option("-t,--timeout", timeout, "Seconds to wait for a reply")->check(CLI::PositiveNumber);
 
@@ -54,7 +76,9 @@ int main(int argc, char** argv) {
   auto* hist = app.add_subcommand("history", "The last N operations (or N from operation --from)");
   int n = 20;
   std::int64_t from = 0;
-  hist->add_option("-n,--count", n, "How many")->check(CLI::Range(1, 1000000));
+  hist->add_option("-n,--count", n, "How many (the daemon keeps the newest daemon.history.memory in memory; with "
+                                    "--from they are read from its files)")
+      ->check(CLI::Range(1, kMaxHistory));
   hist->add_option("--from", from, "First operation id (reads the history files)");
   auto* strategy = app.add_subcommand("strategy", "Strategy commands");
   strategy->require_subcommand(1, 1);
@@ -81,6 +105,7 @@ int main(int argc, char** argv) {
   watch->add_option("-e,--events", events, "Event kinds: operation, plant, alarm, strategy, strategy_error, config")
       ->delimiter(',');
   watch->add_option("-c,--count", watch_count, "Exit after this many operation events");
+  auto* list = app.add_subcommand("list", "The running r2rd instances in RUNDIR: name, pid, state, strategy, operations");
   auto* call = app.add_subcommand("call", "Send any method with JSON params (scripting, debugging)");
   std::string call_method, call_params = "{}";
   call->add_option("method", call_method, "Method name")->required();
@@ -93,6 +118,37 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? kOk : kUsage;
   }
+
+  if (const std::string why = instance.empty() ? "" : r2r::ctl::instance_name_problem(instance); !why.empty()) {
+    std::fprintf(stderr, "r2rctl: --instance: %s\n", why.c_str());
+    return kUsage;
+  }
+  if (list->parsed()) {
+    // A runtime directory there but closed to this user is not "nothing running".
+    if (::access(runtime_dir.c_str(), F_OK) == 0 && ::access(runtime_dir.c_str(), R_OK | X_OK) != 0) {
+      std::fprintf(stderr, "r2rctl: cannot read %s: %s (members of group r2r may)\n", runtime_dir.c_str(),
+                   std::strerror(errno));
+      return kNoDaemon;
+    }
+    json rows = json::array();
+    for (const r2r::ctl::RunningInstance& i : r2r::ctl::running_instances(runtime_dir, std::min(timeout, 2.0))) {
+      const json& st = i.status;
+      rows.push_back({{"instance", i.where.name.empty() ? "-" : i.where.name},
+                      {"socket", i.where.socket},
+                      {"pid", st.value("pid", json())},
+                      {"state", st.value("state", json())},
+                      {"strategy", st.contains("strategy") ? st["strategy"].value("id", json()) : json()},
+                      {"operations", st.contains("operations") ? st["operations"].value("durable", json()) : json()},
+                      {"config", st.value("config", json())},
+                      {"state_dir", st.value("state_dir", json())}});
+    }
+    if (as_json)
+      std::printf("%s\n", rows.dump().c_str());
+    else
+      std::fputs(r2r::ctl::render_instances(rows.get<std::vector<json>>(), runtime_dir).c_str(), stdout);
+    return kOk;
+  }
+  socket = resolve_socket(socket, instance, runtime_dir);
 
   if (status->parsed()) method = "status";
   if (par->parsed()) method = "params";
@@ -163,6 +219,8 @@ int main(int argc, char** argv) {
   const json& result = reply["result"];
   if (as_json) {
     std::printf("%s\n", result.dump().c_str());
+  } else if (call->parsed()) {  // scripting: the reply as it came, indented
+    if (method != "subscribe") std::printf("%s\n", result.dump(2).c_str());
   } else if (method == "status") {
     std::fputs(r2r::ctl::render_status(result).c_str(), stdout);
   } else if (method == "params") {
@@ -172,16 +230,16 @@ int main(int argc, char** argv) {
   } else if (method == "operate" && result.contains("operations")) {
     std::fputs(r2r::ctl::render_history(result).c_str(), stdout);
   } else if (method != "subscribe") {
-    std::printf("%s\n", result.dump(2).c_str());
+    std::fputs(r2r::ctl::render_reply(method, result).c_str(), stdout);
   }
   std::fflush(stdout);
   if (method != "subscribe") return kOk;
 
-  if (!as_json) std::fputs(r2r::ctl::render_history_header().c_str(), stdout);
+  if (!as_json && !call->parsed()) std::fputs(r2r::ctl::render_history_header().c_str(), stdout);
   int seen = 0;
   client.stream(
       [&](const json& e) {
-        if (as_json)
+        if (as_json || call->parsed())
           std::printf("%s\n", e.dump().c_str());
         else
           std::fputs(r2r::ctl::render_event(e).c_str(), stdout);

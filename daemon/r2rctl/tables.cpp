@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <sstream>
 
+#include "record_table.hpp"
+
 namespace r2r::ctl {
 
 using nlohmann::json;
@@ -24,10 +26,22 @@ std::string text(const json& j, const char* key) {
   return j[key].is_string() ? j[key].get<std::string>() : num(j[key]);
 }
 
+// One "  key   value" line. A multi-line value (YAML options, a driver's message) stays on its line, "; " between
+// its lines, so that the table has neither blank nor unindented lines.
 void row(std::ostringstream& o, const std::string& key, const std::string& value) {
+  std::string v;
+  for (char c : value) {
+    if (c == '\r') continue;
+    if (c == '\n') {
+      if (!v.empty() && v.back() != ' ') v += "; ";
+      continue;
+    }
+    v += c;
+  }
+  while (!v.empty() && (v.back() == ' ' || v.back() == ';')) v.pop_back();
   char b[64];
   std::snprintf(b, sizeof b, "  %-24s ", key.c_str());
-  o << b << value << "\n";
+  o << b << (v.empty() ? "-" : v) << "\n";
 }
 
 }  // namespace
@@ -129,28 +143,6 @@ std::string render_params(const json& p) {
   return o.str();
 }
 
-std::string render_history_header() {
-  char b[160];
-  std::snprintf(b, sizeof b, "%8s  %-8s %-12s %-11s %-11s %-8s %-7s %s\n", "k", "kind", "J (A^2 s)", "v_c (m/s)",
-                "NRMSE_z", "R_hat", "closed", "flags");
-  return b;
-}
-
-std::string render_record_row(const json& r) {
-  std::string flags;
-  if (r.value("fallback", false)) flags += "fallback ";
-  if (r.value("alarm", false)) flags += "alarm ";
-  if (r.value("replayed", false)) flags += "replayed ";
-  if (r.value("attempts", 1) > 1) flags += "attempts=" + std::to_string(r.value("attempts", 1)) + " ";
-  if (!r.value("strategy_error", std::string()).empty()) flags += "strategy-error ";
-  char b[200];
-  std::snprintf(b, sizeof b, "%8s  %-8s %-12s %-11s %-11s %-8s %-7s %s\n", num(r["k"], "%.0f").c_str(),
-                text(r, "kind").c_str(), num(r["J"], "%.4e").c_str(), num(r["v_c"], "%.4g").c_str(),
-                num(r["nrmse_z"], "%.3e").c_str(), num(r["R_hat"], "%.3f").c_str(), num(r["closed"]).c_str(),
-                flags.c_str());
-  return b;
-}
-
 std::string render_history(const json& h) {
   std::string out = render_history_header();
   for (const auto& r : h["operations"]) out += render_record_row(r);
@@ -165,6 +157,61 @@ std::string render_event(const json& e) {
   if (kind == "alarm") return std::string("ALARM ") + (d.value("active", false) ? "raised: " : "cleared: ") + text(d, "reason") + "\n";
   if (kind == "dropped") return "(" + text(d, "count") + " events dropped: this client was too slow)\n";
   return kind + ": " + d.dump() + "\n";
+}
+
+std::string render_reply(const std::string& method, const json& r) {
+  std::ostringstream o;
+  if (method == "pause") {
+    o << "paused: the best theta so far is served and nothing is told (the simulator stops operating)\n";
+  } else if (method == "resume") {
+    o << "resumed: adapting again\n";
+  } else if (method == "save") {
+    o << "saved " << text(r, "saved") << " (" << text(r, "operations") << " operations)\n";
+  } else if (method == "strategy.select") {
+    o << "strategy " << text(r, "selected") << " " << text(r, "version");
+    if (r.contains("options") && r["options"].is_string() && !r["options"].get<std::string>().empty()) {
+      // Options given as key=value pairs travel as a JSON object: shown as YAML's "key: value".
+      const std::string text = r["options"].get<std::string>();
+      const json parsed = json::parse(text, nullptr, false);
+      std::string shown;
+      if (parsed.is_object()) {
+        for (const auto& [k, v] : parsed.items())
+          shown += (shown.empty() ? "" : ", ") + k + ": " + (v.is_string() ? v.get<std::string>() : v.dump());
+      } else {
+        shown = text;
+      }
+      o << " (options " << shown << ")";
+    }
+    o << " selected: it runs from the " << text(r, "effective") << ", with a fresh state\n";
+  } else if (method == "reset") {
+    o << "alarm cleared" << (r.value("alarm_was_active", false) ? " (it was active)" : " (it was not active)");
+    if (r.value("strategy_reset", false)) o << "; the strategy restarts from theta_nom at the next operation boundary";
+    o << "\n";
+  } else if (method == "operate" && r.contains("queued")) {
+    o << text(r, "queued") << " operations queued\n";
+  } else if (r.is_object()) {
+    // Any other reply: one key per line (the whole reply with --json).
+    for (const auto& [k, v] : r.items()) row(o, k, v.is_string() ? v.get<std::string>() : v.dump());
+  } else {
+    o << r.dump() << "\n";
+  }
+  return o.str();
+}
+
+std::string render_instances(const std::vector<json>& instances, const std::string& runtime_dir) {
+  if (instances.empty())
+    return "no r2rd running (no control socket answering in " + runtime_dir + " or " + runtime_dir + "/*/)\n";
+  std::ostringstream o;
+  char b[400];
+  const char* format = "%-16s %8s %-8s %-14s %10s  %s\n";
+  std::snprintf(b, sizeof b, format, "instance", "pid", "state", "strategy", "operations", "socket");
+  o << b;
+  for (const json& i : instances) {
+    std::snprintf(b, sizeof b, format, text(i, "instance").c_str(), text(i, "pid").c_str(), text(i, "state").c_str(),
+                  text(i, "strategy").c_str(), text(i, "operations").c_str(), text(i, "socket").c_str());
+    o << b;
+  }
+  return o.str();
 }
 
 }  // namespace r2r::ctl

@@ -209,7 +209,7 @@ json Supervisor::params() const {
 void Supervisor::m_history(ClientId c, const json& id, const json& p) {
   Params a(p, {"n", "from"});
   // Bounded so that a reply stays a few MB (a record is ~1 KB).
-  const std::int64_t n = a.integer("n", 20, 1, std::min(s_.options.history_memory, 5000));
+  const std::int64_t n = a.integer("n", 20, 1, 5000);  // without from: at most the history_memory newest
   const std::int64_t from = a.integer("from", 0, 0, INT64_MAX);
   if (!a.ok()) return s_.control->error(c, id, errors::kInvalidParameter, a.error());
   json ops = json::array();

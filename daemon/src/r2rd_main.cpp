@@ -9,8 +9,9 @@
 int main(int argc, char** argv) {
   using namespace r2r::daemon;
   CLI::App app{
-      "r2rd: the run-to-run soft-landing relay controller (R2R-IM). For each operation it asks the adaptation "
-      "strategy for theta_hat, computes the flatness-based voltage profile and predicted current, plays it on "
+      "r2rd: the run-to-run soft-landing relay controller. For each operation it asks the adaptation strategy "
+      "of the config (strategy.id: nelder_mead is R2R-IM, r2r_dm is R2R-DM, or any strategy plugin) for "
+      "theta_hat, computes the flatness-based voltage profile and predicted current, plays it on "
       "the plant (the built-in simulated relay, or a relay driver process attached over a Unix socket), "
       "compares the sampled current with the prediction, tells the strategy, and persists the record before "
       "acknowledging it. Controlled through a Unix control socket (r2rctl). r2rd never forks: run it under "
@@ -48,8 +49,8 @@ int main(int argc, char** argv) {
                "STATE_DIR/discarded-<time>/) instead of continuing from them. Needed when the state file is "
                "refused as corrupt, truncated or foreign.");
   app.add_flag("-f,--foreground", a.foreground,
-               "Print one progress line per operation on stdout (k, kind, J, v_c, NRMSE_z, R_hat, flags) instead "
-               "of logging it. r2rd never forks either way; logs go to stderr.");
+               "Print one line per operation on stdout instead of logging it, with the columns of `r2rctl watch`: "
+               "k, kind, J, v_c, NRMSE_z, R_hat, closed, flags. r2rd never forks either way; logs go to stderr.");
   app.add_flag("--check", a.check_only, "Validate the config and exit (0: usable, 2: errors, listed with file:line)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error (overrides daemon.log.level)")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
@@ -59,7 +60,10 @@ int main(int argc, char** argv) {
       "Exit codes: 0 stopped as asked; 1 runtime failure; 2 bad config or command line; 3 state file refused "
       "(see --reset-state); 4 real time required but refused; 5 another r2rd holds the state directory or "
       "socket.\n"
-      "Plugins are searched in R2R_PLUGIN_PATH, then next to the binary (../lib/r2r/plugins).");
+      "Strategy plugins (r2r_strategy_<id>.so) are searched in R2R_PLUGIN_PATH (colon-separated), then next to the "
+      "binary (../lib/r2r/plugins), then in the installed plugin directory.\n"
+      "Several relays on one host: one r2rd each, e.g. the systemd template r2rd@NAME.service (/etc/r2r/NAME.yaml, "
+      "sockets in /run/r2rd/NAME; r2rctl --instance NAME).");
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {

@@ -14,6 +14,7 @@
 
 #include "config_diff.hpp"
 #include "frame_io.hpp"
+#include "record_table.hpp"
 #include "strategy_factory.hpp"
 
 namespace r2r::daemon {
@@ -171,21 +172,10 @@ void Supervisor::drain_plant_events() {
 
 void Supervisor::progress(const json& r) {
   if (s_.foreground) {
-    if (!progress_header_) {
-      std::printf("%8s  %-8s %-11s %-10s %-10s %-8s %s\n", "k", "kind", "J (A^2 s)", "v_c (m/s)", "NRMSE_z",
-                  "R_hat", "flags");
-      progress_header_ = true;
-    }
-    std::string flags;
-    if (r.value("fallback", false)) flags += " fallback";
-    if (!r["closed"].is_null() && !r["closed"].get<bool>()) flags += " not-closed";
-    if (r.value("alarm", false)) flags += " ALARM";
-    if (r.value("replayed", false)) flags += " replayed";
-    if (!r.value("strategy_error", std::string()).empty()) flags += " strategy-error";
-    std::printf("%8lld  %-8s %-11s %-10s %-10s %-8s%s\n", static_cast<long long>(r["k"].get<std::int64_t>()),
-                r["kind"].get<std::string>().c_str(), number_text(r["J"], "%.4e").c_str(),
-                number_text(r["v_c"], "%.4g").c_str(), number_text(r["nrmse_z"], "%.3e").c_str(),
-                number_text(r["R_hat"], "%.3f").c_str(), flags.c_str());
+    // The columns of r2rctl watch (daemon/r2rctl/record_table.hpp).
+    if (!progress_header_) std::fputs(ctl::render_history_header().c_str(), stdout);
+    progress_header_ = true;
+    std::fputs(ctl::render_record_row(r).c_str(), stdout);
     std::fflush(stdout);
   } else if (s_.options.log_operations) {
     spdlog::info("operation {} {}: J={} v_c={} NRMSE_z={} R_hat={}", r["k"].get<std::int64_t>(),
