@@ -25,3 +25,11 @@ target_compile_definitions(montecarlo_exit_test PRIVATE
   R2R_BINARY_DIR="${PROJECT_BINARY_DIR}")  # for daemon/daemon_test_support.hpp (its Process)
 add_dependencies(montecarlo_exit_test r2r-sim r2r_strategy_nelder_mead r2r_strategy_r2r_dm)
 target_include_directories(montecarlo_exit_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+
+# The data: export (HDF5, CSV; read back with python3-h5py and pandas), --device-index, compare-montecarlo.sh.
+r2r_add_test(montecarlo_data_test SOURCES montecarlo_data_test.cpp LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(montecarlo_data_test PRIVATE
+  R2R_SIM_EXE="$<TARGET_FILE:r2r-sim>"
+  R2R_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(montecarlo_data_test r2r-sim r2r_strategy_nelder_mead r2r_strategy_r2r_dm)
+target_include_directories(montecarlo_data_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)

@@ -28,7 +28,8 @@ using r2r::testing::ToolRun;
 const std::vector<std::string> kResultFiles{"r2r_im/percentiles.csv", "r2r_dm/percentiles.csv", "r2r_im/worst.csv",
                                             "r2r_dm/worst.csv",       "sensitivity.csv",        "sensitivity.md",
                                             "summary.json",           "report.md"};
-const std::vector<std::string> kFigures{"fig_a_v_c", "fig_b_nrmse_z", "fig_c_t_c_error", "fig_d_worst_z", "fig_e_theta"};
+const std::vector<std::string> kFigures{"fig_a_v_c",     "fig_b_nrmse_z",      "fig_c_t_c_error",
+                                        "fig_d_worst_z", "fig_e_theta_r2r_im", "fig_e_theta_r2r_dm"};
 
 class MonteCarloCli : public r2r::testing::ToolTest {
  protected:
@@ -202,8 +203,8 @@ TEST_F(MonteCarloCli, SmallRunWritesFiguresReportAndSensitivity) {
   EXPECT_LT(p50, 0.5);
   // The worst devices' trajectories: a row per sample.
   const std::string worst = read_text(tmp_ / "small" / "r2r_im" / "worst.csv");
-  EXPECT_EQ(std::count(worst.begin(), worst.end(), '\n'), 801);
-  EXPECT_EQ(worst.rfind("t,z_ref,device ", 0), 0u);
+  EXPECT_EQ(std::count(worst.begin(), worst.end(), '\n'), 1 + 2 * 800);  // one block per criterion
+  EXPECT_EQ(worst.rfind("criterion,device,value,t,z_ref,z\nnrmse_z,", 0), 0u);
 
   // `sensitivity` prints the same table the report embeds.
   const ToolRun s = run({"sensitivity", "--config", config_});

@@ -23,11 +23,21 @@ add_executable(r2r-sim
   montecarlo_job.cpp
   montecarlo_output.cpp
   montecarlo_report.cpp
-  progress_meter.cpp)
-target_link_libraries(r2r-sim PRIVATE r2r::r2r r2r_warnings CLI11::CLI11 nlohmann_json::nlohmann_json)
+  montecarlo_selection.cpp
+  progress_meter.cpp
+  # export: the records as HDF5 or CSV.
+  cmd_export.cpp
+  run_records.cpp
+  export_data.cpp
+  export_hdf5.cpp
+  export_csv.cpp)
+# HDF5's C API from Debian's libhdf5-dev, the serial build (its pkg-config name, whatever MPI builds are installed).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-serial)
+target_link_libraries(r2r-sim PRIVATE r2r::r2r r2r_warnings CLI11::CLI11 nlohmann_json::nlohmann_json PkgConfig::HDF5)
 target_compile_definitions(r2r-sim PRIVATE
   R2R_VERSION_STRING="${PROJECT_VERSION}"
   # Build-tree fallback for the gnuplot scripts; an installed binary finds them in ../share/r2r/plot.
   R2R_PLOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}/tools/plot"
   R2R_PLOT_INSTALL_RELDIR="${CMAKE_INSTALL_DATADIR}/r2r/plot")
-install(TARGETS r2r-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS r2r-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT tools)

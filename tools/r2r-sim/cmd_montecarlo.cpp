@@ -12,6 +12,7 @@
 #include "command.hpp"
 #include "montecarlo_job.hpp"
 #include "montecarlo_output.hpp"
+#include "montecarlo_selection.hpp"
 #include "progress_meter.hpp"
 #include "r2r/experiment/record_store.hpp"
 
@@ -20,9 +21,9 @@ namespace r2r::sim {
 namespace {
 
 struct MonteCarloOptions {
-  std::string config_path, out_dir, devices, operations, threads, seed, shard;
+  std::string config_path, out_dir, devices, operations, threads, seed, shard, device_index;
   CLI::Option *devices_opt = nullptr, *operations_opt = nullptr, *threads_opt = nullptr, *seed_opt = nullptr,
-              *shard_opt = nullptr;
+              *shard_opt = nullptr, *device_index_opt = nullptr;
   bool resume = false;
   bool progress = false;
   bool no_plot = false;
@@ -96,12 +97,17 @@ const char* kFooter =
     "  <label>/percentiles.csv  per operation k: p10..p90 of v_c [m/s], v_c_rel (v_c / the device's own\n"
     "                           uncontrolled rated-voltage v_c), t_c_error, t_near_error [s], nrmse_z, J [A^2*s],\n"
     "                           theta<j>_ratio (theta-hat_j / theta_j,true); not_closed, failures, fallbacks, clipped\n"
-    "  <label>/worst.csv        z(t), z_ref(t) at operation K of the worst devices (NRMSE_z, |t_c - t_ref|)\n"
-    "  figures/fig_*.png|svg    (a) v_c, (b) NRMSE_z, (c) t_c - t_ref, (d) worst z(t), (e) theta ratios (gnuplot;\n"
-    "                           skipped with a warning when gnuplot is missing, or with --no-plot)\n"
+    "  <label>/worst.csv        z(t), z_ref(t) at operation K of the worst devices: columns criterion (nrmse_z,\n"
+    "                           t_c_error), device, value (NRMSE_z, |t_c - t_ref| [s]), t [s], z_ref, z [m]\n"
+    "  figures/fig_*.png|svg    (a) v_c, (b) NRMSE_z, (c) t_c - t_ref, (d) worst z(t), (e) theta ratios, one\n"
+    "                           fig_e_theta_<label> per strategy (gnuplot; skipped with a warning when gnuplot is\n"
+    "                           missing, or with --no-plot)\n"
     "  sensitivity.csv|md, summary.json, report.md (last), manifest.json, records/\n"
     "  With --shard k/n only devices i = k (mod n) are run and only records/ and manifest.json are written:\n"
-    "  combine the shard directories with 'r2r-sim merge'.\n\n";
+    "  combine the shard directories with 'r2r-sim merge'.\n"
+    "  With --device-index i,j only those devices are run; the files describe them (N in the titles and\n"
+    "  summary.json is theirs), records/<label>/selection.rec holds their records ('r2r-sim export').\n"
+    "  'r2r-sim export DIR' writes the per-device, per-operation records as HDF5 or CSV.\n\n";
 
 const char* kExitCodes =
     "Exit codes:\n"
@@ -181,6 +187,12 @@ Status run_montecarlo_command(const MonteCarloOptions& o) {
   const int threads = job.settings.threads > 0
                           ? job.settings.threads
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (o.device_index_opt->count() > 0) {
+    if (o.resume || o.shard_opt->count() > 0)
+      return fail(ExitCode::bad_input, "--device-index runs a few devices at once: no --resume, no --shard");
+    if (Status s = parse_device_index(o.device_index, job.settings.devices, &job.device_index); !s.ok()) return s;
+    return run_device_selection(job, dir, {threads, o.progress || ProgressMeter::stderr_is_tty(), !o.no_plot});
+  }
   RunnerOptions ro;
   ro.settings = job.settings;
   ro.shard = shard;
@@ -260,6 +272,11 @@ Registration register_montecarlo(CLI::App& app) {
   o->shard_opt = cmd->add_option("--shard", o->shard, "Run only devices i = k (mod n) and write their records "
                                                       "(for a cluster; combine with 'r2r-sim merge').")
                      ->type_name("k/n");
+  o->device_index_opt =
+      cmd->add_option("--device-index", o->device_index,
+                      "Run only these devices of the N (e.g. the worst ones of a large run): their records are the "
+                      "full run's, bit for bit; the results describe just them.")
+          ->type_name("i[,j...]");
   cmd->add_flag("--resume", o->resume, "Continue the run in DIR: complete chunk files are loaded (after checking "
                                        "that they belong to this run), the rest is run.");
   cmd->add_flag("--progress", o->progress, "Draw the progress bar even when stderr is not a terminal.");

@@ -3,6 +3,7 @@
 // --strategy (nelder_mead, r2r_dm) on the same device.
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <cstdio>
 #include <memory>
 #include <vector>
@@ -56,6 +57,9 @@ const char* kFooter =
     "  feasible theta-hat and is told +inf, 'fallback'), compute the profile, operate the simulated device (pull-in\n"
     "  guarantee included), compute the metrics, tell the strategy. Operation k uses the R-hat of operation k-1.\n"
     "  A progress line (k/K, rate, J, NRMSE_z) goes to stderr unless --quiet.\n"
+    "  With --strategy a,b,...: each strategy runs on the same device with the same noise; DIR/<id>/ gets what\n"
+    "  DIR gets for one strategy (without the figure), DIR/convergence.png draws them all on the same axes\n"
+    "  (one theta panel each), DIR/summary.json lists them with their last operation.\n"
     "Writes into DIR (created when missing), only once all K operations are done:\n"
     "  operations.csv   one row per operation; header k,J,v_c,v_c_first,t_c_error,t_near_error,nrmse_z,\n"
     "                   closed_in_window,failure,fallback,R_hat, then theta_over_nom_<j> for every adapted j, then\n"
@@ -96,11 +100,31 @@ nlohmann::json timing_json(const std::vector<double>& per_operation) {
           {"total", total}};
 }
 
+// --strategy a,b,...: the ids, in order, without repeats. Empty: the config's strategy.id.
+Status parse_strategy_list(const RunOptions& o, std::vector<std::string>* ids) {
+  ids->clear();
+  if (o.strategy_opt->count() == 0) return ok_status();
+  std::size_t start = 0;
+  while (start <= o.strategy.size()) {
+    const std::size_t comma = std::min(o.strategy.find(',', start), o.strategy.size());
+    const std::string id = o.strategy.substr(start, comma - start);
+    if (id.empty()) return fail(ExitCode::bad_input, "--strategy: '" + o.strategy + "' has an empty id (ID[,ID...])");
+    if (std::find(ids->begin(), ids->end(), id) != ids->end())
+      return fail(ExitCode::bad_input, "--strategy: '" + id + "' is given twice");
+    ids->push_back(id);
+    start = comma + 1;
+  }
+  if (ids->size() > 1 && o.options_opt->count() > 0)
+    return fail(ExitCode::bad_input, "--options is for one strategy; with several (--strategy " + o.strategy +
+                                         ") each runs with the config's strategy.options only if it has none");
+  return ok_status();
+}
+
 // The flags that change the config: mapping, strategy id and options.
-Status apply_run_flags(const RunOptions& o, Config* cfg) {
+Status apply_run_flags(const RunOptions& o, const std::string& id, Config* cfg) {
   if (o.mapping_opt->count() > 0 && !parse_mapping(o.mapping, &cfg->mapping))
     return fail(ExitCode::bad_input, "--mapping: '" + o.mapping + "' is not paper or stops");
-  if (o.strategy_opt->count() > 0) cfg->strategy.id = o.strategy;
+  if (!id.empty()) cfg->strategy.id = id;
   if (o.options_opt->count() > 0) cfg->strategy.options_yaml = o.options_yaml;
   if (const std::string e = cfg->strategy.validate(cfg->mapping); !e.empty()) {
     std::string lines;
@@ -116,18 +140,18 @@ Status apply_run_flags(const RunOptions& o, Config* cfg) {
   return ok_status();
 }
 
-Status run_run(const RunOptions& o) {
-  Config cfg;
-  if (Status s = load_config(o.config_path, &cfg); !s.ok()) return s;
-  if (Status s = apply_device_flags(o.device, &cfg); !s.ok()) return s;
-  if (Status s = apply_integrator_flag(o.integrator, &cfg); !s.ok()) return s;
-  if (Status s = apply_run_flags(o, &cfg); !s.ok()) return s;
-  std::uint64_t K = 0;
-  if (!parse_uint64(o.operations, &K) || K < 1 || K > static_cast<std::uint64_t>(kMaxOperations))
-    return fail(ExitCode::bad_input, "--operations: '" + o.operations + "' is not an integer in 1.." +
-                                         std::to_string(kMaxOperations));
-  const Rho rho = cfg.device.resolve();
+// One strategy's K operations on the device: its rows, its summary.json, its last operation.
+struct StrategyRun {
+  std::string id;
+  std::vector<int> adapted;
+  std::unique_ptr<OperationsCsv> csv;
+  nlohmann::json summary;
+  OperationRecord last;
+};
 
+Status run_strategy(const RunOptions& o, const Config& cfg, std::uint64_t K, const std::string& progress_label,
+                    StrategyRun* out) {
+  const Rho rho = cfg.device.resolve();
   const PluginLoad found = find_strategy(cfg.strategy.id);
   if (!found.ok()) return fail(ExitCode::bad_input, found.error.message);
   const StrategyPlugin plugin = timed(*found.plugin);
@@ -135,14 +159,15 @@ Status run_run(const RunOptions& o) {
   const StrategyProblem problem = strategy_problem(cfg, cfg.strategy, strategy_seed);
   StrategyCreate made = StrategyInstance::create(plugin, problem);
   if (!made.ok()) return fail(ExitCode::bad_input, made.error.message);
-  const std::vector<int> adapted = problem.adapted_or_default();
+  out->id = plugin.id;
+  out->adapted = problem.adapted_or_default();
 
   DeviceRun run(cfg, rho, cfg.plant.noise_seed, cfg.plant.device_index, std::move(*made.instance));
-  OperationsCsv csv(adapted, problem.theta_nominal, theta_of(rho));
+  out->csv = std::make_unique<OperationsCsv>(out->adapted, problem.theta_nominal, theta_of(rho));
   std::vector<double> strategy_seconds;
   strategy_seconds.reserve(K);
-  RunProgress progress(static_cast<std::int64_t>(K), !o.quiet);
-  OperationRecord record;
+  RunProgress progress(static_cast<std::int64_t>(K), !o.quiet, progress_label);
+  OperationRecord& record = out->last;
   take_strategy_seconds();  // creation is not an operation
   const auto loop_start = std::chrono::steady_clock::now();
   for (std::uint64_t k = 1; k <= K; ++k) {
@@ -150,16 +175,16 @@ Status run_run(const RunOptions& o) {
     strategy_seconds.push_back(take_strategy_seconds());
     if (!st.ok()) {
       progress.finish();
-      return fail(ExitCode::internal, "operation " + std::to_string(k) + ": " + st.message + "; nothing written to " +
-                                          o.out_dir);
+      return fail(ExitCode::internal, plugin.id + ", operation " + std::to_string(k) + ": " + st.message +
+                                          "; nothing written to " + o.out_dir);
     }
-    csv.add(record);
+    out->csv->add(record);
     progress.update(static_cast<std::int64_t>(k), record.metrics.J, record.metrics.nrmse_z);
   }
   const double loop_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_start).count();
   progress.finish();
 
-  nlohmann::json summary;
+  nlohmann::json& summary = out->summary;
   summary["command"] = "run";
   summary["config"] = o.config_path;
   summary["strategy"] = {{"id", plugin.id},
@@ -173,7 +198,7 @@ Status run_run(const RunOptions& o) {
   summary["device_spec"] = device_spec_json(cfg.device);
   summary["theta_true"] = theta_json(theta_of(rho));
   summary["theta_nominal"] = theta_json(problem.theta_nominal);
-  summary["adapted"] = adapted;
+  summary["adapted"] = out->adapted;
   summary["operations"] = K;
   summary["final"] = metrics_json(record.metrics);
   summary["final"]["fallback"] = record.fallback;
@@ -182,27 +207,105 @@ Status run_run(const RunOptions& o) {
   summary["units"] = {{"J", "A^2*s"},           {"v_c", "m/s"},          {"t_c_error", "s"},
                       {"t_near_error", "s"},     {"nrmse_z", "1"},        {"R_hat", "Ohm"},
                       {"strategy_seconds", "s"}, {"loop_seconds", "s"}};
+  return ok_status();
+}
 
-  StagedOutput out(o.out_dir);
+std::string final_text(const OperationRecord& r) {
+  return "last J = " + format_short(r.metrics.J) + " A^2*s, NRMSE_z = " + format_short(r.metrics.nrmse_z) +
+         ", v_c = " + format_short(r.metrics.v_c) + " m/s";
+}
+
+Status run_run(const RunOptions& o) {
+  Config base;
+  if (Status s = load_config(o.config_path, &base); !s.ok()) return s;
+  if (Status s = apply_device_flags(o.device, &base); !s.ok()) return s;
+  if (Status s = apply_integrator_flag(o.integrator, &base); !s.ok()) return s;
+  std::vector<std::string> ids;
+  if (Status s = parse_strategy_list(o, &ids); !s.ok()) return s;
+  if (ids.empty()) ids.push_back("");  // the config's
+  std::vector<Config> configs(ids.size(), base);
+  for (std::size_t i = 0; i < ids.size(); ++i)
+    if (Status s = apply_run_flags(o, ids[i], &configs[i]); !s.ok()) return s;
+  std::uint64_t K = 0;
+  if (!parse_uint64(o.operations, &K) || K < 1 || K > static_cast<std::uint64_t>(kMaxOperations))
+    return fail(ExitCode::bad_input, "--operations: '" + o.operations + "' is not an integer in 1.." +
+                                         std::to_string(kMaxOperations));
+
+  // Every plugin is found before any runs (an unknown id in the list costs no work).
+  for (const Config& c : configs)
+    if (const PluginLoad found = find_strategy(c.strategy.id); !found.ok())
+      return fail(ExitCode::bad_input, found.error.message);
+  // Every strategy on the same device, with the same noise streams: a paired comparison.
+  std::vector<StrategyRun> runs(ids.size());
+  for (std::size_t i = 0; i < ids.size(); ++i)
+    if (Status s = run_strategy(o, configs[i], K, ids.size() > 1 ? "run " + configs[i].strategy.id : "run", &runs[i]);
+        !s.ok())
+      return s;
+  const Config& cfg = configs.front();
+
+  if (runs.size() == 1) {
+    const StrategyRun& r = runs.front();
+    StagedOutput out(o.out_dir);
+    if (Status s = out.open(); !s.ok()) return s;
+    if (Status s = out.write("operations.csv", r.csv->text()); !s.ok()) return s;
+    bool plotted = false;
+    if (!o.no_plot) {
+      const std::string title = "r2r-sim run: strategy " + r.id + ", mapping " + to_string(cfg.mapping) + ", " +
+                                std::to_string(K) + " operations, " + final_text(r.last);
+      if (Status s = stage_convergence_plot(out, {{r.id, out.temp_path("operations.csv")}}, r.adapted, title, &plotted);
+          !s.ok())
+        return s;
+    }
+    if (Status s = out.write("summary.json", dump(r.summary)); !s.ok()) return s;
+    if (Status s = out.commit(); !s.ok()) return s;
+    std::printf("run: %s, %llu operations, %s; strategy %.3g ms/operation; wrote %s/{operations.csv,%ssummary.json}\n",
+                r.id.c_str(), static_cast<unsigned long long>(K), final_text(r.last).c_str(),
+                1e3 * r.summary["strategy_seconds"]["mean"].get<double>(), o.out_dir.c_str(),
+                plotted ? "convergence.png," : "");
+    return ok_status();
+  }
+
+  // Several: DIR/<id>/ as a single run would write it (without a figure), then DIR/convergence.png with every
+  // strategy on the same axes and DIR/summary.json listing them.
+  const std::filesystem::path dir(o.out_dir);
+  std::vector<std::unique_ptr<StagedOutput>> parts;
+  nlohmann::json listed = nlohmann::json::array();
+  for (const StrategyRun& r : runs) {
+    parts.push_back(std::make_unique<StagedOutput>(dir / r.id));
+    if (Status s = parts.back()->open(); !s.ok()) return s;
+    if (Status s = parts.back()->write("operations.csv", r.csv->text()); !s.ok()) return s;
+    if (Status s = parts.back()->write("summary.json", dump(r.summary)); !s.ok()) return s;
+    listed.push_back({{"id", r.id}, {"dir", r.id}, {"final", r.summary["final"]}});
+  }
+  StagedOutput out(dir);
   if (Status s = out.open(); !s.ok()) return s;
-  if (Status s = out.write("operations.csv", csv.text()); !s.ok()) return s;
   bool plotted = false;
   if (!o.no_plot) {
-    const std::string title = "r2r-sim run: strategy " + plugin.id + ", mapping " + to_string(cfg.mapping) + ", " +
-                              std::to_string(K) + " operations, last J = " + format_short(record.metrics.J) +
-                              " A^2*s, NRMSE_z = " + format_short(record.metrics.nrmse_z) +
-                              ", v_c = " + format_short(record.metrics.v_c) + " m/s";
-    if (Status s = stage_convergence_plot(out, adapted, title, &plotted); !s.ok()) return s;
+    std::vector<ConvergenceSeries> series;
+    std::string names;
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      series.push_back({runs[i].id, parts[i]->temp_path("operations.csv")});
+      names += (names.empty() ? "" : " vs ") + runs[i].id;
+    }
+    const std::string title = "r2r-sim run: " + names + " on one device, mapping " + to_string(cfg.mapping) + ", " +
+                              std::to_string(K) + " operations";
+    if (Status s = stage_convergence_plot(out, series, runs.front().adapted, title, &plotted); !s.ok()) return s;
   }
+  nlohmann::json summary = {{"command", "run"},
+                            {"config", o.config_path},
+                            {"mapping", to_string(cfg.mapping)},
+                            {"device", rho_json(cfg.device.resolve())},
+                            {"device_spec", device_spec_json(cfg.device)},
+                            {"operations", K},
+                            {"strategies", listed}};
   if (Status s = out.write("summary.json", dump(summary)); !s.ok()) return s;
+  for (auto& p : parts)
+    if (Status s = p->commit(); !s.ok()) return s;
   if (Status s = out.commit(); !s.ok()) return s;
-
-  std::printf("run: %s, %llu operations, last J = %s A^2*s, NRMSE_z = %s, v_c = %s m/s; strategy %.3g ms/operation; "
-              "wrote %s/{operations.csv,%ssummary.json}\n",
-              plugin.id.c_str(), static_cast<unsigned long long>(K), format_short(record.metrics.J).c_str(),
-              format_short(record.metrics.nrmse_z).c_str(), format_short(record.metrics.v_c).c_str(),
-              1e3 * summary["strategy_seconds"]["mean"].get<double>(), o.out_dir.c_str(),
-              plotted ? "convergence.png," : "");
+  for (const StrategyRun& r : runs)
+    std::printf("run: %s, %llu operations, %s; wrote %s/%s/\n", r.id.c_str(), static_cast<unsigned long long>(K),
+                final_text(r.last).c_str(), o.out_dir.c_str(), r.id.c_str());
+  std::printf("run: wrote %s/{%ssummary.json}\n", o.out_dir.c_str(), plotted ? "convergence.png," : "");
   return ok_status();
 }
 
@@ -217,8 +320,10 @@ Registration register_run(CLI::App& app) {
       ->type_name("FILE");
   o->strategy_opt = cmd->add_option("--strategy", o->strategy,
                                     "Strategy plugin id, replacing strategy.id of the config: nelder_mead (R2R-IM), "
-                                    "r2r_dm (R2R-DM), ceres, subspace, nlopt, or any plugin found.");
-  o->strategy_opt->type_name("ID");
+                                    "r2r_dm (R2R-DM), ceres, subspace, nlopt, or any plugin found. Several, "
+                                    "comma-separated, run one after the other on the same device, drawn on the "
+                                    "same axes.");
+  o->strategy_opt->type_name("ID[,ID...]");
   o->options_opt = cmd->add_option("--options", o->options_yaml,
                                    "The strategy's options as a YAML mapping, replacing strategy.options of the "
                                    "config, e.g. '{loss: huber, loss_scale: 1e-3}'.");

@@ -29,6 +29,7 @@ Registration register_montecarlo(CLI::App& app);
 Registration register_merge(CLI::App& app);
 Registration register_sensitivity(CLI::App& app);
 Registration register_run(CLI::App& app);
+Registration register_export(CLI::App& app);
 
 // Every subcommand, in the order of the help.
 const std::vector<Registrar>& registrars();

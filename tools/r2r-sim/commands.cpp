@@ -6,7 +6,8 @@ namespace r2r::sim {
 
 const std::vector<Registrar>& registrars() {
   static const std::vector<Registrar> list{register_operate,    register_uncontrolled, register_run,
-                                              register_montecarlo, register_merge,        register_sensitivity};
+                                              register_montecarlo, register_merge,        register_sensitivity,
+                                              register_export};
   return list;
 }
 

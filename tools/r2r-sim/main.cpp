@@ -9,8 +9,9 @@
 
 int main(int argc, char** argv) {
   using namespace r2r::sim;
-  CLI::App app{"r2r-sim: simulate one operation of the run-to-run soft-landing relay controller on the built-in "
-               "hybrid relay plant, and write its samples, metrics and a plot.",
+  CLI::App app{"r2r-sim: the simulator and experiment tool of the run-to-run soft-landing relay controller, on "
+               "the built-in hybrid relay plant: one operation (operate, uncontrolled), a strategy adapting on one "
+               "device (run), the case study's Monte Carlo (montecarlo, merge, sensitivity).",
                "r2r-sim"};
   app.set_version_flag("--version", R2R_VERSION_STRING);
   app.require_subcommand(1, 1);

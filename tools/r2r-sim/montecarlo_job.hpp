@@ -27,7 +27,20 @@ struct MonteCarloJob {
   std::string config_text;    // the file's bytes (the manifest keeps them for merge)
   MonteCarloSettings settings;
   std::vector<RunnerStrategy> strategies;
+  std::vector<std::uint64_t> device_index;  // montecarlo --device-index: only these devices (empty: 0..N-1)
 };
+
+// How many devices the results describe: the --device-index selection, else N.
+inline std::uint64_t devices_in_results(const MonteCarloJob& job) {
+  return job.device_index.empty() ? job.settings.devices : job.device_index.size();
+}
+// "N = 200", or "devices 3, 17 of N = 200" for a --device-index run (figure titles, the report).
+inline std::string devices_text(const MonteCarloJob& job) {
+  std::string list;
+  for (std::uint64_t i : job.device_index) list += (list.empty() ? "" : ", ") + std::to_string(i);
+  const std::string n = "N = " + std::to_string(job.settings.devices);
+  return list.empty() ? n : (job.device_index.size() == 1 ? "device " : "devices ") + list + " of " + n;
+}
 
 // Loads FILE (validated), its montecarlo section and the strategies; exit 2 on any problem.
 Status load_job_config(const std::string& path, MonteCarloJob* job);

@@ -37,21 +37,52 @@ std::string float_cell(float x) {
   return ec == std::errc() ? std::string(buf, ptr) : std::string();
 }
 
-// z_ref and z of the worst devices at the last operation.
+// worst.csv: z_ref and z of the worst devices at the last operation, one block of rows per criterion:
+//   criterion,device,value,t,z_ref,z   (criterion nrmse_z: value NRMSE_z [1]; t_c_error: value |t_c - t_ref| [s])
 std::string worst_csv(const MonteCarloJob& job, const StrategySummary& s, const StrategyRecords& records) {
   const Timeline& tl = job.config.timeline;
   const Rho geometry = job.config.device.resolve();
-  const DeviceRecord& a = records.devices[static_cast<std::size_t>(s.worst_nrmse.device)];
-  const DeviceRecord& b = records.devices[static_cast<std::size_t>(s.worst_t_c.device)];
-  std::string text = "t,z_ref,device " + std::to_string(a.device) + " (worst NRMSE_z " +
-                     format_short(s.worst_nrmse.value * 100.0) + " %),device " + std::to_string(b.device) +
-                     " (worst |t_c - t_ref| " + format_short(s.worst_t_c.value * 1e3) + " ms)\n";
-  for (int k = 0; k < tl.samples(); ++k) {
-    const auto u = static_cast<std::size_t>(k);
-    text += format_double(tl.t(k)) + "," + format_double(z_reference(tl, geometry.z_min, geometry.z_max, tl.t(k))) +
-            "," + float_cell(a.z_last[u]) + "," + float_cell(b.z_last[u]) + "\n";
+  // By device index: the records of a --device-index run hold only the chosen devices.
+  auto record_of = [&records](std::uint64_t device) -> const DeviceRecord& {
+    for (const DeviceRecord& d : records.devices)
+      if (d.device == device) return d;
+    return records.devices.front();  // unreachable: the worst device is one of the records
+  };
+  std::string text = "criterion,device,value,t,z_ref,z\n";
+  for (const auto& [criterion, worst] : {std::pair<const char*, WorstDevice>{"nrmse_z", s.worst_nrmse},
+                                         std::pair<const char*, WorstDevice>{"t_c_error", s.worst_t_c}}) {
+    const DeviceRecord& d = record_of(worst.device);
+    const std::string head = std::string(criterion) + "," + std::to_string(d.device) + "," +
+                             (std::isnan(worst.value) ? std::string() : format_double(worst.value)) + ",";
+    for (int k = 0; k < tl.samples(); ++k) {
+      const auto u = static_cast<std::size_t>(k);
+      text += head + format_double(tl.t(k)) + "," +
+              format_double(z_reference(tl, geometry.z_min, geometry.z_max, tl.t(k))) + "," + float_cell(d.z_last[u]) +
+              "\n";
+    }
   }
   return text;
+}
+
+// The curves of figure (d), three words each (mc_worst.gp): label, criterion, "legend". A device that is the
+// worst by both criteria is drawn once, its legend naming both.
+std::string worst_curves(const std::vector<StrategySummary>& ss) {
+  std::string curves;
+  for (const StrategySummary& s : ss) {
+    const std::string label = s.strategy->strategy.label;
+    const std::string nrmse = "NRMSE_z " + format_short(s.worst_nrmse.value * 100.0) + " %";
+    const std::string tc = "|t_c - t_ref| " + format_short(s.worst_t_c.value * 1e3) + " ms";
+    auto add = [&](const char* criterion, const std::string& legend) {
+      curves += (curves.empty() ? "" : " ") + label + " " + criterion + " \"" + legend + "\"";
+    };
+    if (s.worst_nrmse.device == s.worst_t_c.device) {
+      add("nrmse_z", "device " + std::to_string(s.worst_nrmse.device) + ": worst by " + nrmse + " and by " + tc);
+    } else {
+      add("nrmse_z", "device " + std::to_string(s.worst_nrmse.device) + ": worst by " + nrmse);
+      add("t_c_error", "device " + std::to_string(s.worst_t_c.device) + ": worst by " + tc);
+    }
+  }
+  return curves;
 }
 
 // The y range of one column over every strategy, operation and level (finite values after scaling); positive
@@ -128,7 +159,7 @@ Status write_figures(const MonteCarloJob& job, const std::vector<StrategySummary
   std::string labels;
   for (const StrategySummary& s : ss) labels += (labels.empty() ? "" : " ") + s.strategy->strategy.label;
   const std::string data = dir.string();
-  const std::string n = " (N = " + std::to_string(job.settings.devices) + ", mapping " + to_string(job.config.mapping) + ")";
+  const std::string n = " (" + devices_text(job) + ", mapping " + to_string(job.config.mapping) + ")";
   const double mean_unc = ss.front().mean_uncontrolled_v_c;
 
   const Range a = data_range(ss, "v_c", 1.0, true, mean_unc);
@@ -147,35 +178,33 @@ Status write_figures(const MonteCarloJob& job, const std::vector<StrategySummary
   const Range c = data_range(ss, "t_c_error", 1e3, false, 0.0);
   if (Status s = p.run("mc_bands.gp", "fig_c_t_c_error",
                        {data, labels, "t_c_error 1000 0 " + range_text(c), "0", "t_c - t_ref [ms]",
-                        "(c) impact-time error t_c - t_ref" + n, "t_ref"});
+                        "(c) impact-time error t_c - t_ref" + n, "t_c = t_ref"});
       !s.ok())
     return s;
   const Rho geometry = job.config.device.resolve();
   if (Status s = p.run("mc_worst.gp", "fig_d_worst_z",
                        {data, labels, gp_number(geometry.z_min) + " " + gp_number(geometry.z_max),
                         "(d) z(t) and z_ref(t) at operation " + std::to_string(job.settings.operations) +
-                            " of the worst devices" + n});
+                            " of the worst devices" + n,
+                        worst_curves(ss)});
       !s.ok())
     return s;
-  // (e): the R2R-IM strategy if present, else the first.
-  const StrategySummary* im = &ss.front();
-  for (const StrategySummary& s : ss)
-    if (s.strategy->strategy.spec.id == "nelder_mead") {
-      im = &s;
-      break;
+  // (e): one figure per strategy, fig_e_theta_<label>.
+  for (const StrategySummary& x : ss) {
+    const RunnerStrategy& st = *x.strategy;
+    std::string js;
+    for (int j : st.layout.adapted) js += (js.empty() ? "" : " ") + std::to_string(j);
+    Range e{INFINITY, -INFINITY};
+    for (int j : st.layout.adapted) {
+      const Range r = data_range({x}, "theta" + std::to_string(j) + "_ratio", 1.0, false, 1.0);
+      e.lo = std::min(e.lo, r.lo), e.hi = std::max(e.hi, r.hi);
     }
-  std::string js;
-  for (int j : im->strategy->layout.adapted) js += (js.empty() ? "" : " ") + std::to_string(j);
-  Range e{INFINITY, -INFINITY};
-  for (int j : im->strategy->layout.adapted) {
-    const Range r = data_range({*im}, "theta" + std::to_string(j) + "_ratio", 1.0, false, 1.0);
-    e.lo = std::min(e.lo, r.lo), e.hi = std::max(e.hi, r.hi);
+    if (Status s = p.run("mc_theta.gp", theta_figure_stem(st.strategy.label),
+                         {(dir / st.strategy.label / "percentiles.csv").string(), js,
+                          "(e) theta-hat_j / theta_j,true of " + st.strategy.label + n, range_text(e)});
+        !s.ok())
+      return s;
   }
-  if (Status s = p.run("mc_theta.gp", "fig_e_theta",
-                       {(dir / im->strategy->strategy.label / "percentiles.csv").string(), js,
-                        "(e) theta-hat_j / theta_j,true, " + im->strategy->strategy.label + n, range_text(e)});
-      !s.ok())
-    return s;
   if (Status s = figures.commit(); !s.ok()) return s;
   *produced = true;
   return ok_status();
@@ -203,10 +232,10 @@ std::string percentiles_csv(const PercentileTable& t) {
 Status write_montecarlo_outputs(const MonteCarloJob& job, const std::vector<StrategyRecords>& records,
                                 const std::filesystem::path& dir, const OutputOptions& options, std::string* headline) {
   for (std::size_t s = 0; s < job.strategies.size(); ++s)
-    if (records[s].count_present() != job.settings.devices)
+    if (records[s].count_present() != devices_in_results(job))
       return fail(ExitCode::internal, "strategy " + job.strategies[s].strategy.label + ": only " +
                                           std::to_string(records[s].count_present()) + " of " +
-                                          std::to_string(job.settings.devices) + " devices recorded");
+                                          std::to_string(devices_in_results(job)) + " devices recorded");
   ReportInput report;
   report.job = &job;
   for (std::size_t s = 0; s < job.strategies.size(); ++s)

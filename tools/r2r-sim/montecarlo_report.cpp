@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "cli_values.hpp"
+#include "montecarlo_output.hpp"
 #include "summary_json.hpp"
 
 namespace r2r::sim {
@@ -133,8 +134,10 @@ std::string report_markdown(const ReportInput& in) {
   const int K = st.operations;
   std::string s;
   s += "# Monte Carlo of the soft-landing relay: " + job.config_source + "\n\n";
-  s += "Written by `r2r-sim montecarlo` (or `merge`): N = " + std::to_string(st.devices) + " devices (device i = "
-       "device_rho(S, i), S = " + std::to_string(st.seed) + "), K = " + std::to_string(K) +
+  s += "Written by `r2r-sim montecarlo` (or `merge`): " +
+       (job.device_index.empty() ? "N = " + std::to_string(st.devices) + " devices"
+                                 : devices_text(job) + " (`--device-index`)") +
+       " (device i = device_rho(S, i), S = " + std::to_string(st.seed) + "), K = " + std::to_string(K) +
        " operations each, mapping `" + to_string(job.config.mapping) + "`, integrator `" +
        to_string(job.config.plant.integrator) + "`";
   if (job.config.plant.sensor.current_sigma > 0 || job.config.plant.sensor.adc)
@@ -196,16 +199,16 @@ std::string report_markdown(const ReportInput& in) {
   s += row("θ̂_j converged (§9: median within 1 % of 1, p10–p90 width < 2 %)",
            cells([](const StrategySummary& x) { return converged_list(x); }));
   s += row("not closed in window at K (all operations)", cells([&](const StrategySummary& x) {
-             return count_of(x.table.not_closed.back(), st.devices) + " (" + std::to_string(x.total_not_closed) + ")";
+             return count_of(x.table.not_closed.back(), devices_in_results(job)) + " (" + std::to_string(x.total_not_closed) + ")";
            }));
   s += row("failures at K (all operations)", cells([&](const StrategySummary& x) {
-             return count_of(x.table.failures.back(), st.devices) + " (" + std::to_string(x.total_failures) + ")";
+             return count_of(x.table.failures.back(), devices_in_results(job)) + " (" + std::to_string(x.total_failures) + ")";
            }));
   s += row("fallbacks at K (all operations)", cells([&](const StrategySummary& x) {
-             return count_of(x.table.fallbacks.back(), st.devices) + " (" + std::to_string(x.total_fallbacks) + ")";
+             return count_of(x.table.fallbacks.back(), devices_in_results(job)) + " (" + std::to_string(x.total_fallbacks) + ")";
            }));
   s += row("clipped profiles at K (all operations)", cells([&](const StrategySummary& x) {
-             return count_of(x.table.clipped.back(), st.devices) + " (" + std::to_string(x.total_clipped) + ")";
+             return count_of(x.table.clipped.back(), devices_in_results(job)) + " (" + std::to_string(x.total_clipped) + ")";
            }));
   s += row("worst NRMSE_z at K (device)", cells([](const StrategySummary& x) {
              return num(x.worst_nrmse.value, 100.0) + " % (" + std::to_string(x.worst_nrmse.device) + ")";
@@ -240,13 +243,18 @@ std::string report_markdown(const ReportInput& in) {
     s += "(c) t_c − t_ref:\n\n![(c) t_c - t_ref](figures/fig_c_t_c_error.png)\n\n";
     s += "(d) z(t) against z_ref(t) at the last operation of each strategy's worst devices (by NRMSE_z and by "
          "|t_c − t_ref|):\n\n![(d) worst devices](figures/fig_d_worst_z.png)\n\n";
-    s += "(e) θ̂_j/θ_j,true of `" + (in.strategies.empty() ? std::string("?") : in.strategies.front().strategy->strategy.label) +
-         "` (dashed: 1):\n\n![(e) theta ratios](figures/fig_e_theta.png)\n\n";
+    for (const StrategySummary& x : in.strategies) {
+      const std::string& label = x.strategy->strategy.label;
+      s += "(e) θ̂_j/θ_j,true of `" + label + "` (dashed: 1):\n\n![(e) theta ratios, " + label + "](figures/" +
+           theta_figure_stem(label) + ".png)\n\n";
+    }
   }
   s += "## Files\n\n- `<label>/percentiles.csv`: per operation k, `<q>_p10` … `<q>_p90` of q = v_c [m/s], v_c_rel [1], "
        "t_c_error [s], t_near_error [s], nrmse_z [1], J [A²·s] (J_IM of the operation performed, for every strategy), "
        "theta<j>_ratio [1]; then not_closed, failures, fallbacks, clipped (device counts).\n"
-       "- `<label>/worst.csv`: t [s], z_ref [m] and z [m] of the worst devices at the last operation.\n"
+       "- `<label>/worst.csv`: z(t) of the worst devices at the last operation, one block of rows per criterion: "
+       "`criterion` (`nrmse_z`, `t_c_error`), `device`, `value` (NRMSE_z [1], |t_c − t_ref| [s]), `t` [s], "
+       "`z_ref` [m], `z` [m].\n"
        "- `sensitivity.csv`, `sensitivity.md`; `summary.json` (these numbers); `records/` (per-device records, "
        "checkpoints; `r2r-sim merge` input).\n";
   return s;
@@ -293,7 +301,8 @@ nlohmann::json summary_json(const ReportInput& in) {
                     {"S_y1_free_step_change", r.y1_free_step_change}});
   return {{"config", job.config_source},
           {"mapping", to_string(job.config.mapping)},
-          {"devices", job.settings.devices},
+          {"devices", devices_in_results(job)},
+          {"device_index", job.device_index.empty() ? nlohmann::json(nullptr) : nlohmann::json(job.device_index)},
           {"operations", job.settings.operations},
           {"seed", job.settings.seed},
           {"mean_uncontrolled_v_c", in.strategies.empty() ? nlohmann::json(nullptr)

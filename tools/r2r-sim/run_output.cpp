@@ -38,8 +38,8 @@ void OperationsCsv::add(const OperationRecord& r) {
   ++rows_;
 }
 
-Status stage_convergence_plot(StagedOutput& out, const std::vector<int>& adapted, const std::string& title,
-                              bool* plotted) {
+Status stage_convergence_plot(StagedOutput& out, const std::vector<ConvergenceSeries>& series,
+                              const std::vector<int>& adapted, const std::string& title, bool* plotted) {
   *plotted = false;
   const auto gnuplot = find_on_path("gnuplot");
   if (!gnuplot) {
@@ -56,10 +56,17 @@ Status stage_convergence_plot(StagedOutput& out, const std::vector<int>& adapted
     return fail(ExitCode::io_error, "cannot write " + out.final_path("convergence.png").string() +
                                         ": plot script convergence.gp not found; looked at:" + where);
   }
-  std::string components;
+  std::string components, csvs, labels;
   for (int j : adapted) components += (components.empty() ? "" : " ") + std::to_string(j);
+  for (const ConvergenceSeries& s : series) {
+    // gnuplot's word() keeps a double-quoted path together; a path with a quote in it cannot be passed.
+    if (s.csv.string().find('"') != std::string::npos)
+      return fail(ExitCode::io_error, "cannot plot " + s.csv.string() + ": a path with '\"' in it");
+    csvs += (csvs.empty() ? "\"" : " \"") + s.csv.string() + "\"";
+    labels += (labels.empty() ? "" : " ") + s.label;
+  }
   const std::filesystem::path png = out.reserve("convergence.png");
-  const std::vector<std::string> args{out.temp_path("operations.csv").string(), png.string(), components, title};
+  const std::vector<std::string> args{png.string(), components, title, csvs, labels};
   if (Status st = run_gnuplot(*gnuplot, script, args); !st.ok())
     return fail(ExitCode::io_error, "cannot write " + out.final_path("convergence.png").string() + ": " + st.message);
   if (Status st = out.seal("convergence.png"); !st.ok()) return st;

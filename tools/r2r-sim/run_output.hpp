@@ -2,6 +2,7 @@
 // (gnuplot, tools/plot/convergence.gp), staged into a StagedOutput.
 #pragma once
 
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -33,10 +34,17 @@ class OperationsCsv {
   std::size_t rows_ = 0;
 };
 
-// Stages convergence.png from the staged operations.csv (which must already be written to `out`): J and NRMSE_z
-// (log), v_c and θ̂_j/θ_j,true of the adapted components against the operation. When gnuplot is not on PATH a
-// warning naming the Debian package gnuplot-nox is printed and the PNG is skipped (*plotted = false).
-Status stage_convergence_plot(StagedOutput& out, const std::vector<int>& adapted, const std::string& title,
-                              bool* plotted);
+// One strategy's operations.csv for the convergence figure.
+struct ConvergenceSeries {
+  std::string label;              // the legend (a strategy id)
+  std::filesystem::path csv;      // its operations.csv (already written, e.g. a staged temporary)
+};
+
+// Stages convergence.png into `out` from the given operations.csv files (tools/plot/convergence.gp): J, NRMSE_z
+// (log) and v_c of every series on shared axes, then θ̂_j/θ_j,true of the adapted components, one panel per
+// series. When gnuplot is not on PATH a warning naming the Debian package gnuplot-nox is printed and the PNG is
+// skipped (*plotted = false).
+Status stage_convergence_plot(StagedOutput& out, const std::vector<ConvergenceSeries>& series,
+                              const std::vector<int>& adapted, const std::string& title, bool* plotted);
 
 }  // namespace r2r::sim

@@ -1,0 +1,27 @@
+// `r2r-sim export --format hdf5`: one HDF5 file (HDF5 C API, Debian's libhdf5-dev), readable with h5py:
+//   /                      attributes: format, r2r_version, config (YAML text), config_source, mapping, seed,
+//                          devices_in_run (N), operations (K), devices_exported, device_index (--device-index
+//                          runs), plant (the config's plant section), metadata (all of it as JSON)
+//   /t                     float64 [samples]: the sample times of z_last, s
+//   /<label>/              one group per strategy; attributes id, options, plugin_version, fingerprint, adapted,
+//                          run_description
+//   /<label>/device        uint64 [D]: the device index of each row
+//   /<label>/<metric>      float32 [D × K]: v_c, t_c_error, t_near_error, nrmse_z, J, theta<j>_ratio (NaN where the
+//                          record has none), each with attributes unit and description
+//   /<label>/<flag>        uint8 [D × K]: closed_in_window, failure, fallback, clipped
+//   /<label>/v_c_uncontrolled  float64 [D], m/s;  /<label>/theta_true  float64 [D × 9];
+//   /<label>/z_last        float32 [D × samples], m: z(t) of operation K
+// Column k − 1 is operation k. Datasets are chunked by rows and compressed (shuffle + deflate).
+#pragma once
+
+#include <filesystem>
+
+#include "run_records.hpp"
+#include "status.hpp"
+
+namespace r2r::sim {
+
+// Writes the file at `path` (created or replaced). Exit 4 naming the file and the HDF5 call that failed.
+Status write_hdf5_export(const RunRecords& run, const std::filesystem::path& path);
+
+}  // namespace r2r::sim
