@@ -112,6 +112,7 @@ TEST_F(MonteCarloData, BadSelectionsAndIncompleteRunsAreRefused) {
   const ToolRun resume = montecarlo("c", {"--device-index", "1", "--resume"});
   EXPECT_EQ(resume.exit_code, 2);
   EXPECT_NE(resume.err.find("no --resume"), std::string::npos) << resume.err;
+  for (const char* dir : {"a", "b", "c"}) EXPECT_FALSE(fs::exists(tmp_ / dir)) << dir;
   // An interrupted run has devices missing: export says so instead of writing part of it.
   const ToolRun stopped = montecarlo("stopped", {"--stop-after-devices", "3"});
   ASSERT_NE(stopped.exit_code, 0);

@@ -176,6 +176,11 @@ Status run_montecarlo_command(const MonteCarloOptions& o) {
   if (o.shard_opt->count() > 0)
     if (std::string e = parse_shard(o.shard, &shard); !e.empty()) return fail(ExitCode::bad_input, e);
   if (Status s = prepare_strategies(&job); !s.ok()) return s;
+  if (o.device_index_opt->count() > 0) {  // checked before DIR is touched
+    if (o.resume || o.shard_opt->count() > 0)
+      return fail(ExitCode::bad_input, "--device-index runs a few devices at once: no --resume, no --shard");
+    if (Status s = parse_device_index(o.device_index, job.settings.devices, &job.device_index); !s.ok()) return s;
+  }
 
   const std::filesystem::path dir(o.out_dir);
   std::error_code ec;
@@ -187,12 +192,8 @@ Status run_montecarlo_command(const MonteCarloOptions& o) {
   const int threads = job.settings.threads > 0
                           ? job.settings.threads
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  if (o.device_index_opt->count() > 0) {
-    if (o.resume || o.shard_opt->count() > 0)
-      return fail(ExitCode::bad_input, "--device-index runs a few devices at once: no --resume, no --shard");
-    if (Status s = parse_device_index(o.device_index, job.settings.devices, &job.device_index); !s.ok()) return s;
+  if (o.device_index_opt->count() > 0)
     return run_device_selection(job, dir, {threads, o.progress || ProgressMeter::stderr_is_tty(), !o.no_plot});
-  }
   RunnerOptions ro;
   ro.settings = job.settings;
   ro.shard = shard;
