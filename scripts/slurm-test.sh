@@ -47,13 +47,16 @@ if [ ${#missing[@]} -gt 0 ]; then
     printf '#!/bin/sh\nexit 101\n' >/usr/sbin/policy-rc.d && chmod +x /usr/sbin/policy-rc.d && made_policy=1
   fi
   installed=1
+  apt_log=$(mktemp)
   { apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "${missing[@]}"; } \
-    >/tmp/slurm-test-apt.log 2>&1 || installed=0
+    >"$apt_log" 2>&1 || installed=0
   [ "$made_policy" -eq 1 ] && rm -f /usr/sbin/policy-rc.d
   if [ "$installed" -eq 0 ]; then
-    tail -5 /tmp/slurm-test-apt.log
+    tail -5 "$apt_log"
+    rm -f "$apt_log"
     skip "apt-get cannot install ${missing[*]} (log above)"
   fi
+  rm -f "$apt_log"
 fi
 node_line=$(slurmd -C 2>&1 | head -1) || skip "slurmd -C cannot read this machine's hardware: $node_line"
 case "$node_line" in NodeName=*) ;; *) skip "slurmd -C cannot read this machine's hardware: $node_line" ;; esac
