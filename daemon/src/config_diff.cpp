@@ -2,6 +2,8 @@
 
 #include <cstdio>
 
+#include "r2r/plant/effects.hpp"
+
 namespace r2r::daemon {
 
 bool same_timeline(const Timeline& a, const Timeline& b) {
@@ -25,7 +27,8 @@ bool same_sim_plant(const Config& a, const Config& b) {
          ca.resolution == cb.resolution && ca.near_gap == cb.near_gap && sa.current_sigma == sb.current_sigma &&
          sa.adc == sb.adc && sa.adc_bits == sb.adc_bits && sa.adc_range == sb.adc_range &&
          sa.resistance_sigma == sb.resistance_sigma && sa.impact_sensor == sb.impact_sensor &&
-         pa.noise_seed == pb.noise_seed && pa.device_index == pb.device_index;
+         pa.noise_seed == pb.noise_seed && pa.device_index == pb.device_index &&
+         effects_text(pa) == effects_text(pb) && same_supply(pa.supply, pb.supply);  // §11 effects, driver rails
 }
 
 std::vector<std::string> restart_only_changes(const Config& a, const DaemonOptions& ao, const Config& b,

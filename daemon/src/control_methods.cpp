@@ -10,6 +10,7 @@
 #include <spdlog/spdlog.h>
 
 #include "allocation_audit.hpp"
+#include "r2r/plant/effects.hpp"
 #include "frame_io.hpp"
 #include "operation_record.hpp"
 #include "strategy_factory.hpp"
@@ -116,6 +117,9 @@ json Supervisor::status() const {
                        {"seed", s_.config->device.seed},
                        {"index", s_.config->device.index},
                        {"rho", rho.vector()}};
+    // What the simulated relay does beyond the model (§11): "none" or the effects with their magnitudes.
+    plant["effects"] = json::parse(effects_json(s_.config->plant));
+    plant["effects_text"] = effects_text(s_.config->plant);
   } else {
     plant["connected"] = shared_.driver_connected.load();
     plant["refused"] = shared_.driver_refused.load();  // connections whose peer is not the driver user/group

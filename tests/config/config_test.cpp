@@ -158,6 +158,14 @@ plant:
   contact: {restitution: 0.3, sticking_speed: 2.0e-3, resolution: 2.0e-6, near_gap: 20.0e-6}
   sensor: {current_sigma: 1.0e-3, adc: true, adc_bits: 14, adc_range: 2.0, resistance_sigma: 0.1, impact_sensor: false}
   noise_seed: 77
+  effects:
+    preset: none
+    eddy: {epsilon: 0.01}
+    gap: {kappa: 0.05}
+    drift: {alpha_cu: 4.0e-3, temperature: [[1, 0], [10, 20]], steps: [{operation: 5, parameter: k_s, relative: -0.02}]}
+    driver: {gain: 0.98, drop: 0.2, lag: 2.0e-6}
+    current_sensor: {gain: 1.02, offset: 1.0e-3, cutoff: 50000, delay: 1}
+    impact_sensor: {sigma_r: 0, sigma_f: 0}
 strategy: {id: ceres, adapted: [1, 2, 8], bounds: [0.25, 4], initial_step: 0.1, options: {max_iter: 5}}
 strategies:
   - {id: nelder_mead}

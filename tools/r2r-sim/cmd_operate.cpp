@@ -48,7 +48,9 @@ const char* kFooter =
     "  summary.json   J [A^2*s], v_c, v_c_first [m/s], impacts, bounces, t_c, t_c_error, t_near_error [s],\n"
     "                 nrmse_z [1], closed_in_window, failure, clipped_samples, R_hat [Ohm] (measured after\n"
     "                 the hold), theta_hat (array theta1..theta9 as used), theta_true (of the device), device\n"
-    "                 (rho object, SI), device_spec, mapping, integrator, t_ref [s], samples, units.\n"
+    "                 (rho object, SI), device_spec, mapping, integrator, effects (the plant's effects beyond\n"
+    "                 the model, case study 11: \"none\" or an object with their magnitudes), t_ref [s], samples,\n"
+    "                 units.\n"
     "                 A number that does not apply (NaN, e.g. v_c without an impact) is written as null.\n"
     "  operation.png  u; i and i_pred; z and z_ref with the stops, over t in ms (gnuplot, pngcairo, script\n"
     "                 operation.gp). Skipped with a warning, exit 0, when gnuplot is not on PATH (Debian\n"
@@ -91,6 +93,7 @@ Status run_operate(const OperateOptions& o) {
   summary["operation"] = kOperationId;
   summary["mapping"] = to_string(cfg.mapping);
   summary["integrator"] = to_string(cfg.plant.integrator);
+  summary["effects"] = nlohmann::json::parse(effects_json(cfg.plant));  // §11: "none" or the effects
   summary["theta_hat"] = theta_json(theta_hat);
   summary["theta_true"] = theta_json(theta_of(rho));
   summary["device"] = rho_json(rho);

@@ -68,7 +68,8 @@ const char* kFooter =
     "                   impact speed), t_c_error, t_near_error [s], nrmse_z [1], R_hat [Ohm] (measured after the\n"
     "                   hold), flags 0/1. Metrics are those of the operation actually performed. An empty field is\n"
     "                   a value that does not apply (no impact, not closed). Shortest round-trip numbers.\n"
-    "  summary.json     strategy (id, version, file, options), mapping, device and theta_true, adapted, operations,\n"
+    "  summary.json     strategy (id, version, file, options), mapping, effects (the plant's effects beyond the\n"
+    "                   model, case study 11: \"none\" or an object), device and theta_true, adapted, operations,\n"
     "                   the metrics of the last operation ('final'), and the wall time spent inside the strategy\n"
     "                   per operation (ask + tell + best: 'strategy_seconds' mean, median, p90, max, first, total)\n"
     "                   and of the whole loop ('loop_seconds'). Timings are the only non-reproducible numbers.\n"
@@ -194,6 +195,7 @@ Status run_strategy(const RunOptions& o, const Config& cfg, std::uint64_t K, con
                          {"seed", strategy_seed}};
   summary["mapping"] = to_string(cfg.mapping);
   summary["integrator"] = to_string(cfg.plant.integrator);
+  summary["effects"] = nlohmann::json::parse(effects_json(cfg.plant));  // §11: "none" or the effects
   summary["device"] = rho_json(rho);
   summary["device_spec"] = device_spec_json(cfg.device);
   summary["theta_true"] = theta_json(theta_of(rho));

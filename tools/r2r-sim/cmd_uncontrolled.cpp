@@ -86,6 +86,7 @@ Status run_uncontrolled(const UncontrolledOptions& o) {
   summary["config"] = o.config_path;
   summary["voltage"] = voltage;
   summary["integrator"] = to_string(cfg.plant.integrator);
+  summary["effects"] = nlohmann::json::parse(effects_json(cfg.plant));  // §11: "none" or the effects
   summary["device"] = rho_json(rho);
   summary["device_spec"] = device_spec_json(cfg.device);
   summary["t_ref"] = cfg.timeline.t_ref();

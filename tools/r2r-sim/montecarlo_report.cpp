@@ -5,6 +5,7 @@
 
 #include "cli_values.hpp"
 #include "montecarlo_output.hpp"
+#include "r2r/plant/effects.hpp"
 #include "summary_json.hpp"
 
 namespace r2r::sim {
@@ -145,6 +146,7 @@ std::string report_markdown(const ReportInput& in) {
          (job.config.plant.sensor.adc ? ", " + std::to_string(job.config.plant.sensor.adc_bits) + "-bit ADC over ±" +
                                             num(job.config.plant.sensor.adc_range) + " A"
                                       : std::string());
+  s += ". Plant effects (§11): `" + effects_text(job.config.plant) + "`";
   s += ". Every strategy sees the same devices and noise streams (paired comparison). Percentiles across devices "
        "are Hyndman–Fan type 7 with NaN (no impact, not closed) ranked as +∞; `+inf` in a cell means more than "
        "that share of the devices had no value.\n\n";
@@ -301,6 +303,7 @@ nlohmann::json summary_json(const ReportInput& in) {
                     {"S_y1_free_step_change", r.y1_free_step_change}});
   return {{"config", job.config_source},
           {"mapping", to_string(job.config.mapping)},
+          {"effects", nlohmann::json::parse(effects_json(job.config.plant))},
           {"devices", devices_in_results(job)},
           {"device_index", job.device_index.empty() ? nlohmann::json(nullptr) : nlohmann::json(job.device_index)},
           {"operations", job.settings.operations},

@@ -27,10 +27,24 @@ struct Impact {
   double speed = 0;  // |v| on arrival, m/s
 };
 
+// The energy flows of one simulated operation (window and pull-in), integrated by CVODE alongside the states when
+// SimOptions::energy_ledger is set (§11.1): input = ΔW_field + copper + eddy + mechanical.
+struct EnergyLedger {
+  bool valid = false;      // filled by this operation
+  double input = 0;        // ∫ u i dt, J
+  double copper = 0;       // ∫ R i² dt, J
+  double eddy = 0;         // ∫ R_e i_e² dt, i_e = −λ̇/R_e, J
+  double mechanical = 0;   // work of the magnetic force on the armature, −∫ ½ λ² ∂R_g/∂z ż dt, J
+  double z_end = 0;        // state at the end of the operation, m
+  double lambda_end = 0;   // Wb
+};
+
 // The ground truth of one simulated operation; the metrics of §6 are computed from it.
 struct SimTrace {
   static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-  std::vector<double> z, v, lambda, i;   // at the sample instants t_k of the window, m, m/s, Wb, A (noise-free)
+  std::vector<double> z, v, lambda;      // at the sample instants t_k of the window, m, m/s, Wb
+  std::vector<double> i;                 // coil current just after u_k is applied, i(t_k⁺) (noise-free), A
+  std::vector<double> u;                 // voltage applied at t_k⁺ (after the driver stage), V
   std::vector<Impact> impacts;           // every arrival at z_min, window and pull-in phase
   std::vector<double> take_offs;         // departures from z_min beyond the contact resolution, s
   double t_near = kNaN;                  // first time the gap falls below near_gap, s
@@ -40,7 +54,11 @@ struct SimTrace {
   double t_end = 0;                      // end of the simulated operation, s
   Mode final_mode = Mode::held_open;
   std::int64_t events = 0;               // mode changes and crossings handled (diagnostic)
+  EnergyLedger energy;                   // with SimOptions::energy_ledger (CVODE)
   void clear();
+  // Clears everything but sizes the per-sample vectors to `samples` without zero-filling what the operation
+  // is about to overwrite (every element of z, v, lambda, i, u).
+  void start(std::size_t samples);
 };
 
 }  // namespace r2r

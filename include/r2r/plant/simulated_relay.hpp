@@ -8,8 +8,12 @@
 
 #include "r2r/control/timeline.hpp"
 #include "r2r/model/rho.hpp"
+#include "r2r/plant/current_sensor.hpp"
+#include "r2r/plant/driver.hpp"
+#include "r2r/plant/effects.hpp"
 #include "r2r/plant/plant.hpp"
 #include "r2r/plant/relay_state.hpp"
+#include "r2r/plant/sensor_options.hpp"
 
 namespace r2r {
 
@@ -20,17 +24,6 @@ enum class Integrator {
 const char* to_string(Integrator i);
 bool parse_integrator(const std::string& s, Integrator* out);
 
-// Sensor and noise model (§5, §9). Noise streams are counter-based on (seed, device index, operation).
-struct SensorOptions {
-  double current_sigma = 0.0;      // white current noise, A (0: none)
-  bool adc = false;                // quantise the current
-  int adc_bits = defaults::kAdcBits;
-  double adc_range = defaults::kAdcRange;  // ±A
-  double resistance_sigma = 0.0;   // noise of the power-up R̂, Ω
-  bool impact_sensor = true;       // report v_c in the capture (needed by R2R-DM)
-  std::string validate() const;
-};
-
 struct SimOptions {
   Integrator integrator = Integrator::fast;
   int substeps = defaults::kSubsteps;   // fast: RK4 steps per sample period
@@ -39,10 +32,16 @@ struct SimOptions {
   SensorOptions sensor;
   std::uint64_t noise_seed = 0;    // S of §8
   std::uint64_t device_index = 0;  // i of §8
+  PlantEffects effects;            // §11: all off by default
+  SupplyLimits supply;             // the driver's rails, clipping its output when effects.driver is active
+                                   // (the loader copies Config::supply here)
+  // Diagnostic (CVODE only): integrate the energy flows of the operation into SimTrace::energy.
+  bool energy_ledger = false;
   std::string validate() const;
 };
 
 class HybridIntegrator;  // private: sdk/src/plant
+class NoiseStream;
 
 class SimulatedRelay final : public Plant {
  public:
@@ -54,16 +53,25 @@ class SimulatedRelay final : public Plant {
 
   // The ground truth of the last execute().
   const SimTrace& trace() const { return trace_; }
+  // The device as built (operation 0); rho_at(k) is the one operation k plays under drift (§11.3).
   const Rho& rho() const { return rho_; }
+  Rho rho_at(std::int64_t operation) const { return options_.effects.drift.at(rho_, operation); }
   const SimOptions& options() const { return options_; }
 
  private:
+  void play(std::span<const double> u, NoiseStream& noise, Capture* out);
+  template <bool kPlain>
+  void play_with(std::span<const double> u, NoiseStream& noise, Capture* out);
+
   Rho rho_;
+  Rho playing_;  // the ρ the integrator holds (rho_at of the last operation)
   Timeline timeline_;
   PullIn pull_in_;
   SimOptions options_;
   SimTrace trace_;
   std::unique_ptr<HybridIntegrator> integrator_;
+  Driver driver_;
+  CurrentSensor sensor_;
 };
 
 }  // namespace r2r

@@ -179,6 +179,23 @@ std::vector<ConfigError> Config::validate() const {
   for (std::size_t i = 0; i < strategies.size(); ++i)
     add("strategies[" + std::to_string(i) + "]", strategies[i].validate(mapping));
 
+  // The plant's effects against the rest of the config.
+  const PlantEffects& fx = plant.effects;
+  if (timeline.validate().empty() && fx.current_sensor.delay >= timeline.samples())
+    add("plant.effects.current_sensor", "delay: " + std::to_string(fx.current_sensor.delay) +
+                                            " samples must be shorter than the window of " +
+                                            std::to_string(timeline.samples()) + " samples");
+  if (device.validate().empty() && fx.drift.validate().empty()) {
+    // Every device the drift schedule makes must be physical: check it where each change starts.
+    const Rho base = device.resolve();
+    for (std::size_t j = 0; j < fx.drift.steps.size(); ++j) {
+      const std::string bad = fx.drift.at(base, fx.drift.steps[j].operation).validate();
+      if (!bad.empty())
+        add("plant.effects.drift", "steps[" + std::to_string(j) + "]: the device after this step is not physical: " +
+                                       bad.substr(0, bad.find('\n')));
+    }
+  }
+
   // The pull-in guarantee applies the rated voltage through the same driver as the profile.
   if (supply.validate().empty() && pull_in.validate().empty() && pull_in.rated_voltage > supply.u_max)
     add("pull_in", "rated_voltage: " + format_number(pull_in.rated_voltage) + " V exceeds supply.u_max = " +

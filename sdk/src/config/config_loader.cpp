@@ -86,8 +86,96 @@ void read_limits(const MapReader& top, SupplyLimits* s, PullIn* p) {
   pull_in.read("driver_pulse", &p->driver_pulse);
 }
 
+// plant.effects.drift.temperature: a sequence of [operation, delta_T] pairs.
+void read_temperature(const MapReader& drift, DriftOptions* d) {
+  if (!drift.has("temperature")) return;
+  const std::vector<YAML::Node> items = drift.sequence("temperature");
+  YamlContext& ctx = drift.context();
+  std::vector<TemperaturePoint> path;
+  bool ok = true;
+  for (std::size_t j = 0; j < items.size(); ++j) {
+    const std::string key = drift.path_of("temperature") + "[" + std::to_string(j) + "]";
+    ctx.record(key, items[j].Mark());
+    if (!items[j].IsSequence() || items[j].size() != 2) {
+      ctx.error(items[j].Mark(), key, "expected [operation, delta_T] (an operation number and a rise in K), got " +
+                                          describe(items[j]));
+      ok = false;
+      continue;
+    }
+    std::uint64_t op = 0;
+    TemperaturePoint t;
+    ok = read_value(items[j][0], key, ctx, &op) && ok;
+    ok = read_value(items[j][1], key, ctx, &t.delta_T) && ok;
+    t.operation = static_cast<std::int64_t>(std::min<std::uint64_t>(op, 1ULL << 62));
+    path.push_back(t);
+  }
+  if (ok) d->temperature = std::move(path);
+}
+
+// plant.effects.drift.steps: a sequence of {operation, parameter, relative}.
+void read_steps(const MapReader& drift, DriftOptions* d) {
+  if (!drift.has("steps")) return;
+  const std::vector<YAML::Node> items = drift.sequence("steps");
+  YamlContext& ctx = drift.context();
+  std::vector<ParameterStep> steps;
+  bool ok = true;
+  for (std::size_t j = 0; j < items.size(); ++j) {
+    const std::string path = drift.path_of("steps") + "[" + std::to_string(j) + "]";
+    ctx.record(path, items[j].Mark());
+    const MapReader r(items[j], path, schema().drift_step, ctx);
+    for (const char* k : {"operation", "parameter", "relative"})
+      if (items[j].IsMap() && !r.has(k)) {
+        ctx.error(items[j].Mark(), path, std::string("missing key '") + k + "'");
+        ok = false;
+      }
+    ParameterStep s;
+    std::uint64_t op = 0;
+    if (r.read("operation", &op)) s.operation = static_cast<std::int64_t>(std::min<std::uint64_t>(op, 1ULL << 62));
+    std::string name;
+    if (r.read("parameter", &name)) {
+      s.component = rho_component(name);
+      if (s.component < 0) {
+        ctx.error(r.mark("parameter"), r.path_of("parameter"),
+                  "expected one of m, k_s, z_s, c, k_g, R_g0, R_c0, lambda_sat, R, got '" + name + "'");
+        ok = false;
+      }
+    }
+    r.read("relative", &s.relative);
+    steps.push_back(s);
+  }
+  if (ok) d->steps = std::move(steps);
+}
+
+// plant.effects: the preset first (explicit keys, here and in plant.sensor, override it), then every key.
+void read_effects(const MapReader& effects, SimOptions* o) {
+  PlantEffects& e = o->effects;
+  const MapReader eddy = effects.child("eddy", schema().eddy);
+  eddy.read("epsilon", &e.dynamics.eddy_epsilon);
+  const MapReader gap = effects.child("gap", schema().gap);
+  gap.read("kappa", &e.dynamics.gap_kappa);
+  const MapReader drift = effects.child("drift", schema().drift);
+  drift.read("alpha_cu", &e.drift.alpha_cu);
+  read_temperature(drift, &e.drift);
+  read_steps(drift, &e.drift);
+  const MapReader driver = effects.child("driver", schema().driver);
+  driver.read("gain", &e.driver.gain);
+  driver.read("drop", &e.driver.drop);
+  driver.read("lag", &e.driver.lag);
+  const MapReader sensor = effects.child("current_sensor", schema().current_sensor);
+  sensor.read("gain", &e.current_sensor.gain);
+  sensor.read("offset", &e.current_sensor.offset);
+  sensor.read("cutoff", &e.current_sensor.cutoff);
+  sensor.read("delay", &e.current_sensor.delay);
+  const MapReader impact = effects.child("impact_sensor", schema().impact_sensor);
+  impact.read("sigma_r", &e.impact_sensor.sigma_r);
+  impact.read("sigma_f", &e.impact_sensor.sigma_f);
+}
+
 void read_plant(const MapReader& top, const DeviceSpec& device, SimOptions* o) {
   const MapReader r = top.child("plant", schema().plant);
+  const MapReader effects = r.child("effects", schema().effects);
+  EffectsPreset preset = EffectsPreset::none;
+  if (effects.read_enum("preset", {"none", "realistic"}, parse_effects_preset, &preset)) apply_preset(preset, o);
   r.read_enum("integrator", {"fast", "cvode"}, parse_integrator, &o->integrator);
   r.read("substeps", &o->substeps);
   r.read("rtol", &o->rtol);
@@ -103,6 +191,7 @@ void read_plant(const MapReader& top, const DeviceSpec& device, SimOptions* o) {
   sensor.read("adc_range", &o->sensor.adc_range);
   sensor.read("resistance_sigma", &o->sensor.resistance_sigma);
   sensor.read("impact_sensor", &o->sensor.impact_sensor);
+  read_effects(effects, o);
   // A seeded device keys its noise streams by (S, i) of §8 unless told otherwise.
   if (device.kind == DeviceSpec::Kind::seeded) {
     o->noise_seed = device.seed;
@@ -202,6 +291,7 @@ void read_config(const YAML::Node& root, const std::string& yaml, YamlContext& c
   top.read_enum("mapping", {"paper", "stops"}, parse_mapping, &c->mapping);
   read_limits(top, &c->supply, &c->pull_in);
   read_plant(top, c->device, &c->plant);
+  c->plant.supply = c->supply;  // the driver stage clips to the same rails
   read_strategy(top.child("strategy", schema().strategy), &c->strategy);
   read_strategies(top, &c->strategies);
   read_sections(top, root, yaml, c);

@@ -18,9 +18,17 @@ Schema make_schema() {
   s.timeline = {"t_p", "T", "t_f", "f_s", "margin", "margin_ramp"};
   s.supply = {"u_min", "u_max"};
   s.pull_in = {"rated_voltage", "max_duration", "driver_pulse"};
-  s.plant = {"integrator", "substeps", "rtol", "contact", "sensor", "noise_seed"};
+  s.plant = {"integrator", "substeps", "rtol", "contact", "sensor", "noise_seed", "effects"};
   s.contact = {"restitution", "sticking_speed", "resolution", "near_gap"};
   s.sensor = {"current_sigma", "adc", "adc_bits", "adc_range", "resistance_sigma", "impact_sensor"};
+  s.effects = {"preset", "eddy", "gap", "drift", "driver", "current_sensor", "impact_sensor"};
+  s.eddy = {"epsilon"};
+  s.gap = {"kappa"};
+  s.drift = {"alpha_cu", "temperature", "steps"};
+  s.drift_step = {"operation", "parameter", "relative"};
+  s.driver = {"gain", "drop", "lag"};
+  s.current_sensor = {"gain", "offset", "cutoff", "delay"};
+  s.impact_sensor = {"sigma_r", "sigma_f"};
   s.strategy = {"id", "adapted", "bounds", "initial_step", "options"};
   return s;
 }
@@ -55,6 +63,13 @@ const std::vector<std::string>& config_keys() {
     config_detail::add_section(&k, "plant", s.plant);
     config_detail::add_section(&k, "plant.contact", s.contact);
     config_detail::add_section(&k, "plant.sensor", s.sensor);
+    config_detail::add_section(&k, "plant.effects", s.effects);
+    config_detail::add_section(&k, "plant.effects.eddy", s.eddy);
+    config_detail::add_section(&k, "plant.effects.gap", s.gap);
+    config_detail::add_section(&k, "plant.effects.drift", s.drift);
+    config_detail::add_section(&k, "plant.effects.driver", s.driver);
+    config_detail::add_section(&k, "plant.effects.current_sensor", s.current_sensor);
+    config_detail::add_section(&k, "plant.effects.impact_sensor", s.impact_sensor);
     config_detail::add_section(&k, "strategy", s.strategy);
     return k;
   }();

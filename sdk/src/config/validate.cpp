@@ -126,6 +126,13 @@ std::string SimOptions::validate() const {
     p.add("rtol", "must be in (0, " + format_number(kMaxRtol) + "], got " + format_number(rtol));
   p.add_prefixed("contact.", contact.validate());
   p.add_prefixed("sensor.", sensor.validate());
+  p.add_prefixed("effects.", effects.validate());
+  // Combinations that make no sense.
+  if (effects.impact_sensor.active() && !sensor.impact_sensor)
+    p.add("effects.impact_sensor", "a noisy impact sensor needs plant.sensor.impact_sensor: true (the capture "
+                                   "has no impact reading without one)");
+  if (energy_ledger && integrator != Integrator::cvode)
+    p.add("integrator", "the energy ledger is integrated by cvode only, got " + std::string(to_string(integrator)));
   return p.str();
 }
 

@@ -6,9 +6,10 @@ namespace r2r {
 
 namespace {
 
-SimOptions keyed(SimOptions so, std::uint64_t seed, std::uint64_t index) {
+SimOptions keyed(SimOptions so, const Config& config, std::uint64_t seed, std::uint64_t index) {
   so.noise_seed = seed;
   so.device_index = index;
+  so.supply = config.supply;  // the driver stage clips to the config's rails
   return so;
 }
 
@@ -17,7 +18,7 @@ SimOptions keyed(SimOptions so, std::uint64_t seed, std::uint64_t index) {
 DeviceRun::DeviceRun(const Config& config, const Rho& rho, std::uint64_t noise_seed, std::uint64_t device_index,
                      StrategyInstance strategy)
     : config_(config),
-      plant_(rho, config.timeline, config.pull_in, keyed(config.plant, noise_seed, device_index)),
+      plant_(rho, config.timeline, config.pull_in, keyed(config.plant, config, noise_seed, device_index)),
       strategy_(std::move(strategy)),
       cycle_(config.timeline, config.supply),
       metrics_ref_(config.timeline, rho.z_min, rho.z_max, config.plant.contact.near_gap),

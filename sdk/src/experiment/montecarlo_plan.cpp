@@ -4,6 +4,8 @@
 #include <charconv>
 #include <cstdio>
 
+#include "r2r/plant/effects.hpp"
+
 namespace r2r {
 
 namespace {
@@ -63,6 +65,9 @@ std::string run_description(const Config& c, const MonteCarloSettings& s, const 
   d += "sensor " + exact(p.sensor.current_sigma) + " " + (p.sensor.adc ? "adc " : "no-adc ") +
        std::to_string(p.sensor.adc_bits) + " " + exact(p.sensor.adc_range) + " " + exact(p.sensor.resistance_sigma) +
        (p.sensor.impact_sensor ? " impact" : " no-impact") + "\n";
+  // The effects of §11 (only when there are any, so that the records of the plant of §2 keep their fingerprint;
+  // noise, ADC and restitution are on the lines above).
+  if (p.effects.any()) d += "effects " + effects_text(p) + "\n";
   const StrategySpec& sp = strategy.spec;
   d += "strategy " + strategy.label + " " + sp.id + " " + plugin_version + "\n";
   d += "options " + std::to_string(sp.options_yaml.size()) + " " + sp.options_yaml + "\n";

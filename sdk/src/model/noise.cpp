@@ -7,8 +7,9 @@
 
 namespace r2r {
 
-NoiseStream::NoiseStream(std::uint64_t seed, std::uint64_t device_index, std::uint64_t operation)
-    : key_(mix64(mix64(mix64(seed ^ 0x6E6F697365ULL) + device_index) + operation)) {}
+NoiseStream::NoiseStream(std::uint64_t seed, std::uint64_t device_index, std::uint64_t operation,
+                         std::uint64_t salt)
+    : key_(mix64(mix64(mix64(seed ^ salt) + device_index) + operation)) {}
 
 double NoiseStream::uniform() { return unit_from_bits(splitmix_output(key_, ++n_)); }
 

@@ -8,22 +8,31 @@ namespace r2r {
 
 class FastIntegrator final : public HybridIntegrator {
  public:
-  FastIntegrator(const Rho& rho, const ContactOptions& contact, const Timeline& timeline, const PullIn& pull_in,
-                 int substeps);
+  FastIntegrator(const Rho& rho, const ContactOptions& contact, const DynamicsOptions& dynamics,
+                 const Timeline& timeline, int substeps);
 
  protected:
-  int advance(Mode mode, double u, double t_end, bool armed_take_off, bool near_pending, double* t,
+  int advance(Mode mode, const AppliedVoltage& u, double t_end, bool armed_take_off, bool near_pending, double* t,
               detail::State* y) override;
 
  private:
-  // One RK4 step of length h; false when a stage leaves the admissible set (flux at saturation, non-finite).
-  bool rk4(Mode mode, const detail::State& y, double u, double h, detail::State* out) const;
+  // advance() for the plant of §2 (kPlain: ε = κ = 0 and a constant voltage) or the general one.
+  template <bool kPlain>
+  int advance_with(Mode mode, const AppliedVoltage& u, double t_end, bool armed_take_off, bool near_pending,
+                   double* t, detail::State* y);
+  // One RK4 step of length h from (t, y); false when a stage leaves the admissible set (flux at saturation,
+  // non-finite). The voltage is evaluated at the stage times t, t + h/2, t + h (a constant without a lag).
+  template <bool kPlain>
+  bool rk4(Mode mode, const detail::State& y, double t, const AppliedVoltage& u, double h, detail::State* out) const;
   // The same step in a held mode (z, v fixed): bit-identical, only the flux is integrated.
-  bool rk4_held(Mode mode, const detail::State& y, double u, double h, detail::State* out) const;
-  // The crossing of event e in (lo, hi] of the step from y, with g(lo) > 0 ≥ g(hi); returns the step length at
-  // or just past the crossing.
-  double locate(Mode mode, const detail::State& y, double u, int e, bool armed, bool near, double lo, double g_lo,
-                double hi, double g_hi) const;
+  template <bool kPlain>
+  bool rk4_held(Mode mode, const detail::State& y, double t, const AppliedVoltage& u, double h,
+                detail::State* out) const;
+  // The crossing of event e in (lo, hi] of the step from (t, y), with g(lo) > 0 ≥ g(hi); returns the step length
+  // at or just past the crossing.
+  template <bool kPlain>
+  double locate(Mode mode, const detail::State& y, double t, const AppliedVoltage& u, int e, bool armed, bool near,
+                double lo, double g_lo, double hi, double g_hi) const;
 
   double h_;  // nominal step, s
 };

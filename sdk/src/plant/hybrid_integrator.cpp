@@ -6,51 +6,30 @@
 
 namespace r2r {
 
-HybridIntegrator::HybridIntegrator(const Rho& rho, const ContactOptions& contact, const Timeline& timeline,
-                                   const PullIn& pull_in)
-    : dyn_(rho, contact), timeline_(timeline), pull_in_(pull_in) {}
+HybridIntegrator::HybridIntegrator(const Rho& rho, const ContactOptions& contact, const DynamicsOptions& dynamics,
+                                   const Timeline& timeline)
+    : dyn_(rho, contact, dynamics), timeline_(timeline) {}
 
-void HybridIntegrator::run(std::span<const double> u, SimTrace* trace) {
-  const Rho& p = dyn_.p;
-  const int n = static_cast<int>(u.size());
-  trace->clear();
-  trace->z.resize(static_cast<std::size_t>(n));
-  trace->v.resize(static_cast<std::size_t>(n));
-  trace->lambda.resize(static_cast<std::size_t>(n));
-  trace->i.resize(static_cast<std::size_t>(n));
-
+void HybridIntegrator::start(SimTrace* trace, std::size_t samples) {
+  trace->start(samples);
   mode_ = Mode::held_open;
-  y_ = {p.z_max, 0.0, 0.0};
+  y_ = {dyn_.p.z_max, 0.0, 0.0};
   t_ = 0.0;
   armed_take_off_ = false;
   near_pending_ = true;
+  on_start();
+}
 
-  for (int k = 0; k < n; ++k) {
-    const auto s = static_cast<std::size_t>(k);
-    trace->z[s] = y_[0];
-    trace->v[s] = y_[1];
-    trace->lambda[s] = y_[2];
-    trace->i[s] = dyn_.current(y_[0], y_[2]);
-    integrate_interval(timeline_.t(k + 1), u[s], false, trace);
-  }
-  trace->closed_in_window = mode_ == Mode::held_closed;
-
-  // Pull-in guarantee (§5): the rated voltage until held closed, for at most max_duration.
-  const double t_f = t_;
-  if (mode_ != Mode::held_closed) {
-    for (int k = n; mode_ != Mode::held_closed; ++k) {
-      const double t_next = timeline_.t(k + 1);
-      if (t_next - t_f > pull_in_.max_duration * (1.0 + 1e-12)) break;
-      integrate_interval(t_next, pull_in_.rated_voltage, true, trace);
-    }
-  }
+void HybridIntegrator::finish(double t_f, SimTrace* trace) {
   trace->pull_in_duration = t_ - t_f;
   trace->closed_at_end = mode_ == Mode::held_closed;
   trace->final_mode = mode_;
   trace->t_end = t_;
+  on_finish(trace);
 }
 
-void HybridIntegrator::integrate_interval(double t_end, double u, bool stop_when_closed, SimTrace* trace) {
+void HybridIntegrator::integrate_interval(double t_end, const AppliedVoltage& u, bool stop_when_closed,
+                                          SimTrace* trace) {
   // Each event changes the mode or disarms its own function, so a finite number of events per interval is the
   // normal case; the bound only turns a modelling bug (Zeno chattering) into a loud stop.
   constexpr int kMaxEventsPerInterval = 10000;

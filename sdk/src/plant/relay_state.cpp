@@ -11,11 +11,8 @@ const char* to_string(Mode m) {
   return "?";
 }
 
-void SimTrace::clear() {
-  z.clear();
-  v.clear();
-  lambda.clear();
-  i.clear();
+void SimTrace::start(std::size_t samples) {
+  for (std::vector<double>* x : {&z, &v, &lambda, &i, &u}) x->resize(samples);
   impacts.clear();
   take_offs.clear();
   t_near = kNaN;
@@ -23,6 +20,23 @@ void SimTrace::clear() {
   pull_in_duration = t_end = 0.0;
   final_mode = Mode::held_open;
   events = 0;
+  energy = EnergyLedger{};
+}
+
+void SimTrace::clear() {
+  z.clear();
+  v.clear();
+  lambda.clear();
+  i.clear();
+  u.clear();
+  impacts.clear();
+  take_offs.clear();
+  t_near = kNaN;
+  closed_in_window = closed_at_end = false;
+  pull_in_duration = t_end = 0.0;
+  final_mode = Mode::held_open;
+  events = 0;
+  energy = EnergyLedger{};
 }
 
 }  // namespace r2r

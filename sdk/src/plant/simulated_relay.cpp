@@ -19,32 +19,101 @@ bool parse_integrator(const std::string& s, Integrator* out) {
 
 SimulatedRelay::SimulatedRelay(const Rho& rho, const Timeline& timeline, const PullIn& pull_in,
                                const SimOptions& options)
-    : rho_(rho), timeline_(timeline), pull_in_(pull_in), options_(options) {
+    : rho_(rho),
+      timeline_(timeline),
+      pull_in_(pull_in),
+      options_(options),
+      driver_(options.effects.driver, options.supply),
+      sensor_(options.effects.current_sensor, options.sensor, timeline.dt()) {
+  const DynamicsOptions& dyn = options.effects.dynamics;
+  const Rho first = rho_at(1);
   if (options.integrator == Integrator::cvode)
-    integrator_ = std::make_unique<CvodeIntegrator>(rho, options.contact, timeline, pull_in, options.rtol);
+    integrator_ = std::make_unique<CvodeIntegrator>(first, options.contact, dyn, timeline, options.rtol,
+                                                    options.energy_ledger);
   else
-    integrator_ = std::make_unique<FastIntegrator>(rho, options.contact, timeline, pull_in, options.substeps);
+    integrator_ = std::make_unique<FastIntegrator>(first, options.contact, dyn, timeline, options.substeps);
+  playing_ = first;
 }
 
 SimulatedRelay::~SimulatedRelay() = default;
 
-namespace {
-
-// The current sensor: white noise, then the ADC (mid-tread quantiser over ±range, saturating).
-double sense(double i, const SensorOptions& s, NoiseStream& noise) {
-  if (s.current_sigma > 0.0) i += s.current_sigma * noise.normal();
-  if (s.adc) {
-    const double lsb = 2.0 * s.adc_range / std::ldexp(1.0, s.adc_bits);
-    i = std::clamp(std::round(i / lsb) * lsb, -s.adc_range, s.adc_range - lsb);
-  }
-  return i;
-}
-
-}  // namespace
-
 double SimulatedRelay::power_up_resistance() {
   NoiseStream noise(options_.noise_seed, options_.device_index, 0);
-  return rho_.R + options_.sensor.resistance_sigma * noise.normal();
+  return rho_at(0).R + options_.sensor.resistance_sigma * noise.normal();
+}
+
+// One operation as the hardware chain runs it, sample by sample: at t_k the driver turns the command into the
+// applied voltage (it sees the current the coil carries when it switches), the coil current i(t_k⁺) is taken
+// just after that voltage is applied (§11.1), the sensor reads it, and the dynamics integrate to t_k+1. After
+// the window the pull-in guarantee plays the rated voltage through the same driver. kPlain: no driver effect,
+// no eddy loop and no sensor chain, where every stage is the identity and the loop is that of the plant of §2.
+template <bool kPlain>
+void SimulatedRelay::play_with(std::span<const double> u, NoiseStream& noise, Capture* out) {
+  HybridIntegrator& hi = *integrator_;
+  const MagneticCircuit& mc = hi.dynamics().circuit;
+  const bool eddy = mc.epsilon != 0.0;
+  const int n = static_cast<int>(u.size());
+  const auto ns = static_cast<std::size_t>(n);
+  hi.start(&trace_, ns);
+  out->i.resize(ns);
+  driver_.reset();
+  sensor_.reset();
+  const double dt = timeline_.dt();
+  double u_end = 0.0;  // the voltage at the end of the previous interval (t_k⁻), V
+  for (int k = 0; k < n; ++k) {
+    const auto s = static_cast<std::size_t>(k);
+    const detail::State& y = hi.state();
+    const double i_m = mc.magnetizing_current(y[0], y[2]);
+    trace_.z[s] = y[0];
+    trace_.v[s] = y[1];
+    trace_.lambda[s] = y[2];
+    if constexpr (kPlain) {
+      trace_.i[s] = i_m;
+      trace_.u[s] = u[s];
+      out->i[s] = sensor_.digitise(i_m, noise);
+      hi.integrate_interval(timeline_.t(k + 1), AppliedVoltage::constant(u[s]), false, &trace_);
+    } else {
+      const double t_k = timeline_.t(k);
+      const double i_before = eddy ? mc.coil_current(y[0], y[2], u_end) : i_m;
+      const AppliedVoltage a = driver_.apply(u[s], i_before, t_k, dt);
+      const double u_now = a.at(t_k);
+      const double i_after = eddy ? mc.coil_current(y[0], y[2], u_now) : i_m;
+      trace_.i[s] = i_after;
+      trace_.u[s] = u_now;
+      out->i[s] = sensor_.sample(i_before, i_after, noise);
+      const double t_next = timeline_.t(k + 1);
+      hi.integrate_interval(t_next, a, false, &trace_);
+      u_end = a.at(t_next);
+    }
+  }
+  trace_.closed_in_window = hi.mode() == Mode::held_closed;
+
+  // Pull-in guarantee (§5): the rated voltage until held closed, for at most max_duration.
+  const double t_f = hi.t();
+  if (hi.mode() != Mode::held_closed) {
+    for (int k = n; hi.mode() != Mode::held_closed; ++k) {
+      const double t_next = timeline_.t(k + 1);
+      if (t_next - t_f > pull_in_.max_duration * (1.0 + 1e-12)) break;
+      if constexpr (kPlain) {
+        hi.integrate_interval(t_next, AppliedVoltage::constant(pull_in_.rated_voltage), true, &trace_);
+      } else {
+        const detail::State& y = hi.state();
+        const double i_before = eddy ? mc.coil_current(y[0], y[2], u_end) : mc.magnetizing_current(y[0], y[2]);
+        const AppliedVoltage a = driver_.apply(pull_in_.rated_voltage, i_before, hi.t(), dt);
+        hi.integrate_interval(t_next, a, true, &trace_);
+        u_end = a.at(hi.t());
+      }
+    }
+  }
+  hi.finish(t_f, &trace_);
+}
+
+void SimulatedRelay::play(std::span<const double> u, NoiseStream& noise, Capture* out) {
+  const PlantEffects& e = options_.effects;
+  if (!e.driver.active() && e.dynamics.eddy_epsilon == 0.0 && !e.current_sensor.active())
+    play_with<true>(u, noise, out);
+  else
+    play_with<false>(u, noise, out);
 }
 
 PlantFault SimulatedRelay::execute(std::span<const double> u, std::int64_t operation, Capture* out) {
@@ -53,31 +122,53 @@ PlantFault SimulatedRelay::execute(std::span<const double> u, std::int64_t opera
     return {false, "profile has " + std::to_string(u.size()) + " samples, the timeline " + std::to_string(n)};
   for (double x : u)
     if (!std::isfinite(x)) return {false, "profile contains a non-finite voltage"};
-  integrator_->run(u, &trace_);
+  // Drift (§11.3): the device this operation plays.
+  const DriftOptions& drift = options_.effects.drift;
+  if (drift.active()) {
+    const Rho now = rho_at(operation);
+    if (now.vector() != playing_.vector()) {
+      integrator_->set_rho(now);
+      playing_ = now;
+    }
+  }
 
   NoiseStream noise(options_.noise_seed, options_.device_index, static_cast<std::uint64_t>(operation));
-  const SensorOptions& s = options_.sensor;
   out->operation = operation;
-  out->i.resize(static_cast<std::size_t>(n));
-  for (int k = 0; k < n; ++k) out->i[static_cast<std::size_t>(k)] = sense(trace_.i[static_cast<std::size_t>(k)], s, noise);
+  play(u, noise, out);
 
   // R̂ = u_hold / i_ss after the hold (§5). Under a constant voltage the coil settles where R i = u whatever the
-  // gap, so the settled current is u_hold / R; the sensor averages 64 of its samples.
+  // gap, so the settled current is u_applied / R (the driver's steady output for the command u_hold); the
+  // sensor averages 64 of its samples, and R̂ is formed with the command, as a real driver would.
   const double u_hold = u.back();
   if (u_hold > 0.0) {
     constexpr int kAverage = 64;
+    const double u_applied = driver_.steady(u_hold, u_hold);
     double sum = 0.0;
-    for (int j = 0; j < kAverage; ++j) sum += sense(u_hold / rho_.R, s, noise);
+    for (int j = 0; j < kAverage; ++j) sum += sensor_.steady(u_applied / playing_.R, noise);
     out->R_hat = u_hold / (sum / kAverage);
   } else {
     out->R_hat = Capture::kNaN;
   }
 
-  double v_c = Capture::kNaN;
-  for (const Impact& im : trace_.impacts) v_c = std::isnan(v_c) ? im.speed : std::max(v_c, im.speed);
+  const SensorOptions& s = options_.sensor;
+  double v_c = Capture::kNaN, v_c_first = Capture::kNaN;
+  const ImpactSensorOptions& impact = options_.effects.impact_sensor;
+  if (impact.active()) {
+    // §11.6: each impact read by the sensor, from the impact stream of this operation.
+    NoiseStream heard(options_.noise_seed, options_.device_index, static_cast<std::uint64_t>(operation),
+                      NoiseStream::kImpactSalt);
+    for (std::size_t j = 0; j < trace_.impacts.size(); ++j) {
+      const double reading = impact.read(trace_.impacts[j].speed, heard);
+      if (j == 0) v_c_first = reading;
+      v_c = std::isnan(v_c) ? reading : std::max(v_c, reading);
+    }
+  } else {
+    for (const Impact& im : trace_.impacts) v_c = std::isnan(v_c) ? im.speed : std::max(v_c, im.speed);
+    if (!trace_.impacts.empty()) v_c_first = trace_.impacts.front().speed;
+  }
   out->impact_measured = s.impact_sensor;
   out->v_c = s.impact_sensor ? v_c : Capture::kNaN;
-  out->v_c_first = s.impact_sensor && !trace_.impacts.empty() ? trace_.impacts.front().speed : Capture::kNaN;
+  out->v_c_first = s.impact_sensor ? v_c_first : Capture::kNaN;
   out->closed_known = true;
   out->closed = trace_.closed_in_window;
   out->pull_in_applied = !trace_.closed_in_window;
