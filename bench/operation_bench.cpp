@@ -52,5 +52,26 @@ void BM_SimulatedOperation(benchmark::State& state) {
 }
 BENCHMARK(BM_SimulatedOperation)->Args({0, 1})->Args({0, 2})->Args({0, 4})->Args({1, 0})->Unit(benchmark::kMicrosecond);
 
+// The same operation on the realistic plant of §11 (plant.effects.preset: realistic) on the RK4 plant: what the
+// effects cost per operation (drift keyed by the operation number, so R_k moves along the path).
+void BM_RealisticOperation(benchmark::State& state) {
+  SimOptions so;
+  apply_preset(EffectsPreset::realistic, &so);
+  so.noise_seed = 1;
+  FlatController fc(Timeline{}, SupplyLimits{});
+  Profile p;
+  fc.compute(theta_of(Rho::nominal()), &p);
+  const Rho rho = device_rho(1, 0);
+  SimulatedRelay plant(rho, Timeline{}, PullIn{}, so);
+  Capture c;
+  std::int64_t op = 0;
+  for (auto _ : state) {
+    plant.execute(p.u, ++op, &c);
+    benchmark::DoNotOptimize(compute_metrics(Timeline{}, rho, so.contact, p, c, plant.trace()));
+  }
+  state.SetLabel("fast substeps=1, " + effects_text(so));
+}
+BENCHMARK(BM_RealisticOperation)->Unit(benchmark::kMicrosecond);
+
 }  // namespace
 }  // namespace r2r
