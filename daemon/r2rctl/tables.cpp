@@ -77,6 +77,15 @@ std::string render_status(const json& s) {
     row(o, "pending", p + " (at the next operation boundary)");
   }
   row(o, "R_hat", num(s["R_hat"], "%.4f") + " ohm");
+  if (s.contains("model_inadequate") && s["model_inadequate"].is_object()) {
+    const json& mi = s["model_inadequate"];
+    const bool on = mi.value("active", false);
+    o << "model adequacy\n";
+    row(o, "J / J_noise", num(mi["ratio"], "%.3g") + " (inadequate above " + num(mi["factor"], "%.3g") + ")");
+    row(o, "model_inadequate", on ? "YES since operation " + text(mi, "since") + ", residual correlates with " +
+                                        text(mi, "structure") + " (" + num(mi["correlation"], "%.2f") + ")"
+                                  : std::string("no"));
+  }
   const json& al = s["alarm"];
   o << "alarm\n";
   row(o, "active", al["active"].get<bool>() ? "YES: " + text(al, "reason") : "no");
@@ -119,8 +128,11 @@ std::string render_params(const json& p) {
                 "hat/nom", "best", "best/nom");
   o << b << (truth ? "     theta_true   hat/true\n" : "\n");
   std::vector<int> adapted = p["adapted"].get<std::vector<int>>();
-  for (int j = 1; j <= 9; ++j) {
+  const int count = p.contains("names") && p["names"].is_array() ? static_cast<int>(p["names"].size()) : 9;
+  for (int j = 1; j <= count; ++j) {
     const auto k = static_cast<std::size_t>(j - 1);
+    // θ10 (the extended model's eddy loop) only where it is part of the model.
+    if (j == 10 && std::find(adapted.begin(), adapted.end(), j) == adapted.end() && p["theta_nominal"][k] == 0.0) continue;
     const double nom = p["theta_nominal"][k].is_number() ? p["theta_nominal"][k].get<double>() : 0.0;
     const json th = p["theta"].is_null() ? json(nullptr) : p["theta"][k];
     const json best = p["best"].is_null() ? json(nullptr) : p["best"]["theta"][k];
@@ -155,6 +167,11 @@ std::string render_event(const json& e) {
   if (kind == "operation") return render_record_row(d);
   if (kind == "plant") return "plant " + text(d, "kind") + ": " + text(d, "message") + "\n";
   if (kind == "alarm") return std::string("ALARM ") + (d.value("active", false) ? "raised: " : "cleared: ") + text(d, "reason") + "\n";
+  if (kind == "model_inadequate")
+    return d.value("active", false) ? "MODEL INADEQUATE at operation " + text(d, "operation") + ": J/J_noise = " +
+                                          num(d["ratio"], "%.3g") + ", residual correlates with " + text(d, "structure") +
+                                          " (" + num(d["correlation"], "%.2f") + ")\n"
+                                    : "model adequate again at operation " + text(d, "operation") + "\n";
   if (kind == "dropped") return "(" + text(d, "count") + " events dropped: this client was too slow)\n";
   return kind + ": " + d.dump() + "\n";
 }

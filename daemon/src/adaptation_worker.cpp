@@ -86,7 +86,32 @@ AdaptationWorker::AdaptationWorker(Shared& shared, OutputQueue& out, CommandQueu
   if (!(std::isfinite(power_up_R_hat_) && power_up_R_hat_ > 0.0)) power_up_R_hat_ = have_R_hat_ ? R_hat_ : std::nan("");
   if (state_.last_used) cycle_->set_last_used(*state_.last_used);
   shared_.safe_mode.store(state_.alarm);
+  reset_adequacy();
   cache_best();
+}
+
+void AdaptationWorker::reset_adequacy() {
+  // The simulator's sensor is configured; a driver's noise is estimated from the pre-flux unless adequacy.sigma
+  // says what it is.
+  const Config& c = *config_;
+  const AdequacyOptions o = options_.plant == PlantKind::sim ? c.adequacy_for_simulator() : c.adequacy;
+  adequacy_.emplace(o, c.timeline.f_s, static_cast<int>(std::lround(c.timeline.t_p * c.timeline.f_s)));
+}
+
+void AdaptationWorker::observe_adequacy(std::int64_t operation, double J, const Capture& c, const Profile& profile,
+                                        double R_hat) {
+  const AdequacyState& a = adequacy_->observe(operation, J, c.i, profile.y2_hat, profile.u, R_hat);
+  if (!a.raised && !a.cleared) return;
+  // Once per transition: the event stream and the journal (the supervisor logs every event once).
+  event("model_inadequate", {{"active", a.inadequate},
+                             {"operation", operation},
+                             {"ratio", number(a.ratio)},
+                             {"J", number(a.J_low)},
+                             {"J_noise", number(a.J_noise)},
+                             {"sigma", number(a.sigma)},
+                             {"sigma_estimated", a.sigma_estimated},
+                             {"structure", a.structure.regressor},
+                             {"correlation", number(a.structure.correlation)}});
 }
 
 AdaptationWorker::~AdaptationWorker() {
@@ -313,6 +338,7 @@ void AdaptationWorker::refresh_status() {
   st.R_hat = R_hat_;
   st.alarm = state_.alarm;
   st.alarm_reason = state_.alarm_reason;
+  if (adequacy_) st.adequacy = adequacy_->state(), st.adequacy_factor = adequacy_->options().factor;
   st.consecutive_failures = state_.consecutive_failures;
   st.counters = state_.counters;
   st.processed = state_.operations;
@@ -354,6 +380,7 @@ void AdaptationWorker::apply_reload(const WorkerCommand& c) {
   shared_.wake_executor.signal();
   config_ = c.config;
   options_ = c.options;
+  reset_adequacy();
   publish_safe();
   event("config", {{"reloaded", true}, {"strategy", spec_.id}});
 }
@@ -370,6 +397,7 @@ void AdaptationWorker::apply_pending() {
           fingerprint_ = c.fingerprint;
           version_ = c.version;
           event("strategy", {{"from", old}, {"to", spec_.id}, {"options", spec_.options_yaml}});
+          reset_adequacy();
         }
         break;
       case WorkerCommand::Kind::reset: {
@@ -382,6 +410,7 @@ void AdaptationWorker::apply_pending() {
         fingerprint_ = made.fingerprint;
         version_ = made.version;
         event("strategy", {{"from", spec_.id}, {"to", spec_.id}, {"reset", true}});
+        reset_adequacy();
         break;
       }
       case WorkerCommand::Kind::reload:
@@ -457,6 +486,10 @@ void AdaptationWorker::process(OpSlot* slot) {
     }
     ask_outstanding_ = false;
   }
+  // Only operations the strategy planned say anything about its model: stand-ins, paused and safe profiles
+  // are not judged (a NaN J never counts anyway).
+  if (slot->kind == PlayedKind::planned && predicted)
+    observe_adequacy(slot->operation, m.J, c, slot->planned.profile, slot->planned.used(7));
   // §5: the next operation uses this operation's R̂. A failed measurement (NaN) keeps the previous one, and
   // so does an implausible one, which is counted and reported as a plant error: a resistance off by orders of
   // magnitude would otherwise clip the whole next profile at the supply limit, or become θ7 as it is.

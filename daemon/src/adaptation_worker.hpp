@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "daemon_options.hpp"
+#include "r2r/adapt/adequacy.hpp"
 #include "r2r/experiment/metrics.hpp"
 #include "r2r/experiment/operation_cycle.hpp"
 #include "shared.hpp"
@@ -86,6 +87,11 @@ class AdaptationWorker {
   std::shared_ptr<const Config> config_;
   DaemonOptions options_;
   std::optional<StrategyInstance> strategy_;
+  // The model-adequacy alarm (§11), restarted with every strategy and config change (the strategy converges
+  // anew); not persisted: after a restart it warms up again.
+  std::optional<AdequacyMonitor> adequacy_;
+  void reset_adequacy();
+  void observe_adequacy(std::int64_t operation, double J, const Capture& c, const Profile& profile, double R_hat);
   StrategyAsker asker_;  // after strategy_: destroyed first, it waits for an ask still running in the plugin
   std::optional<Theta> best_;  // the strategy's best θ̂ (and cost) before its current ask: read while it runs
   double best_cost_ = 0;

@@ -148,6 +148,17 @@ json Supervisor::status() const {
                  {"reason", w.alarm_reason},
                  {"consecutive_failures", w.consecutive_failures},
                  {"max_consecutive_failures", s_.options.max_consecutive_failures}};
+  const AdequacyState& a = w.adequacy;
+  st["model_inadequate"] = {{"active", a.inadequate},
+                            {"since", a.since},
+                            {"ratio", number(a.ratio)},
+                            {"J", number(a.J_low)},
+                            {"J_noise", number(a.J_noise)},
+                            {"factor", w.adequacy_factor},
+                            {"sigma", number(a.sigma)},
+                            {"sigma_estimated", a.sigma_estimated},
+                            {"structure", a.inadequate ? json(a.structure.regressor) : json(nullptr)},
+                            {"correlation", a.inadequate ? number(a.structure.correlation) : json(nullptr)}};
   st["counters"] = to_json(w.counters);
   st["R_hat"] = number(w.R_hat);
   st["last"] = s_.recent.empty() ? json(nullptr) : s_.recent.back();
@@ -314,7 +325,7 @@ void Supervisor::m_save(ClientId c, const json& id, const json& p) {
 
 void Supervisor::m_subscribe(ClientId c, const json& id, const json& p) {
   static const std::set<std::string> kinds{"operation", "plant", "alarm", "strategy", "strategy_error", "config",
-                                           "persistence"};
+                                           "persistence", "model_inadequate"};
   Params a(p, {"events"});
   if (!a.ok()) return s_.control->error(c, id, errors::kInvalidParameter, a.error());
   std::set<std::string> events;

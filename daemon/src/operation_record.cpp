@@ -16,7 +16,8 @@ json theta_json(const Theta& theta) {
 
 json ratios(const Theta& theta, const StrategyProblem& problem) {
   json a = json::array();
-  for (int j : problem.adapted_or_default()) a.push_back(number(theta(j) / problem.theta_nominal(j)));
+  // The search coordinate x = θ̂/θ_nom (θ10: θ̂10 in units of theta10_scale, §11).
+  for (int j : problem.adapted_or_default()) a.push_back(number(theta(j) / problem.scale(j)));
   return a;
 }
 

@@ -215,9 +215,10 @@ bool decode_state(const std::string& bytes, PersistedState* out, std::string* wh
     s.alarm_reason = j.at("alarm_reason").get<std::string>();
     if (!j.at("last_used").is_null()) {
       const auto t = j.at("last_used").get<std::vector<double>>();
-      if (t.size() != Theta::kSize) throw std::runtime_error("bad last_used");
+      // θ1..θ9 in a state written before the extended model (θ10 = 0 there), θ1..θ10 since.
+      if (t.size() != Theta::kSize && t.size() != Theta::kSize - 1) throw std::runtime_error("bad last_used");
       Theta th;
-      for (int k = 0; k < Theta::kSize; ++k) th.v[static_cast<std::size_t>(k)] = t[static_cast<std::size_t>(k)];
+      for (std::size_t k = 0; k < t.size(); ++k) th.v[k] = t[k];
       s.last_used = th;
     }
     s.daemon_version = j.at("daemon_version").get<std::string>();

@@ -17,7 +17,11 @@ std::string problem_fingerprint(const StrategyProblem& p) {
   // Everything that changes what a strategy would ask or how it ranks: a state saved under another problem is
   // not continued silently.
   nlohmann::json j;
-  j["theta_nominal"] = p.theta_nominal.v;
+  // θ1..θ9, and the extended model only when it is on: states saved before θ10 existed keep their fingerprint.
+  j["theta_nominal"] = std::vector<double>(p.theta_nominal.v.begin(), p.theta_nominal.v.begin() + Theta::kSize - 1);
+  if (p.eddy)
+    j["model"] = {{"eddy", true}, {"theta10_nominal", p.theta_nominal(Theta::kEddy)},
+                  {"theta10_scale", p.theta10_scale}, {"theta10_step", p.theta10_step}};
   j["mapping"] = to_string(p.mapping);
   j["adapted"] = p.adapted_or_default();
   j["lower"] = p.lower_or_default();

@@ -191,6 +191,11 @@ void Supervisor::persist(WorkerOutput& o) {
     if (name == "plant") return plant_event(data);  // the worker's plant errors (an implausible R̂)
     if (name == "alarm" && data.value("active", false))
       spdlog::error("ALARM: {}", data.value("reason", std::string()));
+    else if (name == "model_inadequate" && data.value("active", false))
+      spdlog::warn("model inadequate: J/J_noise = {} after operation {}; the residual correlates with {} ({}): "
+                   "the plant is outside the model class, \"current matches => position tracks\" no longer holds",
+                   data["ratio"].dump(), data["operation"].dump(), data.value("structure", std::string("?")),
+                   data["correlation"].dump());
     else if (name == "strategy_error")
       spdlog::error("strategy error in {}: {}", data.value("call", std::string()), data.value("message", std::string()));
     else

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "daemon_options.hpp"
+#include "r2r/adapt/adequacy.hpp"
 #include "r2r/adapt/strategy_host.hpp"
 #include "shared.hpp"
 #include "state_store.hpp"
@@ -118,6 +119,8 @@ struct WorkerStatus {
   double R_hat = 0;
   bool alarm = false;
   std::string alarm_reason;
+  AdequacyState adequacy;            // the model-adequacy condition (§11)
+  double adequacy_factor = 0;        // its k
   int consecutive_failures = 0;
   Counters counters;
   std::int64_t processed = 0;        // last operation processed by the worker

@@ -34,6 +34,13 @@ inline constexpr double kSimplexStep = 0.05;          // initial Nelder–Mead s
 inline constexpr double kBoundLower = 0.5;            // x_j lower bound, 1
 inline constexpr double kBoundUpper = 2.0;            // x_j upper bound, 1
 
+// Extended model (§11): θ10 = 1/R_e, searched in units of θ10,scale. One unit ≈ ε = R/R_e of 0.05 on the
+// nominal 50 Ω coil: 1/(20 R_nom).
+inline constexpr double kTheta10Scale = 1.0 / (20.0 * 50.0);  // S per unit
+inline constexpr double kTheta10BoundLower = 0.0;             // units
+inline constexpr double kTheta10BoundUpper = 4.0;             // units
+inline constexpr double kTheta10Step = 1.0;                   // initial step, units
+
 // Sensor model of the noise variant (§9).
 inline constexpr int kAdcBits = 12;                   // bits over the range below
 inline constexpr double kAdcRange = 1.0;              // ±A

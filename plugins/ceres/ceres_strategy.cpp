@@ -67,7 +67,10 @@ FitModel fit_model(const r2r::sdk::Problem& p, const AdaptedSpace& space) {
   m.timeline = r2r::Timeline{g.t_p, g.T, g.t_f, g.f_s, g.margin, g.margin_ramp};
   m.z_min = g.z_min;
   m.z_max = g.z_max;
-  for (int j = 1; j <= r2r::Theta::kSize; ++j) m.theta_nominal(j) = p.theta_nominal[static_cast<std::size_t>(j - 1)];
+  for (int j = 1; j <= r2r::Theta::kSize; ++j) {
+    m.theta_nominal(j) = p.theta_nominal[static_cast<std::size_t>(j - 1)];
+    m.scale(j) = p.scale(j);
+  }
   m.free = p.adapted;
   for (int stop : {8, 9})
     if (std::find(m.free.begin(), m.free.end(), stop) == m.free.end()) m.free.push_back(stop);
@@ -112,13 +115,12 @@ class CeresStrategy final : public r2r::sdk::Strategy {
         space_(problem, kId),
         model_(fit_model(problem, space_)),
         geometry_ok_(geometry_usable(model_)),
-        initial_step_(problem.initial_step),
         fingerprint_(fingerprint()),
-        proposal_(space_.ones()),
+        proposal_(space_.start()),
         x_fit_(model_.free.size(), 1.0),
-        refused_(space_.ones()),
-        best_(space_.ones()),
-        nm_(space_.ones(), initial_step_, options_.nelder_mead),
+        refused_(space_.start()),
+        best_(space_.start()),
+        nm_(space_.start(), space_.steps(), options_.nelder_mead),
         supply_{problem.geometry.u_min, problem.geometry.u_max} {}
 
   void ask(r2r::sdk::ThetaOut theta) override { space_.to_theta(current_ask(), theta); }
@@ -173,7 +175,7 @@ class CeresStrategy final : public r2r::sdk::Strategy {
       proposal_ = best_;
     } else if (mode_ == Mode::fit) {
       // Start the search at the best point told (its first ask re-measures it).
-      nm_ = OnlineNelderMead(best_, initial_step_, options_.nelder_mead);
+      nm_ = OnlineNelderMead(best_, space_.steps(), options_.nelder_mead);
       mode_ = Mode::search;
     }
   }
@@ -292,6 +294,7 @@ class CeresStrategy final : public r2r::sdk::Strategy {
     r2r::plugins::TwinProblem p;
     p.device = r2r::plugins::theta_of_fit(model_, x_fit_, R);
     p.theta_nominal = model_.theta_nominal;
+    p.scale = model_.scale;
     p.adapted = space_.problem().adapted;
     for (std::size_t k = 0; k < space_.dimension(); ++k) {
       p.lower.push_back(space_.lower(k));
@@ -346,7 +349,6 @@ class CeresStrategy final : public r2r::sdk::Strategy {
   AdaptedSpace space_;
   FitModel model_;
   bool geometry_ok_;
-  double initial_step_;
   std::uint64_t fingerprint_;
 
   Mode mode_ = Mode::fit;

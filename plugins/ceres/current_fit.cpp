@@ -93,7 +93,7 @@ double relative_residual(const FitModel& model, const std::vector<FitData>& wind
 
 Theta theta_of_fit(const FitModel& model, const std::vector<double>& x, double R) {
   Theta th = model.theta_nominal;
-  for (std::size_t k = 0; k < model.free.size(); ++k) th(model.free[k]) = model.theta_nominal(model.free[k]) * x[k];
+  for (std::size_t k = 0; k < model.free.size(); ++k) th(model.free[k]) = model.scale(model.free[k]) * x[k];
   th(7) = R;
   return th;
 }

@@ -48,6 +48,7 @@ struct FitModel {
   Timeline timeline;
   double z_min = 0.0, z_max = 1e-3;  // m: the known stops of the geometry (rho_of needs them)
   Theta theta_nominal;               // the value of every component that is not free (θ7: per operation R)
+  Theta scale;                       // θ_j = scale_j x_j on the free components: θ_nom,j; θ10: theta10_scale
   std::vector<int> free;             // 1-based θ indices of x, sorted
   std::vector<double> lower, upper;  // bounds on x, one per free component
 };

@@ -37,7 +37,7 @@ class TwinResidual {
 
   Theta theta_of(const double* x) const {
     Theta th = p_->theta_nominal;
-    for (std::size_t k = 0; k < p_->adapted.size(); ++k) th(p_->adapted[k]) = p_->theta_nominal(p_->adapted[k]) * x[k];
+    for (std::size_t k = 0; k < p_->adapted.size(); ++k) th(p_->adapted[k]) = p_->scale(p_->adapted[k]) * x[k];
     th(7) = p_->device(7);
     return th;
   }

@@ -15,6 +15,7 @@ namespace r2r::plugins {
 struct TwinProblem {
   Theta device;                      // the identified θ (θ1..θ9, θ7 = R̂): the twin is rho_of(device)
   Theta theta_nominal;               // the ask is θ_nom except its adapted components; θ7 = device(7)
+  Theta scale;                       // of x: θ_nom,j; θ10: theta10_scale
   std::vector<int> adapted;          // 1-based θ indices of x
   std::vector<double> lower, upper;  // bounds on x
   Timeline timeline;

@@ -153,6 +153,17 @@ class OnlineNelderMead {
   // Vertex k (sorted best first once the initial simplex is evaluated) and its cost.
   std::vector<double> vertex(std::size_t k) const { return vertex_copy(k); }
   double vertex_cost(std::size_t k) const { return s_.costs[k]; }
+  // Whether vertex 0 is the best evaluated vertex (the initial simplex is evaluated, no shrink under way).
+  bool has_best_vertex() const { return s_.step != Step::initial && s_.step != Step::shrink; }
+
+  // The cost of vertex 0 measured again, outside the method's own sequence of asks (an extra operation, for
+  // strategies that re-evaluate their best point under noise): it replaces the recorded cost, so that a lucky
+  // low does not hold the simplex. The vertex keeps its place until the iteration's own sort. The pending ask
+  // and the iteration's state are unchanged; the best point told (best()) is not affected.
+  void remeasured_best(double cost) {
+    if (!has_best_vertex()) return;
+    s_.costs[0] = std::isfinite(cost) ? cost : std::numeric_limits<double>::infinity();
+  }
 
   const State& state() const { return s_; }
   // Restores a state(). Returns "" on success, else what is inconsistent (and leaves *this unchanged).

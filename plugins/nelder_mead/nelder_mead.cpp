@@ -10,19 +10,28 @@ namespace {
 using r2r::plugins::NelderMeadStrategy;
 using r2r::plugins::OnlineNelderMead;
 
-OnlineNelderMead::Options parse_options(const r2r::sdk::Problem& problem) {
+struct ImOptions {
+  OnlineNelderMead::Options nm;
+  r2r::plugins::RecoveryOptions recovery;
+};
+
+ImOptions parse_options(const r2r::sdk::Problem& problem) {
   r2r::sdk::OptionReader opts("nelder_mead", problem.options_yaml);
-  const OnlineNelderMead::Options o = r2r::plugins::read_nelder_mead_options(opts);
+  ImOptions o;
+  o.nm = r2r::plugins::read_nelder_mead_options(opts);
+  o.recovery = r2r::plugins::read_recovery_options(opts);
   opts.finish();
   return o;
 }
 
 class NelderMeadIm final : public NelderMeadStrategy {
  public:
-  explicit NelderMeadIm(const r2r::sdk::Problem& problem)
-      : NelderMeadStrategy(problem, "nelder_mead", parse_options(problem), r2r::plugins::Fnv1a()) {}
+  explicit NelderMeadIm(const r2r::sdk::Problem& problem) : NelderMeadIm(problem, parse_options(problem)) {}
 
  private:
+  NelderMeadIm(const r2r::sdk::Problem& problem, const ImOptions& o)
+      : NelderMeadStrategy(problem, "nelder_mead", o.nm, r2r::plugins::Fnv1a(), o.recovery) {}
+
   double cost(const r2r::sdk::Observation& obs) const override { return r2r::plugins::im_cost_of(obs, id()); }
 };
 

@@ -63,7 +63,7 @@ NloptSettings parse_settings(const r2r::sdk::Problem& problem, const AdaptedSpac
     s.lower.push_back(space.lower(k));
     s.upper.push_back(space.upper(k));
   }
-  s.initial_step = problem.initial_step;
+  s.initial_steps = space.steps();
   return s;
 }
 
@@ -96,7 +96,7 @@ class NloptStrategy final : public r2r::sdk::Strategy {
   explicit NloptStrategy(const r2r::sdk::Problem& problem)
       : space_(problem, kId), settings_(parse_settings(problem, space_)), seed_(problem.seed),
         fingerprint_(fingerprint()) {
-    run_ = begin(0, space_.ones(), space_.ones(), kInf, 0);
+    run_ = begin(0, space_.start(), space_.start(), kInf, 0);
   }
 
   void ask(r2r::sdk::ThetaOut theta) override { space_.to_theta(run_->pending, theta); }

@@ -82,7 +82,7 @@ void NloptWorker::run(NloptSettings s, std::vector<double> x0, unsigned long see
       nlopt_set_xtol_rel(opt_, s.xtol_rel);
       nlopt_set_ftol_rel(opt_, s.ftol_rel);
       nlopt_set_maxeval(opt_, s.max_evaluations);
-      nlopt_set_initial_step1(opt_, s.initial_step);
+      nlopt_set_initial_step(opt_, s.initial_steps.data());
       double f = 0.0;
       result = nlopt_optimize(opt_, x0.data(), &f);
       if (const char* e = nlopt_get_errmsg(opt_)) message = e;

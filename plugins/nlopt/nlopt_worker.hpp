@@ -20,7 +20,7 @@ namespace r2r::plugins {
 struct NloptSettings {
   nlopt_algorithm algorithm = NLOPT_LN_SBPLX;
   std::vector<double> lower, upper;  // bounds on x
-  double initial_step = 0.05;        // in x
+  std::vector<double> initial_steps; // in x, one per coordinate (θ10 has its own, §11)
   double xtol_rel = 1e-6;            // per-run stopping tolerances (0: off)
   double ftol_rel = 0.0;
   int max_evaluations = 200;         // per run: the restart period bounding the journal

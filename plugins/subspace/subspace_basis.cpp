@@ -23,7 +23,7 @@ bool prediction_sensitivity(const FlatController& controller, const BasisPoint& 
   }
   D->resize(S.rows(), static_cast<Eigen::Index>(adapted.size()));
   for (std::size_t k = 0; k < adapted.size(); ++k)
-    D->col(static_cast<Eigen::Index>(k)) = S.col(adapted[k] - 1) * at.theta_nominal(adapted[k]);
+    D->col(static_cast<Eigen::Index>(k)) = S.col(adapted[k] - 1) * at.scale(adapted[k]);
   return true;
 }
 
@@ -63,7 +63,7 @@ bool residual_sensitivity(const FlatController& controller, const BasisPoint& at
   for (std::size_t k = 0; k < adapted.size(); ++k) {
     Theta th = at.theta;
     const int j = adapted[k];
-    const double h = kResidualStep * at.theta_nominal(j);  // a step of kResidualStep in x_k = θ̂_j/θ_nom,j
+    const double h = kResidualStep * at.scale(j);  // a step of kResidualStep in x_k = θ̂_j/scale_j
     th(j) = at.theta(j) + h;
     if (!residual_at(controller, device, th, &profile, &plus, why)) return false;
     th(j) = at.theta(j) - h;

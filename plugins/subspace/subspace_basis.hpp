@@ -45,7 +45,7 @@ Basis identity_basis(std::size_t n);
 // Where the sensitivity is taken: θ̂ (θ7 = the R̂ to model the device with), the geometry and the stops.
 struct BasisPoint {
   Theta theta;
-  Theta theta_nominal;               // x_k = θ̂_k/θ_nom,k: the columns are θ_nom,k ∂/∂θ̂_k
+  Theta scale;                       // x_k = θ̂_k/scale_k (θ_nom,k; θ10: theta10_scale): columns scale_k ∂/∂θ̂_k
   Timeline timeline;
   SupplyLimits supply;
   double z_min = 0.0, z_max = 1e-3;  // m

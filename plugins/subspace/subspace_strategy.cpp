@@ -97,10 +97,10 @@ class SubspaceStrategy final : public r2r::sdk::Strategy {
         initial_step_(problem.initial_step),
         R_hat_(problem.theta_nominal[6]),
         fingerprint_(fingerprint()),
-        center_(space_.ones()),
+        center_(space_.start()),
         basis_(basis_at(center_)),
         nm_(std::vector<double>(basis_.r, 0.0), initial_step_, options_.nelder_mead),
-        best_(space_.ones()) {}
+        best_(space_.start()) {}
 
   void ask(r2r::sdk::ThetaOut theta) override { space_.to_theta(point_of(nm_.ask()), theta); }
 
@@ -191,7 +191,7 @@ class SubspaceStrategy final : public r2r::sdk::Strategy {
     r2r::plugins::BasisPoint at;
     for (int j = 1; j <= r2r::Theta::kSize; ++j) {
       at.theta(j) = theta[j - 1];
-      at.theta_nominal(j) = space_.problem().theta_nominal[static_cast<std::size_t>(j - 1)];
+      at.scale(j) = space_.problem().scale(j);
     }
     at.theta(7) = R_hat_;  // the model device's coil resistance (ŷ2 does not depend on it)
     at.timeline = timeline_;

@@ -149,6 +149,8 @@ const char* const kEveryKey = R"(device:
   z_max: 0.9e-3
 timeline: {t_p: 1.5e-3, T: 5.0e-3, t_f: 9.0e-3, f_s: 200000, margin: 0.3, margin_ramp: 0.4e-3}
 mapping: stops
+model: {eddy: true, theta10_nominal: 5.0e-4, theta10_scale: 2.0e-3, theta10_bounds: [0, 3], theta10_step: 0.5}
+adequacy: {factor: 5, window: 30, warmup: 40, sigma: 1.0e-3, numerical_floor: 2.0e-12}
 supply: {u_min: -24, u_max: 36}
 pull_in: {rated_voltage: 24, max_duration: 15.0e-3, driver_pulse: 5.0e-3}
 plant:
@@ -192,6 +194,17 @@ TEST(ConfigKeys, EveryKeyIsReadIntoItsField) {
   EXPECT_EQ(c.timeline.margin, 0.3);
   EXPECT_EQ(c.timeline.margin_ramp, 0.4e-3);
   EXPECT_EQ(c.mapping, Mapping::stops);
+  EXPECT_TRUE(c.model.eddy);
+  EXPECT_EQ(c.model.theta10_nominal, 5.0e-4);
+  EXPECT_EQ(c.model.theta10_scale, 2.0e-3);
+  EXPECT_EQ(c.model.theta10_lower, 0.0);
+  EXPECT_EQ(c.model.theta10_upper, 3.0);
+  EXPECT_EQ(c.model.theta10_step, 0.5);
+  EXPECT_EQ(c.adequacy.factor, 5);
+  EXPECT_EQ(c.adequacy.window, 30);
+  EXPECT_EQ(c.adequacy.warmup, 40);
+  EXPECT_EQ(c.adequacy.sigma, 1.0e-3);
+  EXPECT_EQ(c.adequacy.numerical_floor, 2.0e-12);
   EXPECT_EQ(c.supply.u_min, -24);
   EXPECT_EQ(c.supply.u_max, 36);
   EXPECT_EQ(c.pull_in.rated_voltage, 24);
@@ -335,8 +348,9 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         BadCase{"mapping: linear\n", 1, "mapping", "expected one of paper, stops, got 'linear'"},
         BadCase{"strategy:\n  adapted:\n    - 1\n    - 7\n", 4, "strategy.adapted[1]", "theta7 = R is measured"},
-        BadCase{"strategy:\n  adapted: [1, 10]\n", 2, "strategy.adapted[1]", "in 1..9, got 10"},
-        BadCase{"strategy:\n  adapted: [0]\n", 2, "strategy.adapted[0]", "in 1..9, got 0"},
+        BadCase{"strategy:\n  adapted: [1, 10]\n", 2, "strategy.adapted[1]", "set model.eddy: true"},
+        BadCase{"model: {eddy: true}\nstrategy:\n  adapted: [1, 11]\n", 3, "strategy.adapted[1]", "in 1..10, got 11"},
+        BadCase{"strategy:\n  adapted: [0]\n", 2, "strategy.adapted[0]", "in 1..10, got 0"},
         BadCase{"strategy:\n  adapted:\n    - 2\n    - 2\n", 4, "strategy.adapted[1]", "theta2 is listed twice"},
         BadCase{"strategy:\n  adapted: [1, 8]\n", 2, "strategy.adapted[1]", "only under mapping: stops"},
         BadCase{"strategy:\n  adapted: []\n", 2, "strategy.adapted", "at least one component"},
@@ -355,6 +369,23 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"strategies:\n  - nelder_mead\n", 2, "strategies[0]", "expected a mapping"},
         BadCase{"strategies: 5\n", 1, "strategies", "expected a sequence"},
         BadCase{"strategy:\n  ids: x\n", 2, "strategy.ids", "did you mean 'id'?"}));
+
+INSTANTIATE_TEST_SUITE_P(
+    Model, ConfigErrors,
+    ::testing::Values(
+        BadCase{"model:\n  eddy: yes\n", 2, "model.eddy", "expected true or false"},
+        BadCase{"model:\n  theta10_nominal: 1e-3\n", 2, "model.theta10_nominal", "model.eddy is false"},
+        BadCase{"model:\n  eddy: true\n  theta10_nominal: -1e-3\n", 3, "model.theta10_nominal", "must be >= 0 S"},
+        BadCase{"model:\n  eddy: true\n  theta10_scale: 0\n", 3, "model.theta10_scale", "must be > 0 S, got 0"},
+        BadCase{"model:\n  eddy: true\n  theta10_bounds: [2, 1]\n", 3, "model.theta10_bounds", "0 <= lower < upper"},
+        BadCase{"model:\n  eddy: true\n  theta10_nominal: 5e-3\n", 3, "model.theta10_bounds",
+                "must contain the start"},
+        BadCase{"model:\n  eddy: true\n  theta10_step: 0\n", 3, "model.theta10_step", "must be > 0 units"},
+        BadCase{"model:\n  eddie: true\n", 2, "model.eddie", "did you mean 'eddy'?"},
+        BadCase{"adequacy:\n  factor: 1\n", 2, "adequacy.factor", "must be > 1"},
+        BadCase{"adequacy:\n  factor: 0.5\n", 2, "adequacy.factor", "must be > 1"},
+        BadCase{"adequacy:\n  window: 0\n", 2, "adequacy.window", "at least 1"},
+        BadCase{"adequacy:\n  sigma: -1e-3\n", 2, "adequacy.sigma", ">= 0 A"}));
 
 INSTANTIATE_TEST_SUITE_P(
     Document, ConfigErrors,
@@ -619,6 +650,13 @@ TEST(ConfigDocs, DocumentedDefaultsAreThoseOfDefaultsHpp) {
       {"plant.substeps", SimOptions{}.substeps},
       {"plant.rtol", SimOptions{}.rtol},
       {"strategy.initial_step", defaults::kSimplexStep},
+      {"model.theta10_nominal", ModelOptions{}.theta10_nominal},
+      {"model.theta10_scale", defaults::kTheta10Scale},
+      {"model.theta10_step", defaults::kTheta10Step},
+      {"adequacy.factor", AdequacyOptions{}.factor},
+      {"adequacy.window", AdequacyOptions{}.window},
+      {"adequacy.warmup", AdequacyOptions{}.warmup},
+      {"adequacy.numerical_floor", AdequacyOptions{}.numerical_floor},
       {"device.z_min", nom.z_min},
       {"device.z_max", nom.z_max},
   };
@@ -636,6 +674,11 @@ TEST(ConfigDocs, DocumentedDefaultsAreThoseOfDefaultsHpp) {
   EXPECT_EQ(doc.at("strategy.bounds"), "[" + std::string("0.5, 2.0") + "]");
   EXPECT_DOUBLE_EQ(defaults::kBoundLower, 0.5);
   EXPECT_DOUBLE_EQ(defaults::kBoundUpper, 2.0);
+  EXPECT_EQ(doc.at("model.theta10_bounds"), "[0, 4]");
+  EXPECT_DOUBLE_EQ(defaults::kTheta10BoundLower, 0.0);
+  EXPECT_DOUBLE_EQ(defaults::kTheta10BoundUpper, 4.0);
+  EXPECT_EQ(doc.at("model.eddy"), "false");
+  EXPECT_FALSE(ModelOptions{}.eddy);
   EXPECT_EQ(doc.at("mapping"), to_string(Config{}.mapping));
   EXPECT_EQ(doc.at("plant.integrator"), to_string(SimOptions{}.integrator));
   EXPECT_EQ(doc.at("strategy.id"), StrategySpec{}.id);

@@ -110,11 +110,16 @@ TEST(FlatController, InfeasibleThetaNamesTheSampleAndTheReason) {
 
 TEST(FlatController, AnalyticSensitivityAgreesWithCentralDifferences) {
   FlatController fc(Timeline{}, SupplyLimits{});
-  for (const Theta& th0 : {kNominal, theta_of(device_rho(2, 5))}) {
+  // θ10 = 0 (§3) and the extended model with an eddy loop of ε = θ10 R = 0.05 (§11).
+  Theta eddy = theta_of(device_rho(2, 5));
+  eddy(10) = 0.05 / eddy(7);
+  for (const Theta& th0 : {kNominal, theta_of(device_rho(2, 5)), eddy}) {
     Eigen::MatrixXd S;
     ASSERT_TRUE(fc.sensitivity(th0, &S).ok());
+    ASSERT_EQ(S.cols(), 10);
     for (int j = 1; j <= Theta::kSize; ++j) {
-      const double h = 2e-5 * std::abs(th0(j));  // relative step
+      // Relative step; θ10 may be 0: a step of 2e-5 of its search unit (S).
+      const double h = j == 10 ? 2e-5 * defaults::kTheta10Scale : 2e-5 * std::abs(th0(j));
       Theta p = th0, m = th0;
       p(j) += h;
       m(j) -= h;

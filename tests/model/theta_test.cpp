@@ -35,10 +35,32 @@ TEST(Theta, InverseGivenStopsRecoversEveryRandomDevice) {
 TEST(Theta, DefaultAdaptedComponentsPerMapping) {
   EXPECT_EQ(default_adapted(Mapping::paper), (std::vector<int>{1, 2, 3, 4, 5, 6}));
   EXPECT_EQ(default_adapted(Mapping::stops), (std::vector<int>{1, 2, 3, 4, 5, 6, 8, 9}));
+  // The extended model (§11) adds θ10 under either mapping.
+  EXPECT_EQ(default_adapted(Mapping::paper, true), (std::vector<int>{1, 2, 3, 4, 5, 6, 10}));
+  EXPECT_EQ(default_adapted(Mapping::stops, true), (std::vector<int>{1, 2, 3, 4, 5, 6, 8, 9, 10}));
+  EXPECT_EQ(theta_of(Rho::nominal())(10), 0.0);  // ρ has no eddy loop
+  EXPECT_STREQ(Theta::names()[9], "theta10");
   Mapping m{};
   EXPECT_TRUE(parse_mapping("stops", &m));
   EXPECT_EQ(m, Mapping::stops);
   EXPECT_FALSE(parse_mapping("Paper", &m));
+}
+
+TEST(Theta, ModelOptionsValidateNamingTheKey) {
+  ModelOptions m;
+  EXPECT_EQ(m.validate(), "");
+  m.theta10_nominal = 1e-3;  // an eddy loop assumed without the extended model
+  EXPECT_NE(m.validate().find("theta10_nominal: "), std::string::npos) << m.validate();
+  m.eddy = true;
+  EXPECT_EQ(m.validate(), "");  // 1 unit: inside [0, 4]
+  m.theta10_nominal = 5e-3;     // 5 units: outside the bounds it must start in
+  EXPECT_NE(m.validate().find("theta10_bounds: must contain the start"), std::string::npos) << m.validate();
+  m.theta10_nominal = 0.0;
+  m.theta10_scale = 0.0;
+  EXPECT_NE(m.validate().find("theta10_scale: "), std::string::npos);
+  m.theta10_scale = 1e-3;
+  m.theta10_step = -1;
+  EXPECT_NE(m.validate().find("theta10_step: "), std::string::npos);
 }
 
 }  // namespace

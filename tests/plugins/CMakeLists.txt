@@ -38,3 +38,7 @@ set_target_properties(example_plugin_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${
 target_compile_definitions(example_plugin_test PRIVATE R2R_EXAMPLE_PLUGIN_DIR="${_r2r_example_work}/build/plugins")
 add_test(NAME example_plugin_test COMMAND example_plugin_test)
 set_tests_properties(example_plugin_test PROPERTIES LABELS "slow" FIXTURES_REQUIRED r2r_example_plugin)
+
+r2r_add_test(recovery_test SOURCES recovery_test.cpp)
+target_compile_definitions(recovery_test PRIVATE R2R_TEST_PLUGIN_DIR="${R2R_PLUGIN_OUTPUT_DIRECTORY}")
+add_dependencies(recovery_test ${_r2r_real_plugins})

@@ -331,12 +331,49 @@ TEST_P(Conformance, RawAbiRejectsBadArguments) {
   EXPECT_EQ(api->save_state(h, nullptr, nullptr, &err), R2R_ERR_INVALID_ARGUMENT);
   const auto refuse = [](void*, const char*, std::size_t) -> std::int32_t { return 1; };
   EXPECT_EQ(api->save_state(h, refuse, nullptr, &err), R2R_ERR_IO);
+  // A 1.0 host (its r2r_problem ends before the θ10 fields, it asks θ1..θ9): accepted, the model of §3.
+  r2r_problem v10 = p;
+  v10.struct_size = static_cast<std::uint32_t>(offsetof(r2r_problem, theta10_nominal));
+  r2r_strategy_handle* h10 = api->create(&v10, &err);
+  ASSERT_NE(h10, nullptr) << err.message;
+  double theta9[9];
+  EXPECT_EQ(api->ask(h10, theta9, 9, &err), R2R_OK) << err.message;
+  EXPECT_EQ(theta9[0], sp.theta_nominal(1));
+  api->destroy(h10);
   r2r_problem old = p;
-  old.struct_size = 8;  // a host older than the plugin
+  old.struct_size = 8;  // a host older than any ABI
   EXPECT_EQ(api->create(&old, &err), nullptr);
   EXPECT_EQ(err.code, R2R_ERR_INVALID_ARGUMENT);
   api->destroy(h);
   api->destroy(nullptr);
+}
+
+// The extended model (§11): θ10 is searched in units of theta10_scale from θ10,nom, within its own bounds, by
+// every first-party strategy. Here θ10,nom = 1 unit, bounds [0, 4], and the cost's optimum is at 1.5 units.
+TEST_P(Conformance, ExtendedModelSearchesThetaTenInItsUnits) {
+  StrategyProblem p = test::make_problem(Mapping::stops);
+  p.eddy = true;
+  p.theta_nominal(10) = p.theta10_scale;
+  ASSERT_EQ(p.adapted_or_default().back(), 10);
+  StrategyInstance s = make(p);
+  const Theta first = ask(s);
+  EXPECT_TRUE(test::bitwise_equal(first, p.theta_nominal)) << test::describe(first);  // op 1 at θ_nom, θ10 too
+  SyntheticCost J(p);
+  J.target.back() = 1.5;  // units
+  bool moved = false;
+  double best_J = kInf;
+  for (int k = 1; k <= 80; ++k) {
+    const Theta t = ask(s);
+    const double x10 = t(10) / p.theta10_scale;
+    moved = moved || x10 != 1.0;
+    if (tell(s, k, t, J(t))) {
+      EXPECT_GE(x10, 0.0);
+      EXPECT_LE(x10, 4.0);
+      best_J = std::min(best_J, J(t));
+    }
+  }
+  EXPECT_TRUE(moved) << GetParam().id << " never moved θ10";
+  EXPECT_LT(best_J, J(first)) << GetParam().id;
 }
 
 TEST_P(Conformance, InstancesAreIndependent) {

@@ -197,7 +197,54 @@ TEST(Loader, PluginPathParsing) {
   EXPECT_EQ(d[1], "/b/c");
 }
 
+// ABI 1.1 appended θ10 (the extended model, §11): a plugin built against 1.0 loads and runs unchanged, is
+// asked with θ1..θ9 and never sees θ10; a problem that adapts θ10 is refused before the plugin is created.
+TEST(Loader, AbiOneZeroPluginStillRunsAndIsRefusedThetaTen) {
+  const PluginLoad l = load_strategy_plugin(fs::path(R2R_TEST_FIXTURE_DIR) / "legacy" / plugin_file_name("fixture_legacy"));
+  ASSERT_TRUE(l.ok()) << l.error.message;
+  EXPECT_EQ(l.plugin->api_minor, 0u);
+
+  StrategyProblem plain = test::make_problem(Mapping::stops);
+  StrategyCreate c = StrategyInstance::create(*l.plugin, plain);
+  ASSERT_TRUE(c.ok()) << c.error.message;
+  StrategyInstance& s = *c.instance;
+  for (std::int64_t op = 1; op <= 3; ++op) {
+    Theta t;
+    const StrategyStatus st = s.ask(&t);
+    ASSERT_TRUE(st.ok()) << st.message;  // the fixture refuses any n but 9
+    EXPECT_EQ(t(1), plain.theta_nominal(1) * (1.0 + 0.001 * static_cast<double>(op - 1)));
+    EXPECT_EQ(t(10), 0.0);
+    test::SyntheticOperation o(op, t, 1.0);
+    ASSERT_TRUE(s.tell(o.obs).ok());
+  }
+  Theta best;
+  double cost = 0;
+  ASSERT_TRUE(s.best(&best, &cost).ok());
+  EXPECT_EQ(best(10), 0.0);
+
+  // The extended model with θ10 fixed at a nominal value: the 1.0 plugin runs, θ10 is the host's.
+  StrategyProblem fixed = plain;
+  fixed.eddy = true;
+  fixed.theta_nominal(10) = 2e-4;
+  fixed.adapted = default_adapted(Mapping::stops);
+  StrategyCreate f = StrategyInstance::create(*l.plugin, fixed);
+  ASSERT_TRUE(f.ok()) << f.error.message;
+  Theta t;
+  ASSERT_TRUE(f.instance->ask(&t).ok());
+  EXPECT_EQ(t(10), 2e-4);
+
+  StrategyProblem eddy = plain;
+  eddy.eddy = true;  // default adapted: θ1..θ6, θ8, θ9, θ10
+  const StrategyCreate r = StrategyInstance::create(*l.plugin, eddy);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error.kind, PluginErrorKind::model_unsupported);
+  EXPECT_TRUE(contains(r.error.message, "ABI 1.0")) << r.error.message;
+  EXPECT_TRUE(contains(r.error.message, "theta10")) << r.error.message;
+  EXPECT_TRUE(contains(r.error.message, "r2r_strategy_fixture_legacy.so")) << r.error.message;
+}
+
 TEST(Loader, ErrorKindNamesAreStable) {
+  EXPECT_STREQ(to_string(PluginErrorKind::model_unsupported), "model_unsupported");
   EXPECT_STREQ(to_string(PluginErrorKind::abi_mismatch), "abi_mismatch");
   EXPECT_STREQ(to_string(PluginErrorKind::duplicate_id), "duplicate_id");
   EXPECT_STREQ(to_string(PluginErrorKind::create_failed), "create_failed");

@@ -41,7 +41,7 @@ struct SyntheticCost {
   }
   std::vector<double> x_of(const Theta& t) const {
     std::vector<double> x;
-    for (int j : problem.adapted_or_default()) x.push_back(t(j) / problem.theta_nominal(j));
+    for (int j : problem.adapted_or_default()) x.push_back(t(j) / problem.scale(j));
     return x;
   }
   double operator()(const Theta& t) const {

@@ -16,10 +16,18 @@ struct X {
 };
 
 // ẋ1 = x2, ẋ2 = −θ1 x1 − θ2 x2 − ½ θ4 x3² − θ3, ẋ3 = −θ7 x3 (x1 + θ5/(1 − |x3|/θ6)) + u.
+// Extended model (§11, θ10 = 1/R_e): u = ẋ3 + θ7 (i_m + θ10 ẋ3), so ẋ3 = (u − θ7 i_m)/(1 + θ7 θ10), and the coil
+// current is i_m + θ10 ẋ3 (with θ10 = 0 the plain model, by the same operations).
 inline X rhs(const Theta& th, const X& s, double u, bool held) {
   const double y2 = s.x3 * (s.x1 + th(5) / (1.0 - std::abs(s.x3) / th(6)));
   const double acc = -th(1) * s.x1 - th(2) * s.x2 - 0.5 * th(4) * s.x3 * s.x3 - th(3);
-  return {held ? 0.0 : s.x2, held ? 0.0 : acc, -th(7) * y2 + u};
+  return {held ? 0.0 : s.x2, held ? 0.0 : acc, (-th(7) * y2 + u) / (1.0 + th(7) * th(10))};
+}
+
+// The coil current of the (extended) model in state s under input u.
+inline double coil_current(const Theta& th, const X& s, double u) {
+  const double i_m = s.x3 * (s.x1 + th(5) / (1.0 - std::abs(s.x3) / th(6)));
+  return i_m + th(10) * rhs(th, s, u, true).x3;
 }
 
 inline double accel(const Theta& th, const X& s) { return -th(1) * s.x1 - th(2) * s.x2 - 0.5 * th(4) * s.x3 * s.x3 - th(3); }
@@ -33,7 +41,7 @@ void integrate_identifiable(const Theta& th, const Timeline& tl, U u_of_t, std::
   bool held = true;  // held open at x1 = θ8 while the net force presses into the stop (x1 increasing)
   for (int k = 0; k < tl.samples(); ++k) {
     (*x1)[static_cast<std::size_t>(k)] = s.x1;
-    (*y2)[static_cast<std::size_t>(k)] = s.x3 * (s.x1 + th(5) / (1.0 - std::abs(s.x3) / th(6)));
+    (*y2)[static_cast<std::size_t>(k)] = coil_current(th, s, u_of_t(tl.t(k)));
     for (int j = 0; j < per_sample; ++j) {
       const double t = tl.t(k) + j * h;
       const bool h_held = held;

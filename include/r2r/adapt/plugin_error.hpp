@@ -18,6 +18,7 @@ enum class PluginErrorKind {
   unknown_id,           // no plugin with that id (the message lists the ids found and where)
   invalid_problem,      // the host's problem is inconsistent (checked before the plugin sees it)
   create_failed,        // the plugin's create refused (its message, e.g. an unknown option)
+  model_unsupported,    // the problem needs more than the plugin's ABI minor offers (θ10 from a 1.0 plugin)
 };
 
 // Stable names for logs and the control protocol: "file_not_found", "abi_mismatch", ...

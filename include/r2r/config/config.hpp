@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "r2r/adapt/adequacy.hpp"
 #include "r2r/control/timeline.hpp"
 #include "r2r/model/rho.hpp"
 #include "r2r/model/theta.hpp"
@@ -49,8 +50,9 @@ struct StrategySpec {
   double bound_lower = defaults::kBoundLower;
   double bound_upper = defaults::kBoundUpper;
   double initial_step = defaults::kSimplexStep;
-  // "" when usable under `mapping`; else one "key: message" per line (keys "id", "adapted[2]", "bounds", ...).
-  std::string validate(Mapping mapping) const;
+  // "" when usable under `mapping` and the model; else one "key: message" per line (keys "id", "adapted[2]",
+  // "bounds", ...).
+  std::string validate(Mapping mapping, const ModelOptions& model = {}) const;
 };
 
 struct Config {
@@ -58,11 +60,16 @@ struct Config {
   DeviceSpec device;
   Timeline timeline;
   Mapping mapping = Mapping::paper;
+  ModelOptions model;          // the controller's model: §3, or extended with the eddy loop θ10 (§11)
   SupplyLimits supply;
   PullIn pull_in;
   SimOptions plant;            // integrator, contact, sensor, noise keys
   StrategySpec strategy;
   std::vector<StrategySpec> strategies;  // experiment: several strategies side by side (may be empty)
+  AdequacyOptions adequacy;    // the model-adequacy alarm (§11); sigma NaN: the plant's sensor, else estimated
+  // The options the alarm runs with on this config's simulated plant: adequacy.sigma if given, else the
+  // configured sensor noise (σ and the ADC step; none: the numerical floor).
+  AdequacyOptions adequacy_for_simulator() const;
   // Sections owned by other tools (daemon, montecarlo, ...), as YAML text, for them to parse with the same
   // reader. Top-level keys not known to any tool are rejected.
   std::map<std::string, std::string> sections;

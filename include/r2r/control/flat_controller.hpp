@@ -14,7 +14,7 @@ struct Profile {
   std::vector<double> u;            // voltage held over [t_k, t_k+1), clipped to the supply, V
   std::vector<double> u_ff;         // unclipped u_ff(t_k + 1/(2 f_s)), V
   std::vector<double> y1_hat;       // predicted x1 at t_k, H⁻¹
-  std::vector<double> y2_hat;       // predicted (unclipped) current at t_k, A
+  std::vector<double> y2_hat;       // predicted (unclipped) coil current at t_k, A (î with the extended model)
   int clipped = 0;                  // samples where u ≠ u_ff
   void resize(int n);
   int size() const { return static_cast<int>(u.size()); }
@@ -27,7 +27,8 @@ class FlatController {
   // Fills `out` (resized if needed). On an infeasible θ̂ returns where and why, and `out` is unspecified.
   Feasibility compute(const Theta& theta_hat, Profile* out) const;
 
-  // ∂ŷ2,k/∂θ̂_j at t_k, analytic, column j−1 for j = 1..9 (θ7 does not enter ŷ2; its column is zero).
+  // ∂ŷ2,k/∂θ̂_j at t_k, analytic, column j−1 for j = 1..10 (θ7 does not enter ŷ2; its column is zero; column 10
+  // is ∂î/∂θ10 = ẋ3, the eddy loop's).
   Feasibility sensitivity(const Theta& theta_hat, Eigen::MatrixXd* dy2_dtheta) const;
 
   const Timeline& timeline() const { return inv_.timeline(); }

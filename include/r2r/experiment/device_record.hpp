@@ -30,6 +30,7 @@ inline constexpr std::uint8_t kClosedInWindow = 1;  // held closed at t_f
 inline constexpr std::uint8_t kFailure = 2;         // not closed at the end of the pull-in phase
 inline constexpr std::uint8_t kFallback = 4;        // the ask was not used (out of bounds, infeasible, error)
 inline constexpr std::uint8_t kClipped = 8;         // some sample of the profile was clipped to the supply
+inline constexpr std::uint8_t kModelInadequate = 16; // the model-adequacy alarm (§11) is raised after this operation
 }  // namespace record_flag
 
 // The shape of every record of one strategy in one run.

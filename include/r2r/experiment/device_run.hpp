@@ -37,6 +37,7 @@ class DeviceRun {
 
   const SimTrace& last_trace() const { return plant_.trace(); }
   const PlannedOperation& last_planned() const { return planned_; }
+  const Capture& last_capture() const { return capture_; }
   StrategyInstance& strategy() { return strategy_; }
   const Rho& rho() const { return plant_.rho(); }
   double R_hat() const { return R_hat_; }

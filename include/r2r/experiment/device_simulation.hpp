@@ -25,6 +25,10 @@ std::uint64_t montecarlo_strategy_seed(std::uint64_t seed, std::uint64_t index);
 // pull-in guarantee (what `r2r-sim uncontrolled` does). m/s; NaN if it never lands.
 double uncontrolled_v_c(const Config& config, const Rho& rho);
 
+// The record's θ̂_j/θ_j,true. For θ10 on a plant without an eddy loop (θ10,true = 0) there is no ratio: it is
+// 1 + θ̂10/θ10,scale, so that 1 still means "right" and the excess reads in the search's units.
+double theta_ratio(const Config& config, const Theta& theta_hat, const Theta& theta_true, int j);
+
 // The record layout of a strategy: K operations, the window's samples, θ̂_j/θ_j,true for its adapted set.
 RecordLayout record_layout(const Config& config, const StrategySpec& spec, int operations);
 

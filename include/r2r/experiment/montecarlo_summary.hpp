@@ -29,6 +29,10 @@ struct PercentileTable {
   std::vector<Percentiles> bands;  // [k · quantities + q], k 0-based
   // Per operation: not held closed at t_f, failures (not closed after the pull-in), fallbacks, clipped profiles.
   std::vector<std::int64_t> not_closed, failures, fallbacks, clipped;
+  // Per operation: devices whose model-adequacy alarm (§11) is raised (record_flag::kModelInadequate). Not in
+  // the percentile CSV of a plain run (whose bytes stay those of the runs in docs/results); the robustness
+  // sweep reports it as the alarm rate of a cell.
+  std::vector<std::int64_t> model_inadequate;
 
   const Percentiles& at(int k, std::size_t q) const { return bands[static_cast<std::size_t>(k) * quantities.size() + q]; }
   // Index of the quantity `name`; quantities.size() when absent.

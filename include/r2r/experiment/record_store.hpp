@@ -22,7 +22,8 @@
 
 namespace r2r {
 
-inline constexpr std::uint32_t kRecordFormatVersion = 1;
+// 2: θ_true holds θ1..θ10 (the extended model of §11).
+inline constexpr std::uint32_t kRecordFormatVersion = 2;
 
 struct ChunkFile {
   std::uint64_t fingerprint = 0;  // run_fingerprint of the strategy's run

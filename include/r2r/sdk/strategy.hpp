@@ -35,9 +35,15 @@
 
 namespace r2r::sdk {
 
-inline constexpr std::size_t kThetaSize = R2R_THETA_SIZE;
-using ThetaOut = std::span<double, kThetaSize>;        // θ1..θ9 at [0..8]
+// θ1..θ10 at [0..9]: θ10 = 1/R_e of the extended model (§11), 0 (and never adapted) unless the host's model has it.
+inline constexpr std::size_t kThetaSize = R2R_THETA_SIZE_1_1;
+inline constexpr int kEddy = 10;  // the 1-based index of θ10
+using ThetaOut = std::span<double, kThetaSize>;
 using ThetaIn = std::span<const double, kThetaSize>;
+
+// The structs as a 1.0 host fills them end where the 1.1 fields begin.
+inline constexpr std::size_t kProblemSize_1_0 = offsetof(r2r_problem, theta10_nominal);
+inline constexpr std::size_t kObservationSize_1_0 = offsetof(r2r_observation, theta10_asked);
 
 // What a strategy throws to fail a call; the trampoline returns code() and what() to the host.
 class Error : public std::runtime_error {
@@ -56,29 +62,44 @@ struct Geometry {
 };
 
 // r2r_problem copied into owning std types (the C pointers are valid only during create).
+//
+// The search coordinate of adapted component j is x_j = θ̂_j / scale(j): θ̂_j/θ_nom,j for θ1..θ9 (§7), θ̂10 in
+// units of theta10_scale for θ10 (it has no nonzero nominal to divide by, §11). Operation 1 asks x_j = start(j)
+// (1 for θ1..θ9), a simplex starts with steps step(j).
 struct Problem {
   std::int32_t mapping = R2R_MAPPING_PAPER;
-  std::array<double, kThetaSize> theta_nominal{};
+  std::array<double, kThetaSize> theta_nominal{};  // θ_nom,1..10
   std::vector<int> adapted;      // 1-based θ indices
-  std::vector<double> lower;     // bounds on x_j = θ̂_j/θ_nom,j, one per adapted component
+  std::vector<double> lower;     // bounds on x_j = θ̂_j/scale(j), one per adapted component
   std::vector<double> upper;
-  double initial_step = 0.05;
+  double initial_step = 0.05;    // θ1..θ9
+  double theta10_scale = 1e-3;   // S per unit
+  double theta10_step = 1.0;     // units
   std::uint64_t seed = 0;
   std::string options_yaml;
   Geometry geometry;
 
+  double scale(int j) const { return j == kEddy ? theta10_scale : theta_nominal[static_cast<std::size_t>(j - 1)]; }
+  double start(int j) const { return theta_nominal[static_cast<std::size_t>(j - 1)] / scale(j); }
+  double step(int j) const { return j == kEddy ? theta10_step : initial_step; }
+  bool adapts(int j) const { return std::find(adapted.begin(), adapted.end(), j) != adapted.end(); }
+
   static Problem from_c(const r2r_problem& p) {
-    if (p.struct_size < sizeof(r2r_problem))
+    if (p.struct_size < kProblemSize_1_0)
       throw Error(R2R_ERR_INVALID_ARGUMENT, "r2r_problem.struct_size " + std::to_string(p.struct_size) +
-                                                " is smaller than this plugin's " +
-                                                std::to_string(sizeof(r2r_problem)));
+                                                " is smaller than ABI 1.0's " + std::to_string(kProblemSize_1_0));
     if (p.n_adapted > 0 && (p.adapted == nullptr || p.lower == nullptr || p.upper == nullptr))
       throw Error(R2R_ERR_INVALID_ARGUMENT, "r2r_problem: adapted, lower or upper is null");
     if (p.options_yaml_len > 0 && p.options_yaml == nullptr)
       throw Error(R2R_ERR_INVALID_ARGUMENT, "r2r_problem: options_yaml is null but its length is not 0");
     Problem q;
     q.mapping = p.mapping;
-    std::copy(p.theta_nominal, p.theta_nominal + kThetaSize, q.theta_nominal.begin());
+    std::copy(p.theta_nominal, p.theta_nominal + R2R_THETA_SIZE, q.theta_nominal.begin());
+    // A 1.0 host knows no θ10: the model of §3 (θ10 = 0), with the default scale 1/(20 R_nom).
+    const bool extended = p.struct_size >= sizeof(r2r_problem);
+    q.theta_nominal[kEddy - 1] = extended ? p.theta10_nominal : 0.0;
+    q.theta10_scale = extended ? p.theta10_scale : 1.0 / (20.0 * p.theta_nominal[6]);
+    q.theta10_step = extended ? p.theta10_step : 1.0;
     q.adapted.assign(p.adapted, p.adapted + p.n_adapted);
     q.lower.assign(p.lower, p.lower + p.n_adapted);
     q.upper.assign(p.upper, p.upper + p.n_adapted);
@@ -86,12 +107,20 @@ struct Problem {
     q.seed = p.seed;
     if (p.options_yaml_len > 0) q.options_yaml.assign(p.options_yaml, p.options_yaml_len);
     q.geometry = {p.t_p, p.T, p.t_f, p.f_s, p.margin, p.margin_ramp, p.u_min, p.u_max, p.z_min, p.z_max};
+    if (q.adapts(kEddy) && !extended)
+      throw Error(R2R_ERR_INVALID_ARGUMENT, "r2r_problem: θ10 is adapted but the host's problem has no θ10 fields");
+    if (q.adapts(kEddy) && !(std::isfinite(q.theta10_scale) && q.theta10_scale > 0.0))
+      throw Error(R2R_ERR_INVALID_ARGUMENT, "r2r_problem: theta10_scale must be positive to adapt θ10");
     return q;
   }
 };
 
-// A view of r2r_observation, valid only during tell.
+// A view of r2r_observation, valid only during tell (θ̂ is copied: the C arrays stop at θ9).
 struct Observation {
+ private:
+  std::array<double, kThetaSize> asked_{}, used_{};
+
+ public:
   std::int64_t operation = 0;
   ThetaIn theta_asked;
   ThetaIn theta_used;
@@ -114,12 +143,19 @@ struct Observation {
   // The host decided the asked point's cost (+∞ for a failed ask, §7): use forced_cost, not the data.
   bool cost_forced() const { return !std::isnan(forced_cost); }
 
+  Observation(const Observation&) = delete;  // the spans point into this object
+  Observation& operator=(const Observation&) = delete;
+
   explicit Observation(const r2r_observation& o)
-      : operation(o.operation), theta_asked(o.theta_asked, kThetaSize), theta_used(o.theta_used, kThetaSize) {
-    if (o.struct_size < sizeof(r2r_observation))
+      : operation(o.operation), theta_asked(asked_.data(), kThetaSize), theta_used(used_.data(), kThetaSize) {
+    if (o.struct_size < kObservationSize_1_0)
       throw Error(R2R_ERR_INVALID_ARGUMENT, "r2r_observation.struct_size " + std::to_string(o.struct_size) +
-                                                " is smaller than this plugin's " +
-                                                std::to_string(sizeof(r2r_observation)));
+                                                " is smaller than ABI 1.0's " + std::to_string(kObservationSize_1_0));
+    std::copy(o.theta_asked, o.theta_asked + R2R_THETA_SIZE, asked_.begin());
+    std::copy(o.theta_used, o.theta_used + R2R_THETA_SIZE, used_.begin());
+    const bool extended = o.struct_size >= sizeof(r2r_observation);  // a 1.0 host: θ10 = 0, the model of §3
+    asked_[kEddy - 1] = extended ? o.theta10_asked : 0.0;
+    used_[kEddy - 1] = extended ? o.theta10_used : 0.0;
     if (o.n > 0 && (o.i == nullptr || o.y2_hat == nullptr || o.u == nullptr))
       throw Error(R2R_ERR_INVALID_ARGUMENT, "r2r_observation: i, y2_hat or u is null but n > 0");
     forced_cost = o.forced_cost;
@@ -204,11 +240,21 @@ inline Strategy* strategy_of(r2r_strategy_handle* h) {
   return reinterpret_cast<Strategy*>(h);
 }
 
+// n is R2R_THETA_SIZE_1_1 from a 1.1 host, R2R_THETA_SIZE from a 1.0 host (which knows no θ10).
 inline void check_theta_out(const double* theta, std::size_t n) {
   if (theta == nullptr) throw Error(R2R_ERR_INVALID_ARGUMENT, "theta_out is null");
-  if (n != kThetaSize)
-    throw Error(R2R_ERR_INVALID_ARGUMENT,
-                "theta_out has " + std::to_string(n) + " elements, expected " + std::to_string(kThetaSize));
+  if (n != R2R_THETA_SIZE_1_1 && n != R2R_THETA_SIZE)
+    throw Error(R2R_ERR_INVALID_ARGUMENT, "theta_out has " + std::to_string(n) + " elements, expected " +
+                                              std::to_string(R2R_THETA_SIZE_1_1) + " (or " +
+                                              std::to_string(R2R_THETA_SIZE) + " from an ABI 1.0 host)");
+}
+
+// Calls f(ThetaOut) and copies the first n components to theta.
+template <class F>
+void fill_theta(double* theta, std::size_t n, F&& f) {
+  std::array<double, kThetaSize> all{};
+  f(ThetaOut(all.data(), kThetaSize));
+  std::copy(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(n), theta);
 }
 
 template <class S>
@@ -229,7 +275,7 @@ struct Trampolines {
     return guarded(error, [&] {
       Strategy* s = strategy_of(h);
       check_theta_out(theta, n);
-      s->ask(ThetaOut(theta, kThetaSize));
+      fill_theta(theta, n, [&](ThetaOut out) { s->ask(out); });
     });
   }
   static std::int32_t tell(r2r_strategy_handle* h, const r2r_observation* o, r2r_error* error) noexcept {
@@ -245,7 +291,7 @@ struct Trampolines {
       Strategy* s = strategy_of(h);
       check_theta_out(theta, n);
       if (cost == nullptr) throw Error(R2R_ERR_INVALID_ARGUMENT, "cost_out is null");
-      *cost = s->best(ThetaOut(theta, kThetaSize));
+      fill_theta(theta, n, [&](ThetaOut out) { *cost = s->best(out); });
     });
   }
   static std::int32_t save_state(r2r_strategy_handle* h, r2r_state_writer write, void* context,

@@ -25,15 +25,23 @@ extern "C" {
 #endif
 
 /* A different major is a different ABI: the host refuses the plugin. A higher minor only appends fields at the
- * end of a struct, announced by its struct_size. */
+ * end of a struct, announced by its struct_size, and never changes what an older minor's fields mean.
+ *   1.0  θ1..θ9.
+ *   1.1  the extended model (case study §11, θ10 = 1/R_e): r2r_problem and r2r_observation append the θ10 fields
+ *        below; ask and best take n = R2R_THETA_SIZE_1_1 (θ1..θ10) when both sides are 1.1 or newer. A 1.0 plugin
+ *        keeps working unchanged in a 1.1 host: it is asked with n = 9 and never sees θ10 (the host refuses to
+ *        create it for a problem that adapts θ10). A 1.1 plugin in a 1.0 host reads no θ10 field (struct_size). */
 #define R2R_STRATEGY_ABI_MAJOR 1u
-#define R2R_STRATEGY_API_MINOR 0u
+#define R2R_STRATEGY_API_MINOR 1u
 
 /* The name of the one symbol a plugin exports. */
 #define R2R_STRATEGY_ENTRY_POINT "r2r_strategy_plugin_init"
 
-/* θ1..θ9 of the identifiable model (case study §3); θ[j-1] holds θj. */
+/* θ1..θ9 of the identifiable model (case study §3); θ[j-1] holds θj. The size of the θ arrays inside the structs
+ * (fixed since 1.0) and of ask/best's theta_out for a 1.0 peer. */
 #define R2R_THETA_SIZE 9u
+/* θ1..θ10 (θ10 = 1/R_e of the extended model, §11): ask/best's theta_out between 1.1 peers. */
+#define R2R_THETA_SIZE_1_1 10u
 
 #define R2R_ERROR_MESSAGE_SIZE 512u
 
@@ -72,7 +80,8 @@ typedef struct r2r_problem {
   uint32_t struct_size;                 /* sizeof(r2r_problem) of the host */
   int32_t mapping;                      /* R2R_MAPPING_PAPER or R2R_MAPPING_STOPS */
   double theta_nominal[R2R_THETA_SIZE]; /* θ_nom,1..9; also the value of every non-adapted component */
-  const int32_t* adapted;               /* 1-based θ indices, n_adapted of them, distinct, never 7 (R̂ is measured) */
+  const int32_t* adapted;               /* 1-based θ indices, n_adapted of them, distinct, never 7 (R̂ is measured);
+                                           10 (θ10) only from minor 1 on, see theta10_scale */
   size_t n_adapted;
   const double* lower;                  /* n_adapted lower bounds on x_j (default 0.5) */
   const double* upper;                  /* n_adapted upper bounds on x_j (default 2) */
@@ -91,6 +100,12 @@ typedef struct r2r_problem {
   double u_max;
   double z_min;                         /* nominal stops, m */
   double z_max;
+  /* Minor 1: the extended model (§11). θ10 has no usable nominal value to scale by (it is 0 unless an eddy loop
+   * is assumed), so the strategy's coordinate for it is x = θ̂10 / theta10_scale, starting at
+   * theta10_nominal / theta10_scale with an initial step of theta10_step; its lower/upper bounds are on that x. */
+  double theta10_nominal;               /* θ10,nom, S; also its value when not adapted (0: the model of §3) */
+  double theta10_scale;                 /* S per unit, > 0 (default 1/(20 R_nom)) */
+  double theta10_step;                  /* initial step in x10, units (default 1) */
 } r2r_problem;
 
 /* Bits of r2r_observation.flags (macros, not an enum: they are uint32_t, like the field). */
@@ -127,6 +142,9 @@ typedef struct r2r_observation {
   double v_c;                         /* largest impact speed of the operation, m/s (NaN: see above) */
   double v_c_first;                   /* first impact speed, m/s */
   double R_hat;                       /* coil resistance measured after the hold, Ω */
+  /* Minor 1: θ10 of theta_asked and theta_used (their arrays stop at θ9). */
+  double theta10_asked;
+  double theta10_used;
 } r2r_observation;
 
 typedef struct r2r_strategy_handle r2r_strategy_handle; /* opaque, owned by the plugin */
@@ -148,11 +166,12 @@ typedef struct r2r_strategy_api {
   r2r_strategy_handle* (*create)(const r2r_problem* problem, r2r_error* error);
   /* Releases everything, stops any private thread. NULL is a no-op. */
   void (*destroy)(r2r_strategy_handle* handle);
-  /* Writes the next θ̂ (R2R_THETA_SIZE values, θ1..θ9) to theta_out; n must be R2R_THETA_SIZE. */
+  /* Writes the next θ̂ to theta_out: n = R2R_THETA_SIZE (θ1..θ9) from a 1.0 host, R2R_THETA_SIZE_1_1 (θ1..θ10)
+   * from a 1.1 host to a 1.1 plugin. */
   int32_t (*ask)(r2r_strategy_handle* handle, double* theta_out, size_t n, r2r_error* error);
   /* Reports the operation performed for the last ask. */
   int32_t (*tell)(r2r_strategy_handle* handle, const r2r_observation* observation, r2r_error* error);
-  /* The best θ̂ told so far and its cost (+∞ and θ_nom before any finite cost). */
+  /* The best θ̂ told so far and its cost (+∞ and θ_nom before any finite cost); n as for ask. */
   int32_t (*best)(r2r_strategy_handle* handle, double* theta_out, size_t n, double* cost_out, r2r_error* error);
   /* Serialises the state through write(context, ...). The bytes are versioned and self-checking. */
   int32_t (*save_state)(r2r_strategy_handle* handle, r2r_state_writer write, void* context, r2r_error* error);

@@ -21,7 +21,9 @@ using r2r::sdk::Error;
 
 class CoordinateSearch final : public r2r::sdk::Strategy {
  public:
-  explicit CoordinateSearch(const r2r::sdk::Problem& p) : p_(p), x_(p.adapted.size(), 1.0), step_(p.initial_step) {
+  explicit CoordinateSearch(const r2r::sdk::Problem& p) : p_(p), step_(p.initial_step) {
+    // x_k = θ̂_j/scale(j): θ̂_j/θ_nom,j, and θ̂10 in units of theta10_scale for the extended model's θ10.
+    for (int j : p.adapted) x_.push_back(p.start(j));
     r2r::sdk::OptionReader opts("coordinate_search", p.options_yaml);
     shrink_ = opts.number("shrink", 0.5);
     opts.check(shrink_ > 0.0 && shrink_ < 1.0, "shrink", "must be in (0, 1)");
@@ -33,8 +35,8 @@ class CoordinateSearch final : public r2r::sdk::Strategy {
   void ask(r2r::sdk::ThetaOut theta) override {
     for (std::size_t j = 0; j < r2r::sdk::kThetaSize; ++j) theta[j] = p_.theta_nominal[j];
     for (std::size_t k = 0; k < pending_.size(); ++k) {
-      const auto j = static_cast<std::size_t>(p_.adapted[k] - 1);
-      theta[j] = p_.theta_nominal[j] * pending_[k];
+      const int j = p_.adapted[k];
+      theta[static_cast<std::size_t>(j - 1)] = p_.scale(j) * pending_[k];
     }
   }
 

@@ -15,6 +15,7 @@ const char* to_string(PluginErrorKind kind) {
     case PluginErrorKind::unknown_id: return "unknown_id";
     case PluginErrorKind::invalid_problem: return "invalid_problem";
     case PluginErrorKind::create_failed: return "create_failed";
+    case PluginErrorKind::model_unsupported: return "model_unsupported";
   }
   return "unknown";
 }

@@ -22,6 +22,11 @@ std::string message_of(const r2r_error& e) {
   return std::string(e.message, n);
 }
 
+// θ̂ crosses as θ1..θ10 between 1.1 peers and as θ1..θ9 to a 1.0 plugin, which knows no θ10.
+std::size_t theta_size_for(const StrategyPlugin& plugin) {
+  return plugin.api_minor >= 1 ? R2R_THETA_SIZE_1_1 : R2R_THETA_SIZE;
+}
+
 // Appends the plugin's state bytes; must not throw through the plugin's C frames.
 std::int32_t append_bytes(void* context, const char* bytes, std::size_t len) {
   try {
@@ -48,13 +53,22 @@ StrategyCreate StrategyInstance::create(const StrategyPlugin& plugin, const Stra
     return result;
   }
   const std::vector<int> adapted = problem.adapted_or_default();
+  if (plugin.api_minor < 1 && problem.adapts(Theta::kEddy)) {
+    result.error = {PluginErrorKind::model_unsupported, plugin.file.string(),
+                    "strategy '" + plugin.id + "' (" + plugin.file.string() + ") implements plugin ABI " +
+                        std::to_string(plugin.abi_major) + "." + std::to_string(plugin.api_minor) +
+                        ", which cannot adapt theta10 (the extended model's eddy loop, model.eddy): rebuild it "
+                        "against the r2r SDK (ABI 1.1), or leave theta10 out of the strategy's adapted list",
+                    0};
+    return result;
+  }
   const std::vector<std::int32_t> adapted32(adapted.begin(), adapted.end());
   const std::vector<double> lower = problem.lower_or_default(), upper = problem.upper_or_default();
 
   r2r_problem p{};
   p.struct_size = sizeof(r2r_problem);
   p.mapping = problem.mapping == Mapping::stops ? R2R_MAPPING_STOPS : R2R_MAPPING_PAPER;
-  for (int j = 1; j <= Theta::kSize; ++j) p.theta_nominal[j - 1] = problem.theta_nominal(j);
+  for (int j = 1; j <= static_cast<int>(R2R_THETA_SIZE); ++j) p.theta_nominal[j - 1] = problem.theta_nominal(j);
   p.adapted = adapted32.data();
   p.n_adapted = adapted32.size();
   p.lower = lower.data();
@@ -73,6 +87,9 @@ StrategyCreate StrategyInstance::create(const StrategyPlugin& plugin, const Stra
   p.u_max = problem.supply.u_max;
   p.z_min = problem.z_min;
   p.z_max = problem.z_max;
+  p.theta10_nominal = problem.theta_nominal(Theta::kEddy);
+  p.theta10_scale = problem.theta10_scale;
+  p.theta10_step = problem.theta10_step;
 
   r2r_error err = fresh_error();
   r2r_strategy_handle* h = plugin.api->create(&p, &err);
@@ -116,10 +133,12 @@ StrategyStatus StrategyInstance::status_of(std::int32_t code, const r2r_error& e
 
 StrategyStatus StrategyInstance::ask(Theta* theta_hat) {
   if (handle_ == nullptr) return {R2R_ERR_PROTOCOL, "strategy instance was moved from"};
-  double out[R2R_THETA_SIZE];
+  double out[R2R_THETA_SIZE_1_1];
   for (double& v : out) v = std::nan("");
+  const std::size_t n = theta_size_for(plugin_);
+  if (n < R2R_THETA_SIZE_1_1) out[Theta::kEddy - 1] = problem_.theta_nominal(Theta::kEddy);  // a 1.0 plugin
   r2r_error err = fresh_error();
-  const StrategyStatus s = status_of(plugin_.api->ask(handle_, out, R2R_THETA_SIZE, &err), err);
+  const StrategyStatus s = status_of(plugin_.api->ask(handle_, out, n, &err), err);
   if (!s.ok()) return s;
   for (int j = 1; j <= Theta::kSize; ++j) {
     if (!std::isfinite(out[j - 1]))
@@ -143,10 +162,12 @@ StrategyStatus StrategyInstance::tell(const Observation& o) {
             (o.closed_in_window ? R2R_OBS_CLOSED_IN_WINDOW : 0u) | (o.failure ? R2R_OBS_FAILURE : 0u) |
             (o.impact_measured ? R2R_OBS_IMPACT_MEASURED : 0u);
   c.operation = o.operation;
-  for (int j = 1; j <= Theta::kSize; ++j) {
+  for (int j = 1; j <= static_cast<int>(R2R_THETA_SIZE); ++j) {
     c.theta_asked[j - 1] = o.theta_asked(j);
     c.theta_used[j - 1] = o.theta_used(j);
   }
+  c.theta10_asked = o.theta_asked(Theta::kEddy);
+  c.theta10_used = o.theta_used(Theta::kEddy);
   c.forced_cost = o.forced_cost;
   c.n = o.i.size();
   c.i = o.i.data();
@@ -162,10 +183,12 @@ StrategyStatus StrategyInstance::tell(const Observation& o) {
 
 StrategyStatus StrategyInstance::best(Theta* theta_hat, double* cost) {
   if (handle_ == nullptr) return {R2R_ERR_PROTOCOL, "strategy instance was moved from"};
-  double out[R2R_THETA_SIZE];
+  double out[R2R_THETA_SIZE_1_1];
+  const std::size_t n = theta_size_for(plugin_);
+  out[Theta::kEddy - 1] = problem_.theta_nominal(Theta::kEddy);  // a 1.0 plugin writes θ1..θ9 only
   double c = std::nan("");
   r2r_error err = fresh_error();
-  const StrategyStatus s = status_of(plugin_.api->best(handle_, out, R2R_THETA_SIZE, &c, &err), err);
+  const StrategyStatus s = status_of(plugin_.api->best(handle_, out, n, &c, &err), err);
   if (!s.ok()) return s;
   for (int j = 1; j <= Theta::kSize; ++j) (*theta_hat)(j) = out[j - 1];
   *cost = c;

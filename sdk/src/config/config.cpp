@@ -3,6 +3,7 @@
 #include "r2r/config/config.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <set>
 #include <sstream>
 
@@ -39,13 +40,15 @@ std::string parent_key(const std::string& key) {
   return cut == std::string::npos ? std::string() : key.substr(0, cut);
 }
 
-void validate_adapted(const std::vector<int>& adapted, Mapping mapping, Problems* p) {
+void validate_adapted(const std::vector<int>& adapted, Mapping mapping, bool eddy, Problems* p) {
   std::set<int> seen;
   for (std::size_t i = 0; i < adapted.size(); ++i) {
     const int j = adapted[i];
     const std::string key = "adapted[" + std::to_string(i) + "]";
-    if (j < 1 || j > 9)
-      p->add(key, "must be a component of theta in 1..9, got " + std::to_string(j));
+    if (j < 1 || j > Theta::kSize)
+      p->add(key, "must be a component of theta in 1..10, got " + std::to_string(j));
+    else if (j == Theta::kEddy && !eddy)
+      p->add(key, "theta10 (the eddy loop, 1/R_e) is adapted only with the extended model: set model.eddy: true");
     else if (j == 7)
       p->add(key, "theta7 = R is measured (R_hat), never adapted");
     else if (!seen.insert(j).second)
@@ -98,11 +101,11 @@ std::string DeviceSpec::validate() const {
   return p.str();
 }
 
-std::string StrategySpec::validate(Mapping mapping) const {
+std::string StrategySpec::validate(Mapping mapping, const ModelOptions& model) const {
   Problems p;
   if (!is_valid_strategy_id(id))
     p.add("id", std::string("must be a plugin id (") + kStrategyIdRule + "), got '" + id + "'");
-  validate_adapted(adapted, mapping, &p);
+  validate_adapted(adapted, mapping, model.eddy, &p);
   bool bounds_ok = p.finite("bounds", bound_lower) && p.finite("bounds", bound_upper);
   // x = θ̂/θ_nom starts at 1 (operation 1 uses θ_nom), so the box must contain 1 strictly and stay positive.
   if (bounds_ok && !(0 < bound_lower && bound_lower < 1 && 1 < bound_upper)) {
@@ -124,6 +127,15 @@ std::string StrategySpec::validate(Mapping mapping) const {
   return p.str();
 }
 
+AdequacyOptions Config::adequacy_for_simulator() const {
+  AdequacyOptions a = adequacy;
+  if (std::isnan(a.sigma)) {
+    a.sigma = plant.sensor.current_sigma;
+    a.adc_step = plant.sensor.adc ? 2.0 * plant.sensor.adc_range / std::ldexp(1.0, plant.sensor.adc_bits) : 0.0;
+  }
+  return a;
+}
+
 int Config::section_line(const std::string& name) const {
   const auto it = section_lines.find(name);
   return it == section_lines.end() ? 0 : it->second;
@@ -142,6 +154,7 @@ const std::map<std::string, std::vector<std::string>>& related_keys() {
       {"supply.u_max", {"supply.u_min"}},
       {"pull_in.rated_voltage", {"supply.u_max"}},
       {"strategy.initial_step", {"strategy.bounds"}},
+      {"model.theta10_bounds", {"model.theta10_nominal", "model.theta10_scale"}},
   };
   return m;
 }
@@ -175,9 +188,11 @@ std::vector<ConfigError> Config::validate() const {
   add("supply", supply.validate());
   add("pull_in", pull_in.validate());
   add("plant", plant.validate());
-  add("strategy", strategy.validate(mapping));
+  add("model", model.validate());
+  add("adequacy", adequacy.validate());
+  add("strategy", strategy.validate(mapping, model));
   for (std::size_t i = 0; i < strategies.size(); ++i)
-    add("strategies[" + std::to_string(i) + "]", strategies[i].validate(mapping));
+    add("strategies[" + std::to_string(i) + "]", strategies[i].validate(mapping, model));
 
   // The plant's effects against the rest of the config.
   const PlantEffects& fx = plant.effects;

@@ -76,6 +76,28 @@ void read_timeline(const MapReader& top, Timeline* t) {
   r.read("margin_ramp", &t->margin_ramp);
 }
 
+void read_model(const MapReader& top, ModelOptions* m) {
+  const MapReader r = top.child("model", schema().model);
+  r.read("eddy", &m->eddy);
+  r.read("theta10_nominal", &m->theta10_nominal);
+  r.read("theta10_scale", &m->theta10_scale);
+  std::vector<double> bounds;
+  if (r.read_list("theta10_bounds", &bounds, 2)) {
+    m->theta10_lower = bounds[0];
+    m->theta10_upper = bounds[1];
+  }
+  r.read("theta10_step", &m->theta10_step);
+}
+
+void read_adequacy(const MapReader& top, AdequacyOptions* a) {
+  const MapReader r = top.child("adequacy", schema().adequacy);
+  r.read("factor", &a->factor);
+  r.read("window", &a->window);
+  r.read("warmup", &a->warmup);
+  r.read("sigma", &a->sigma);
+  r.read("numerical_floor", &a->numerical_floor);
+}
+
 void read_limits(const MapReader& top, SupplyLimits* s, PullIn* p) {
   const MapReader supply = top.child("supply", schema().supply);
   supply.read("u_min", &s->u_min);
@@ -289,11 +311,13 @@ void read_config(const YAML::Node& root, const std::string& yaml, YamlContext& c
   read_device(top, &c->device);
   read_timeline(top, &c->timeline);
   top.read_enum("mapping", {"paper", "stops"}, parse_mapping, &c->mapping);
+  read_model(top, &c->model);
   read_limits(top, &c->supply, &c->pull_in);
   read_plant(top, c->device, &c->plant);
   c->plant.supply = c->supply;  // the driver stage clips to the same rails
   read_strategy(top.child("strategy", schema().strategy), &c->strategy);
   read_strategies(top, &c->strategies);
+  read_adequacy(top, &c->adequacy);
   read_sections(top, root, yaml, c);
 }
 

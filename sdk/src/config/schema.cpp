@@ -11,7 +11,7 @@ namespace {
 
 Schema make_schema() {
   Schema s;
-  s.top = {"device", "timeline", "mapping", "supply", "pull_in", "plant", "strategy", "strategies"};
+  s.top = {"device", "timeline", "mapping", "model", "supply", "pull_in", "plant", "strategy", "strategies", "adequacy"};
   for (const auto& e : extension_sections()) s.top.push_back(e);
   s.device = {"nominal", "rho", "seed", "index", "z_min", "z_max"};
   for (const char* n : Rho::names()) s.rho.emplace_back(n);
@@ -30,6 +30,8 @@ Schema make_schema() {
   s.current_sensor = {"gain", "offset", "cutoff", "delay"};
   s.impact_sensor = {"sigma_r", "sigma_f"};
   s.strategy = {"id", "adapted", "bounds", "initial_step", "options"};
+  s.model = {"eddy", "theta10_nominal", "theta10_scale", "theta10_bounds", "theta10_step"};
+  s.adequacy = {"factor", "window", "warmup", "sigma", "numerical_floor"};
   return s;
 }
 
@@ -58,6 +60,8 @@ const std::vector<std::string>& config_keys() {
     config_detail::add_section(&k, "device", s.device);
     config_detail::add_section(&k, "device.rho", s.rho);
     config_detail::add_section(&k, "timeline", s.timeline);
+    config_detail::add_section(&k, "model", s.model);
+    config_detail::add_section(&k, "adequacy", s.adequacy);
     config_detail::add_section(&k, "supply", s.supply);
     config_detail::add_section(&k, "pull_in", s.pull_in);
     config_detail::add_section(&k, "plant", s.plant);

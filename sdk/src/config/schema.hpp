@@ -21,6 +21,8 @@ struct Schema {
   std::vector<std::string> eddy, gap, drift, driver, current_sensor, impact_sensor;  // plant.effects.*
   std::vector<std::string> drift_step;  // every element of plant.effects.drift.steps
   std::vector<std::string> strategy;  // also every element of `strategies`
+  std::vector<std::string> model;     // the controller's model (§3, §11 extended model)
+  std::vector<std::string> adequacy;  // the model-adequacy alarm (§11)
 };
 
 const Schema& schema();

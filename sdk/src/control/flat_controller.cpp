@@ -55,6 +55,7 @@ bool held_point(const Theta& th, const HeldBalance& b, const FlatInversion::Shap
   const double x3_dot = sh.a_dot * b.X + sh.a * b.rate;
   if (!(x3 < th(6))) return false;
   *y2 = x3 * (b.x1 + th(5) / (1.0 - x3 / th(6)));
+  if (th(Theta::kEddy) != 0.0) *y2 += th(Theta::kEddy) * x3_dot;  // extended model, as in at()
   *u = x3_dot + th(7) * *y2;
   return true;
 }

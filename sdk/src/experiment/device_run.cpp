@@ -51,11 +51,19 @@ StrategyProblem strategy_problem(const Config& config, const StrategySpec& spec,
   nominal.z_min = config.device.resolve().z_min;
   nominal.z_max = config.device.resolve().z_max;
   p.theta_nominal = theta_of(nominal);
+  p.theta_nominal(Theta::kEddy) = config.model.theta10_nominal;
   p.mapping = config.mapping;
-  p.adapted = spec.adapted.empty() ? default_adapted(config.mapping) : spec.adapted;
-  p.lower.assign(p.adapted.size(), spec.bound_lower);
-  p.upper.assign(p.adapted.size(), spec.bound_upper);
+  p.eddy = config.model.eddy;
+  p.adapted = spec.adapted.empty() ? default_adapted(config.mapping, config.model.eddy) : spec.adapted;
+  // θ10 is searched in units of its scale with its own bounds and step (§11); every other component on θ̂/θ_nom.
+  for (int j : p.adapted) {
+    const bool eddy = j == Theta::kEddy;
+    p.lower.push_back(eddy ? config.model.theta10_lower : spec.bound_lower);
+    p.upper.push_back(eddy ? config.model.theta10_upper : spec.bound_upper);
+  }
   p.initial_step = spec.initial_step;
+  p.theta10_scale = config.model.theta10_scale;
+  p.theta10_step = config.model.theta10_step;
   p.seed = seed;
   p.options_yaml = spec.options_yaml;
   p.timeline = config.timeline;

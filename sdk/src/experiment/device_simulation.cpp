@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "r2r/adapt/adequacy.hpp"
 #include "r2r/control/flat_controller.hpp"
 #include "r2r/experiment/device_run.hpp"
 #include "r2r/experiment/metrics.hpp"
@@ -24,6 +25,12 @@ std::uint64_t montecarlo_strategy_seed(std::uint64_t seed, std::uint64_t index) 
   return splitmix_output(mix64(seed ^ 0x7374726174656779ULL), index + 1);
 }
 
+double theta_ratio(const Config& config, const Theta& theta_hat, const Theta& theta_true, int j) {
+  // θ10 of a plant without an eddy loop is 0: no ratio exists, so 1 + the excess in units of θ10,scale.
+  if (j == Theta::kEddy && theta_true(j) == 0.0) return 1.0 + theta_hat(j) / config.model.theta10_scale;
+  return theta_hat(j) / theta_true(j);
+}
+
 double uncontrolled_v_c(const Config& config, const Rho& rho) {
   const int n = config.timeline.samples();
   Profile profile;
@@ -41,7 +48,7 @@ RecordLayout record_layout(const Config& config, const StrategySpec& spec, int o
   RecordLayout layout;
   layout.operations = operations;
   layout.samples = config.timeline.samples();
-  layout.adapted = spec.adapted.empty() ? default_adapted(config.mapping) : spec.adapted;
+  layout.adapted = spec.adapted.empty() ? default_adapted(config.mapping, config.model.eddy) : spec.adapted;
   return layout;
 }
 
@@ -64,6 +71,9 @@ std::string simulate_device(const DeviceJob& job, std::uint64_t index, DeviceRec
   // Noise streams keyed by (S, i, operation) as §8 asks, whatever plant.noise_seed says.
   DeviceRun run(config, rho, job.seed, index, std::move(*made.instance));
   const auto fields = static_cast<std::size_t>(layout.fields());
+  // The model-adequacy alarm on this plant's configured sensor noise (§11), as r2rd runs it.
+  AdequacyMonitor adequacy(config.adequacy_for_simulator(), config.timeline.f_s,
+                           static_cast<int>(std::lround(config.timeline.t_p * config.timeline.f_s)));
   OperationRecord op;
   for (int k = 0; k < layout.operations; ++k) {
     const StrategyStatus status = run.step(&op);
@@ -77,13 +87,17 @@ std::string simulate_device(const DeviceJob& job, std::uint64_t index, DeviceRec
     row[kFieldJ] = static_cast<float>(m.J);
     for (std::size_t a = 0; a < layout.adapted.size(); ++a) {
       const int j = layout.adapted[a];
-      row[layout.theta_field(a)] = static_cast<float>(op.theta_used(j) / out->theta_true(j));
+      row[layout.theta_field(a)] = static_cast<float>(theta_ratio(config, op.theta_used, out->theta_true, j));
     }
     std::uint8_t flags = 0;
     if (m.closed_in_window) flags |= record_flag::kClosedInWindow;
     if (m.failure) flags |= record_flag::kFailure;
     if (op.fallback) flags |= record_flag::kFallback;
     if (m.clipped_samples > 0) flags |= record_flag::kClipped;
+    const PlannedOperation& planned = run.last_planned();
+    if (adequacy.observe(k + 1, m.J, run.last_capture().i, planned.profile.y2_hat, planned.profile.u, planned.used(7))
+            .inadequate)
+      flags |= record_flag::kModelInadequate;
     out->flags[static_cast<std::size_t>(k)] = flags;
     if (operations_done != nullptr) operations_done->fetch_add(1, std::memory_order_relaxed);
   }

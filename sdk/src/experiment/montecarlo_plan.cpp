@@ -56,6 +56,9 @@ std::string run_description(const Config& c, const MonteCarloSettings& s, const 
   d += "timeline " + exact(t.t_p) + " " + exact(t.T) + " " + exact(t.t_f) + " " + exact(t.f_s) + " " +
        exact(t.margin) + " " + exact(t.margin_ramp) + "\n";
   d += std::string("mapping ") + to_string(c.mapping) + "\n";
+  if (c.model.eddy)  // the extended model (§11); absent, the description is the one of the §3 model
+    d += "model eddy " + exact(c.model.theta10_nominal) + " " + exact(c.model.theta10_scale) + " " +
+         exact(c.model.theta10_lower) + " " + exact(c.model.theta10_upper) + " " + exact(c.model.theta10_step) + "\n";
   d += "stops " + exact(geometry.z_min) + " " + exact(geometry.z_max) + "\n";
   d += "supply " + exact(c.supply.u_min) + " " + exact(c.supply.u_max) + "\n";
   d += "pull_in " + exact(c.pull_in.rated_voltage) + " " + exact(c.pull_in.max_duration) + "\n";

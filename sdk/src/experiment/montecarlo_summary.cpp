@@ -38,13 +38,14 @@ PercentileTable percentile_table(const RecordLayout& layout, const StrategyRecor
   t.failures.assign(K, 0);
   t.fallbacks.assign(K, 0);
   t.clipped.assign(K, 0);
+  t.model_inadequate.assign(K, 0);
 
   std::atomic<std::size_t> next{0};
   auto work = [&] {
     std::vector<std::vector<double>> columns(nq, std::vector<double>(records.devices.size()));
     std::vector<double> scratch;
     for (std::size_t k; (k = next.fetch_add(1)) < K;) {
-      std::int64_t not_closed = 0, failures = 0, fallbacks = 0, clipped = 0;
+      std::int64_t not_closed = 0, failures = 0, fallbacks = 0, clipped = 0, inadequate = 0;
       for (std::size_t i = 0; i < records.devices.size(); ++i) {
         const DeviceRecord& d = records.devices[i];
         for (std::size_t q = 0; q < nq; ++q) {
@@ -56,9 +57,11 @@ PercentileTable percentile_table(const RecordLayout& layout, const StrategyRecor
         failures += (f & record_flag::kFailure) ? 1 : 0;
         fallbacks += (f & record_flag::kFallback) ? 1 : 0;
         clipped += (f & record_flag::kClipped) ? 1 : 0;
+        inadequate += (f & record_flag::kModelInadequate) ? 1 : 0;
       }
       for (std::size_t q = 0; q < nq; ++q) t.bands[k * nq + q] = percentiles(columns[q], &scratch);
       t.not_closed[k] = not_closed, t.failures[k] = failures, t.fallbacks[k] = fallbacks, t.clipped[k] = clipped;
+      t.model_inadequate[k] = inadequate;
     }
   };
   const int n = std::max(1, std::min(threads, static_cast<int>(K)));

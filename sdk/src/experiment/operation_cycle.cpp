@@ -9,11 +9,12 @@ OperationCycle::OperationCycle(const Timeline& timeline, const SupplyLimits& sup
 Theta OperationCycle::normalised(const StrategyProblem& problem, Theta theta, double R_hat) {
   // The host owns what the strategy does not adapt: a plugin cannot move θ7 (measured) or a fixed stop.
   // (Not adapted_or_default(): that returns a copy, and this runs twice per operation.)
-  static const std::vector<int> paper_default = default_adapted(Mapping::paper);
-  static const std::vector<int> stops_default = default_adapted(Mapping::stops);
-  const std::vector<int>& adapted = !problem.adapted.empty()              ? problem.adapted
-                                    : problem.mapping == Mapping::stops ? stops_default
-                                                                        : paper_default;
+  static const std::vector<int> defaults_of[2][2] = {
+      {default_adapted(Mapping::paper, false), default_adapted(Mapping::paper, true)},
+      {default_adapted(Mapping::stops, false), default_adapted(Mapping::stops, true)}};
+  const std::vector<int>& adapted =
+      !problem.adapted.empty() ? problem.adapted
+                               : defaults_of[problem.mapping == Mapping::stops ? 1 : 0][problem.eddy ? 1 : 0];
   for (int j = 1; j <= Theta::kSize; ++j)
     if (std::find(adapted.begin(), adapted.end(), j) == adapted.end()) theta(j) = problem.theta_nominal(j);
   theta(7) = R_hat;

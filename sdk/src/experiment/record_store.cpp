@@ -82,7 +82,7 @@ std::string chunk_file_name(std::uint64_t chunk, const Shard& shard) {
 std::string encode_chunk(std::uint64_t fingerprint, const std::string& label, std::uint64_t chunk, const Shard& shard,
                          const RecordLayout& layout, std::span<const DeviceRecord* const> records) {
   std::string bytes;
-  const std::size_t per_device = 8 + 8 + 9 * 8 + 4 * static_cast<std::size_t>(layout.operations * layout.fields()) +
+  const std::size_t per_device = 8 + 8 + Theta::kSize * 8 + 4 * static_cast<std::size_t>(layout.operations * layout.fields()) +
                                  static_cast<std::size_t>(layout.operations) + 4 * static_cast<std::size_t>(layout.samples);
   bytes.reserve(128 + label.size() + records.size() * per_device);
   Writer w(&bytes);
@@ -131,7 +131,7 @@ std::string decode_chunk(std::string_view bytes, const std::string& file_name, C
   std::uint32_t label_len = 0, ops = 0, samples = 0, fields = 0, n_adapted = 0;
   bool ok = r.get(&f.fingerprint) && r.get(&label_len) && r.get_text(label_len, &f.label) && r.get(&f.chunk) &&
             r.get(&f.shard.index) && r.get(&f.shard.count) && r.get(&ops) && r.get(&samples) && r.get(&fields) &&
-            r.get(&n_adapted) && n_adapted <= 9;
+            r.get(&n_adapted) && n_adapted <= static_cast<std::uint32_t>(Theta::kSize);
   for (std::uint32_t a = 0; ok && a < n_adapted; ++a) {
     std::uint32_t j = 0;
     ok = r.get(&j);
@@ -143,7 +143,7 @@ std::string decode_chunk(std::string_view bytes, const std::string& file_name, C
     return where + "inconsistent header";
   std::uint64_t count = 0;
   if (!r.get(&count)) return where + "inconsistent header";
-  const std::size_t per_device = 8 + 8 + 9 * 8 + 4 * static_cast<std::size_t>(ops) * fields + ops + 4 * samples;
+  const std::size_t per_device = 8 + 8 + Theta::kSize * 8 + 4 * static_cast<std::size_t>(ops) * fields + ops + 4 * samples;
   if (count > r.remaining() / per_device || r.remaining() != count * per_device)
     return where + "holds " + std::to_string(r.remaining()) + " bytes of records, not " + std::to_string(count) +
            " of " + std::to_string(per_device);

@@ -86,7 +86,8 @@ SensitivityTable sensitivity_table(const Config& config) {
   const Rho geometry = config.device.resolve();
   device.z_min = geometry.z_min;
   device.z_max = geometry.z_max;
-  const Theta theta = theta_of(device);
+  Theta theta = theta_of(device);
+  theta(Theta::kEddy) = config.model.theta10_nominal;  // 0 unless the extended model assumes an eddy loop
   const FlatController fc(config.timeline, config.supply);
   const int n = config.timeline.samples();
 
@@ -103,20 +104,24 @@ SensitivityTable sensitivity_table(const Config& config) {
   }
   std::vector<double> steps{kSensitivityStep};
   steps.insert(steps.end(), std::begin(kSensitivityCheckSteps), std::end(kSensitivityCheckSteps));
-  for (int j : default_adapted(config.mapping)) {
+  for (int j : default_adapted(config.mapping, config.model.eddy)) {
     SensitivityRow row;
     row.j = j;
     row.theta = theta(j);
+    // θ_j scales S_j (θ_j² Σ(∂Y/∂θ_j)²/f_s) and the difference steps; θ10, whose nominal value is 0, is scaled
+    // by θ10,scale, the unit its search uses (§11).
+    const double scale = j == Theta::kEddy ? config.model.theta10_scale : theta(j);
     const Eigen::VectorXd column = dy2.col(j - 1);
-    row.raw_y2 = sensitivity_measure(theta(j), column.data(), n, config.timeline.f_s);
+    row.raw_y2 = sensitivity_measure(scale, column.data(), n, config.timeline.f_s);
     // Every run first: the free flight ends at the earliest first contact of any of them.
     std::vector<Response> plus(steps.size()), minus(steps.size());
     std::vector<double> span(steps.size());
     row.free_flight_end = nominal.first_contact;
     for (std::size_t s = 0; s < steps.size(); ++s) {
       Theta p = theta, m = theta;
-      p(j) += steps[s] * theta(j);
-      m(j) -= steps[s] * theta(j);
+      p(j) += steps[s] * scale;
+      m(j) -= steps[s] * scale;
+      if (j == Theta::kEddy && m(j) < 0.0) m(j) = theta(j);  // θ10 ≥ 0: a forward difference at θ10 = 0
       span[s] = p(j) - m(j);
       if (!respond(config, fc, device, p, &plus[s], &why) || !respond(config, fc, device, m, &minus[s], &why)) {
         table.error = "theta" + std::to_string(j) + " perturbed by a relative " + std::to_string(steps[s]) + ": " + why;
@@ -125,8 +130,8 @@ SensitivityTable sensitivity_table(const Config& config) {
       row.free_flight_end = std::min({row.free_flight_end, plus[s].first_contact, minus[s].first_contact});
     }
     for (std::size_t s = 0; s < steps.size(); ++s) {
-      const double whole = raw_measure(config, plus[s], minus[s], span[s], theta(j), INFINITY);
-      const double free = raw_measure(config, plus[s], minus[s], span[s], theta(j), row.free_flight_end);
+      const double whole = raw_measure(config, plus[s], minus[s], span[s], scale, INFINITY);
+      const double free = raw_measure(config, plus[s], minus[s], span[s], scale, row.free_flight_end);
       if (s == 0) {
         row.raw_y1 = whole, row.raw_y1_free = free;
       } else {

@@ -1,6 +1,7 @@
 #include "r2r/model/theta.hpp"
 
 #include <cmath>
+#include <cstdio>
 
 namespace r2r {
 
@@ -12,7 +13,7 @@ bool Theta::all_finite() const {
 
 const std::array<const char*, Theta::kSize>& Theta::names() {
   static const std::array<const char*, kSize> n{"theta1", "theta2", "theta3", "theta4", "theta5",
-                                                "theta6", "theta7", "theta8", "theta9"};
+                                                "theta6", "theta7", "theta8", "theta9", "theta10"};
   return n;
 }
 
@@ -27,6 +28,7 @@ Theta theta_of(const Rho& r) {
   th(7) = r.R;
   th(8) = r.R_g0 + r.k_g * r.z_max;
   th(9) = r.R_g0 + r.k_g * r.z_min;
+  th(10) = 0.0;
   return th;
 }
 
@@ -61,9 +63,42 @@ bool parse_mapping(const std::string& s, Mapping* out) {
   return false;
 }
 
-std::vector<int> default_adapted(Mapping m) {
-  if (m == Mapping::stops) return {1, 2, 3, 4, 5, 6, 8, 9};
-  return {1, 2, 3, 4, 5, 6};
+std::vector<int> default_adapted(Mapping m, bool eddy) {
+  std::vector<int> a{1, 2, 3, 4, 5, 6};
+  if (m == Mapping::stops) a.insert(a.end(), {8, 9});
+  if (eddy) a.push_back(Theta::kEddy);
+  return a;
+}
+
+std::string ModelOptions::validate() const {
+  std::string out;
+  const auto problem = [&](const std::string& key, const std::string& message) {
+    out += key + ": " + message + "\n";
+  };
+  const auto num = [](double x) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.6g", x);
+    return std::string(buf);
+  };
+  if (!(std::isfinite(theta10_nominal) && theta10_nominal >= 0.0))
+    problem("theta10_nominal", "must be >= 0 S (a conductance), got " + num(theta10_nominal));
+  if (!(std::isfinite(theta10_scale) && theta10_scale > 0.0))
+    problem("theta10_scale", "must be > 0 S, got " + num(theta10_scale));
+  if (!(std::isfinite(theta10_lower) && std::isfinite(theta10_upper) && 0.0 <= theta10_lower &&
+        theta10_lower < theta10_upper))
+    problem("theta10_bounds", "need 0 <= lower < upper (units of theta10_scale), got [" + num(theta10_lower) + ", " +
+                                  num(theta10_upper) + "]");
+  else if (std::isfinite(theta10_nominal) && std::isfinite(theta10_scale) && theta10_scale > 0.0) {
+    const double start = theta10_nominal / theta10_scale;
+    if (!(theta10_lower <= start && start <= theta10_upper))
+      problem("theta10_bounds", "must contain the start theta10_nominal/theta10_scale = " + num(start) +
+                                    " units (operation 1 uses theta10_nominal)");
+  }
+  if (!(std::isfinite(theta10_step) && theta10_step > 0.0))
+    problem("theta10_step", "must be > 0 units, got " + num(theta10_step));
+  if (!eddy && theta10_nominal != 0.0)
+    problem("theta10_nominal", "is " + num(theta10_nominal) + " S but model.eddy is false (theta10 = 0 is the model of section 3)");
+  return out;
 }
 
 }  // namespace r2r

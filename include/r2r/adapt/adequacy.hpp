@@ -1,0 +1,90 @@
+// Model adequacy (case study §11 "Model adequacy"): is the converged J at the noise floor, or is the model class
+// missing the plant? Shared by the daemon's `model_inadequate` condition and the Monte Carlo's alarm rates.
+//
+// At convergence J = Σ_k (i_k − ŷ2,k)²/f_s should fall to J_noise = (σ² + Δ²/12)·N/f_s (σ the current noise, Δ the
+// ADC step, N samples). The monitor compares the *lowest* J of the last `window` operations with J_noise: the best
+// point as the adaptation keeps re-measuring it, which exploration never lowers, so a strategy still searching
+// does not look inadequate by its exploring asks. When that stays above factor·J_noise after `warmup` operations
+// the condition is raised (once; cleared when it falls below half the threshold again), with the ratio and the
+// residual's strongest structure: its correlation with regressors that point at a cause (the flux rate u − R̂ î,
+// which an eddy loop adds to the current; the predicted current itself, a gain error; a constant, an offset; the
+// current's rate, a delay or filter).
+//
+// σ: the configured sensor noise when there is one; otherwise estimated from the pre-flux samples, where the
+// current of a held-open armature follows the smooth flux build-up s(t/t_p) exactly: the second difference
+// removes the smooth part (its contribution is below 1e-9 A at 100 kHz) and leaves 6σ² of white noise. With neither
+// noise nor ADC the floor is the integrator's own (defaults::kNumericalFloor*, measured, docs/strategies.md).
+// A non-finite J, σ or residual is never counted: no alarm is ever raised on NaN.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <limits>
+#include <span>
+#include <string>
+
+namespace r2r {
+
+struct AdequacyOptions {
+  double factor = 10.0;      // k: inadequate when the window's lowest J exceeds k·J_noise, > 1
+  int window = 50;           // operations whose lowest J is compared
+  int warmup = 100;          // operations before the condition may be raised (the adaptation converges first)
+  double sigma = std::numeric_limits<double>::quiet_NaN();  // configured white current noise, A (NaN: estimate)
+  double adc_step = 0.0;     // quantisation step of the current's ADC, A (0: none)
+  double numerical_floor = 1e-12;  // A²·s: J_noise's lower bound (the integrator's converged in-class J)
+  // "" when usable; else one "key: message" per line (keys "factor", "window", "warmup", ...).
+  std::string validate() const;
+};
+
+// J_noise = (σ² + Δ²/12)·N/f_s, A²·s; NaN for a non-finite or negative σ.
+double noise_floor(double sigma, double adc_step, int samples, double f_s);
+
+// σ of white noise on samples i[first, first + count) of a smooth signal, from their second differences
+// (E[(Δ²n)²] = 6σ²); NaN when fewer than 3 samples or any is not finite.
+double estimate_sigma(std::span<const double> i, int first, int count);
+
+// The regressor the residual e = i − î correlates with most (|Pearson correlation|), over one operation.
+struct ResidualStructure {
+  const char* regressor = "none";  // "flux_rate" (eddy loop), "current" (gain), "offset", "current_rate" (delay)
+  double correlation = 0.0;        // signed, in [−1, 1]; 0 when nothing could be computed
+};
+ResidualStructure residual_structure(std::span<const double> i, std::span<const double> y2_hat,
+                                     std::span<const double> u, double R_hat);
+
+struct AdequacyState {
+  bool inadequate = false;     // the condition is raised
+  bool raised = false;         // raised by the last observe() (a transition: journal it once)
+  bool cleared = false;        // cleared by the last observe()
+  double J_low = std::numeric_limits<double>::quiet_NaN();    // lowest J of the window, A²·s
+  double J_noise = std::numeric_limits<double>::quiet_NaN();  // the floor it is compared with, A²·s
+  double ratio = std::numeric_limits<double>::quiet_NaN();    // J_low / J_noise
+  double sigma = std::numeric_limits<double>::quiet_NaN();    // σ used, A (configured or estimated)
+  bool sigma_estimated = false;
+  ResidualStructure structure;  // while raised: of an operation at the window's lowest J
+  std::int64_t since = 0;       // operation at which the condition was raised (0: not raised)
+};
+
+class AdequacyMonitor {
+ public:
+  AdequacyMonitor(const AdequacyOptions& options, double f_s, int preflux_samples);
+  // One performed operation: its J, its samples (current, prediction, voltage) and R̂. Returns the new state.
+  const AdequacyState& observe(std::int64_t operation, double J, std::span<const double> i,
+                               std::span<const double> y2_hat, std::span<const double> u, double R_hat);
+  const AdequacyState& state() const { return state_; }
+  const AdequacyOptions& options() const { return options_; }
+
+ private:
+  struct Entry {
+    std::int64_t operation;
+    double J;
+  };
+  AdequacyOptions options_;
+  double f_s_;
+  int preflux_;
+  std::deque<Entry> window_;
+  std::deque<double> sigmas_;  // estimated σ of the window's operations (median used)
+  std::int64_t seen_ = 0;
+  AdequacyState state_;
+};
+
+}  // namespace r2r

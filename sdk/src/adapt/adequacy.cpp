@@ -1,0 +1,159 @@
+#include "r2r/adapt/adequacy.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <string_view>
+#include <vector>
+
+namespace r2r {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::string num(double x) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.6g", x);
+  return b;
+}
+
+double pearson(std::span<const double> a, const std::vector<double>& b) {
+  const std::size_t n = std::min(a.size(), b.size());
+  if (n < 3) return 0.0;
+  double ma = 0, mb = 0;
+  for (std::size_t k = 0; k < n; ++k) ma += a[k], mb += b[k];
+  ma /= static_cast<double>(n), mb /= static_cast<double>(n);
+  double sab = 0, saa = 0, sbb = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double da = a[k] - ma, db = b[k] - mb;
+    sab += da * db, saa += da * da, sbb += db * db;
+  }
+  if (!(saa > 0 && sbb > 0)) return 0.0;
+  const double r = sab / std::sqrt(saa * sbb);
+  return std::isfinite(r) ? r : 0.0;
+}
+
+}  // namespace
+
+std::string AdequacyOptions::validate() const {
+  std::string out;
+  const auto add = [&](const char* key, const std::string& m) { out += std::string(key) + ": " + m + "\n"; };
+  if (!(std::isfinite(factor) && factor > 1.0))
+    add("factor", "must be > 1 (J above factor x J_noise is inadequate), got " + num(factor));
+  if (window < 1) add("window", "must be at least 1 operation, got " + std::to_string(window));
+  if (warmup < 0) add("warmup", "must be >= 0 operations, got " + std::to_string(warmup));
+  if (!std::isnan(sigma) && !(std::isfinite(sigma) && sigma >= 0.0))
+    add("sigma", "must be >= 0 A (or absent: estimated from the pre-flux), got " + num(sigma));
+  if (!(std::isfinite(adc_step) && adc_step >= 0.0)) add("adc_step", "must be >= 0 A, got " + num(adc_step));
+  if (!(std::isfinite(numerical_floor) && numerical_floor > 0.0))
+    add("numerical_floor", "must be > 0 A^2 s, got " + num(numerical_floor));
+  return out;
+}
+
+double noise_floor(double sigma, double adc_step, int samples, double f_s) {
+  if (!(std::isfinite(sigma) && sigma >= 0.0 && std::isfinite(adc_step) && f_s > 0.0)) return kNaN;
+  return (sigma * sigma + adc_step * adc_step / 12.0) * samples / f_s;
+}
+
+double estimate_sigma(std::span<const double> i, int first, int count) {
+  if (first < 0 || count < 3 || static_cast<std::size_t>(first + count) > i.size()) return kNaN;
+  double sum = 0.0;
+  for (int k = first + 1; k + 1 < first + count; ++k) {
+    const auto u = static_cast<std::size_t>(k);
+    const double d2 = i[u + 1] - 2.0 * i[u] + i[u - 1];
+    sum += d2 * d2;
+  }
+  const double s = std::sqrt(sum / (6.0 * (count - 2)));
+  return std::isfinite(s) ? s : kNaN;
+}
+
+ResidualStructure residual_structure(std::span<const double> i, std::span<const double> y2_hat,
+                                     std::span<const double> u, double R_hat) {
+  ResidualStructure best;
+  const std::size_t n = std::min({i.size(), y2_hat.size(), u.size()});
+  if (n < 3 || !std::isfinite(R_hat)) return best;
+  std::vector<double> e(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    e[k] = i[k] - y2_hat[k];
+    if (!std::isfinite(e[k]) || !std::isfinite(u[k])) return best;
+  }
+  // Regressors, each the shape one cause adds to the current: the flux rate ẋ3 ≈ u − R̂ î (an eddy loop adds
+  // θ10 ẋ3), the prediction itself (a gain error), its rate (a delay or a filter). A constant has no
+  // correlation: an offset shows as the residual's mean against its RMS instead.
+  std::vector<double> flux(n), current(y2_hat.begin(), y2_hat.begin() + static_cast<std::ptrdiff_t>(n)), rate(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    flux[k] = u[k] - R_hat * y2_hat[k];
+    rate[k] = k + 1 < n ? y2_hat[k + 1] - y2_hat[k] : y2_hat[k] - y2_hat[k - 1];
+  }
+  const std::span<const double> es(e);
+  const std::array<std::pair<const char*, double>, 3> r{{{"flux_rate", pearson(es, flux)},
+                                                          {"current", pearson(es, current)},
+                                                          {"current_rate", pearson(es, rate)}}};
+  for (const auto& [name, c] : r)
+    if (std::abs(c) > std::abs(best.correlation)) best = {name, c};
+  // An offset: |mean| against the RMS of the residual (1: a pure offset).
+  double mean = 0, ms = 0;
+  for (double x : e) mean += x, ms += x * x;
+  mean /= static_cast<double>(n), ms /= static_cast<double>(n);
+  const double offset = ms > 0 ? mean / std::sqrt(ms) : 0.0;
+  if (std::isfinite(offset) && std::abs(offset) > std::abs(best.correlation)) best = {"offset", offset};
+  return best;
+}
+
+AdequacyMonitor::AdequacyMonitor(const AdequacyOptions& options, double f_s, int preflux_samples)
+    : options_(options), f_s_(f_s), preflux_(preflux_samples) {}
+
+const AdequacyState& AdequacyMonitor::observe(std::int64_t operation, double J, std::span<const double> i,
+                                              std::span<const double> y2_hat, std::span<const double> u,
+                                              double R_hat) {
+  state_.raised = state_.cleared = false;
+  ++seen_;
+  // σ: configured, else the median of the window's pre-flux estimates.
+  if (std::isnan(options_.sigma)) {
+    const double s = estimate_sigma(i, 0, std::min<int>(preflux_, static_cast<int>(i.size())));
+    if (std::isfinite(s)) sigmas_.push_back(s);
+    while (static_cast<int>(sigmas_.size()) > options_.window) sigmas_.pop_front();
+    if (!sigmas_.empty()) {
+      std::vector<double> v(sigmas_.begin(), sigmas_.end());
+      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+      state_.sigma = v[v.size() / 2];
+      state_.sigma_estimated = true;
+    }
+  } else {
+    state_.sigma = options_.sigma;
+  }
+  const int n = static_cast<int>(i.size());
+  const double floor = noise_floor(state_.sigma, options_.adc_step, n, f_s_);
+  state_.J_noise = std::isfinite(floor) ? std::max(floor, options_.numerical_floor) : kNaN;
+
+  const bool fresh = std::isfinite(J) && J >= 0.0;
+  if (fresh) {
+    window_.push_back({operation, J});
+    while (static_cast<int>(window_.size()) > options_.window) window_.pop_front();
+  }
+  if (window_.empty() || !std::isfinite(state_.J_noise)) return state_;  // nothing finite to judge: no change
+  const auto low = std::min_element(window_.begin(), window_.end(),
+                                    [](const Entry& a, const Entry& b) { return a.J < b.J; });
+  state_.J_low = low->J;
+  state_.ratio = low->J / state_.J_noise;
+  if (!std::isfinite(state_.ratio) || seen_ <= options_.warmup) return state_;
+  // The residual's structure is what the condition reports: computed (800 samples, four regressors) only while
+  // it is raised, from an operation at the window's lowest J, so that an adequate model costs nothing here.
+  const bool inadequate = state_.inadequate ? state_.ratio >= 0.5 * options_.factor : state_.ratio > options_.factor;
+  if (inadequate && fresh && (J <= low->J || state_.structure.regressor == std::string_view("none")))
+    state_.structure = residual_structure(i, y2_hat, u, R_hat);
+  if (!state_.inadequate && inadequate) {
+    state_.inadequate = state_.raised = true;
+    state_.since = operation;
+  } else if (state_.inadequate && !inadequate) {
+    state_.inadequate = false;
+    state_.cleared = true;
+    state_.since = 0;
+    state_.structure = {};
+  }
+  return state_;
+}
+
+}  // namespace r2r

@@ -1,0 +1,163 @@
+// The model-adequacy analysis (§11): the noise floor, σ from the pre-flux, the residual's structure and the
+// monitor's condition on constructed sequences, including NaN, which never raises it.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "r2r/adapt/adequacy.hpp"
+#include "r2r/control/smoothstep.hpp"
+
+namespace r2r {
+namespace {
+
+constexpr double kFs = 100e3;
+constexpr int kN = 800;
+
+TEST(Adequacy, NoiseFloorIsSigmaSquaredTimesWindowPlusQuantisation) {
+  EXPECT_DOUBLE_EQ(noise_floor(1e-3, 0.0, kN, kFs), 1e-6 * 800 / 1e5);  // 8e-9 A²·s
+  const double step = 2.0 / 4096;  // 12 bits over ±1 A
+  EXPECT_DOUBLE_EQ(noise_floor(0.0, step, kN, kFs), step * step / 12 * 800 / 1e5);
+  EXPECT_TRUE(std::isnan(noise_floor(-1.0, 0.0, kN, kFs)));
+  EXPECT_TRUE(std::isnan(noise_floor(std::nan(""), 0.0, kN, kFs)));
+}
+
+// The pre-flux current of a held-open armature: a smooth build-up (here 0.1 A · s(t/t_p)).
+std::vector<double> smooth_preflux(int n) {
+  std::vector<double> i(static_cast<std::size_t>(n));
+  for (int k = 0; k < n; ++k) i[static_cast<std::size_t>(k)] = 0.1 * smoothstep(k / 200.0)[0];
+  return i;
+}
+
+TEST(Adequacy, SigmaFromThePrefluxSecondDifferences) {
+  std::vector<double> i = smooth_preflux(200);
+  EXPECT_LT(estimate_sigma(i, 0, 200), 1e-7);  // the smooth part alone: far below any sensor's noise
+  std::mt19937_64 gen(42);
+  std::normal_distribution<double> n(0.0, 1e-3);
+  for (double& x : i) x += n(gen);
+  EXPECT_NEAR(estimate_sigma(i, 0, 200), 1e-3, 0.15e-3);  // 200 samples: ±5 % standard error
+  i[17] = std::nan("");
+  EXPECT_TRUE(std::isnan(estimate_sigma(i, 0, 200)));
+  EXPECT_TRUE(std::isnan(estimate_sigma(i, 0, 2)));
+}
+
+TEST(Adequacy, ResidualStructureNamesTheCause) {
+  std::vector<double> y2(kN), u(kN), i(kN);
+  for (int k = 0; k < kN; ++k) {
+    const auto s = static_cast<std::size_t>(k);
+    const double t = k / kFs;
+    y2[s] = 0.3 * smoothstep(t / 8e-3)[0] + 0.05 * std::sin(2000 * t);
+    u[s] = 50.0 * y2[s] + 20.0 * std::cos(900 * t);  // ẋ3 = u − R ŷ2 = 20 cos(900 t)
+  }
+  // An eddy loop: i = ŷ2 + θ10 ẋ3.
+  for (std::size_t s = 0; s < i.size(); ++s) i[s] = y2[s] + 1e-3 * (u[s] - 50.0 * y2[s]);
+  ResidualStructure r = residual_structure(i, y2, u, 50.0);
+  EXPECT_STREQ(r.regressor, "flux_rate");
+  EXPECT_NEAR(r.correlation, 1.0, 1e-9);
+  // A gain error: i = 1.02 ŷ2.
+  for (std::size_t s = 0; s < i.size(); ++s) i[s] = 1.02 * y2[s];
+  r = residual_structure(i, y2, u, 50.0);
+  EXPECT_STREQ(r.regressor, "current");
+  EXPECT_NEAR(r.correlation, 1.0, 1e-9);
+  // An offset of 5 mA.
+  for (std::size_t s = 0; s < i.size(); ++s) i[s] = y2[s] + 5e-3;
+  r = residual_structure(i, y2, u, 50.0);
+  EXPECT_STREQ(r.regressor, "offset");
+  EXPECT_NEAR(r.correlation, 1.0, 1e-12);
+  i[3] = std::nan("");
+  EXPECT_STREQ(residual_structure(i, y2, u, 50.0).regressor, "none");
+}
+
+struct Feed {
+  std::vector<double> i = smooth_preflux(kN), y2 = smooth_preflux(kN), u = std::vector<double>(kN, 1.0);
+};
+
+TEST(Adequacy, MonitorRaisesOnceAfterWarmupAndClearsWithHysteresis) {
+  AdequacyOptions o;
+  o.sigma = 1e-3;  // J_noise = 8e-9
+  o.factor = 10;
+  o.window = 20;
+  o.warmup = 100;
+  AdequacyMonitor m(o, kFs, 200);
+  Feed f;
+  const double J_noise = 8e-9;
+  int raised = 0;
+  std::int64_t op = 0;
+  // 300 operations at the floor (±5 %, as J of white noise over 800 samples): never.
+  for (int k = 0; k < 300; ++k) {
+    const AdequacyState& s = m.observe(++op, J_noise * (1.0 + 0.05 * std::sin(k)), f.i, f.y2, f.u, 50.0);
+    EXPECT_FALSE(s.inadequate);
+    EXPECT_NEAR(s.J_noise, J_noise, 1e-20);
+  }
+  // A compromise 20× above the floor: raised once, when the whole window is above (the window's lowest J).
+  std::int64_t raised_at = 0;
+  for (int k = 0; k < 100; ++k) {
+    const AdequacyState& s = m.observe(++op, 20 * J_noise, f.i, f.y2, f.u, 50.0);
+    if (s.raised) ++raised, raised_at = op;
+  }
+  EXPECT_EQ(raised, 1);
+  EXPECT_EQ(raised_at, 300 + 20);  // the 20th high operation pushes the last floor value out of the window
+  EXPECT_TRUE(m.state().inadequate);
+  EXPECT_EQ(m.state().since, raised_at);
+  EXPECT_NEAR(m.state().ratio, 20.0, 1e-9);
+  // 7× the floor: inside the hysteresis band (below k, above k/2): stays raised. At 2×: cleared, once.
+  for (int k = 0; k < 30; ++k) EXPECT_TRUE(m.observe(++op, 7 * J_noise, f.i, f.y2, f.u, 50.0).inadequate);
+  int cleared = 0;
+  for (int k = 0; k < 30; ++k) cleared += m.observe(++op, 2 * J_noise, f.i, f.y2, f.u, 50.0).cleared;
+  EXPECT_EQ(cleared, 1);
+  EXPECT_FALSE(m.state().inadequate);
+}
+
+TEST(Adequacy, NothingDuringWarmupAndNothingOnNaN) {
+  AdequacyOptions o;
+  o.sigma = 1e-3;
+  o.window = 5;
+  o.warmup = 50;
+  AdequacyMonitor m(o, kFs, 200);
+  Feed f;
+  for (std::int64_t op = 1; op <= 50; ++op) EXPECT_FALSE(m.observe(op, 1.0, f.i, f.y2, f.u, 50.0).inadequate);
+  AdequacyMonitor n(o, kFs, 200);
+  for (std::int64_t op = 1; op <= 200; ++op) {
+    const AdequacyState& s = n.observe(op, std::nan(""), f.i, f.y2, f.u, 50.0);
+    EXPECT_FALSE(s.inadequate);
+    EXPECT_TRUE(std::isnan(s.ratio));
+  }
+  // Estimated σ, but every sample NaN: no floor, no alarm.
+  AdequacyOptions e = o;
+  e.sigma = std::nan("");
+  AdequacyMonitor q(e, kFs, 200);
+  std::vector<double> bad(kN, std::nan(""));
+  for (std::int64_t op = 1; op <= 200; ++op) EXPECT_FALSE(q.observe(op, 1.0, bad, f.y2, f.u, 50.0).inadequate);
+}
+
+TEST(Adequacy, EstimatedSigmaSetsTheFloor) {
+  AdequacyOptions o;  // σ estimated
+  o.window = 10;
+  o.warmup = 0;
+  AdequacyMonitor m(o, kFs, 200);
+  Feed f;
+  std::mt19937_64 gen(7);
+  std::normal_distribution<double> n(0.0, 2e-3);
+  for (double& x : f.i) x += n(gen);
+  const AdequacyState& s = m.observe(1, 3.2e-8, f.i, f.y2, f.u, 50.0);
+  EXPECT_TRUE(s.sigma_estimated);
+  EXPECT_NEAR(s.sigma, 2e-3, 0.3e-3);
+  EXPECT_NEAR(s.J_noise, 3.2e-8, 0.9e-8);  // (2 mA)²·800/f_s
+}
+
+TEST(Adequacy, OptionsValidateNamingTheKey) {
+  AdequacyOptions o;
+  EXPECT_EQ(o.validate(), "");
+  o.factor = 1.0;
+  EXPECT_NE(o.validate().find("factor: must be > 1"), std::string::npos) << o.validate();
+  o.factor = 10;
+  o.window = 0;
+  EXPECT_NE(o.validate().find("window:"), std::string::npos);
+  o.window = 5;
+  o.sigma = -1;
+  EXPECT_NE(o.validate().find("sigma:"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace r2r

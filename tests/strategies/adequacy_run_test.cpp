@@ -1,0 +1,54 @@
+// The model-adequacy alarm on small simulated Monte Carlo runs (simulate_device, the record's flag): silent on the
+// in-class plant (`stops`) where ceres reaches the noise floor, with sensor noise and without; raised under
+// `paper`, a plant outside the model class (§4), where J converges to a compromise far above the floor.
+#include <gtest/gtest.h>
+
+#include "device_loop.hpp"
+#include "r2r/experiment/device_record.hpp"
+
+namespace r2r {
+namespace {
+
+// Operations after which the record's flag says raised, over a run of `operations`.
+int flagged(const Config& config, std::uint64_t index, int operations) {
+  DeviceJob job;
+  job.config = &config;
+  job.plugin = &test::plugin(config.strategy.id);
+  job.spec = &config.strategy;
+  job.seed = test::kSeed;
+  job.layout = record_layout(config, config.strategy, operations);
+  DeviceRecord record;
+  const std::string error = simulate_device(job, index, &record);
+  EXPECT_EQ(error, "");
+  int n = 0;
+  for (std::uint8_t f : record.flags) n += (f & record_flag::kModelInadequate) ? 1 : 0;
+  return n;
+}
+
+Config short_alarm(Config c) {
+  c.adequacy.warmup = 20;  // small runs: ceres is at its floor after a few operations
+  c.adequacy.window = 10;
+  return c;
+}
+
+TEST(AdequacyRun, CeresInClassNeverRaisesIt) {
+  for (std::uint64_t i : {0u, 3u}) {
+    const Config plain = short_alarm(test::device_config(i, Mapping::stops, "ceres"));
+    EXPECT_EQ(flagged(plain, i, 40), 0) << "device " << i << ", no sensor noise (the numerical floor)";
+    Config noisy = plain;
+    noisy.plant.sensor.current_sigma = 0.5e-3;  // the paper-noise sensor: σ = 0.5 mA, 12-bit ADC over ±1 A
+    noisy.plant.sensor.adc = true;
+    EXPECT_EQ(flagged(noisy, i, 40), 0) << "device " << i << ", paper-noise sensor";
+  }
+}
+
+TEST(AdequacyRun, PaperMappingIsOutsideTheModelClassAndRaisesIt) {
+  // Under `paper` the stops are not adapted: J stays ~1e-9 A²·s against a floor of 1e-12 (no sensor noise).
+  for (std::uint64_t i : {0u, 3u}) {
+    const Config c = short_alarm(test::device_config(i, Mapping::paper, "nelder_mead"));
+    EXPECT_GT(flagged(c, i, 60), 0) << "device " << i;
+  }
+}
+
+}  // namespace
+}  // namespace r2r
