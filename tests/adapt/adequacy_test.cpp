@@ -32,7 +32,9 @@ std::vector<double> smooth_preflux(int n) {
 
 TEST(Adequacy, SigmaFromThePrefluxSecondDifferences) {
   std::vector<double> i = smooth_preflux(200);
-  EXPECT_LT(estimate_sigma(i, 0, 200), 1e-7);  // the smooth part alone: far below any sensor's noise
+  // The smooth part alone leaves a few µA (its second differences, 0.1 A·s''·(1/200)²): two decades below the
+  // paper-noise σ of 0.5 mA, so it adds (5 µA/0.5 mA)² = 1e-4 to the estimated σ².
+  EXPECT_LT(estimate_sigma(i, 0, 200), 1e-5);
   std::mt19937_64 gen(42);
   std::normal_distribution<double> n(0.0, 1e-3);
   for (double& x : i) x += n(gen);

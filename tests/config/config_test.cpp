@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <random>
@@ -131,6 +132,23 @@ TEST(ConfigFiles, StopsYamlIsSeededDeviceThreeUnderStops) {
   EXPECT_EQ(l.config.plant.noise_seed, 1u);  // defaulted from the device
   EXPECT_EQ(l.config.plant.device_index, 3u);
   EXPECT_TRUE(l.config.strategy.adapted.empty());  // the mapping's default
+}
+
+TEST(ConfigFiles, EveryShippedConfigLoads) {
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(kSource + "/configs")) {
+    if (e.path().extension() != ".yaml") continue;
+    const ConfigLoad l = load_config_file(e.path().string());
+    EXPECT_TRUE(l.ok()) << l.message();
+    ++n;
+  }
+  EXPECT_GE(n, 12);
+  const ConfigLoad x = load_config_file(kSource + "/configs/extended-stops.yaml");
+  ASSERT_TRUE(x.ok());
+  EXPECT_TRUE(x.config.model.eddy);
+  ASSERT_EQ(x.config.strategies.size(), 2u);
+  EXPECT_TRUE(x.config.strategies[0].adapted.empty());  // the default: θ1..θ6, θ8, θ9, θ10
+  EXPECT_EQ(x.config.strategies[1].adapted, (std::vector<int>{1, 2, 3, 4, 5, 6, 8, 9}));
 }
 
 TEST(ConfigFiles, EmptyTextIsTheDefaults) {
@@ -381,7 +399,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"model:\n  eddy: true\n  theta10_nominal: 5e-3\n", 3, "model.theta10_bounds",
                 "must contain the start"},
         BadCase{"model:\n  eddy: true\n  theta10_step: 0\n", 3, "model.theta10_step", "must be > 0 units"},
-        BadCase{"model:\n  eddie: true\n", 2, "model.eddie", "did you mean 'eddy'?"},
+        BadCase{"model:\n  eddie: true\n", 2, "model.eddie", "unknown key (allowed: eddy,"},
         BadCase{"adequacy:\n  factor: 1\n", 2, "adequacy.factor", "must be > 1"},
         BadCase{"adequacy:\n  factor: 0.5\n", 2, "adequacy.factor", "must be > 1"},
         BadCase{"adequacy:\n  window: 0\n", 2, "adequacy.window", "at least 1"},

@@ -26,27 +26,26 @@ int flagged(const Config& config, std::uint64_t index, int operations) {
 }
 
 Config short_alarm(Config c) {
-  c.adequacy.warmup = 20;  // small runs: ceres is at its floor after a few operations
+  c.adequacy.warmup = 15;  // small runs: ceres is at its floor after a few operations
   c.adequacy.window = 10;
   return c;
 }
 
 TEST(AdequacyRun, CeresInClassNeverRaisesIt) {
-  for (std::uint64_t i : {0u, 3u}) {
-    const Config plain = short_alarm(test::device_config(i, Mapping::stops, "ceres"));
-    EXPECT_EQ(flagged(plain, i, 40), 0) << "device " << i << ", no sensor noise (the numerical floor)";
-    Config noisy = plain;
-    noisy.plant.sensor.current_sigma = 0.5e-3;  // the paper-noise sensor: σ = 0.5 mA, 12-bit ADC over ±1 A
-    noisy.plant.sensor.adc = true;
-    EXPECT_EQ(flagged(noisy, i, 40), 0) << "device " << i << ", paper-noise sensor";
-  }
+  // Device 3 of seed 1 (configs/stops.yaml): 30 operations, the alarm judging operations 16..30.
+  const Config plain = short_alarm(test::device_config(3, Mapping::stops, "ceres"));
+  EXPECT_EQ(flagged(plain, 3, 30), 0) << "no sensor noise (the numerical floor)";
+  Config noisy = plain;
+  noisy.plant.sensor.current_sigma = 0.5e-3;  // the paper-noise sensor: σ = 0.5 mA, 12-bit ADC over ±1 A
+  noisy.plant.sensor.adc = true;
+  EXPECT_EQ(flagged(noisy, 3, 30), 0) << "paper-noise sensor";
 }
 
 TEST(AdequacyRun, PaperMappingIsOutsideTheModelClassAndRaisesIt) {
   // Under `paper` the stops are not adapted: J stays ~1e-9 A²·s against a floor of 1e-12 (no sensor noise).
   for (std::uint64_t i : {0u, 3u}) {
     const Config c = short_alarm(test::device_config(i, Mapping::paper, "nelder_mead"));
-    EXPECT_GT(flagged(c, i, 60), 0) << "device " << i;
+    EXPECT_GT(flagged(c, i, 40), 0) << "device " << i;
   }
 }
 

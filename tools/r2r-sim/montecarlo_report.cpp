@@ -1,5 +1,6 @@
 #include "montecarlo_report.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -26,6 +27,7 @@ const char* theta_meaning(int j) {
     case 7: return "R";
     case 8: return "x1_open = R_g0 + k_g z_max";
     case 9: return "x1_closed = R_g0 + k_g z_min";
+    case 10: return "1/R_e (eddy loop; on a plant without one: 1 + theta10/theta10_scale)";
     default: return "?";
   }
 }
@@ -292,6 +294,14 @@ nlohmann::json summary_json(const ReportInput& in) {
                           {"clipped_total", x.total_clipped},
                           {"worst_nrmse_z", {{"device", x.worst_nrmse.device}, {"value", number_or_null(x.worst_nrmse.value)}}},
                           {"worst_t_c_error", {{"device", x.worst_t_c.device}, {"value", number_or_null(x.worst_t_c.value)}}}});
+    // The model-adequacy alarm (§11): reported when the config asks for it with an `adequacy` section, so that
+    // the summaries of the runs in docs/results, which have none, keep their bytes.
+    if (job.config.positions.count("adequacy") > 0) {
+      std::int64_t ever = 0;
+      for (std::int64_t v : x.table.model_inadequate) ever = std::max(ever, v);
+      strategies.back()["model_inadequate_at_K"] = x.table.model_inadequate.back();
+      strategies.back()["model_inadequate_max"] = ever;
+    }
   }
   nlohmann::json sens = nlohmann::json::array();
   for (const SensitivityRow& r : in.sensitivity.rows)

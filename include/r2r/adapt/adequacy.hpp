@@ -12,7 +12,7 @@
 //
 // σ: the configured sensor noise when there is one; otherwise estimated from the pre-flux samples, where the
 // current of a held-open armature follows the smooth flux build-up s(t/t_p) exactly: the second difference
-// removes the smooth part (its contribution is below 1e-9 A at 100 kHz) and leaves 6σ² of white noise. With neither
+// leaves 6σ² of white noise and of the smooth part a few µA at 100 kHz (adding ~1e-4 to σ² at σ = 0.5 mA). With neither
 // noise nor ADC the floor is the integrator's own (defaults::kNumericalFloor*, measured, docs/strategies.md).
 // A non-finite J, σ or residual is never counted: no alarm is ever raised on NaN.
 #pragma once
