@@ -258,7 +258,7 @@ void Supervisor::m_strategy_select(ClientId c, const json& id, const json& p) {
     else
       return s_.control->error(c, id, errors::kInvalidParameter, "options must be an object or a YAML string");
   }
-  const std::string problems = spec.validate(s_.config->mapping);
+  const std::string problems = spec.validate(s_.config->mapping, s_.config->model);
   if (!problems.empty()) return s_.control->error(c, id, errors::kInvalidParameter, problems);
   MadeStrategy made = make_strategy(*s_.config, spec);
   if (!made.ok()) return s_.control->error(c, id, errors::kPluginError, made.error);

@@ -192,10 +192,12 @@ void Supervisor::persist(WorkerOutput& o) {
     if (name == "alarm" && data.value("active", false))
       spdlog::error("ALARM: {}", data.value("reason", std::string()));
     else if (name == "model_inadequate" && data.value("active", false))
-      spdlog::warn("model inadequate: J/J_noise = {} after operation {}; the residual correlates with {} ({}): "
-                   "the plant is outside the model class, \"current matches => position tracks\" no longer holds",
-                   data["ratio"].dump(), data["operation"].dump(), data.value("structure", std::string("?")),
-                   data["correlation"].dump());
+      spdlog::warn("model inadequate after operation {}: J/J_noise = {:.3g}; the residual correlates with {} "
+                   "({:.2f}): the plant is outside the model class (or the strategy has not converged), a matching "
+                   "current no longer means a tracking armature",
+                   data["operation"].dump(), data["ratio"].is_number() ? data["ratio"].get<double>() : NAN,
+                   data.value("structure", std::string("?")),
+                   data["correlation"].is_number() ? data["correlation"].get<double>() : NAN);
     else if (name == "strategy_error")
       spdlog::error("strategy error in {}: {}", data.value("call", std::string()), data.value("message", std::string()));
     else

@@ -105,7 +105,8 @@ class NelderMeadStrategy : public sdk::Strategy {
     if (checking_) {
       checking_ = false;
       since_check_ = 0;
-      if (!changed(nm_.vertex_cost(0), f)) nm_.remeasured_best(f);
+      // A failed re-measurement (a fallback, no samples) says nothing about the vertex: it keeps its cost.
+      if (!changed(nm_.vertex_cost(0), f) && std::isfinite(f)) nm_.remeasured_best(f);
       return;
     }
     // A collapsed simplex asks its best vertex: every operation is a re-measurement.

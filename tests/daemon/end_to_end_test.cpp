@@ -95,10 +95,14 @@ TEST(EndToEnd, R2rctlAnswers) {
     if (std::string(m) == "status") {
       EXPECT_EQ(parsed["operations"]["durable"], 5);
       EXPECT_NE(t.out.find("durable"), std::string::npos) << t.out;
+      EXPECT_EQ(parsed["model_inadequate"]["active"], false);  // five operations: still warming up
+      EXPECT_NE(t.out.find("model adequacy"), std::string::npos) << t.out;
     }
     if (std::string(m) == "params") {
-      EXPECT_EQ(parsed["theta"].size(), 9u);
+      EXPECT_EQ(parsed["theta"].size(), 10u);  // θ1..θ10
       EXPECT_NE(t.out.find("theta9"), std::string::npos) << t.out;
+      // θ10 is not part of this model (no model.eddy): the table leaves its row out.
+      EXPECT_EQ(t.out.find("theta10"), std::string::npos) << t.out;
     }
     if (std::string(m) == "history") {
       EXPECT_EQ(parsed["operations"].size(), 5u);

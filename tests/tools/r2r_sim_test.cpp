@@ -101,7 +101,8 @@ TEST_F(R2rSim, OperateNominalLandsSoftlyAndWritesEveryFile) {
   EXPECT_FALSE(s.at("failure").get<bool>());
   EXPECT_EQ(s.at("mapping"), "paper");
   EXPECT_EQ(s.at("integrator"), "fast");
-  ASSERT_EQ(s.at("theta_hat").size(), 9u);
+  ASSERT_EQ(s.at("theta_hat").size(), 10u);  // θ1..θ10 (θ10 = 0: no eddy loop in the model)
+  EXPECT_EQ(s.at("theta_hat")[9].get<double>(), 0.0);
   EXPECT_DOUBLE_EQ(s.at("theta_hat")[0].get<double>(), r2r::theta_of(r2r::Rho::nominal())(1));
   EXPECT_DOUBLE_EQ(s.at("theta_hat")[6].get<double>(), 50.0);  // θ̂7 = R̂ (noise-free power-up measurement)
   EXPECT_DOUBLE_EQ(s.at("device").at("m").get<double>(), 1.6e-3);

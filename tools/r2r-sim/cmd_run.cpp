@@ -127,7 +127,7 @@ Status apply_run_flags(const RunOptions& o, const std::string& id, Config* cfg) 
     return fail(ExitCode::bad_input, "--mapping: '" + o.mapping + "' is not paper or stops");
   if (!id.empty()) cfg->strategy.id = id;
   if (o.options_opt->count() > 0) cfg->strategy.options_yaml = o.options_yaml;
-  if (const std::string e = cfg->strategy.validate(cfg->mapping); !e.empty()) {
+  if (const std::string e = cfg->strategy.validate(cfg->mapping, cfg->model); !e.empty()) {
     std::string lines;
     std::size_t start = 0;
     while (start < e.size()) {
