@@ -11,6 +11,7 @@
 
 #include "allocation_audit.hpp"
 #include "r2r/plant/effects.hpp"
+#include "r2r/plant/plant_theta.hpp"
 #include "frame_io.hpp"
 #include "operation_record.hpp"
 #include "strategy_factory.hpp"
@@ -208,11 +209,12 @@ json Supervisor::params() const {
                        : json(nullptr);
   if (s_.options.plant == PlantKind::sim) {
     // The simulator knows the truth: θ = φ(ρ) of the device, and θ̂/θ per adapted component (§9's figure e).
-    const Theta truth = theta_of(s_.config->device.resolve());
+    const Theta truth = plant_theta(s_.config->device.resolve(), s_.config->plant.effects);
     out["theta_true"] = theta_json(truth);
     if (w.last_used) {
       json r = json::array();
-      for (int j : p.adapted_or_default()) r.push_back(number((*w.last_used)(j) / truth(j)));
+      for (int j : p.adapted_or_default())  // θ10 of a plant without eddy loop is 0: no ratio, null
+        r.push_back(truth(j) != 0.0 ? number((*w.last_used)(j) / truth(j)) : json(nullptr));
       out["x_true"] = r;
     }
   } else {

@@ -102,9 +102,14 @@ bool model_current(const FitModel& model, const std::vector<double>& x, const Fi
                    std::vector<double>* i_out) {
   for (double v : x)
     if (!std::isfinite(v)) return false;
-  const Rho rho = rho_of(theta_of_fit(model, x, data.R), model.z_min, model.z_max);
+  const Theta theta = theta_of_fit(model, x, data.R);
+  const Rho rho = rho_of(theta, model.z_min, model.z_max);
   if (!rho.validate().empty()) return false;  // e.g. θ8 ≤ θ9 (no positive k_g), or z_s inside the stroke
-  SimulatedRelay plant(rho, model.timeline, no_pull_in(), model_options(substeps));
+  SimOptions options = model_options(substeps);
+  // The extended model's eddy loop (§11): ε = R/R_e = θ10·R̂. θ10 = 0 is the model of §3 (the plain plant).
+  options.effects.dynamics.eddy_epsilon = theta(Theta::kEddy) * data.R;
+  if (!(options.effects.dynamics.eddy_epsilon >= 0.0)) return false;
+  SimulatedRelay plant(rho, model.timeline, no_pull_in(), options);
   Capture capture;
   if (!plant.execute(data.u, 1, &capture).ok) return false;
   const std::vector<double>& i = plant.trace().i;

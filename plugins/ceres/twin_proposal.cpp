@@ -18,7 +18,7 @@ namespace {
 class TwinResidual {
  public:
   explicit TwinResidual(const TwinProblem* p)
-      : p_(p), controller_(p->timeline, p->supply), twin_(twin_rho(*p), p->timeline, no_pull_in(), SimOptions{}) {
+      : p_(p), controller_(p->timeline, p->supply), twin_(twin_rho(*p), p->timeline, no_pull_in(), twin_options(*p)) {
     profile_.resize(p->timeline.samples());
   }
 
@@ -44,6 +44,12 @@ class TwinResidual {
 
  private:
   static Rho twin_rho(const TwinProblem& p) { return rho_of(p.device, p.z_min, p.z_max); }
+  // The identified device's eddy loop (§11 extended model), ε = θ10·R; none when θ10 = 0 (the plant of §2).
+  static SimOptions twin_options(const TwinProblem& p) {
+    SimOptions o;
+    o.effects.dynamics.eddy_epsilon = p.device(Theta::kEddy) * p.device(7);
+    return o;
+  }
   static PullIn no_pull_in() {
     PullIn pull_in;
     pull_in.max_duration = 0.0;  // outside J's window

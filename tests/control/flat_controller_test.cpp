@@ -123,6 +123,12 @@ TEST(FlatController, AnalyticSensitivityAgreesWithCentralDifferences) {
       Theta p = th0, m = th0;
       p(j) += h;
       m(j) -= h;
+      // A negative θ10 is infeasible: at θ10 = 0 difference over [0, 2h] instead. î is affine in θ10
+      // (î = ŷ2 + θ10 ẋ3), so that difference is its derivative at 0 up to round-off.
+      if (j == 10 && th0(10) == 0.0) {
+        p(j) += h;
+        m(j) = 0.0;
+      }
       Profile yp, ym;
       ASSERT_TRUE(fc.compute(p, &yp).ok());
       ASSERT_TRUE(fc.compute(m, &ym).ok());

@@ -33,6 +33,36 @@ TEST(Ceres, IdentifiesTheDeviceUnderStops) {
     EXPECT_NEAR(r.back().theta_used(j) / truth(j), 1.0, 1e-4) << "theta" << j;
 }
 
+TEST(Ceres, ExtendedModelFitsAnEddyPlantLikeTheModelOfSectionThree) {
+  // §11 extended model: with θ10 in the model the eddy plant is inside the model class again, so ceres must
+  // track it to the integrator's floor within 30 operations, as it does the plant of §2 (the test above), and
+  // identify θ10 = 1/R_e = ε/R. Without θ10 the same plant leaves NRMSE_z at the percent level (§11.1).
+  for (std::uint64_t d = 0; d < 2; ++d) {
+    for (double epsilon : {0.02, 0.1}) {
+      Config c = test::device_config(d, Mapping::stops, "ceres");
+      c.model.eddy = true;
+      c.plant.effects.dynamics.eddy_epsilon = epsilon;
+      const std::vector<OperationRecord> r = test::run_device(c, 30);
+      double worst_late = 0.0;  // over operations 21..30
+      for (const OperationRecord& rec : r)
+        if (rec.k > 20) worst_late = std::max(worst_late, test::ranked(rec.metrics.nrmse_z));
+      const double theta10_true = epsilon / c.device.resolve().R;
+      std::printf("device %llu, epsilon %.2f: worst NRMSE_z of operations 21..30 %.2e, theta10/true %.6f\n",
+                  static_cast<unsigned long long>(d), epsilon, worst_late,
+                  r.back().theta_used(Theta::kEddy) / theta10_true);
+      EXPECT_LE(worst_late, 1e-3) << "device " << d << ", epsilon " << epsilon;
+      EXPECT_NEAR(r.back().theta_used(Theta::kEddy) / theta10_true, 1.0, 1e-3) << "device " << d;
+    }
+  }
+  // The same plant without θ10 in the model: ceres' best fit of the §3 model cannot reach that floor.
+  Config c = test::device_config(0, Mapping::stops, "ceres");
+  c.plant.effects.dynamics.eddy_epsilon = 0.1;
+  const std::vector<OperationRecord> r = test::run_device(c, 10);
+  std::printf("device 0, epsilon 0.10, model of section 3: NRMSE_z of operation 10 %.2e\n",
+              test::ranked(r.back().metrics.nrmse_z));
+  EXPECT_GT(test::ranked(r.back().metrics.nrmse_z), 1e-3);
+}
+
 TEST(Ceres, PaperMappingAsksTheIdentifiedThetaWithNominalStops) {
   const Config c = test::device_config(1, Mapping::paper, "ceres");
   const std::vector<OperationRecord> r = test::run_device(c, 6);

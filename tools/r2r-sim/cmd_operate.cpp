@@ -8,6 +8,7 @@
 #include "r2r/control/flat_controller.hpp"
 #include "r2r/experiment/metrics.hpp"
 #include "r2r/plant/simulated_relay.hpp"
+#include "r2r/plant/plant_theta.hpp"
 #include "sim_setup.hpp"
 #include "staged_output.hpp"
 #include "summary_json.hpp"
@@ -95,7 +96,7 @@ Status run_operate(const OperateOptions& o) {
   summary["integrator"] = to_string(cfg.plant.integrator);
   summary["effects"] = nlohmann::json::parse(effects_json(cfg.plant));  // §11: "none" or the effects
   summary["theta_hat"] = theta_json(theta_hat);
-  summary["theta_true"] = theta_json(theta_of(rho));
+  summary["theta_true"] = theta_json(plant_theta(rho, cfg.plant.effects));
   summary["device"] = rho_json(rho);
   summary["device_spec"] = device_spec_json(cfg.device);
   summary["t_ref"] = cfg.timeline.t_ref();

@@ -13,6 +13,7 @@
 #include "r2r/adapt/strategy_host.hpp"
 #include "r2r/experiment/device_run.hpp"
 #include "r2r/experiment/device_simulation.hpp"
+#include "r2r/plant/plant_theta.hpp"
 #include "run_output.hpp"
 #include "run_progress.hpp"
 #include "run_timing.hpp"
@@ -164,7 +165,7 @@ Status run_strategy(const RunOptions& o, const Config& cfg, std::uint64_t K, con
   out->adapted = problem.adapted_or_default();
 
   DeviceRun run(cfg, rho, cfg.plant.noise_seed, cfg.plant.device_index, std::move(*made.instance));
-  out->csv = std::make_unique<OperationsCsv>(out->adapted, problem.theta_nominal, theta_of(rho));
+  out->csv = std::make_unique<OperationsCsv>(out->adapted, problem.theta_nominal, plant_theta(rho, cfg.plant.effects));
   std::vector<double> strategy_seconds;
   strategy_seconds.reserve(K);
   RunProgress progress(static_cast<std::int64_t>(K), !o.quiet, progress_label);
@@ -198,7 +199,7 @@ Status run_strategy(const RunOptions& o, const Config& cfg, std::uint64_t K, con
   summary["effects"] = nlohmann::json::parse(effects_json(cfg.plant));  // §11: "none" or the effects
   summary["device"] = rho_json(rho);
   summary["device_spec"] = device_spec_json(cfg.device);
-  summary["theta_true"] = theta_json(theta_of(rho));
+  summary["theta_true"] = theta_json(plant_theta(rho, cfg.plant.effects));
   summary["theta_nominal"] = theta_json(problem.theta_nominal);
   summary["adapted"] = out->adapted;
   summary["operations"] = K;

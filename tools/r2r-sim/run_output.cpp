@@ -32,8 +32,10 @@ void OperationsCsv::add(const OperationRecord& r) {
   for (double x : {m.J, m.v_c, m.v_c_first, m.t_c_error, m.t_near_error, m.nrmse_z}) number(x);
   for (bool b : {m.closed_in_window, m.failure, r.fallback}) number(b ? 1.0 : 0.0);
   number(m.R_hat);
-  for (int j : adapted_) number(r.theta_used(j) / nominal_(j));
-  for (int j : adapted_) number(r.theta_used(j) / truth_(j));
+  // θ10 of the §3 model (and of a plant without eddy loop) is 0: no ratio exists, the field stays empty.
+  const auto ratio = [](double a, double b) { return b != 0.0 ? a / b : std::nan(""); };
+  for (int j : adapted_) number(ratio(r.theta_used(j), nominal_(j)));
+  for (int j : adapted_) number(ratio(r.theta_used(j), truth_(j)));
   text_ += '\n';
   ++rows_;
 }

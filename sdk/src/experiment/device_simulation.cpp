@@ -9,6 +9,7 @@
 #include "r2r/experiment/metrics.hpp"
 #include "r2r/model/device.hpp"
 #include "r2r/plant/simulated_relay.hpp"
+#include "r2r/plant/plant_theta.hpp"
 
 namespace r2r {
 
@@ -64,7 +65,7 @@ std::string simulate_device(const DeviceJob& job, std::uint64_t index, DeviceRec
   if (!made.ok()) return where + ": " + made.error.message;
 
   out->device = index;
-  out->theta_true = theta_of(rho);
+  out->theta_true = plant_theta(rho, config.plant.effects);
   out->v_c_uncontrolled = uncontrolled_v_c(config, rho);
   out->resize(layout);
 
