@@ -33,6 +33,10 @@ TEST_F(RunStrategies, EachAsItRunsAloneOnTheSameAxes) {
     const std::string a = read_text(tmp_ / id / "operations.csv");
     EXPECT_FALSE(a.empty());
     EXPECT_TRUE(a == read_text(tmp_ / "both" / id / "operations.csv")) << id << " differs from its run alone";
+    // The saved state after operation K: the strategy's own, the same alone and side by side.
+    const std::string state = read_text(tmp_ / id / "strategy_state");
+    EXPECT_EQ(state.rfind(std::string("r2r-strategy-state ") + id + " ", 0), 0u) << state.substr(0, 80);
+    EXPECT_TRUE(state == read_text(tmp_ / "both" / id / "strategy_state")) << id;
     const nlohmann::json s = nlohmann::json::parse(read_text(tmp_ / "both" / id / "summary.json"));
     EXPECT_EQ(s.at("strategy").at("id"), id);
     EXPECT_FALSE(fs::exists(tmp_ / "both" / id / "convergence.png"));

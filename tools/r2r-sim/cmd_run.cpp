@@ -74,6 +74,9 @@ const char* kFooter =
     "                   the metrics of the last operation ('final'), and the wall time spent inside the strategy\n"
     "                   per operation (ask + tell + best: 'strategy_seconds' mean, median, p90, max, first, total)\n"
     "                   and of the whole loop ('loop_seconds'). Timings are the only non-reproducible numbers.\n"
+    "  strategy_state   the strategy's saved state after operation K, its own bytes (what r2rd keeps in its\n"
+    "                   state file; e.g. nelder_mead's text lists its simplex and, with recovery options, its\n"
+    "                   'restarts' count).\n"
     "  convergence.png  J (log), NRMSE_z (log), v_c and theta-hat_j/theta_j,true against the operation (gnuplot,\n"
     "                   script convergence.gp). Skipped with a warning, exit 0, when gnuplot is not on PATH\n"
     "                   (Debian package gnuplot-nox) or with --no-plot.\n"
@@ -148,6 +151,7 @@ struct StrategyRun {
   std::vector<int> adapted;
   std::unique_ptr<OperationsCsv> csv;
   nlohmann::json summary;
+  std::string state;  // the strategy's saved state after operation K (its own bytes, as r2rd stores them)
   OperationRecord last;
 };
 
@@ -185,6 +189,9 @@ Status run_strategy(const RunOptions& o, const Config& cfg, std::uint64_t K, con
   }
   const double loop_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_start).count();
   progress.finish();
+  if (const StrategyStatus st = run.strategy().save_state(&out->state); !st.ok())
+    return fail(ExitCode::internal, plugin.id + ": save_state after operation " + std::to_string(K) + ": " +
+                                        st.message + "; nothing written to " + o.out_dir);
 
   nlohmann::json& summary = out->summary;
   summary["command"] = "run";
@@ -251,6 +258,7 @@ Status run_run(const RunOptions& o) {
     StagedOutput out(o.out_dir);
     if (Status s = out.open(); !s.ok()) return s;
     if (Status s = out.write("operations.csv", r.csv->text()); !s.ok()) return s;
+    if (Status s = out.write("strategy_state", r.state); !s.ok()) return s;
     bool plotted = false;
     if (!o.no_plot) {
       const std::string title = "r2r-sim run: strategy " + r.id + ", mapping " + to_string(cfg.mapping) + ", " +
@@ -261,7 +269,7 @@ Status run_run(const RunOptions& o) {
     }
     if (Status s = out.write("summary.json", dump(r.summary)); !s.ok()) return s;
     if (Status s = out.commit(); !s.ok()) return s;
-    std::printf("run: %s, %llu operations, %s; strategy %.3g ms/operation; wrote %s/{operations.csv,%ssummary.json}\n",
+    std::printf("run: %s, %llu operations, %s; strategy %.3g ms/operation; wrote %s/{operations.csv,strategy_state,%ssummary.json}\n",
                 r.id.c_str(), static_cast<unsigned long long>(K), final_text(r.last).c_str(),
                 1e3 * r.summary["strategy_seconds"]["mean"].get<double>(), o.out_dir.c_str(),
                 plotted ? "convergence.png," : "");
@@ -277,6 +285,7 @@ Status run_run(const RunOptions& o) {
     parts.push_back(std::make_unique<StagedOutput>(dir / r.id));
     if (Status s = parts.back()->open(); !s.ok()) return s;
     if (Status s = parts.back()->write("operations.csv", r.csv->text()); !s.ok()) return s;
+    if (Status s = parts.back()->write("strategy_state", r.state); !s.ok()) return s;
     if (Status s = parts.back()->write("summary.json", dump(r.summary)); !s.ok()) return s;
     listed.push_back({{"id", r.id}, {"dir", r.id}, {"final", r.summary["final"]}});
   }
