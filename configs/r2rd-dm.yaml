@@ -39,6 +39,9 @@ daemon:
     max_unacked: 4         # captures a driver may hold unacknowledged
     # user: r2r-driver                # the driver's peer must be this user (default: the daemon's own) ...
     # group: r2r                      # ... or in this group (default: the sockets' group, daemon.control.group)
+  adaptation:
+    budget: 0.001          # s from a capture to the next profile: a strategy that has not answered by then is
+                           # late, and the next operation plays the best θ̂ so far (not told; its answer serves a later one)
   safety:
     max_consecutive_failures: 50  # not closed in the window this many times in a row: safe profile + alarm
                                   # (learning from θ_nom misses the window up to ~30 times in a row, docs/daemon.md)

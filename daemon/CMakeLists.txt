@@ -26,7 +26,7 @@ add_library(r2rd_core STATIC
   src/history_store.cpp
   src/operation_record.cpp
   src/adaptation_worker.cpp
-  src/strategy_asker.cpp
+  src/strategy_runner.cpp
   src/executor.cpp
   src/sim_executor.cpp
   src/driver_executor.cpp

@@ -39,6 +39,7 @@ std::string render_record_row(const json& r) {
   std::string flags;
   auto flag = [&flags](const std::string& f) { flags += (flags.empty() ? "" : " ") + f; };
   if (r.value("fallback", false)) flag("fallback");
+  if (r.value("answer_late", false)) flag("answer-late");  // the next operation may play the best θ̂ (late)
   if (r.value("alarm", false)) flag("ALARM");
   if (r.value("replayed", false)) flag("replayed");
   if (r.value("attempts", 1) > 1) flag("attempts=" + std::to_string(r.value("attempts", 1)));

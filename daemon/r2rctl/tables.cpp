@@ -106,6 +106,20 @@ std::string render_status(const json& s) {
     row(o, "p50 / p99 / max", num(c["p50"], "%.0f") + " / " + num(c["p99"], "%.0f") + " / " + num(c["max"], "%.0f") +
                                   " us over " + text(c, "n"));
   }
+  if (s.contains("adaptation")) {
+    const json& a = s["adaptation"];
+    o << "adaptation\n";
+    row(o, "budget", num(a["budget_s"].get<double>() * 1e3, "%.3f") + " ms after each capture");
+    row(o, "strategy", a["busy_s"].is_null() ? std::string(a.value("answer_with_plant", false)
+                                                              ? "answered; its θ̂ plays the next operation"
+                                                              : "idle")
+                                             : "busy for " + num(a["busy_s"], "%.3f") + " s");
+    row(o, "late operations", text(a, "late") + " (played the best θ̂: the answer was not ready in time)");
+    row(o, "late answers", text(a, "late_answers") + " (turns past the budget, played later)");
+    row(o, "missed deadlines", text(a, "deadline_missed") + " (no profile within the budget)");
+    row(o, "longest turn", num(a["max_turn_s"].get<double>() * 1e3, "%.3f") + " ms of " + text(a, "turns") +
+                               " this run");
+  }
   const json& rt = s["realtime"];
   o << "real time\n";
   row(o, "requested", rt["requested"].get<bool>() ? "yes" : "no");

@@ -21,9 +21,12 @@ using nlohmann::json;
 namespace {
 
 constexpr std::size_t kPlanSlots = 16;  // next (1) + best and safe (ring 4 + held 1 each) + spares
-// How long the worker waits for an ask before the plant gets a stand-in plan (the best θ̂, not told) instead:
-// long enough for any ask of a working strategy, short enough that a burst of operations barely notices.
-constexpr double kAskPatience = 0.25;  // s
+// The first turn of a run has no capture to count the budget from: the worker waits this long (or the budget,
+// if longer) for it before the plant starts, so that a restart does not begin with late operations.
+constexpr double kStartPatience = 1.0;  // s
+// The share of the budget that the worker waits for the strategy's answer before it makes the fallback, the
+// best θ̂'s profile (≈ 20 µs): a fast answer's profile is made first, a late one finds the fallback ready.
+constexpr double kFallbackAfter = 0.5;
 
 double unix_now() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -40,6 +43,7 @@ ExecutorSettings executor_settings(const Config& c, const DaemonOptions& o) {
   s.pull_in_voltage = c.pull_in.rated_voltage;
   s.pull_in_duration = c.pull_in.driver_pulse;
   s.max_unacked = o.max_unacked;
+  s.budget = o.budget;
   // Checked at start and on reload, where a name that does not resolve is a config error; here it would
   // refuse every driver (fail closed).
   std::string why;
@@ -66,7 +70,7 @@ AdaptationWorker::AdaptationWorker(Shared& shared, OutputQueue& out, CommandQueu
       config_(std::move(setup.config)),
       options_(std::move(setup.options)),
       strategy_(std::move(setup.strategy.instance)),
-      asker_(shared.wake_worker),
+      runner_(shared.wake_worker, config_->timeline.samples()),
       spec_(std::move(setup.spec)),
       config_spec_(std::move(setup.config_spec)),
       fingerprint_(std::move(setup.strategy.fingerprint)),
@@ -77,17 +81,26 @@ AdaptationWorker::AdaptationWorker(Shared& shared, OutputQueue& out, CommandQueu
       planned_R_hat_(setup.state.planned_R_hat),
       power_up_R_hat_(setup.state.power_up_R_hat),
       have_R_hat_(std::isfinite(setup.state.R_hat) && setup.state.R_hat > 0.0),
+      plan_R_hat_(0),
       state_(std::move(setup.state)) {
   for (std::size_t k = 0; k < kPlanSlots; ++k) {
     plans_.push_back(std::make_unique<PlanSlot>(samples_));
     free_plans_.push_back(plans_.back().get());
   }
   if (!(std::isfinite(planned_R_hat_) && planned_R_hat_ > 0.0)) planned_R_hat_ = R_hat_;
+  plan_R_hat_ = planned_R_hat_;
   if (!(std::isfinite(power_up_R_hat_) && power_up_R_hat_ > 0.0)) power_up_R_hat_ = have_R_hat_ ? R_hat_ : std::nan("");
   if (state_.last_used) cycle_->set_last_used(*state_.last_used);
   shared_.safe_mode.store(state_.alarm);
   reset_adequacy();
-  cache_best();
+  // Before any turn: the best θ̂ for the plans made before the first answer (the runner's thread is idle).
+  Theta best;
+  double cost = 0.0;
+  const StrategyStatus st = strategy_->best(&best, &cost);
+  if (st.ok())
+    best_ = best, best_cost_ = cost;
+  else
+    plugin_error("best", st.message, st.code, state_.operations);
 }
 
 void AdaptationWorker::reset_adequacy() {
@@ -188,19 +201,6 @@ void AdaptationWorker::raise_alarm(const std::string& reason) {
   event("alarm", {{"active", true}, {"reason", reason}});
 }
 
-void AdaptationWorker::cache_best() {
-  Theta best;
-  double cost = 0.0;
-  const StrategyStatus st = strategy_->best(&best, &cost);
-  if (st.ok()) {
-    best_ = best;
-    best_cost_ = cost;
-  } else {
-    best_.reset();
-    plugin_error("best", st.message, st.code, state_.operations);
-  }
-}
-
 void AdaptationWorker::plugin_error(const char* call, const std::string& message, json code,
                                     std::int64_t operation) {
   ++state_.counters.strategy_errors;
@@ -209,22 +209,7 @@ void AdaptationWorker::plugin_error(const char* call, const std::string& message
   event("strategy_error", last_error_);
 }
 
-void AdaptationWorker::plan_next(double R_hat) {
-  if (!asker_.busy()) {
-    // The ask runs alone: what the worker needs of the strategy meanwhile (best θ̂) is read now. An ask does
-    // not change the strategy's state, so this stays right until the next tell.
-    cache_best();
-    asker_.start(*strategy_);
-  }
-  const bool answered = asker_.wait(kAskPatience);
-  if (!answered && !stand_in_)
-    plugin_error("ask", "no answer after " + std::to_string(kAskPatience) +
-                            " s: the plant plays the best theta so far (not told) until it answers",
-                 nullptr, shared_.next_operation.load());
-  publish_next(R_hat, answered);
-}
-
-void AdaptationWorker::publish_next(double R_hat, bool answered) {
+void AdaptationWorker::publish_next(const StrategyRunner::Result& r, double R_hat) {
   PlanSlot* p = free_plan();
   if (p == nullptr) return;  // cannot happen with kPlanSlots; the executor would serve best θ̂ (late)
   p->kind = PlanKind::next;
@@ -232,34 +217,26 @@ void AdaptationWorker::publish_next(double R_hat, bool answered) {
   const StrategyProblem& problem = strategy_->problem();
   cycle_->begin(shared_.next_operation.load(), &planned);
   bool accepted = false;
-  if (answered) {
-    const StrategyAsker::Answer a = asker_.take();
-    if (a.status.ok()) {
-      accepted = cycle_->accept(problem, a.theta, R_hat, &planned);
-    } else {
-      plugin_error("ask", a.status.message, a.status.code, planned.operation);
-      cycle_->reject(problem, "ask failed: " + a.status.message, R_hat, &planned);
-    }
+  if (r.ask.ok()) {
+    accepted = cycle_->accept(problem, r.theta, R_hat, &planned);
   } else {
-    char why[160];
-    std::snprintf(why, sizeof why, "strategy busy: its ask has not answered for %.2f s (best theta so far, not told)",
-                  asker_.running_s());
-    cycle_->reject(problem, why, R_hat, &planned);
+    plugin_error("ask", r.ask.message, r.ask.code, planned.operation);
+    cycle_->reject(problem, "ask failed: " + r.ask.message, R_hat, &planned);
   }
   if (!accepted) cycle_->fall_back(problem, best_ ? &*best_ : nullptr, R_hat, &planned);
-  stand_in_ = !answered;
   p->reason.set(planned.fallback_reason);
   p->crc = proto::profile_crc(planned.profile.u);
   p->planned_ns = proto::monotonic_ns();
   planned_R_hat_ = R_hat;
-  ask_outstanding_ = true;
+  next_published_ = true;
+  next_ready_ns_ = p->planned_ns;
   shared_.next_plans.push(p);
   shared_.wake_executor.signal();
 }
 
-void AdaptationWorker::publish_best() {
+std::int64_t AdaptationWorker::publish_best() {
   PlanSlot* p = free_plan();
-  if (p == nullptr) return;
+  if (p == nullptr) return 0;
   const StrategyProblem& problem = strategy_->problem();
   const Theta nominal = normalised(problem.theta_nominal, R_hat_);
   std::vector<Theta> candidates;
@@ -276,12 +253,16 @@ void AdaptationWorker::publish_best() {
       p->reason.set("best theta so far (not told to the strategy)");
       p->crc = proto::profile_crc(p->planned.profile.u);
       p->planned_ns = proto::monotonic_ns();
-      if (!shared_.best_plans.push(p)) return free_plans_.push_back(p);  // as in publish_safe
+      if (!shared_.best_plans.push(p)) {  // as in publish_safe
+        free_plans_.push_back(p);
+        return 0;
+      }
       shared_.wake_executor.signal();
-      return;
+      return p->planned_ns;
     }
   }
   free_plans_.push_back(p);  // nothing feasible: the executor keeps its previous best
+  return 0;
 }
 
 void AdaptationWorker::publish_safe() {
@@ -349,14 +330,20 @@ void AdaptationWorker::refresh_status() {
   }
   st.waiting_for_R_hat = !have_R_hat_;
   st.commands_seen = commands_seen_;
+  st.budget_s = options_.budget;
+  st.busy_since_ns = busy_since_ns_;
+  st.answer_with_plant = next_published_;
+  st.turns = turns_;
+  st.last_turn_s = last_turn_s_;
+  st.max_turn_s = max_turn_s_;
   board_.set(std::move(st));
 }
 
-void AdaptationWorker::apply_reload(const WorkerCommand& c) {
+void AdaptationWorker::apply_reload(const WorkerCommand& c, std::optional<StrategyInstance>* replacement) {
   const Config& nc = *c.config;
   const Config& oc = *config_;
   if (c.strategy && c.strategy->has_value()) {
-    strategy_.emplace(std::move(**c.strategy));
+    *replacement = std::move(*c.strategy);
     c.strategy->reset();
     spec_ = c.spec;
     fingerprint_ = c.fingerprint;
@@ -385,13 +372,16 @@ void AdaptationWorker::apply_reload(const WorkerCommand& c) {
   event("config", {{"reloaded", true}, {"strategy", spec_.id}});
 }
 
-void AdaptationWorker::apply_pending() {
+std::optional<StrategyInstance> AdaptationWorker::apply_pending() {
+  // Only between turns (the runner is idle): a new strategy is made here, and the caller lets the old one
+  // take its last tell before it is destroyed.
+  std::optional<StrategyInstance> replacement;
   for (WorkerCommand& c : pending_) {
     switch (c.kind) {
       case WorkerCommand::Kind::select_strategy:
         if (c.strategy && c.strategy->has_value()) {
           const std::string old = spec_.id;
-          strategy_.emplace(std::move(**c.strategy));
+          replacement = std::move(*c.strategy);
           c.strategy->reset();
           spec_ = c.spec;
           fingerprint_ = c.fingerprint;
@@ -406,7 +396,7 @@ void AdaptationWorker::apply_pending() {
           plugin_error("reset", made.error, nullptr, state_.operations);
           break;
         }
-        strategy_.emplace(std::move(*made.instance));
+        replacement = std::move(made.instance);
         fingerprint_ = made.fingerprint;
         version_ = made.version;
         event("strategy", {{"from", spec_.id}, {"to", spec_.id}, {"reset", true}});
@@ -414,36 +404,87 @@ void AdaptationWorker::apply_pending() {
         break;
       }
       case WorkerCommand::Kind::reload:
-        apply_reload(c);
+        apply_reload(c, &replacement);
         break;
     }
   }
   pending_.clear();
+  return replacement;
 }
 
-void AdaptationWorker::boundary() {
-  // While an ask is still running, the strategy cannot be changed or saved: that waits for its answer (the
-  // persisted state stays the one from before that ask, which a restart asks again).
-  if (!asker_.busy()) {
-    apply_pending();
-    // The state that is persisted is the strategy's after its last tell and before its next ask: on a restart
-    // it is loaded and asked again, which gives the same θ̂ (conformance: save/load round trip).
-    std::string bytes;
-    const StrategyStatus st = strategy_->save_state(&bytes);
-    if (st.ok())
-      state_.strategy_state = std::move(bytes);
-    else
-      plugin_error("save_state", st.message, st.code, state_.operations);
+void AdaptationWorker::begin_turn(const OpSlot* slot) {
+  if (runner_.busy()) return;  // cannot happen: a turn starts only after the plant played the previous answer
+  StrategyInstance* told = nullptr;
+  if (slot != nullptr) {
+    runner_.set_observation(cycle_->observation(slot->planned, slot->capture));
+    told = &*strategy_;
+    state_.strategy_untold = slot->operation;  // until this turn's save_state
   }
-  plan_next(R_hat_);
-  publish_best();
+  // A boundary: strategy.select, reset --strategy and a reload take effect now. The strategy that planned the
+  // operation just played is told it (its last tell), the new one plans the next.
+  if (!pending_.empty()) {
+    if (std::optional<StrategyInstance> next = apply_pending()) {
+      retired_ = std::move(strategy_);
+      strategy_ = std::move(next);
+      if (told != nullptr) told = &*retired_;
+      best_.reset();  // the old strategy's best is not the new one's (fallbacks: the last θ̂ played)
+      state_.strategy_untold = 0;  // the new strategy's state does not depend on that tell
+    }
+  }
+  busy_since_ns_ = proto::monotonic_ns();
+  runner_.start({told, slot != nullptr ? slot->operation : 0, &*strategy_});
+}
+
+bool AdaptationWorker::wait_for_turn(std::int64_t deadline_ns) {
+  // In slices, so that a stop is not held up by a long budget (a stop waits for the turn anyway, bounded by
+  // daemon.safety.stop_timeout).
+  for (;;) {
+    const std::int64_t now = proto::monotonic_ns();
+    if (runner_.wait_until(std::min(deadline_ns, now + 250'000'000))) return true;
+    if (proto::monotonic_ns() >= deadline_ns || shared_.stop.load(std::memory_order_acquire)) return false;
+  }
+}
+
+AdaptationWorker::TurnEnd AdaptationWorker::finish_turn() {
+  StrategyRunner::Result r = runner_.take();
+  busy_since_ns_ = 0;
+  retired_.reset();  // its last tell is done
+  TurnEnd end;
+  end.strategy_us = static_cast<double>(r.finished_ns - r.started_ns) / 1e3;
+  last_turn_s_ = end.strategy_us / 1e6;
+  max_turn_s_ = std::max(max_turn_s_, last_turn_s_);
+  ++turns_;
+  if (r.operation != 0 && !r.tell.ok()) {
+    plugin_error("tell", r.tell.message, r.tell.code, r.operation);
+    end.told = false;
+    end.tell_error = r.tell.message;
+  }
+  if (r.best.ok()) {
+    best_ = r.best_theta;
+    best_cost_ = r.best_cost;
+  } else {
+    best_.reset();
+    plugin_error("best", r.best.message, r.best.code, state_.operations);
+  }
+  if (r.save.ok()) {
+    state_.strategy_state = std::move(r.state);
+    state_.strategy_untold = 0;
+  } else {
+    plugin_error("save_state", r.save.message, r.save.code, state_.operations);
+  }
+  // Only the strategy's plan: the plant's fallback, the best θ̂'s profile, is the caller's.
+  publish_next(r, plan_R_hat_);
+  return end;
 }
 
 void AdaptationWorker::start() {
   publish_safe();
   if (have_R_hat_) {
     // The first plan after a restart is the one the previous run had outstanding: same state, same R̂.
-    plan_next(planned_R_hat_);
+    plan_R_hat_ = planned_R_hat_;
+    begin_turn(nullptr);
+    const double patience = std::max(kStartPatience, options_.budget);
+    if (wait_for_turn(proto::monotonic_ns() + static_cast<std::int64_t>(patience * 1e9))) finish_turn();
     publish_best();
     started_ = true;
   }
@@ -456,6 +497,23 @@ void AdaptationWorker::process(OpSlot* slot) {
   const Config& cfg = *config_;
   const Capture& c = slot->capture;
   const bool predicted = slot->kind != PlayedKind::safe && slot->kind != PlayedKind::unknown;
+  // The record names the strategy that planned (and is told) this operation, even when a change takes effect
+  // at this boundary.
+  const std::string planned_by = spec_.id;
+
+  // First the strategy's turn, so that it runs while the rest is computed here: an operation that played the
+  // strategy's ask (or its §7 fallback) is told; the others (late, paused, safe, unknown) were not asked.
+  const bool turn = slot->kind == PlayedKind::planned && !runner_.busy();
+  if (turn) {
+    next_published_ = false;
+    begin_turn(slot);
+  }
+  // A change at this boundary moved the strategy that planned this operation to retired_, for its last tell:
+  // the record keeps a copy of its problem (retired_ goes when the turn is taken).
+  std::optional<StrategyProblem> retired_problem;
+  if (turn && retired_) retired_problem = retired_->problem();
+  const StrategyProblem& planned_problem = retired_problem ? *retired_problem : strategy_->problem();
+
   OperationMetrics m;
   if (slot->has_truth) {
     m = compute_metrics(cfg.timeline, slot->truth_rho, cfg.plant.contact, slot->planned.profile, c, slot->truth);
@@ -472,24 +530,6 @@ void AdaptationWorker::process(OpSlot* slot) {
   }
   if (!predicted) m.J = OperationMetrics::kNaN;
 
-  bool told = false;
-  std::string tell_error;
-  if (slot->kind == PlayedKind::planned) {
-    // A stand-in was not asked by the strategy (its ask is still running): nothing to tell.
-    if (!stand_in_) {
-      const StrategyStatus st = cycle_->observe(*strategy_, slot->planned, c);
-      told = st.ok();
-      if (!st.ok()) {
-        tell_error = st.message;
-        plugin_error("tell", st.message, st.code, slot->operation);
-      }
-    }
-    ask_outstanding_ = false;
-  }
-  // Only operations the strategy planned say anything about its model: stand-ins, paused and safe profiles
-  // are not judged (a NaN J never counts anyway).
-  if (slot->kind == PlayedKind::planned && predicted)
-    observe_adequacy(slot->operation, m.J, c, slot->planned.profile, slot->planned.used(7));
   // §5: the next operation uses this operation's R̂. A failed measurement (NaN) keeps the previous one, and
   // so does an implausible one, which is counted and reported as a plant error: a resistance off by orders of
   // magnitude would otherwise clip the whole next profile at the supply limit, or become θ7 as it is.
@@ -507,6 +547,7 @@ void AdaptationWorker::process(OpSlot* slot) {
       plant_error(slot->operation, "capture of operation " + std::to_string(slot->operation) + ": " + why);
     }
   }
+  plan_R_hat_ = R_hat_;
 
   switch (slot->kind) {
     case PlayedKind::planned: n.fallbacks += slot->planned.fallback ? 1 : 0; break;
@@ -532,16 +573,49 @@ void AdaptationWorker::process(OpSlot* slot) {
   }
   state_.operations = slot->operation;
 
-  // The record names the strategy that planned (and was told) this operation, even when a change takes effect
-  // at this boundary.
+  // The next operation's profile: the strategy's answer if its turn ends within the budget after this capture.
+  // The fallback, the best θ̂'s profile with this capture's R̂, is what the plant plays if it needs a profile
+  // before the answer comes: made at once when the turn has not answered within the first part of the budget,
+  // else after the strategy's plan (off the capture → profile path; paused and later late operations use it).
+  const std::int64_t budget_ns = static_cast<std::int64_t>(options_.budget * 1e9);
+  const std::int64_t deadline_ns = slot->captured_ns + budget_ns;
+  std::int64_t waited_ns = 0;
+  auto wait = [&](std::int64_t until_ns) {
+    const std::int64_t from = proto::monotonic_ns();
+    const bool done = wait_for_turn(until_ns);
+    waited_ns += proto::monotonic_ns() - from;
+    return done;
+  };
+  const bool early = turn && wait(slot->captured_ns + static_cast<std::int64_t>(kFallbackAfter * budget_ns));
+  const std::int64_t best_ns = early ? 0 : publish_best();
+  const bool in_time = early || (turn && wait(deadline_ns));
+  TurnEnd end;
+  if (in_time) end = finish_turn();
+  if (early) publish_best();
+  // When the first profile the plant may play for the next operation was ready: the strategy's plan when it
+  // came first (or by the deadline), else the best θ̂'s.
+  std::int64_t ready_ns = best_ns;
+  if (in_time && (early || next_ready_ns_ <= deadline_ns))
+    ready_ns = next_ready_ns_;
+  else if (!turn && next_published_)
+    ready_ns = slot->captured_ns;  // a late answer's plan was with the plant before this capture
+  if (turn && !in_time) ++n.late_answers;
+  if (ready_ns > deadline_ns) ++n.deadline_missed;  // 0: nothing feasible, the plant keeps its previous best
+
+  // Only operations the strategy planned say anything about its model: late, paused and safe profiles are not
+  // judged (a NaN J never counts anyway). After the next profile: it does not change it.
+  if (slot->kind == PlayedKind::planned && predicted)
+    observe_adequacy(slot->operation, m.J, c, slot->planned.profile, slot->planned.used(7));
+
   RecordInput in;
   in.slot = slot;
   in.metrics = &m;
   in.ground_truth = slot->has_truth;
-  in.problem = &strategy_->problem();
-  in.strategy = spec_.id;
-  in.told = told;
-  in.strategy_error = tell_error;
+  in.problem = &planned_problem;
+  in.strategy = planned_by;
+  // Handed to the strategy: a late turn's tell that fails afterwards is a PluginError, this record being gone.
+  in.told = turn && end.told;
+  in.strategy_error = end.tell_error;
   in.alarm = state_.alarm;
   in.consecutive_failures = state_.consecutive_failures;
   in.R_hat_rejected = R_hat_rejected;
@@ -550,11 +624,11 @@ void AdaptationWorker::process(OpSlot* slot) {
   o.kind = WorkerOutput::Kind::record;
   o.operation = slot->operation;
   o.body = make_record(in);
-
-  if (!ask_outstanding_) boundary();
-  const std::int64_t t1 = proto::monotonic_ns();
-  o.body["compute_us"] = static_cast<double>(t1 - slot->captured_ns) / 1e3;
-  o.body["adapt_us"] = static_cast<double>(t1 - t0) / 1e3;
+  o.body["answer_late"] = turn && !in_time;
+  if (in_time) o.body["strategy_us"] = end.strategy_us;
+  if (ready_ns > 0)
+    o.body["compute_us"] = static_cast<double>(std::max<std::int64_t>(0, ready_ns - slot->captured_ns)) / 1e3;
+  o.body["adapt_us"] = static_cast<double>(proto::monotonic_ns() - t0 - waited_ns) / 1e3;
   o.state = snapshot();
 
   shared_.returned_ops.push(slot);
@@ -603,7 +677,7 @@ void AdaptationWorker::run() {
       did = true;
       if (m.kind == ExecutorMessage::Kind::power_up_resistance) {
         if (!have_R_hat_) {
-          R_hat_ = planned_R_hat_ = m.R_hat;
+          R_hat_ = planned_R_hat_ = plan_R_hat_ = m.R_hat;
           have_R_hat_ = true;
           if (!std::isfinite(power_up_R_hat_)) power_up_R_hat_ = m.R_hat;
           publish_safe();  // the one of start() had no R̂ for θ7
@@ -613,31 +687,52 @@ void AdaptationWorker::run() {
       }
       take_commands();
     }
+    if (runner_.finished()) {
+      // A late answer: it becomes the next plan now, and the state it saved is persisted (the records went
+      // before it, with the state from before this turn).
+      finish_turn();
+      WorkerOutput o;
+      o.kind = WorkerOutput::Kind::state;
+      o.operation = state_.operations;
+      o.state = snapshot();
+      out_.push(std::move(o));
+      did = true;
+    }
     if (!started_ && have_R_hat_) {
-      apply_pending();
-      plan_next(R_hat_);
+      begin_turn(nullptr);  // applies what is pending
+      const double patience = std::max(kStartPatience, options_.budget);
+      if (wait_for_turn(proto::monotonic_ns() + static_cast<std::int64_t>(patience * 1e9))) finish_turn();
       publish_best();
       started_ = true;
-    } else if (started_ && !ask_outstanding_ && !pending_.empty()) {
-      boundary();
+    } else if (started_ && !runner_.busy() && !next_published_) {
+      begin_turn(nullptr);  // no plan is out (a plan slot was missing): ask again
     }
     if (did) refresh_status();
     if (shared_.executor_done.load() && shared_.to_worker.empty()) break;
     pollfd p{shared_.wake_worker.fd(), POLLIN, 0};
     if (::poll(&p, 1, 250) > 0) shared_.wake_worker.drain();
   }
-  // An ask still running at the stop is waited for daemon.safety.stop_timeout, then abandoned: the plugin's
+  // A turn still running at the stop is waited for daemon.safety.stop_timeout, then abandoned: the plugin's
   // thread cannot be interrupted, so it is left running (and the strategy with it) until the process exits.
-  // Nothing is lost: the state file holds the strategy from before that ask (save_state waits for answers),
-  // which a restart asks again.
-  if (asker_.busy() && !asker_.wait(options_.stop_timeout)) {
-    abandoned_ = true;
-    char m[200];
-    std::snprintf(m, sizeof m,
-                  "no answer at the stop after %.2f s (daemon.safety.stop_timeout %.3g s): the ask is abandoned; the "
-                  "state file keeps the strategy from before it",
-                  asker_.running_s(), options_.stop_timeout);
-    plugin_error("ask", m, nullptr, shared_.next_operation.load());
+  // Nothing is lost: the state file holds the strategy from before that turn, which a restart asks again.
+  if (runner_.busy()) {
+    const auto stop_ns = static_cast<std::int64_t>(options_.stop_timeout * 1e9);
+    if (runner_.wait_until(proto::monotonic_ns() + stop_ns)) {
+      finish_turn();
+      WorkerOutput o;
+      o.kind = WorkerOutput::Kind::state;
+      o.operation = state_.operations;
+      o.state = snapshot();
+      out_.push(std::move(o));
+    } else {
+      abandoned_ = true;
+      char text[200];
+      std::snprintf(text, sizeof text,
+                    "no answer at the stop after %.2f s (daemon.safety.stop_timeout %.3g s): the call is abandoned; "
+                    "the state file keeps the strategy from before it",
+                    runner_.running_s(), options_.stop_timeout);
+      plugin_error("ask", text, nullptr, shared_.next_operation.load());
+    }
   }
   shared_.worker_done.store(true);
   shared_.wake_supervisor.signal();

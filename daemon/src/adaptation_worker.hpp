@@ -1,15 +1,17 @@
 // The adaptation worker: everything between a capture and the next profile. For each operation the plant
-// thread hands over it computes the costs and metrics, tells the strategy (only for the operation that played
-// the strategy's ask), updates R̂, counts failures and raises the alarm, then — at the operation boundary —
-// applies pending changes (strategy.select, reset, reload), saves the strategy's state, asks for the next θ̂
-// and computes its profile (OperationCycle), refreshes the best-θ̂ profile, and hands the record to the
-// supervisor for persistence. It owns the strategy: no other thread calls into the plugin after start, except
-// the asker's, which runs the ask alone (strategy_asker.hpp).
+// thread hands over it starts the strategy's turn when the operation played the strategy's ask (tell, best,
+// save_state, ask, on the runner's thread: strategy_runner.hpp), applying pending changes (strategy.select,
+// reset, reload) at that boundary; meanwhile it computes the costs and metrics, updates R̂, counts failures,
+// raises the alarm and publishes the best θ̂'s profile with the new R̂. It then waits for the turn until the
+// budget after the capture (daemon.adaptation.budget) is over: an answer in time becomes the next plan at once
+// (OperationCycle), the record says how long it all took and goes to the supervisor for persistence. A turn
+// that is not done by then is *late*: the record goes without it, the plant plays the best θ̂ if it needs a
+// profile before the answer (kind `late`, not told), and the answer becomes the next plan whenever it comes.
+// The worker owns the strategies; only the runner's thread calls into them while a turn runs.
 //
 // A misbehaving plugin is contained here (docs/daemon.md, "A misbehaving strategy"): an error, an exception or a
 // non-finite θ̂ is a PluginError (event `strategy_error`, status.strategy.last_error) and the operation falls
-// back to the best θ̂ so far; an ask that has not answered within kAskPatience leaves the plant with stand-in
-// plans of the best θ̂ (not told) until it does.
+// back to the best θ̂ so far.
 #pragma once
 
 #include <deque>
@@ -22,7 +24,7 @@
 #include "r2r/experiment/metrics.hpp"
 #include "r2r/experiment/operation_cycle.hpp"
 #include "shared.hpp"
-#include "strategy_asker.hpp"
+#include "strategy_runner.hpp"
 #include "strategy_factory.hpp"
 #include "worker_link.hpp"
 
@@ -59,14 +61,24 @@ class AdaptationWorker {
  private:
   bool take_commands();
   void process(OpSlot* slot);
-  void boundary();
-  void apply_pending();
-  void apply_reload(const WorkerCommand& c);
-  void plan_next(double R_hat);
-  void publish_next(double R_hat, bool answered);
-  void cache_best();
+  // The strategy's turn after `slot` (which played its ask; null: the first turn of a run): pending changes are
+  // applied here, the old strategy gets its last tell and the new one plans.
+  void begin_turn(const OpSlot* slot);
+  // What a finished turn says about the operation it told.
+  struct TurnEnd {
+    bool told = true;        // false: its tell failed
+    std::string tell_error;  // the plugin's message then
+    double strategy_us = 0;  // how long the turn took
+  };
+  // Takes a finished turn: its errors, best θ̂, saved state, and its ask as the next plan.
+  TurnEnd finish_turn();
+  // Waits for the running turn until `deadline_ns` (or a stop); true when it has finished.
+  bool wait_for_turn(std::int64_t deadline_ns);
+  std::optional<StrategyInstance> apply_pending();
+  void apply_reload(const WorkerCommand& c, std::optional<StrategyInstance>* replacement);
+  void publish_next(const StrategyRunner::Result& r, double R_hat);
   void plugin_error(const char* call, const std::string& message, nlohmann::json code, std::int64_t operation);
-  void publish_best();
+  std::int64_t publish_best();  // when it was published (CLOCK_MONOTONIC ns), 0 when nothing was
   void publish_safe();
   PlanSlot* free_plan();
   void reclaim();
@@ -86,16 +98,16 @@ class AdaptationWorker {
   StatusBoard& board_;
   std::shared_ptr<const Config> config_;
   DaemonOptions options_;
-  std::optional<StrategyInstance> strategy_;
+  std::optional<StrategyInstance> strategy_;  // plans the next operations
+  std::optional<StrategyInstance> retired_;   // replaced at a boundary: kept until its last tell is done
   // The model-adequacy alarm (§11), restarted with every strategy and config change (the strategy converges
   // anew); not persisted: after a restart it warms up again.
   std::optional<AdequacyMonitor> adequacy_;
   void reset_adequacy();
   void observe_adequacy(std::int64_t operation, double J, const Capture& c, const Profile& profile, double R_hat);
-  StrategyAsker asker_;  // after strategy_: destroyed first, it waits for an ask still running in the plugin
-  std::optional<Theta> best_;  // the strategy's best θ̂ (and cost) before its current ask: read while it runs
+  StrategyRunner runner_;  // after the strategies: destroyed first, it waits for a turn still running in them
+  std::optional<Theta> best_;  // the strategy's best θ̂ (and cost) from its last turn: read while one runs
   double best_cost_ = 0;
-  bool stand_in_ = false;      // the outstanding next plan is a stand-in for an ask still running: not told
   nlohmann::json last_error_;  // the last PluginError (status.strategy.last_error), null when none
   StrategySpec spec_, config_spec_;
   std::string fingerprint_, version_;
@@ -107,9 +119,14 @@ class AdaptationWorker {
   double planned_R_hat_;
   double power_up_R_hat_;  // the centre of the plausible range of a capture's R̂ (NaN: not known yet)
   bool have_R_hat_;
-  bool ask_outstanding_ = false;
+  double plan_R_hat_;            // θ7 of the next plan: the latest usable R̂ (at start, the saved planned_R_hat)
+  bool next_published_ = false;  // the strategy's ask is with the plant, not played yet (no turn runs meanwhile)
   bool started_ = false;
   bool abandoned_ = false;
+  std::int64_t next_ready_ns_ = 0;    // when the last next plan was published
+  std::int64_t busy_since_ns_ = 0;    // the running turn's start (0: none)
+  std::int64_t turns_ = 0;
+  double max_turn_s_ = 0, last_turn_s_ = 0;
   PersistedState state_;
   std::deque<WorkerCommand> pending_;
   std::int64_t commands_seen_ = 0;

@@ -161,6 +161,17 @@ json Supervisor::status() const {
                             {"structure", a.inadequate ? json(a.structure.regressor) : json(nullptr)},
                             {"correlation", a.inadequate ? number(a.structure.correlation) : json(nullptr)}};
   st["counters"] = to_json(w.counters);
+  // The deadline (docs/daemon.md): how the strategy's turns keep up with daemon.adaptation.budget.
+  st["adaptation"] = {
+      {"budget_s", w.budget_s},
+      {"busy_s", w.busy_since_ns > 0 ? json(static_cast<double>(now - w.busy_since_ns) / 1e9) : json(nullptr)},
+      {"answer_with_plant", w.answer_with_plant},
+      {"turns", w.turns},
+      {"last_turn_s", w.last_turn_s},
+      {"max_turn_s", w.max_turn_s},
+      {"late", w.counters.late},
+      {"late_answers", w.counters.late_answers},
+      {"deadline_missed", w.counters.deadline_missed}};
   st["R_hat"] = number(w.R_hat);
   st["last"] = s_.recent.empty() ? json(nullptr) : s_.recent.back();
   // Capture → next profile ready, over the records in memory (planned operations only: the others plan nothing).

@@ -227,6 +227,11 @@ int run_daemon(const DaemonArgs& args) {
       return kExitStateRefused;
     }
     spdlog::info("restored {} after operation {} from {}", spec.id, state.operations, store->path());
+    if (state.strategy_untold > 0)
+      spdlog::warn("the strategy was still taking operation {}'s measurement (a slow turn) when the last run ended "
+                   "without stopping: its saved state is from before, so it asks again what it asked for that "
+                   "operation, and the next operation plays and tells it",
+                   state.strategy_untold);
   } else {
     std::string bytes;
     if (const StrategyStatus st = made.instance->save_state(&bytes); !st.ok()) {
@@ -235,6 +240,7 @@ int run_daemon(const DaemonArgs& args) {
     }
     state.strategy_state = std::move(bytes);
   }
+  state.strategy_untold = 0;  // the loaded (or fresh) strategy asks next: nothing is owed to it
   state.strategy = spec;
   state.config_strategy = config->strategy;
   state.problem_fingerprint = made.fingerprint;
@@ -330,18 +336,26 @@ int run_daemon(const DaemonArgs& args) {
   else
     executor = std::make_unique<DriverExecutor>(*shared, settings, samples, driver_fd);
 
-  std::thread worker_thread([&worker] { worker->run(); });
+  std::thread worker_thread([&worker, &options] {
+    if (options.realtime) prefault_stack(256 * 1024);
+    worker->run();
+  });
   std::thread executor_thread([&executor, &options] {
     if (options.realtime) prefault_stack(256 * 1024);
     executor->run();
   });
   if (options.realtime) {
     std::string e;
-    rt.scheduled = make_fifo(executor_thread.native_handle(), options.realtime_priority, &e);
+    // The deadline's path is the plant thread and the worker (which makes the next profile within the
+    // budget); the strategy's own thread stays SCHED_OTHER: a plugin's search must not preempt that path, and
+    // one that spins at a real-time priority would take a core from the whole system.
+    const int worker_priority = std::max(1, options.realtime_priority - 1);
+    rt.scheduled = make_fifo(executor_thread.native_handle(), options.realtime_priority, &e) &&
+                   make_fifo(worker_thread.native_handle(), worker_priority, &e);
     if (!rt.scheduled) rt.message += (rt.message.empty() ? "" : "; ") + e;
     if (rt.ok()) {
       rt.message = "plant thread SCHED_FIFO priority " + std::to_string(options.realtime_priority) +
-                   ", memory locked";
+                   ", adaptation worker " + std::to_string(worker_priority) + ", memory locked";
       spdlog::info("real time: {}", rt.message);
     } else if (options.realtime_required) {
       spdlog::critical("real time is required (daemon.realtime.required) but the system refused: {}", rt.message);
@@ -392,15 +406,15 @@ int run_daemon(const DaemonArgs& args) {
   shared->wake_worker.signal();
   worker_thread.join();
   if (worker->abandoned()) {
-    // A plugin call that never returned is still running on the asker's thread, inside the strategy that the
-    // worker owns, and signals the worker's wake-up in `shared` when it returns: both are left alive (reachable
-    // from here, so no leak checker counts them) while the process exits.
+    // A plugin call that never returned is still running on the strategy runner's thread, inside the strategy
+    // that the worker owns, and signals the worker's wake-up in `shared` when it returns: both are left alive
+    // (reachable from here, so no leak checker counts them) while the process exits.
     static struct Abandoned {
       std::unique_ptr<Shared> shared;
       std::unique_ptr<AdaptationWorker> worker;
     }* const abandoned = new Abandoned{std::move(shared), std::move(worker)};
     (void)abandoned;
-    spdlog::warn("exiting with the strategy's ask still running (abandoned)");
+    spdlog::warn("exiting with a strategy call still running (abandoned)");
   }
   ::unlink(control_path.c_str());
   if (options.plant == PlantKind::socket) ::unlink(driver_path.c_str());

@@ -22,13 +22,14 @@ const char* to_string(PullInRequest p) { return p == PullInRequest::always ? "al
 
 namespace {
 
-const std::vector<std::string> kTop{"plant", "state_dir", "control", "sim", "driver", "safety", "history",
-                                    "persist", "realtime", "watchdog", "log"};
+const std::vector<std::string> kTop{"plant",   "state_dir", "control",  "sim",      "driver", "adaptation",
+                                    "safety",  "history",   "persist",  "realtime", "watchdog", "log"};
 const std::vector<std::string> kControl{"socket",          "group",       "mode",        "max_line",    "max_clients",
                                         "max_subscribers", "max_pending", "event_queue", "idle_timeout"};
 const std::vector<std::string> kSim{"trigger", "rate"};
 const std::vector<std::string> kDriver{"socket", "capture_timeout", "idle_timeout", "heartbeat_interval",
                                        "pull_in", "max_unacked", "user",         "group"};
+const std::vector<std::string> kAdaptation{"budget"};
 const std::vector<std::string> kSafety{"max_consecutive_failures", "R_hat_factor", "stop_timeout"};
 const std::vector<std::string> kHistory{"segment_operations", "keep_segments", "memory"};
 const std::vector<std::string> kPersist{"fsync"};
@@ -55,6 +56,7 @@ const std::vector<std::string>& daemon_keys() {
     add("control", kControl);
     add("sim", kSim);
     add("driver", kDriver);
+    add("adaptation", kAdaptation);
     add("safety", kSafety);
     add("history", kHistory);
     add("persist", kPersist);
@@ -89,6 +91,7 @@ std::string DaemonOptions::validate() const {
   need(heartbeat_interval > 0.0 && heartbeat_interval < driver_idle_timeout, "driver.heartbeat_interval",
        "must be > 0 and below driver.idle_timeout");
   need(max_unacked >= 1 && max_unacked <= 64, "driver.max_unacked", "must be in 1 .. 64");
+  need(std::isfinite(budget) && budget > 0.0 && budget <= 3600.0, "adaptation.budget", "must be in (0, 3600] s");
   need(max_consecutive_failures >= 1, "safety.max_consecutive_failures", "must be at least 1");
   need(R_hat_factor > 1.0 && R_hat_factor <= 1000.0, "safety.R_hat_factor", "must be in (1, 1000]");
   need(stop_timeout > 0.0 && stop_timeout <= 3600.0, "safety.stop_timeout", "must be in (0, 3600] s");
@@ -165,6 +168,8 @@ DaemonOptionsLoad load_daemon_options(const Config& config) {
     drv.read("max_unacked", &o.max_unacked);
     drv.read("user", &o.driver_user);
     drv.read("group", &o.driver_group);
+
+    d.child("adaptation", kAdaptation).read("budget", &o.budget);
 
     const MapReader safety = d.child("safety", kSafety);
     safety.read("max_consecutive_failures", &o.max_consecutive_failures);

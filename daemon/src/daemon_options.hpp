@@ -52,6 +52,9 @@ struct DaemonOptions {
   std::string driver_user;              // the driver's peer may be this user ("" : the daemon's own) ...
   std::string driver_group;             // ... or a member of this group ("" : the sockets' group)
 
+  // adaptation
+  double budget = 1e-3;                 // s from a capture to the next operation's profile (docs/daemon.md, "Deadline")
+
   // safety
   int max_consecutive_failures = 50;    // operations not closed in the window before the safe profile
   double R_hat_factor = 2.0;            // a capture's R̂ outside [R̂₀/f, R̂₀·f] (R̂₀: power-up) is implausible

@@ -521,7 +521,10 @@ void DriverExecutor::run() {
     std::int64_t timeout = 250;
     if (in_flight_ != nullptr) timeout = std::min<std::int64_t>(timeout, std::max<std::int64_t>(0, capture_deadline_ms_ - now + 1));
     if (replay_ != nullptr) timeout = std::min<std::int64_t>(timeout, 10);
-    if (::poll(p, n, static_cast<int>(timeout)) <= 0) continue;
+    std::int64_t until = proto::monotonic_ns() + timeout * 1'000'000;
+    // A profile request held back for the strategy's next plan is served at the end of the budget at the latest.
+    if (request_pending_ && awaiting_next(proto::monotonic_ns())) until = std::min(until, deadline_ns());
+    if (poll_until(p, n, until) <= 0) continue;
     if (p[0].revents & POLLIN) shared_.wake_executor.drain();
     if (p[1].revents & POLLIN) accept_driver();
     if (reading && (p[2].revents & (POLLIN | POLLHUP | POLLERR))) read_driver();

@@ -1,5 +1,6 @@
 #include "executor.hpp"
 
+#include <algorithm>
 #include <cstdio>
 
 #include "allocation_audit.hpp"
@@ -100,6 +101,8 @@ OpSlot* Executor::serve() {
     next = held_next_;
     held_next_ = nullptr;
     chosen = next, kind = PlayedKind::planned;
+  } else if (!paused && awaiting_next(proto::monotonic_ns())) {
+    return nullptr;  // the strategy may still answer within the budget
   } else if (best_ != nullptr) {
     chosen = best_, kind = PlayedKind::late;
   } else {
@@ -130,6 +133,7 @@ void Executor::take_next() {
 
 void Executor::hand_to_worker(OpSlot* slot) {
   slot->captured_ns = proto::monotonic_ns();
+  deadline_ns_ = slot->captured_ns + static_cast<std::int64_t>(settings_.budget * 1e9);
   // The first operations warm up what grows once (the simulator's trace vectors, the socket buffers); from
   // then on every allocation of this thread is counted (status: plant.allocations).
   if (++handed_ == kWarmUpOperations) reset_audited_allocations();
@@ -153,6 +157,12 @@ void Executor::report(PlantEvent::Kind kind, std::int64_t operation, const char*
   if (kind == PlantEvent::Kind::error) shared_.plant_errors.fetch_add(1, std::memory_order_relaxed);
   if (!shared_.plant_events.push(e)) shared_.plant_events_dropped.fetch_add(1, std::memory_order_relaxed);
   shared_.wake_supervisor.signal();
+}
+
+int Executor::poll_until(pollfd* fds, nfds_t n, std::int64_t until_ns) {
+  const std::int64_t left = std::max<std::int64_t>(0, until_ns - proto::monotonic_ns());
+  const timespec t{static_cast<time_t>(left / 1'000'000'000), static_cast<long>(left % 1'000'000'000)};
+  return ::ppoll(fds, n, &t, nullptr);
 }
 
 ExecutorReconfig* Executor::take_reconfig() {

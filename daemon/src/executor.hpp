@@ -12,6 +12,8 @@
 #include <memory>
 #include <vector>
 
+#include <poll.h>
+
 #include "shared.hpp"
 
 namespace r2r::daemon {
@@ -30,8 +32,16 @@ class Executor {
   // Takes the newest best and safe plans from the worker (returning superseded ones) and free slots back.
   void collect();
   // An operation slot for a new operation id, or the one to retry; nullptr when nothing can be played yet.
-  // Sets slot->kind from what was chosen (next: planned; none ready: late; paused; alarm: safe).
+  // Sets slot->kind from what was chosen (next: planned; paused; alarm: safe; late: the best θ̂, when the
+  // next plan is not ready and the budget after the previous capture has passed). Before the budget has passed
+  // it waits for the next plan: nullptr, and the caller waits for the worker's wake-up or deadline_ns().
   OpSlot* serve();
+  // Until when serve() waits for the next plan (CLOCK_MONOTONIC ns; 0 when it does not wait).
+  std::int64_t deadline_ns() const { return deadline_ns_; }
+  // Whether serve() would hold back for the next plan now.
+  bool awaiting_next(std::int64_t now_ns) const { return now_ns < deadline_ns_ && !next_ready(); }
+  // poll(2) on `fds` until one is ready or CLOCK_MONOTONIC reaches `until_ns` (µs resolution: ppoll).
+  static int poll_until(pollfd* fds, nfds_t n, std::int64_t until_ns);
   // The slot to retry is kept until it succeeds (an operation id is played until its capture is accepted).
   void keep_for_retry(OpSlot* slot) { retry_ = slot; }
   // Whether a next plan is ready (without taking it).
@@ -68,6 +78,7 @@ class Executor {
  private:
   static constexpr std::int64_t kWarmUpOperations = 3;
   std::int64_t handed_ = 0;
+  std::int64_t deadline_ns_ = 0;  // the last hand-over's capture time + the budget
   std::vector<std::unique_ptr<OpSlot>> pool_;  // allocated in the constructor (not on the thread's path)
   std::array<OpSlot*, 16> free_{};
   std::size_t free_count_ = 0;

@@ -56,6 +56,8 @@ json make_record(const RecordInput& in) {
   r["attempts"] = s.attempts;
   r["replayed"] = s.replayed;
   r["ground_truth"] = in.ground_truth;
+  r["answer_late"] = false;     // the worker sets these once the strategy's turn has ended or the budget passed
+  r["strategy_us"] = nullptr;
   r["compute_us"] = number(in.compute_us);
   r["adapt_us"] = number(in.adapt_us);
   r["alarm"] = in.alarm;

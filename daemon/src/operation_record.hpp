@@ -2,6 +2,7 @@
 // (docs/daemon.md lists the fields). Built by the worker; NaN is written as null.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 
@@ -21,8 +22,8 @@ struct RecordInput {
   std::string strategy;             // id
   bool told = false;
   std::string strategy_error;       // "" when ask/tell went fine
-  double compute_us = 0;            // capture received → next profile ready, µs
-  double adapt_us = 0;              // of which the worker's own computing, µs
+  double compute_us = std::nan("");  // capture received → the next operation's profile ready, µs
+  double adapt_us = std::nan("");    // of which the worker's own computing, µs
   bool alarm = false;
   int consecutive_failures = 0;
   bool R_hat_rejected = false;      // the capture's R̂ was implausible: the next operation keeps the previous

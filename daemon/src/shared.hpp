@@ -75,6 +75,7 @@ struct ExecutorSettings {
   double pull_in_voltage = 30.0;
   double pull_in_duration = 10e-3;
   int max_unacked = 4;
+  double budget = 1e-3;         // s after a capture that the plant waits, at most, for the strategy's next plan
   uid_t driver_uid = static_cast<uid_t>(-1);  // who may attach as the driver: this user ...
   gid_t driver_gid = static_cast<gid_t>(-1);  // ... or a member of this group
   double f_s = 100e3;

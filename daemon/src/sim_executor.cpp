@@ -25,9 +25,10 @@ bool SimExecutor::due(std::int64_t now_ns) const {
   if (trigger == Trigger::periodic) return now_ns >= next_tick_ns_;
   if (trigger == Trigger::manual && shared_.operate_requests.load(std::memory_order_acquire) <= 0) return false;
   // Back to back (continuous, or a burst of `operate`): wait for the previous record to be durable and the
-  // next profile to be ready, so that no operation of a burst is served late.
+  // next profile to be ready, or the budget after the previous capture to pass (then the best θ̂ is played).
   if (shared_.last_durable.load(std::memory_order_acquire) < last_handed_) return false;
-  return next_ready() || (shared_.safe_mode.load(std::memory_order_acquire) && safe_ != nullptr);
+  if (shared_.safe_mode.load(std::memory_order_acquire) && safe_ != nullptr) return true;
+  return next_ready() || (have_best() && !awaiting_next(now_ns));
 }
 
 bool SimExecutor::play(OpSlot* s) {
@@ -95,13 +96,14 @@ void SimExecutor::run() {
       }
       starved = true;
     }
-    int timeout_ms = 250;
-    if (trigger == Trigger::periodic && !shared_.paused.load() && !starved) {
-      const std::int64_t left = (next_tick_ns_ - proto::monotonic_ns()) / 1'000'000;
-      timeout_ms = static_cast<int>(std::clamp<std::int64_t>(left, 0, 250));
-    }
+    // Wake up for the worker (an eventfd write), for the next tick, or when the budget after the last capture
+    // ends (the best θ̂ is played then); at the latest after 250 ms for the heartbeat.
+    const std::int64_t t = proto::monotonic_ns();
+    std::int64_t until = t + 250'000'000;
+    if (trigger == Trigger::periodic && !shared_.paused.load() && !starved) until = std::min(until, next_tick_ns_);
+    if (awaiting_next(t)) until = std::min(until, deadline_ns());
     pollfd p{shared_.wake_executor.fd(), POLLIN, 0};
-    if (::poll(&p, 1, timeout_ms) > 0) shared_.wake_executor.drain();
+    if (poll_until(&p, 1, until) > 0) shared_.wake_executor.drain();
   }
   shared_.executor_done.store(true);
   shared_.wake_supervisor.signal();

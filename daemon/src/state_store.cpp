@@ -67,7 +67,8 @@ json to_json(const Counters& c) {
           {"paused", c.paused},             {"safe", c.safe},
           {"not_closed", c.not_closed},     {"failures", c.failures},
           {"strategy_errors", c.strategy_errors}, {"unknown_profile", c.unknown_profile},
-          {"clipped_operations", c.clipped_operations}, {"R_hat_rejected", c.R_hat_rejected}};
+          {"clipped_operations", c.clipped_operations}, {"R_hat_rejected", c.R_hat_rejected},
+          {"late_answers", c.late_answers},           {"deadline_missed", c.deadline_missed}};
 }
 
 bool from_json(const json& j, Counters* c) {
@@ -83,6 +84,8 @@ bool from_json(const json& j, Counters* c) {
     c->unknown_profile = j.at("unknown_profile").get<std::int64_t>();
     c->clipped_operations = j.at("clipped_operations").get<std::int64_t>();
     c->R_hat_rejected = j.value("R_hat_rejected", std::int64_t{0});  // absent in states of r2rd 0.1.0
+    c->late_answers = j.value("late_answers", std::int64_t{0});      // absent before the adaptation budget
+    c->deadline_missed = j.value("deadline_missed", std::int64_t{0});
   } catch (const json::exception&) {
     return false;
   }
@@ -133,6 +136,7 @@ std::string encode_state(const PersistedState& s) {
   const bool text = printable(s.strategy_state);
   j["strategy_state"] = {{"encoding", text ? "text" : "hex"},
                          {"bytes", text ? s.strategy_state : to_hex(s.strategy_state)}};
+  j["strategy_untold"] = s.strategy_untold;
   j["counters"] = to_json(s.counters);
   j["consecutive_failures"] = s.consecutive_failures;
   j["alarm"] = s.alarm;
@@ -209,6 +213,8 @@ bool decode_state(const std::string& bytes, PersistedState* out, std::string* wh
       s.strategy_state = b;
     else if (enc != "hex" || !from_hex(b, &s.strategy_state))
       throw std::runtime_error("bad strategy_state encoding");
+    // Absent before the adaptation budget, when the state was always saved right after the last tell.
+    s.strategy_untold = j.contains("strategy_untold") ? j.at("strategy_untold").get<std::int64_t>() : 0;
     if (!from_json(j.at("counters"), &s.counters)) throw std::runtime_error("bad counters");
     s.consecutive_failures = j.at("consecutive_failures").get<int>();
     s.alarm = j.at("alarm").get<bool>();

@@ -23,7 +23,11 @@ inline constexpr int kStateFormat = 1;
 
 struct Counters {
   std::int64_t fallbacks = 0;        // the asked θ̂ could not be used (§7)
-  std::int64_t late = 0;             // the next profile was not ready: best θ̂ served, not told
+  std::int64_t late = 0;             // the strategy's answer was not ready when the plant needed the profile (at
+                                     // the earliest the budget after the previous capture): best θ̂ played, not told
+  std::int64_t late_answers = 0;     // strategy turns (tell, best, save_state, ask) that ended after the budget
+  std::int64_t deadline_missed = 0;  // captures after which no profile for the next operation was ready within
+                                     // the budget (the daemon's own lateness: the goal is 0)
   std::int64_t paused = 0;           // played while paused (best θ̂, not told)
   std::int64_t safe = 0;             // played with the safe constant-voltage profile
   std::int64_t not_closed = 0;       // not closed in the window
@@ -50,6 +54,8 @@ struct PersistedState {
   std::string problem_fingerprint;      // of the problem the running strategy was created with
   std::string strategy_version;         // the plugin's version (informational)
   std::string strategy_state;           // its save_state() bytes
+  std::int64_t strategy_untold = 0;     // an operation handed to the strategy whose tell strategy_state does not
+                                        // hold yet (a slow turn still running; 0: none): a crash loses that tell
   Counters counters;
   int consecutive_failures = 0;
   bool alarm = false;                   // safe profile until reset

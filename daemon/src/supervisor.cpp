@@ -302,7 +302,7 @@ void Supervisor::committed_record(WorkerOutput& o) {
   s_.recent.push_back(o.body);
   while (static_cast<int>(s_.recent.size()) > s_.options.history_memory) s_.recent.pop_front();
   ++persisted_this_run_;
-  if (o.body["kind"] == "planned" && compute_us_.size() < 1000000) {
+  if (o.body["kind"] == "planned" && o.body["compute_us"].is_number() && compute_us_.size() < 1000000) {
     compute_us_.push_back(o.body["compute_us"].get<double>());
     adapt_us_.push_back(o.body["adapt_us"].get<double>());
   }
@@ -324,14 +324,15 @@ void Supervisor::committed_record(WorkerOutput& o) {
 }
 
 void Supervisor::report_late(std::int64_t operation) {
-  // A late operation is not told to the strategy: its measurement is lost to the adaptation. Said in the log
-  // (at most once per interval, with how many since), besides counters.late and the record's kind: after a
-  // restart, at high rates, the first operations often find the worker not warmed up yet.
+  // A late operation is not told to the strategy (it did not play the strategy's ask, whose answer plays a later
+  // operation). Said in the log (at most once per interval, with how many since), besides counters.late and the
+  // record's kind.
   ++late_unreported_;
   const std::int64_t now = proto::monotonic_ns();
   if (late_reported_ns_ != 0 && now - late_reported_ns_ < kLateReportIntervalNs) return;
-  spdlog::warn("operation {} was late: its profile was not ready when the plant needed it, so the best theta so far "
-               "was played and not told to the strategy ({} late since the last such line, {} in all)",
+  spdlog::warn("operation {} was late: the strategy's answer was not ready when the plant needed the profile "
+               "(daemon.adaptation.budget after the previous capture at the earliest), so the best theta so far was "
+               "played and not told; the answer plays a later operation ({} late since the last such line, {} in all)",
                operation, late_unreported_, board_.get().counters.late);
   late_reported_ns_ = now;
   late_unreported_ = 0;
@@ -453,6 +454,13 @@ int Supervisor::run() {
                  "(of which the worker's computing: p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us)",
                  compute_us_.size(), q(compute_us_, 0.5), q(compute_us_, 0.99), compute_us_.back(), q(adapt_us_, 0.5),
                  q(adapt_us_, 0.99), adapt_us_.back());
+  }
+  {
+    const WorkerStatus w = board_.get();
+    spdlog::info("strategy turns: {} this run, the longest {:.3f} ms; daemon.adaptation.budget {:.3f} ms: {} late "
+                 "answers, {} late operations, {} missed deadlines (counted over the state directory's life)",
+                 w.turns, w.max_turn_s * 1e3, w.budget_s * 1e3, w.counters.late_answers, w.counters.late,
+                 w.counters.deadline_missed);
   }
   spdlog::info("stopped after {} operations this run ({} durable in total)", persisted_this_run_,
                shared_.last_durable.load());

@@ -128,6 +128,12 @@ struct WorkerStatus {
   std::int64_t commands_seen = 0;    // commands taken from the queue so far
   bool waiting_for_R_hat = false;    // socket plant, first start: no power-up R̂ yet
   nlohmann::json last_error;         // the strategy's last PluginError (null: none this run)
+  // The strategy's turns (tell, best, save_state, ask) this run, against daemon.adaptation.budget.
+  double budget_s = 0;
+  std::int64_t busy_since_ns = 0;    // the running turn's start, CLOCK_MONOTONIC (0: none runs)
+  bool answer_with_plant = false;    // the strategy's latest answer is planned and waits to be played
+  std::int64_t turns = 0;
+  double last_turn_s = 0, max_turn_s = 0;
 };
 
 class StatusBoard {

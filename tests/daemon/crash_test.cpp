@@ -56,7 +56,7 @@ TEST(Crash, KillNineAtRandomMomentsLosesAndDuplicatesNothing) {
   // On a real file system with fsync on: the kills test the write order (history, then the state's rename) of
   // the real configuration, and the syncs widen the window between a capture and its ack that kills must hit.
   TempDir d(true);
-  const std::string config = config_from(source("configs/r2rd.yaml"), d / "r2rd.yaml", {});
+  const std::string config = config_from(source("configs/r2rd.yaml"), d / "r2rd.yaml", {kPatient});
   const std::vector<json> reference = uninterrupted(config);
   ASSERT_EQ(reference.size(), static_cast<std::size_t>(kOperations));
 

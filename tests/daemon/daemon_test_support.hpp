@@ -303,6 +303,11 @@ struct Daemon {
   }
 };
 
+// daemon.adaptation.budget long enough that every answer of a working strategy is in time on any machine, for
+// tests whose verdict is "each operation played the strategy's ask" (a config_from replacement). The deadline
+// itself is tested with a strategy held at a known point (plugin_fault_test.cpp), counting operations.
+inline const std::pair<std::string, std::string> kPatient{"budget: 0.001 ", "budget: 60    "};
+
 // A config file: the shipped one with `replace` applied (pairs of exact substrings).
 inline std::string config_from(const fs::path& shipped, const fs::path& out,
                                const std::vector<std::pair<std::string, std::string>>& replace) {

@@ -43,7 +43,7 @@ std::vector<double> column(const std::vector<json>& h, const char* key, std::siz
 
 TEST(EndToEnd, ImLearnsOverTheDriverSocket) {
   TempDir d;
-  const Outcome o = run_over_socket(d, source("configs/r2rd.yaml").string(), 200);
+  const Outcome o = run_over_socket(d, config_from(source("configs/r2rd.yaml"), d / "r2rd.yaml", {kPatient}), 200);
   ASSERT_EQ(o.history.size(), 200u);
   EXPECT_TRUE(contiguous(o.history));
   const double J1 = o.history[0]["J"].get<double>();
@@ -62,7 +62,8 @@ TEST(EndToEnd, ImLearnsOverTheDriverSocket) {
 
 TEST(EndToEnd, DmByConfigSwitch) {
   TempDir d;
-  const Outcome o = run_over_socket(d, source("configs/r2rd-dm.yaml").string(), 200);
+  const Outcome o =
+      run_over_socket(d, config_from(source("configs/r2rd-dm.yaml"), d / "r2rd-dm.yaml", {kPatient}), 200);
   ASSERT_EQ(o.history.size(), 200u);
   EXPECT_TRUE(contiguous(o.history));
   EXPECT_EQ(o.status["strategy"]["id"], "r2r_dm");

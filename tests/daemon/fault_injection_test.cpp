@@ -37,7 +37,8 @@ std::string quick_config(TempDir& d) {
   return config_from(source("configs/r2rd.yaml"), d / "r2rd.yaml",
                      {{"capture_timeout: 1.0 ", "capture_timeout: 0.3 "},
                       {"idle_timeout: 30.0 ", "idle_timeout: 3.0  "},
-                      {"fsync: true ", "fsync: false"}});
+                      {"fsync: true ", "fsync: false"},
+                      kPatient});
 }
 
 }  // namespace
@@ -162,36 +163,6 @@ TEST(FaultInjectionProtocol, ASecondDriverIsRefusedWhileOneIsAttached) {
   EXPECT_TRUE(contiguous(history_on_disk(daemon.state())));
 }
 
-TEST(FaultInjectionProtocol, AProfileNotReadyInTimeIsServedLateAndNotTold) {
-  // A driver that asks for the next profile before the previous capture is even acknowledged (pipeline 2)
-  // often finds the next ask not computed yet: the best θ̂ is served, flagged late, and not told.
-  TempDir d;
-  Daemon daemon{d, quick_config(d)};
-  daemon.start({"--plant", "socket"});
-  ASSERT_TRUE(daemon.ready()) << daemon.process.err();
-  const Finished drv = run({exe("r2r-fake-driver"), "--socket", daemon.driver().string(), "--config", daemon.config,
-                       "--operations", "60", "--pipeline", "2"},
-                      d.path(), 30);
-  ASSERT_EQ(drv.code, 0) << drv.err;
-  const auto h = history_on_disk(daemon.state());
-  ASSERT_EQ(h.size(), 60u);
-  EXPECT_TRUE(contiguous(h));
-  int late = 0, told = 0;
-  for (const auto& r : h) {
-    if (r["kind"] == "late") {
-      ++late;
-      EXPECT_FALSE(r["told"].get<bool>());
-      EXPECT_TRUE(r["J"].is_number());  // computed against the prediction of what was played
-    }
-    told += r["told"].get<bool>() ? 1 : 0;
-  }
-  EXPECT_GT(late, 0);
-  EXPECT_EQ(told + late, 60);
-  // And the operator is told: late operations are lost to the adaptation.
-  EXPECT_NE(daemon.process.err().find("was late: its profile was not ready"), std::string::npos)
-      << daemon.process.err();
-}
-
 namespace {
 
 std::size_t open_fds(pid_t pid) {
@@ -276,7 +247,8 @@ struct SocketDaemon {
   std::string config(Replace replace) {
     replace.insert(replace.begin(), {{"capture_timeout: 1.0 ", "capture_timeout: 0.3 "},
                                      {"idle_timeout: 30.0 ", "idle_timeout: 3.0  "},
-                                     {"fsync: true ", "fsync: false"}});
+                                     {"fsync: true ", "fsync: false"},
+                                     kPatient});
     return config_from(source("configs/r2rd.yaml"), d / "r2rd.yaml", replace);
   }
   Finished driver(const std::vector<std::string>& extra, double timeout_s = 30) {

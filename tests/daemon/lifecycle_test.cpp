@@ -10,7 +10,7 @@ using namespace r2r::daemon_test;
 namespace {
 
 std::string test_config(TempDir& d, const std::vector<std::pair<std::string, std::string>>& more = {}) {
-  std::vector<std::pair<std::string, std::string>> r{{"fsync: true ", "fsync: false"}};
+  std::vector<std::pair<std::string, std::string>> r{{"fsync: true ", "fsync: false"}, kPatient};
   r.insert(r.end(), more.begin(), more.end());
   return config_from(source("configs/r2rd.yaml"), d / "r2rd.yaml", r);
 }

@@ -1,6 +1,8 @@
 // A strategy plugin that misbehaves (tests/plugins/fixtures/faulty.cpp): NaN or out-of-bounds θ̂, exceptions and
-// error codes in ask and tell, a slow ask, a crash. Each time r2rd stays up (or, after the crash, is restarted
-// as systemd would), does not play the bad proposal, reports a PluginError, and the operations continue.
+// error codes in ask and tell, a crash, a strategy that does not answer in time (held at a known call until the
+// test lets it go, so that the verdict counts operations, not seconds), one that never answers. Each time r2rd
+// stays up (or, after the crash, is restarted as systemd would), does not play the bad proposal, reports what
+// happened, and the operations continue.
 //
 // The fixture asks, at its n-th cycle (n = 1 + the tells it received), θ_nom with x1 = 1 + 0.001·((n − 1) mod 40),
 // so every record says which cycle asked it; its best θ̂ is the asked θ̂ with the lowest J told.
@@ -18,14 +20,17 @@ double x1_of_cycle(std::int64_t n) { return 1.0 + 0.001 * static_cast<double>((n
 
 double x1(const json& record) { return record["x"][0].get<double>(); }
 
-// The shipped config with the fixture as the strategy; `trigger` manual (operate) or continuous.
-std::string faulty_config(TempDir& d, const std::string& options, const std::string& trigger) {
+// The shipped config with the fixture as the strategy; `trigger` manual (operate) or continuous; `budget` the
+// daemon.adaptation.budget replacement (by default one that no fast turn misses).
+std::string faulty_config(TempDir& d, const std::string& options, const std::string& trigger,
+                          const std::pair<std::string, std::string>& budget = kPatient) {
   // The daemon inherits the environment: this is where it finds the fixture (besides its own plugins).
   ::setenv("R2R_PLUGIN_PATH", R2R_FAULTY_PLUGIN_DIR, 1);
   return config_from(source("configs/r2rd.yaml"), d / "r2rd.yaml",
                      {{"  id: nelder_mead", "  id: fixture_faulty\n  options: " + options + "\n  #"},
                       {"trigger: periodic", "trigger: " + trigger},
-                      {"fsync: true ", "fsync: false"}});
+                      {"fsync: true ", "fsync: false"},
+                      budget});
 }
 
 // The x of the told, planned record with the lowest J among `h[0 .. end)`: the fixture's best θ̂.
@@ -158,54 +163,152 @@ INSTANTIATE_TEST_SUITE_P(
                       Fault{"error_tell", "{mode: error_tell, at: 5}", "tell", "error_tell at cycle 5"}),
     [](const ::testing::TestParamInfo<Fault>& i) { return std::string(i.param.name); });
 
-TEST(PluginFaultSlow, SlowAskDoesNotHoldUpThePlantAndItsAnswerIsUsed) {
+namespace {
+
+// The budget of the tests that hold the strategy: the turns that are not held take microseconds, and must be in
+// time whatever the machine's load or a sanitizer do to them (the flaky 0.25 s of an earlier design was not
+// enough under load); the held turn and the late operations each wait it, so it is not longer than that.
+const std::pair<std::string, std::string> kHeldBudget{"budget: 0.001 ", "budget: 2     "};
+
+std::int64_t cycle_held(const fs::path& gate) {
+  const std::string t = read_text(gate.string() + ".held");
+  return t.empty() ? 0 : std::stoll(t);
+}
+
+class PluginFaultDeadline : public ::testing::TestWithParam<const char*> {};
+
+}  // namespace
+
+TEST_P(PluginFaultDeadline, ALateStrategyLeavesTheBestThetaToTheOperationsUntilItsAnswerPlaysALaterOne) {
+  // The strategy is held in its ask of cycle 5 (or its tell of operation 5) until the gate opens: the
+  // operations meanwhile are late (best θ̂ of 1..4, not told), the late turn is counted, the plant never waits
+  // longer than the budget, and the held answer is played, and told, by the first operation after it came.
+  const bool in_tell = std::string(GetParam()) == "hold_tell";
   TempDir d;
-  // Back to back: without a stand-in the plant would wait for the ask.
-  Daemon daemon{d, faulty_config(d, "{mode: slow_ask, at: 5, seconds: 1.5}", "continuous")};
+  const fs::path gate = d / "gate";
+  Daemon daemon{d, faulty_config(d, std::string("{mode: ") + GetParam() + ", at: 5, gate: '" + gate.string() + "'}",
+                                 "manual", kHeldBudget)};
   daemon.start();
   ASSERT_TRUE(daemon.ready()) << daemon.process.err();
   Control c;
   ASSERT_TRUE(c.connect(daemon.control()));
-  // While the ask is still running: operations keep being recorded, the plant thread's heartbeat is fresh.
-  json during;
-  ASSERT_TRUE(wait_until(
-      [&] {
-        during = c.result("status");
-        return during["strategy"]["last_error"].is_object() && during["operations"]["durable"].get<int>() >= 7;
-      },
-      20))
-      << during.dump(1);
-  EXPECT_LT(during["watchdog"]["heartbeat_age_s"].get<double>(), 5.0);  // daemon.watchdog.heartbeat_timeout
-  EXPECT_EQ(during["strategy"]["last_error"]["call"], "ask");
-  EXPECT_NE(during["strategy"]["last_error"]["message"].get<std::string>().find("no answer"), std::string::npos);
-  ASSERT_TRUE(wait_until([&] { return c.result("status")["operations"]["durable"].get<int>() >= 30; }, 20));
+
+  // hold_ask: operations 1..4 are told, the turn after operation 4 holds in the ask of cycle 5.
+  // hold_tell: operations 1..5 play cycles 1..5, the turn after operation 5 holds in its tell.
+  const int before = in_tell ? 5 : 4;
+  json done = c.result("operate", {{"n", before}}, 60);
+  ASSERT_EQ(done["count"], before) << done.dump();
+  ASSERT_TRUE(wait_until([&] { return fs::exists(gate.string() + ".held"); }, 30));
+  EXPECT_EQ(cycle_held(gate), 5);
+  json st = c.result("status");
+  EXPECT_TRUE(st["adaptation"]["busy_s"].is_number()) << st["adaptation"].dump();
+  EXPECT_EQ(st["adaptation"]["late_answers"], 1) << st["adaptation"].dump();
+
+  // Three operations while it is held: each waits the budget for an answer that cannot come, then plays the
+  // best θ̂ so far.
+  done = c.result("operate", {{"n", 3}}, 60);
+  ASSERT_EQ(done["count"], 3) << done.dump();
+  // Let it go; its answer becomes the next plan (status says so once it is with the plant).
+  write_text(gate, "open\n");
+  ASSERT_TRUE(wait_until([&] { return c.result("status")["adaptation"]["answer_with_plant"].get<bool>(); }, 30));
+  done = c.result("operate", {{"n", 2}}, 60);
+  ASSERT_EQ(done["count"], 2) << done.dump();
+
+  st = c.result("status");
+  EXPECT_EQ(st["counters"]["late"], 3) << st["counters"].dump();
+  EXPECT_EQ(st["counters"]["late_answers"], 1) << st["counters"].dump();
+  EXPECT_EQ(st["counters"]["deadline_missed"], 0) << st["counters"].dump();
+  EXPECT_EQ(st["counters"]["strategy_errors"], 0) << st["counters"].dump();  // late is not an error
+  EXPECT_TRUE(st["adaptation"]["busy_s"].is_null()) << st["adaptation"].dump();
+  // r2rctl status shows it to the operator.
+  const Finished shown = run({exe("r2rctl"), "--socket", daemon.control().string(), "status"}, d.path());
+  ASSERT_EQ(shown.code, 0) << shown.err;
+  EXPECT_NE(shown.out.find("late operations"), std::string::npos) << shown.out;
+  EXPECT_NE(shown.out.find("late answers"), std::string::npos) << shown.out;
+
   daemon.process.signal(SIGTERM);
   ASSERT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
-
-  // The first 30 operations (the daemon ran on until the SIGTERM; far later ones may meet the alarm, since this
-  // strategy does not learn).
-  std::vector<json> h = history_on_disk(daemon.state());
-  ASSERT_GE(h.size(), 30u);
+  EXPECT_NE(daemon.process.err().find("was late: the strategy's answer was not ready"), std::string::npos)
+      << daemon.process.err();
+  const std::vector<json> h = history_on_disk(daemon.state());
+  ASSERT_EQ(h.size(), static_cast<std::size_t>(before + 5));
   EXPECT_TRUE(contiguous(h));
-  h.resize(30);
   for (const auto& r : h) expect_playable(r);
-  for (std::size_t k = 0; k < 4; ++k) EXPECT_TRUE(h[k]["told"].get<bool>()) << h[k].dump();
-  // Operations 5.. are stand-ins for the running ask: the best θ̂ so far, played, not told.
-  std::size_t k = 4;
-  for (; k < h.size() && h[k]["fallback_reason"].get<std::string>().find("strategy busy") != std::string::npos; ++k) {
-    EXPECT_EQ(h[k]["kind"], "planned") << h[k].dump();
-    EXPECT_TRUE(h[k]["fallback"].get<bool>()) << h[k].dump();
-    EXPECT_FALSE(h[k]["told"].get<bool>()) << h[k].dump();
-    EXPECT_TRUE(same_x(h[k]["x"], best_x(h, 4))) << h[k].dump();
+  for (int k = 0; k < before; ++k) {
+    const json& r = h[static_cast<std::size_t>(k)];
+    EXPECT_EQ(r["kind"], "planned") << r.dump();
+    EXPECT_TRUE(r["told"].get<bool>()) << r.dump();
+    EXPECT_DOUBLE_EQ(x1(r), x1_of_cycle(k + 1)) << r.dump();
+    // The turn after the last of them is the late one: its record went at the end of the budget.
+    EXPECT_EQ(r["answer_late"].get<bool>(), k == before - 1) << r.dump();
   }
-  EXPECT_GE(k - 4, 2u) << "stand-ins while the ask slept";
-  // Then the answer of cycle 5 is played, and every cycle after it, told.
-  ASSERT_LT(k, h.size());
-  for (std::int64_t n = 5; k < h.size(); ++k, ++n) {
-    EXPECT_FALSE(h[k]["fallback"].get<bool>()) << h[k].dump();
-    EXPECT_TRUE(h[k]["told"].get<bool>()) << h[k].dump();
-    EXPECT_DOUBLE_EQ(x1(h[k]), x1_of_cycle(n)) << h[k].dump();
+  // The best θ̂ of the last turn that ended: hold_ask, the turn after operation 3 (best of 1..3: the held turn
+  // told operation 4, but its best() is handed over with its ask); hold_tell, the turn after operation 4.
+  const std::size_t known = in_tell ? 4 : 3;
+  for (int k = before; k < before + 3; ++k) {
+    const json& r = h[static_cast<std::size_t>(k)];
+    EXPECT_EQ(r["kind"], "late") << r.dump();
+    EXPECT_FALSE(r["told"].get<bool>()) << r.dump();
+    EXPECT_TRUE(same_x(r["x"], best_x(h, known))) << r.dump();
+    EXPECT_LE(r["compute_us"].get<double>(), 2e6) << r.dump();  // the best θ̂'s profile, within the budget
   }
+  // The answer it was held in is played by the first operation after it came, and told; then it goes on.
+  for (int k = before + 3; k < before + 5; ++k) {
+    const json& r = h[static_cast<std::size_t>(k)];
+    const std::int64_t cycle = (in_tell ? 6 : 5) + (k - before - 3);
+    EXPECT_EQ(r["kind"], "planned") << r.dump();
+    EXPECT_TRUE(r["told"].get<bool>()) << r.dump();
+    EXPECT_DOUBLE_EQ(x1(r), x1_of_cycle(cycle)) << r.dump();
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Calls, PluginFaultDeadline, ::testing::Values("hold_ask", "hold_tell"),
+                         [](const ::testing::TestParamInfo<const char*>& i) { return std::string(i.param); });
+
+TEST(PluginFaultDeadlineCrash, AKillDuringASlowTellLosesOnlyThatTellAndTheStrategyAsksAgain) {
+  // The tell of operation 5 is held; operation 5's record is persisted (at the end of the budget) with the
+  // strategy's state from before it. A kill -9 then, and a restart: the strategy asks cycle 5 again and the next
+  // operation plays and tells it. Nothing else is lost or counted twice.
+  TempDir d;
+  const fs::path gate = d / "gate";
+  Daemon daemon{d, faulty_config(d, "{mode: hold_tell, at: 5, gate: '" + gate.string() + "'}", "manual", kHeldBudget)};
+  daemon.start();
+  ASSERT_TRUE(daemon.ready()) << daemon.process.err();
+  {
+    Control c;
+    ASSERT_TRUE(c.connect(daemon.control()));
+    const json done = c.result("operate", {{"n", 5}}, 60);
+    ASSERT_EQ(done["count"], 5) << done.dump();
+  }
+  ASSERT_TRUE(wait_until([&] { return fs::exists(gate.string() + ".held"); }, 30));
+  const std::string state = read_text(daemon.state() / "state");
+  const json payload = json::parse(state.substr(state.find('\n') + 1));
+  EXPECT_EQ(payload["operations"], 5);
+  EXPECT_EQ(payload["strategy_untold"], 5) << payload.dump();
+  daemon.process.signal(SIGKILL);
+  daemon.process.wait(10);
+
+  write_text(gate, "open\n");  // the restarted strategy's tell of operation 5 (its cycle 5 again) passes
+  daemon.start();
+  ASSERT_TRUE(daemon.ready()) << daemon.process.err();
+  {
+    Control c;
+    ASSERT_TRUE(c.connect(daemon.control()));
+    const json done = c.result("operate", {{"n", 2}}, 60);
+    ASSERT_EQ(done["count"], 2) << done.dump();
+  }
+  daemon.process.signal(SIGTERM);
+  ASSERT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
+  EXPECT_NE(daemon.process.err().find("still taking operation 5's measurement"), std::string::npos)
+      << daemon.process.err();
+  const std::vector<json> h = history_on_disk(daemon.state());
+  ASSERT_EQ(h.size(), 7u);
+  EXPECT_TRUE(contiguous(h));
+  EXPECT_DOUBLE_EQ(x1(h[4]), x1_of_cycle(5));
+  EXPECT_DOUBLE_EQ(x1(h[5]), x1_of_cycle(5)) << "asked again after the lost tell";
+  EXPECT_DOUBLE_EQ(x1(h[6]), x1_of_cycle(6));
+  EXPECT_TRUE(h[5]["told"].get<bool>());
+  EXPECT_TRUE(h[6]["told"].get<bool>());
 }
 
 TEST(PluginFaultCrash, RestartedDaemonResumesFromThePersistedState) {
@@ -260,7 +363,7 @@ TEST(PluginFaultHang, AStopIsBoundedWhenTheAskNeverAnswers) {
   ASSERT_TRUE(wait_until(
       [&] {
         st = c.result("status");
-        return st["strategy"]["last_error"].is_object() && st["operations"]["durable"].get<int>() >= 6;
+        return st["adaptation"]["busy_s"].is_number() && st["operations"]["durable"].get<int>() >= 6;
       },
       20))
       << st.dump(1);

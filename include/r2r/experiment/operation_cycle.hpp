@@ -45,6 +45,8 @@ class OperationCycle {
 
   // Tells the strategy what the operation did.
   StrategyStatus observe(StrategyInstance& strategy, const PlannedOperation& planned, const Capture& capture);
+  // What observe() tells (its spans show `planned` and `capture`), for a host that tells on another thread.
+  Observation observation(const PlannedOperation& planned, const Capture& capture) const;
 
   const FlatController& controller() const { return controller_; }
   // The θ̂ that fallbacks use when the strategy's best() cannot be had: the last θ̂ actually played.

@@ -94,8 +94,7 @@ void OperationCycle::fall_back(const StrategyProblem& problem, const Theta* best
   out->fallback_reason += "; no feasible fallback (nominal infeasible)";
 }
 
-StrategyStatus OperationCycle::observe(StrategyInstance& strategy, const PlannedOperation& planned,
-                                       const Capture& capture) {
+Observation OperationCycle::observation(const PlannedOperation& planned, const Capture& capture) const {
   Observation obs;
   obs.operation = planned.operation;
   obs.theta_asked = planned.asked;
@@ -112,7 +111,12 @@ StrategyStatus OperationCycle::observe(StrategyInstance& strategy, const Planned
   obs.v_c = capture.v_c;
   obs.v_c_first = capture.v_c_first;
   obs.R_hat = capture.R_hat;
-  return strategy.tell(obs);
+  return obs;
+}
+
+StrategyStatus OperationCycle::observe(StrategyInstance& strategy, const PlannedOperation& planned,
+                                       const Capture& capture) {
+  return strategy.tell(observation(planned, capture));
 }
 
 }  // namespace r2r

@@ -1,0 +1,84 @@
+// The strategy's calls, on a thread of their own: a plugin that is slow to answer (ceres' first fits take tens
+// of milliseconds) or never answers holds up this thread only, while the adaptation worker keeps the plant
+// supplied (the best θ̂ so far when the answer is not there by the deadline, docs/daemon.md "Deadline").
+//
+// One *turn* per operation boundary, in this order: tell the strategy the operation that played its ask (when
+// there is one), then best, save_state and ask of the strategy that plans next (the same one, or the one a
+// strategy change selected). One turn at a time; while it runs nobody else calls into either strategy (the ABI
+// allows one thread at a time per handle), so the worker keeps what it needs of the strategy (its best θ̂,
+// its saved state) from the previous turn's result.
+#pragma once
+
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "r2r/adapt/strategy_instance.hpp"
+
+namespace r2r::daemon {
+
+class WakeUp;
+
+class StrategyRunner {
+ public:
+  struct Turn {
+    StrategyInstance* told = nullptr;      // tell this strategy the observation (null: nothing to tell)
+    std::int64_t operation = 0;            // the operation told (0: none)
+    StrategyInstance* planner = nullptr;   // best, save_state and ask of this one
+  };
+  struct Result {
+    std::int64_t operation = 0;            // the operation told (0: none)
+    StrategyStatus tell;                   // ok when nothing was told
+    StrategyStatus best;
+    Theta best_theta;
+    double best_cost = 0;
+    StrategyStatus save;
+    std::string state;                     // save_state's bytes (when save is ok)
+    StrategyStatus ask;
+    Theta theta;                           // the ask's θ̂ (when ask is ok)
+    std::int64_t started_ns = 0, finished_ns = 0;  // CLOCK_MONOTONIC
+  };
+
+  // `done` is signalled when a turn finishes (the worker's wake-up); `samples` sizes the observation buffers.
+  StrategyRunner(const WakeUp& done, int samples);
+  // Waits for a turn in progress: the plugin's code runs on this thread until it returns.
+  ~StrategyRunner();
+  StrategyRunner(const StrategyRunner&) = delete;
+  StrategyRunner& operator=(const StrategyRunner&) = delete;
+
+  // Only when !busy(): the observation to tell next. Its arrays are copied into this runner's buffers (same
+  // length as `samples`: no allocation), so the caller's may be reused at once.
+  void set_observation(const Observation& observation);
+  // Starts a turn. Only when !busy(); the strategies must outlive it and not be used until take().
+  void start(const Turn& turn);
+  // Started and not taken yet (running, or finished and waiting for take()).
+  bool busy() const;
+  bool finished() const;
+  // Waits until the turn has finished or CLOCK_MONOTONIC reaches `deadline_ns`; true when it has finished.
+  bool wait_until(std::int64_t deadline_ns);
+  // Seconds since the running turn started (0 when idle).
+  double running_s() const;
+  // The finished turn's result (only when finished()); the runner is idle again.
+  Result take();
+
+ private:
+  void loop();
+
+  const WakeUp& done_;
+  mutable std::mutex mutex_;
+  std::condition_variable cv_;
+  Turn turn_;
+  bool started_ = false;   // a turn to run or running (until take())
+  bool finished_ = false;
+  bool quit_ = false;
+  std::int64_t started_ns_ = 0;
+  Observation observation_;
+  std::vector<double> i_, y2_hat_, u_;  // what observation_'s spans show
+  Result result_;
+  std::thread thread_;  // last: started once everything above is initialised
+};
+
+}  // namespace r2r::daemon

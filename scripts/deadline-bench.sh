@@ -1,0 +1,85 @@
+#!/usr/bin/env bash
+# Times r2rd's deadline: capture → next profile over N operations of one strategy on one plant at one rate,
+# optionally under a CPU hog (one busy loop per core, at the same niceness as r2rd). Prints one Markdown row:
+# p50 / p99 / max of the records' compute_us (capture → the profile the next operation plays, docs/daemon.md
+# "Deadline") and of strategy_us (the strategy's turn), and the counters late / late_answers / deadline_missed.
+# Measured, never asserted: docs/performance.md#daemon quotes its rows.
+#
+#   scripts/deadline-bench.sh STRATEGY sim|driver RATE_HZ OPERATIONS idle|hog [rt]
+# e.g. scripts/deadline-bench.sh nelder_mead sim 200 10000 idle
+#
+# `rt`: daemon.realtime.enabled (plant thread and adaptation worker SCHED_FIFO; needs the rights, see
+# docs/daemon.md). The state directory is on /dev/shm (fsync on, as shipped); the config is configs/r2rd.yaml
+# with strategy.id, daemon.sim.rate (and realtime) set. r2rd, the driver and the hog run at the niceness
+# R2R_BENCH_NICE (default 0); R2R_BUILD is the build directory (default build). Each run's files stay in
+# /tmp/r2r-deadline-bench/<name>/ until the next run of that name.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+[ $# -ge 5 ] || { sed -n '2,12p' "$0" >&2; exit 2; }
+strategy=$1 plant=$2 rate=$3 ops=$4 load=$5 rt=${6:-}
+build=${R2R_BUILD:-build} nice=${R2R_BENCH_NICE:-0}
+export LD_LIBRARY_PATH="$build/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"  # a copied build tree finds its libr2r
+case $plant in sim | driver) ;; *) echo "plant: sim or driver" >&2; exit 2 ;; esac
+case $load in idle | hog) ;; *) echo "load: idle or hog" >&2; exit 2 ;; esac
+case $rt in "" | rt) ;; *) echo "the 6th argument is rt or nothing" >&2; exit 2 ;; esac
+name="$strategy-$plant-$rate-$load${rt:+-rt}"
+work=/tmp/r2r-deadline-bench/$name
+state=/dev/shm/r2r-deadline-bench-$name
+rm -rf "$work" "$state"
+mkdir -p "$work" "$state"
+rt_enabled=false
+[ -z "$rt" ] || rt_enabled=true
+sed -e "s/^  id: nelder_mead .*/  id: $strategy/" -e "s/^    rate: 20 .*/    rate: $rate/" \
+  -e "s/^    enabled: false .*/    enabled: $rt_enabled/" configs/r2rd.yaml >"$work/r2rd.yaml"
+grep -q "id: $strategy" "$work/r2rd.yaml" && grep -q "rate: $rate" "$work/r2rd.yaml" || {
+  echo "deadline-bench: could not set strategy.id / daemon.sim.rate in $work/r2rd.yaml" >&2
+  exit 1
+}
+
+hogs=()
+stop_hogs() { for p in "${hogs[@]}"; do kill "$p" 2>/dev/null || true; done; }
+trap stop_hogs EXIT
+if [ "$load" = hog ]; then
+  for _ in $(seq "$(nproc)"); do
+    nice -n "$nice" sh -c 'while :; do :; done' &
+    hogs+=($!)
+  done
+fi
+
+load_before=$(cut -d' ' -f1-3 /proc/loadavg)
+t0=$(date +%s.%N)
+args=(-c "$work/r2rd.yaml" --state-dir "$state" --socket "$work/c.sock" -n "$ops")
+if [ "$plant" = sim ]; then
+  nice -n "$nice" "$build/bin/r2rd" "${args[@]}" 2>"$work/r2rd.log"
+else
+  nice -n "$nice" "$build/bin/r2rd" "${args[@]}" --plant socket --driver-socket "$work/d.sock" 2>"$work/r2rd.log" &
+  daemon=$!
+  period=$(python3 -c "print(1.0 / $rate)")
+  nice -n "$nice" "$build/bin/r2r-fake-driver" -s "$work/d.sock" -c "$work/r2rd.yaml" -n "$ops" --period "$period" \
+    2>"$work/driver.log"
+  wait "$daemon"
+fi
+t1=$(date +%s.%N)
+load_after=$(cut -d' ' -f1-3 /proc/loadavg)
+stop_hogs
+
+python3 - "$state/history" "$name" "$load_before" "$load_after" "$t0" "$t1" <<'PY'
+import glob, json, math, sys
+hist, name, lb, la, t0, t1 = sys.argv[1:]
+recs = []
+for f in sorted(glob.glob(hist + "/*.jsonl")):
+    with open(f) as fh:
+        recs += [json.loads(l) for l in fh if l.strip()]
+def q(xs, p):  # nearest rank
+    xs = sorted(xs)
+    return xs[max(0, math.ceil(p * len(xs)) - 1)] if xs else float("nan")
+c = [r["compute_us"] for r in recs if r.get("compute_us") is not None]
+s = [r["strategy_us"] for r in recs if r.get("strategy_us") is not None]
+late = sum(r["kind"] == "late" for r in recs)
+late_answers = sum(bool(r.get("answer_late")) for r in recs)
+missed = sum(r.get("compute_us") is None for r in recs)
+print(f"| {name} | {len(recs)} | {q(c,.5):.0f} | {q(c,.99):.0f} | {max(c):.0f} | "
+      f"{q(s,.5):.0f} / {q(s,.99):.0f} / {max(s) if s else float('nan'):.0f} | {late} | {late_answers} | "
+      f"{sum(x > 1000 for x in c)} | {float(t1)-float(t0):.0f} s | {lb} → {la} |")
+PY
+grep -h "strategy turns:\|real time" "$work/r2rd.log" | sed 's/^[^]]*] */  r2rd: /' || true
