@@ -11,7 +11,8 @@
 # `rt`: daemon.realtime.enabled (plant thread and adaptation worker SCHED_FIFO; needs the rights, see
 # docs/daemon.md). The state directory is on /dev/shm (fsync on, as shipped); the config is configs/r2rd.yaml
 # with strategy.id, daemon.sim.rate (and realtime) set. r2rd, the driver and the hog run at the niceness
-# R2R_BENCH_NICE (default 0); R2R_BUILD is the build directory (default build). Each run's files stay in
+# R2R_BENCH_NICE (default 0); R2R_BUILD is the build directory (default build); R2R_BENCH_HOG_RUNNING=1 when the
+# caller runs the hog itself. Each run's files stay in
 # /tmp/r2r-deadline-bench/<name>/ until the next run of that name.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -39,7 +40,8 @@ grep -q "id: $strategy" "$work/r2rd.yaml" && grep -q "rate: $rate" "$work/r2rd.y
 hogs=()
 stop_hogs() { for p in "${hogs[@]}"; do kill "$p" 2>/dev/null || true; done; }
 trap stop_hogs EXIT
-if [ "$load" = hog ]; then
+# R2R_BENCH_HOG_RUNNING=1: the caller runs the hog for several runs side by side (one hog, not one per run).
+if [ "$load" = hog ] && [ -z "${R2R_BENCH_HOG_RUNNING:-}" ]; then
   for _ in $(seq "$(nproc)"); do
     nice -n "$nice" sh -c 'while :; do :; done' &
     hogs+=($!)

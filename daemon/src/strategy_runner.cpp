@@ -1,10 +1,11 @@
 #include "strategy_runner.hpp"
 
+#include <poll.h>
+
 #include <algorithm>
-#include <chrono>
+#include <ctime>
 
 #include "frame_io.hpp"
-#include "shared.hpp"
 
 namespace r2r::daemon {
 
@@ -37,56 +38,52 @@ void StrategyRunner::set_observation(const Observation& o) {
 }
 
 void StrategyRunner::start(const Turn& turn) {
+  turn_ = turn;
+  started_ = true;
+  started_ns_ = proto::monotonic_ns();
+  finished_.store(false, std::memory_order_relaxed);
   {
+    // The runner holds this lock only to take a turn, and it is idle now (waiting for one): no wait here.
     std::lock_guard lock(mutex_);
-    turn_ = turn;
-    started_ = true;
-    finished_ = false;
-    started_ns_ = proto::monotonic_ns();
+    pending_ = true;
   }
-  cv_.notify_all();
-}
-
-bool StrategyRunner::busy() const {
-  std::lock_guard lock(mutex_);
-  return started_;
-}
-
-bool StrategyRunner::finished() const {
-  std::lock_guard lock(mutex_);
-  return started_ && finished_;
+  cv_.notify_one();
 }
 
 bool StrategyRunner::wait_until(std::int64_t deadline_ns) {
-  std::unique_lock lock(mutex_);
-  const std::int64_t left = deadline_ns - proto::monotonic_ns();
-  if (left <= 0) return finished_;
-  // wait_for on the steady clock (CLOCK_MONOTONIC, as monotonic_ns): the deadline is the same instant.
-  return cv_.wait_for(lock, std::chrono::nanoseconds(left), [this] { return finished_; });
+  for (;;) {
+    if (finished_.load(std::memory_order_acquire)) return true;
+    const std::int64_t left = deadline_ns - proto::monotonic_ns();
+    if (left <= 0) return false;
+    pollfd p{answered_.fd(), POLLIN, 0};
+    const timespec t{static_cast<time_t>(left / 1'000'000'000), static_cast<long>(left % 1'000'000'000)};
+    if (::ppoll(&p, 1, &t, nullptr) > 0) answered_.drain();  // an older turn's signal, or this one's: look again
+  }
 }
 
 double StrategyRunner::running_s() const {
-  std::lock_guard lock(mutex_);
   return started_ ? static_cast<double>(proto::monotonic_ns() - started_ns_) / 1e9 : 0.0;
 }
 
 StrategyRunner::Result StrategyRunner::take() {
-  std::lock_guard lock(mutex_);
   started_ = false;
-  finished_ = false;
+  finished_.store(false, std::memory_order_relaxed);
   return std::move(result_);
 }
 
 void StrategyRunner::loop() {
-  std::unique_lock lock(mutex_);
   for (;;) {
-    // A turn to run is a started one that has not finished. The destructor's quit is seen between turns only.
-    cv_.wait(lock, [this] { return quit_ || (started_ && !finished_); });
-    if (quit_) return;
+    {
+      // The destructor's quit is seen between turns only.
+      std::unique_lock lock(mutex_);
+      cv_.wait(lock, [this] { return quit_ || pending_; });
+      if (quit_) return;
+      pending_ = false;
+    }
+    // turn_, observation_ and started_ns_ were written before start() released the mutex.
     const Turn t = turn_;
     Result r;
     r.started_ns = started_ns_;
-    lock.unlock();
     // The order of one boundary (§7's ask → operate → tell, then the next ask): the state saved is the
     // strategy's after its last tell and before its next ask, so a restart that loads it asks the same θ̂.
     if (t.told != nullptr) {
@@ -97,11 +94,10 @@ void StrategyRunner::loop() {
     r.save = t.planner->save_state(&r.state);
     r.ask = t.planner->ask(&r.theta);
     r.finished_ns = proto::monotonic_ns();
-    lock.lock();
     result_ = std::move(r);
-    finished_ = true;
-    cv_.notify_all();
-    done_.signal();
+    finished_.store(true, std::memory_order_release);
+    answered_.signal();
+    done_.signal();  // the worker's loop takes a late answer
   }
 }
 

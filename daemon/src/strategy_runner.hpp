@@ -1,14 +1,20 @@
 // The strategy's calls, on a thread of their own: a plugin that is slow to answer (ceres' first fits take tens
 // of milliseconds) or never answers holds up this thread only, while the adaptation worker keeps the plant
-// supplied (the best θ̂ so far when the answer is not there by the deadline, docs/daemon.md "Deadline").
+// supplied (the best θ̂ so far when the answer is not there by the deadline, docs/daemon.md, "The deadline").
 //
 // One *turn* per operation boundary, in this order: tell the strategy the operation that played its ask (when
 // there is one), then best, save_state and ask of the strategy that plans next (the same one, or the one a
 // strategy change selected). One turn at a time; while it runs nobody else calls into either strategy (the ABI
 // allows one thread at a time per handle), so the worker keeps what it needs of the strategy (its best θ̂,
 // its saved state) from the previous turn's result.
+//
+// The worker never waits for a lock this thread may hold: under real time the worker runs SCHED_FIFO and this
+// thread does not, and a preempted holder would hold the worker up (priority inversion). A turn's end is an
+// atomic flag (release: the result is written first) and an eventfd the worker polls until its deadline; the
+// mutex only hands a new turn to this thread, which holds it just to take the turn.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <mutex>
@@ -17,10 +23,9 @@
 #include <vector>
 
 #include "r2r/adapt/strategy_instance.hpp"
+#include "shared.hpp"
 
 namespace r2r::daemon {
-
-class WakeUp;
 
 class StrategyRunner {
  public:
@@ -49,14 +54,15 @@ class StrategyRunner {
   StrategyRunner(const StrategyRunner&) = delete;
   StrategyRunner& operator=(const StrategyRunner&) = delete;
 
+  // The worker's side; one thread (the worker) calls all of these.
   // Only when !busy(): the observation to tell next. Its arrays are copied into this runner's buffers (same
   // length as `samples`: no allocation), so the caller's may be reused at once.
   void set_observation(const Observation& observation);
   // Starts a turn. Only when !busy(); the strategies must outlive it and not be used until take().
   void start(const Turn& turn);
   // Started and not taken yet (running, or finished and waiting for take()).
-  bool busy() const;
-  bool finished() const;
+  bool busy() const { return started_; }
+  bool finished() const { return started_ && finished_.load(std::memory_order_acquire); }
   // Waits until the turn has finished or CLOCK_MONOTONIC reaches `deadline_ns`; true when it has finished.
   bool wait_until(std::int64_t deadline_ns);
   // Seconds since the running turn started (0 when idle).
@@ -68,16 +74,21 @@ class StrategyRunner {
   void loop();
 
   const WakeUp& done_;
-  mutable std::mutex mutex_;
-  std::condition_variable cv_;
-  Turn turn_;
-  bool started_ = false;   // a turn to run or running (until take())
-  bool finished_ = false;
-  bool quit_ = false;
+  WakeUp answered_;                 // signalled with finished_: what wait_until() polls
+  // The worker's alone.
+  bool started_ = false;            // a turn to run or running (until take())
   std::int64_t started_ns_ = 0;
+  Turn turn_;                       // written before start(), read by this thread after it
   Observation observation_;
   std::vector<double> i_, y2_hat_, u_;  // what observation_'s spans show
+  // Written by this thread before finished_ is set; read by the worker once it is.
   Result result_;
+  std::atomic<bool> finished_{false};
+  // Hands a turn over (and the destructor's quit).
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  bool pending_ = false;
+  bool quit_ = false;
   std::thread thread_;  // last: started once everything above is initialised
 };
 

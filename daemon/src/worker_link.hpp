@@ -59,9 +59,12 @@ class OutputQueue {
     wake_.signal();
   }
   std::deque<WorkerOutput> take_all() {
-    std::lock_guard lock(mutex_);
     std::deque<WorkerOutput> out;
-    out.swap(items_);
+    {
+      // Short: the worker (real time when configured) may wait for this lock; no system call while held.
+      std::lock_guard lock(mutex_);
+      out.swap(items_);
+    }
     space_.notify_all();
     return out;
   }
@@ -136,20 +139,30 @@ struct WorkerStatus {
   double last_turn_s = 0, max_turn_s = 0;
 };
 
+// The lock guards a pointer swap only: the worker (real time when configured) sets the status after every
+// operation and must not wait while the supervisor copies a whole status (allocating) under the lock.
 class StatusBoard {
  public:
   void set(WorkerStatus s) {
-    std::lock_guard lock(mutex_);
-    status_ = std::move(s);
+    auto next = std::make_shared<const WorkerStatus>(std::move(s));
+    {
+      std::lock_guard lock(mutex_);
+      status_.swap(next);
+    }
+    // `next` (the previous status) is freed here, outside the lock, unless a reader still holds it.
   }
   WorkerStatus get() const {
-    std::lock_guard lock(mutex_);
-    return status_;
+    std::shared_ptr<const WorkerStatus> s;
+    {
+      std::lock_guard lock(mutex_);
+      s = status_;
+    }
+    return *s;
   }
 
  private:
   mutable std::mutex mutex_;
-  WorkerStatus status_;
+  std::shared_ptr<const WorkerStatus> status_ = std::make_shared<const WorkerStatus>();
 };
 
 }  // namespace r2r::daemon
