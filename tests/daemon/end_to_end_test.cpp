@@ -152,3 +152,67 @@ TEST(EndToEnd, ReadmeCommandOnTheSimulator) {
   }
   EXPECT_EQ(n, 30);
 }
+
+namespace {
+
+// r2rd with a driver simulating the relay of configs/r2rd.yaml, the adequacy alarm after 20 operations over windows of 10,
+// `strategy` and the plant's effects replaced; 40 operations; the status and the log after.
+struct AdequacyOutcome {
+  json status;
+  std::string log;
+};
+
+AdequacyOutcome adequacy_run(TempDir& d, const std::string& strategy, const std::string& effects) {
+  const std::string cfg = config_from(
+      source("configs/r2rd.yaml"), d / "adequacy.yaml",
+      {{"id: nelder_mead", "id: " + strategy},
+       {"\ndaemon:", "\nadequacy: {factor: 10, window: 10, warmup: 20}\nplant:\n  effects: " + effects + "\ndaemon:"}});
+  // Over the driver socket: the fake driver waits for each acknowledgement, so every operation is the
+  // strategy's ask, told, however slow the machine (no `late` operation changes what the alarm sees).
+  Daemon daemon{d, cfg};
+  daemon.start({"--plant", "socket"});
+  AdequacyOutcome o;
+  EXPECT_TRUE(daemon.ready()) << daemon.process.err();
+  const Finished drv = run({exe("r2r-fake-driver"), "--socket", daemon.driver().string(), "--config", cfg,
+                            "--operations", "40"},
+                           d.path(), 120);
+  EXPECT_EQ(drv.code, 0) << drv.err;
+  Control c;
+  EXPECT_TRUE(c.connect(daemon.control()));
+  o.status = c.result("status");
+  daemon.process.signal(SIGTERM);
+  EXPECT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
+  o.log = daemon.process.out() + daemon.process.err();
+  EXPECT_EQ(o.status["counters"]["late"], 0);
+  return o;
+}
+
+std::size_t count(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+}  // namespace
+
+TEST(EndToEnd, ModelInadequateIsRaisedOnceOnAPlantBeyondTheModel) {
+  // Eddy currents of ε = 0.1 (§11.1) and the model of §3: no θ̂ makes the current match; J stays orders of
+  // magnitude above J_noise. The condition is raised once: one journal warning, `status` active with its ratio.
+  TempDir d;
+  const AdequacyOutcome o = adequacy_run(d, "nelder_mead", "{eddy: {epsilon: 0.1}}");
+  ASSERT_TRUE(o.status["model_inadequate"].is_object()) << o.status.dump();
+  EXPECT_EQ(o.status["model_inadequate"]["active"], true) << o.status["model_inadequate"].dump();
+  EXPECT_GT(o.status["model_inadequate"]["ratio"].get<double>(), 10.0);
+  EXPECT_EQ(count(o.log, "model inadequate after operation"), 1u) << o.log;
+}
+
+TEST(EndToEnd, ModelInadequateStaysQuietInsideTheModelClass) {
+  // The plant of §2 under ceres, which reaches the numerical floor within 20 operations (docs/strategies.md):
+  // the condition must not be raised.
+  TempDir d;
+  const AdequacyOutcome o = adequacy_run(d, "ceres", "{}");
+  ASSERT_TRUE(o.status["model_inadequate"].is_object()) << o.status.dump();
+  EXPECT_EQ(o.status["model_inadequate"]["active"], false) << o.status["model_inadequate"].dump();
+  EXPECT_EQ(count(o.log, "model inadequate"), 0u) << o.log;
+  EXPECT_EQ(o.status["operations"]["durable"], 40);
+}
