@@ -67,25 +67,27 @@ step='    drift:
       steps: [{operation: 300, parameter: k_s, relative: -0.03}]'
 write_config recovery 600 "$step" "  - {id: ceres, adapted: [1, 2, 3, 4, 5, 6, 8, 9]}
   - {id: nelder_mead, adapted: [1, 2, 3, 4, 5, 6, 8, 9]}
-  - {id: nelder_mead, adapted: [1, 2, 3, 4, 5, 6, 8, 9], options: {recheck_every: 20, restart_factor: 3, noise_sigma: 0}}"
+  - {id: nelder_mead, adapted: [1, 2, 3, 4, 5, 6, 8, 9], options: {recheck_every: 20, restart_factor: 3, noise_sigma: 0}}
+  - {id: nelder_mead, adapted: [1, 2, 3, 4, 5, 6, 8, 9], options: {recheck_every: 20, restart_factor: 10, noise_sigma: 0}}"
 run recovery
 
 # Spurious restarts: Nelder–Mead with the change detector on unchanging devices under the paper-noise sensor
 # (σ = 0.5 mA, 12-bit ADC), 600 operations each; the count is the 'restarts' line of its saved state.
 here=$(cd "$(dirname "$0")/.." && pwd)
-for mapping in paper stops; do
-  f="$out/spurious-restarts-$mapping.txt"
+for case in paper:3 stops:3 paper:10; do
+  mapping=${case%:*} factor=${case#*:}
+  f="$out/spurious-restarts-$mapping-$factor.txt"
   [ -f "$f" ] && { echo "== spurious restarts, $mapping: done before, kept" >&2; continue; }
-  echo "== spurious restarts, $mapping ($devices devices)" >&2
+  echo "== spurious restarts, $mapping, restart_factor $factor ($devices devices)" >&2
   : > "$f.tmp"
   for ((i = 0; i < devices; i++)); do
-    d="$out/spurious/$mapping-$i"
+    d="$out/spurious/$mapping-$factor-$i"
     "$sim" run --config "$here/configs/paper-noise.yaml" --mapping "$mapping" --seed 1 --device-index "$i" \
-      --strategy nelder_mead --options '{recheck_every: 20, restart_factor: 3, noise_sigma: 0.5e-3}' \
+      --strategy nelder_mead --options "{recheck_every: 20, restart_factor: $factor, noise_sigma: 0.5e-3}" \
       --operations 600 --out "$d" --no-plot --quiet > /dev/null
     echo "$i $(sed -n 's/^restarts //p' "$d/strategy_state")" >> "$f.tmp"
   done
   mv "$f.tmp" "$f"
-  awk -v m="$mapping" '{n++; r += $2; if ($2 > 0) d++} END {printf "   %s: %d restarts on %d of %d devices\n", m, r, d, n}' "$f" >&2
+  awk -v m="$mapping $factor" '{n++; r += $2; if ($2 > 0) d++} END {printf "   %s: %d restarts on %d of %d devices\n", m, r, d, n}' "$f" >&2
 done
 echo "done: $out" >&2
