@@ -166,9 +166,10 @@ AdequacyOutcome adequacy_run(TempDir& d, const std::string& strategy, const std:
   const std::string cfg = config_from(
       source("configs/r2rd.yaml"), d / "adequacy.yaml",
       {{"id: nelder_mead", "id: " + strategy},
+       {"budget: 0.001", "budget: 600"},  // every operation waits for the strategy: none is late, all are told
        {"\ndaemon:", "\nadequacy: {factor: 10, window: 10, warmup: 20}\nplant:\n  effects: " + effects + "\ndaemon:"}});
-  // Over the driver socket: the fake driver waits for each acknowledgement, so every operation is the
-  // strategy's ask, told, however slow the machine (no `late` operation changes what the alarm sees).
+  // Over the driver socket (the fake driver waits for each acknowledgement) with a budget no strategy call
+  // reaches: every operation is the strategy's ask, told, however slow the machine.
   Daemon daemon{d, cfg};
   daemon.start({"--plant", "socket"});
   AdequacyOutcome o;
