@@ -76,45 +76,52 @@ TEST(ClosedDetector, AgreesWithTheTruthOverRandomDevicesProfilesAndEffects) {
   EXPECT_EQ(t.unknown, 0);
 }
 
+// θ_true's flat profile played on the plant of §2 (it lands and is held closed at t_f).
+struct Landing {
+  Timeline tl;
+  Theta theta;
+  Profile profile;
+  Capture capture;
+  double lambda_end = 0.0;  // the plant's flux at the last sample, Wb
+};
+
+Landing land(const Rho& rho) {
+  Landing l;
+  l.theta = theta_of(rho);
+  FlatController fc(l.tl, SupplyLimits{});
+  EXPECT_TRUE(fc.compute(l.theta, &l.profile).ok());
+  SimulatedRelay plant(rho, l.tl, no_pull_in(), SimOptions{});
+  EXPECT_TRUE(plant.execute(l.profile.u, 1, &l.capture).ok);
+  l.lambda_end = plant.trace().lambda.back();
+  return l;
+}
+
 TEST(ClosedDetector, AnErrorOfTheResistanceShiftsTheFluxByItsIntegral) {
   // λ̂ is linear in R̂: λ̂(R̂ (1 + δ)) − λ̂(R̂) = −δ R̂ ∫ i dt (the same trapezoid). This is why the detector
   // needs the R̂ of the operation itself: over the 8 ms window ∫ i dt ≈ 1e-3 A·s, so δ = 1 % moves λ̂ by
   // ~6e-4 Wb of ~0.019 (at +1 % some closures of the test above are missed; docs/strategies.md).
   const Rho rho = device_rho(7, 4);
-  const Timeline tl;
-  const Theta theta = theta_of(rho);
-  FlatController fc(tl, SupplyLimits{});
-  Profile profile;
-  ASSERT_TRUE(fc.compute(theta, &profile).ok());
-  SimulatedRelay plant(rho, tl, no_pull_in(), SimOptions{});
-  Capture c;
-  ASSERT_TRUE(plant.execute(profile.u, 1, &c).ok);
+  const Landing l = land(rho);
+  const std::vector<double>& i = l.capture.i;
   const int tail = 1;
-  const ClosedDetection a = detect_closed(profile.u, c.i, rho.R, tl.f_s, theta, tail);
-  const ClosedDetection b = detect_closed(profile.u, c.i, rho.R * 1.01, tl.f_s, theta, tail);
+  const ClosedDetection a = detect_closed(l.profile.u, i, rho.R, l.tl.f_s, l.theta, tail);
+  const ClosedDetection b = detect_closed(l.profile.u, i, rho.R * 1.01, l.tl.f_s, l.theta, tail);
   double integral = 0.0;
-  for (std::size_t k = 0; k + 1 < c.i.size(); ++k) integral += 0.5 * (c.i[k] + c.i[k + 1]) / tl.f_s;
+  for (std::size_t k = 0; k + 1 < i.size(); ++k) integral += 0.5 * (i[k] + i[k + 1]) / l.tl.f_s;
   EXPECT_NEAR(b.lambda_end - a.lambda_end, -0.01 * rho.R * integral, 1e-12);
   EXPECT_TRUE(a.closed);
 }
 
 TEST(ClosedDetector, FluxEstimateIsTheCoilEquationsIntegral) {
-  // On the plant of §2 with θ̂ = θ and R̂ = R, λ̂ at t_f is the plant's flux: the held flux of §5 (1.2 × the
-  // closed balance flux) reached by the reference; the reluctance estimate is θ9 to the model's accuracy.
+  // On the plant of §2 with θ̂ = θ and R̂ = R, λ̂ at t_f is the plant's flux, and it is the flux the held
+  // current of §3 gives a closed armature at the measured current (position 1) to the model's accuracy.
   const Rho rho = device_rho(7, 3);
-  const Timeline tl;
-  const Theta theta = theta_of(rho);
-  FlatController fc(tl, SupplyLimits{});
-  Profile profile;
-  ASSERT_TRUE(fc.compute(theta, &profile).ok());
-  SimulatedRelay plant(rho, tl, no_pull_in(), SimOptions{});
-  Capture c;
-  ASSERT_TRUE(plant.execute(profile.u, 1, &c).ok);
-  const ClosedDetection d = detect_closed(profile.u, c.i, rho.R, tl.f_s, theta);
+  const Landing l = land(rho);
+  const ClosedDetection d = detect_closed(l.profile.u, l.capture.i, rho.R, l.tl.f_s, l.theta);
   ASSERT_TRUE(d.known);
   EXPECT_TRUE(d.closed);
-  EXPECT_NEAR(d.lambda_end, plant.trace().lambda.back(), 2e-3 * plant.trace().lambda.back());
-  EXPECT_NEAR(d.position, 1.0, 0.05);  // the model's closed flux for the measured current
+  EXPECT_NEAR(d.lambda_end, l.lambda_end, 2e-3 * l.lambda_end);
+  EXPECT_NEAR(d.position, 1.0, 0.05);
 }
 
 TEST(ClosedDetector, CannotTellWithoutAUsableFluxOrResistance) {
