@@ -193,6 +193,7 @@ daemon: {socket: /run/r2r.sock}
 montecarlo: {devices: 10}
 run: {operations: 3}
 experiment: {name: x}
+robustness: {devices: 2}
 )";
 
 TEST(ConfigKeys, EveryKeyIsReadIntoItsField) {

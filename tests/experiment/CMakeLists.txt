@@ -2,7 +2,7 @@
 # and r2r-sim montecarlo / merge / sensitivity run as real processes on small N.
 r2r_add_test(montecarlo_library_test
   SOURCES percentiles_test.cpp montecarlo_settings_test.cpp record_store_test.cpp sensitivity_test.cpp
-          device_simulation_test.cpp metrics_reference_test.cpp
+          device_simulation_test.cpp metrics_reference_test.cpp robustness_plan_test.cpp
   LIBS yaml-cpp)
 target_compile_definitions(montecarlo_library_test PRIVATE
   R2R_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -33,3 +33,12 @@ target_compile_definitions(montecarlo_data_test PRIVATE
   R2R_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(montecarlo_data_test r2r-sim r2r_strategy_nelder_mead r2r_strategy_r2r_dm)
 target_include_directories(montecarlo_data_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+
+# r2r-sim robustness (the sweep of §11) and its merge, as real processes on a small plan; label "threads" as
+# montecarlo_cli_test (the cells run on the runner's thread pool).
+r2r_add_test(robustness_cli_test SOURCES robustness_cli_test.cpp LIBS nlohmann_json::nlohmann_json LABELS threads)
+target_compile_definitions(robustness_cli_test PRIVATE
+  R2R_SIM_EXE="$<TARGET_FILE:r2r-sim>"
+  R2R_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(robustness_cli_test r2r-sim r2r_strategy_nelder_mead r2r_strategy_r2r_dm)
+target_include_directories(robustness_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)

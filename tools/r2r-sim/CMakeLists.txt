@@ -25,12 +25,19 @@ add_executable(r2r-sim
   montecarlo_report.cpp
   montecarlo_selection.cpp
   progress_meter.cpp
+  interrupt.cpp
   # export: the records as HDF5 or CSV.
   cmd_export.cpp
   run_records.cpp
   export_data.cpp
   export_hdf5.cpp
-  export_csv.cpp)
+  export_csv.cpp
+  # The robustness sweep of case study §11: a plan of Monte Carlo cells.
+  cmd_robustness.cpp
+  robustness_job.cpp
+  robustness_output.cpp
+  robustness_report.cpp
+  robustness_merge.cpp)
 # HDF5's C API from Debian's libhdf5-dev, the serial build (its pkg-config name, whatever MPI builds are installed).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-serial)

@@ -9,6 +9,8 @@
 #include "command.hpp"
 #include "montecarlo_job.hpp"
 #include "montecarlo_output.hpp"
+#include "robustness_job.hpp"
+#include "robustness_merge.hpp"
 
 namespace r2r::sim {
 
@@ -25,6 +27,8 @@ const char* kFooter =
     "Reads:\n"
     "  every DIR written by 'r2r-sim montecarlo' (usually with --shard k/n): DIR/manifest.json (config text,\n"
     "  settings, strategy fingerprints) and DIR/records/<label>/chunk-*.rec. No plugin is loaded.\n"
+    "  Or every DIR written by 'r2r-sim robustness --shard k/n' (a sweep: DIR/manifest.json and the records of\n"
+    "  every cell under DIR/cells/): then OUT gets what a single run of the sweep writes, byte for byte.\n"
     "Checks:\n"
     "  every manifest describes the same run (same fingerprints, N, K, S, chunk size); every record file belongs\n"
     "  to it (fingerprint, label, layout, checksum); every device 0..N-1 is recorded exactly once per strategy.\n"
@@ -103,6 +107,7 @@ Status missing_devices(const MergeOptions& o, const MonteCarloJob& job, const st
 
 Status run_merge(const MergeOptions& o) {
   if (o.dirs.empty()) return fail(ExitCode::bad_input, "no shard directories given");
+  if (is_sweep_dir(o.dirs.front())) return run_robustness_merge(o.dirs, o.out_dir, o.threads, !o.no_plot);
   MonteCarloJob job;
   std::vector<StrategyRecords> records;
   std::vector<ShardDir> dirs(o.dirs.size());

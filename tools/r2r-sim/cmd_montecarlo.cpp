@@ -1,8 +1,5 @@
 // r2r-sim montecarlo: the case study's Monte Carlo (§8, §9): N devices × K operations for each strategy, in
 // parallel, with checkpoints, resume, shards, and the result directory of montecarlo_output.hpp.
-#include <signal.h>
-#include <unistd.h>
-
 #include <atomic>
 #include <cstdio>
 #include <memory>
@@ -10,6 +7,7 @@
 
 #include "cli_values.hpp"
 #include "command.hpp"
+#include "interrupt.hpp"
 #include "montecarlo_job.hpp"
 #include "montecarlo_output.hpp"
 #include "montecarlo_selection.hpp"
@@ -29,57 +27,6 @@ struct MonteCarloOptions {
   bool no_plot = false;
   std::int64_t stop_after_devices = -1;  // hidden test hooks
   std::int64_t hold_after_devices = -1;
-};
-
-// SIGINT/SIGTERM: finish the units in flight, write complete chunks, exit 5. A SIGINT after that (Ctrl-C twice)
-// exits at once with 130. A repeated SIGTERM changes nothing: a batch system may deliver it to every process of
-// the job and through the job script as well, and follows it with SIGKILL when it stops waiting.
-std::atomic<bool> g_interrupt{false};
-extern "C" void on_signal(int sig) {
-  if (g_interrupt.exchange(true) && sig == SIGINT) ::_exit(130);
-}
-
-// The --hold-after-devices hook: blocks until SIGINT or SIGTERM has been received (sigsuspend unblocks and waits
-// in one step, so a signal that arrives between the check and the wait is not missed).
-void wait_for_interrupt() {
-  sigset_t block, old;
-  sigemptyset(&block);
-  sigaddset(&block, SIGINT);
-  sigaddset(&block, SIGTERM);
-  ::pthread_sigmask(SIG_BLOCK, &block, &old);
-  sigdelset(&old, SIGINT);
-  sigdelset(&old, SIGTERM);
-  while (!g_interrupt.load()) ::sigsuspend(&old);
-  ::pthread_sigmask(SIG_UNBLOCK, &block, nullptr);
-}
-
-// Whether DIR/records holds no record file yet (a run with nothing to resume).
-bool no_records_yet(const std::filesystem::path& records_dir) {
-  std::error_code ec;
-  for (auto it = std::filesystem::recursive_directory_iterator(records_dir, ec);
-       !ec && it != std::filesystem::recursive_directory_iterator(); it.increment(ec))
-    if (it->path().extension() == ".rec") return false;
-  return true;
-}
-
-class SignalGuard {
- public:
-  SignalGuard() {
-    struct sigaction sa {};
-    sa.sa_handler = on_signal;
-    sigemptyset(&sa.sa_mask);
-    ::sigaction(SIGINT, &sa, &old_int_);
-    ::sigaction(SIGTERM, &sa, &old_term_);
-  }
-  SignalGuard(const SignalGuard&) = delete;
-  SignalGuard& operator=(const SignalGuard&) = delete;
-  ~SignalGuard() {
-    ::sigaction(SIGINT, &old_int_, nullptr);
-    ::sigaction(SIGTERM, &old_term_, nullptr);
-  }
-
- private:
-  struct sigaction old_int_ {}, old_term_ {};
 };
 
 const char* kFooter =
@@ -203,7 +150,7 @@ Status run_montecarlo_command(const MonteCarloOptions& o) {
   ro.stop_after_units = o.stop_after_devices;
   const bool hold = o.hold_after_devices >= 0 && no_records_yet(ro.records_dir);
   if (hold) ro.stop_after_units = o.hold_after_devices;
-  ro.interrupt = &g_interrupt;
+  ro.interrupt = &interrupt_flag();
   ProgressMeter meter("montecarlo", o.progress || ProgressMeter::stderr_is_tty());
   ro.progress = [&meter](const RunProgress& p) { meter.update(p); };
 
@@ -214,8 +161,7 @@ Status run_montecarlo_command(const MonteCarloOptions& o) {
   std::vector<StrategyRecords> records;
   RunnerOutcome outcome;
   {
-    g_interrupt.store(false);
-    SignalGuard guard;
+    SignalGuard guard;  // clears the flag
     outcome = run_montecarlo(job.config, job.strategies, ro, &records);
     if (hold && outcome.interrupted) {
       std::fprintf(stderr, "montecarlo: holding after %lld work units until SIGINT or SIGTERM (test hook)\n",

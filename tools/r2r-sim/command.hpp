@@ -28,6 +28,7 @@ Registration register_uncontrolled(CLI::App& app);
 Registration register_montecarlo(CLI::App& app);
 Registration register_merge(CLI::App& app);
 Registration register_sensitivity(CLI::App& app);
+Registration register_robustness(CLI::App& app);
 Registration register_run(CLI::App& app);
 Registration register_export(CLI::App& app);
 

@@ -7,7 +7,7 @@ namespace r2r::sim {
 const std::vector<Registrar>& registrars() {
   static const std::vector<Registrar> list{register_operate,    register_uncontrolled, register_run,
                                               register_montecarlo, register_merge,        register_sensitivity,
-                                              register_export};
+                                              register_export,     register_robustness};
   return list;
 }
 

@@ -49,7 +49,7 @@ const Schema& schema() {
 }  // namespace config_detail
 
 const std::vector<std::string>& extension_sections() {
-  static const std::vector<std::string> s{"daemon", "montecarlo", "run", "experiment"};
+  static const std::vector<std::string> s{"daemon", "montecarlo", "run", "experiment", "robustness"};
   return s;
 }
 
