@@ -1,7 +1,8 @@
 # The robustness sweep of case study §11: each effect of the plant beyond the model, one at a time at each
-# magnitude of its bracket, plus the realistic bundle, for R2R-IM (nelder_mead, ceres, subspace) and R2R-DM
-# (r2r_dm with the exact impact speed and with the §11.6 impact sensor), on the same seed-1 devices under the
-# `stops` mapping. Every cell is an ordinary Monte Carlo of this file's plant with the cell's overlay.
+# magnitude of its bracket, plus the realistic bundle, for R2R-IM (nelder_mead, subspace; ceres in
+# configs/robustness-ceres.yaml) and R2R-DM (r2r_dm with the exact impact speed and with the §11.6 impact
+# sensor), on the same seed-1 devices under the `stops` mapping. Every cell is an ordinary Monte Carlo of this
+# file's plant with the cell's overlay.
 #   build/bin/r2r-sim robustness --config configs/robustness.yaml --out OUT      (docs/results/robustness)
 #   build/bin/r2r-sim robustness --config configs/robustness.yaml --list         (the cells, nothing run)
 # Keys: docs/config.md ("robustness"); the design: docs/robustness.md.
@@ -110,9 +111,6 @@ robustness:
   strategies:
     - label: nelder_mead   # R2R-IM (§7)
       strategy: {id: nelder_mead}
-    - label: ceres         # R2R-IM: identification from the whole current
-      strategy: {id: ceres}
-      read: [30, 600]
     - label: subspace      # R2R-IM: Nelder-Mead in the directions the cost can see
       strategy: {id: subspace}
       read: [30, 600]
@@ -122,6 +120,8 @@ robustness:
     - label: r2r_dm_sensor # R2R-DM with the impact sensor of §11.6 (what hardware offers)
       strategy: {id: r2r_dm}
       set: {plant: {effects: {impact_sensor: {sigma_r: 0.1, sigma_f: 0.01}}}}
+    # ceres (identification from the whole current) costs 0.1-0.8 s per operation on a plant it cannot fit:
+    # its cells are configs/robustness-ceres.yaml (the same plants, fewer devices, K = 30).
 
   comparisons:             # the report's question: where does R2R-IM lose its advantage over R2R-DM?
     - {im: nelder_mead, dm: r2r_dm}

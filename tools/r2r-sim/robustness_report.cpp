@@ -51,21 +51,41 @@ std::string theta_shift_text(const ThetaShift& t) {
   return "θ" + std::to_string(t.j) + " " + (t.change >= 0 ? "+" : "") + num(t.change, 100.0, "%.2g") + " %";
 }
 
-std::string J_text(const CellResult& r, int k) {
+// J's median at k, against J_noise where the plant has sensor noise, and against the same strategy's at k on the
+// baseline (where J_noise is 0, the baseline's J is the floor the effect raised).
+std::string J_text(const SweepJob& job, const std::vector<CellResult>& results, std::size_t cell, int k) {
+  const RobustnessPlan& plan = job.plan;
+  const CellResult& r = results[cell];
   const double J50 = reading(r, k, "J")[kP50];
   std::string s = num(J50);
   if (r.J_noise > 0) s += " (" + num(J50 / r.J_noise, 1.0, "%.3g") + " J_noise)";
+  const std::size_t base = plan.baseline_point();
+  if (base < plan.points.size() && plan.cells[cell].point != base) {
+    const double J0 = reading(results[cell_index(plan, base, plan.cells[cell].variant)], k, "J")[kP50];
+    if (J0 > 0 && std::isfinite(J0)) s += ", " + num(J50 / J0, 1.0, "%.3g") + "× §2's";
+  }
   return s;
+}
+
+// The plant of each point (the strategies' own overlays apply on top), once per section.
+std::string plants_text(const std::vector<CellResult>& results, const RobustnessPlan& plan,
+                        const std::vector<std::size_t>& points, const RobustnessEffect* e) {
+  std::string s = "Plants: ";
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const std::size_t p = points[i];
+    s += (i == 0 ? "" : "; ") + magnitude_text(plan, p, e) + " `" + results[cell_index(plan, p, 0)].effects_text + "`";
+  }
+  return s + " (each strategy's own overlay on top: the table of strategies above).\n\n";
 }
 
 // One table row per point, variant and read.
 std::string cell_rows(const SweepJob& job, const std::vector<CellResult>& results, const std::vector<std::size_t>& points,
                       const RobustnessEffect* e) {
   const RobustnessPlan& plan = job.plan;
-  std::string s = row({"magnitude", "plant", "strategy", "k", "v_c/v_c,30V p50", "p90", "NRMSE_z p50", "p90",
+  std::string s = row({"magnitude", "strategy", "k", "v_c/v_c,30V p50", "p90", "NRMSE_z p50", "p90",
                        "t_c − t_ref p50 [ms]", "p90", "t_near err. p50 [ms]", "p90", "not closed", "failures",
                        "J p50 [A²·s]", "J_noise [A²·s]", "θ̂ moved most"});
-  s += rule(17);
+  s += rule(16);
   for (std::size_t p : points)
     for (std::size_t v = 0; v < plan.variants.size(); ++v) {
       const std::size_t c = cell_index(plan, p, v);
@@ -77,10 +97,10 @@ std::string cell_rows(const SweepJob& job, const std::vector<CellResult>& result
         const Percentiles& tn = reading(r, k, "t_near_error");
         const Counts n = counts_at(r, k);
         const std::string N = std::to_string(plan.cells[c].settings.devices);
-        s += row({magnitude_text(plan, p, e), "`" + r.effects_text + "`", plan.variants[v].label, std::to_string(k),
+        s += row({magnitude_text(plan, p, e), plan.variants[v].label, std::to_string(k),
                   pct(vc[kP50]), pct(vc[kP90]), num(nz[kP50]), num(nz[kP90]), num(tc[kP50], 1e3), num(tc[kP90], 1e3),
                   num(tn[kP50], 1e3), num(tn[kP90], 1e3), std::to_string(n.not_closed) + "/" + N,
-                  std::to_string(n.failures) + "/" + N, J_text(r, k), num(r.J_noise),
+                  std::to_string(n.failures) + "/" + N, J_text(job, results, c, k), num(r.J_noise),
                   theta_shift_text(largest_theta_shift(job, results, c, k))});
       }
     }
@@ -186,8 +206,9 @@ std::string sweep_report_markdown(const SweepJob& job, const std::vector<CellRes
   s += "# Robustness sweep: " + job.config_source + "\n\n";
   s += "Written by `r2r-sim robustness` (or `merge`): " + std::to_string(plan.cells.size()) + " cells, " +
        std::to_string(plan.points.size()) + " plants × " + std::to_string(plan.variants.size()) +
-       " strategies, each cell an ordinary Monte Carlo of N = " + std::to_string(st.devices) +
-       " devices (device i = device_rho(S, i), S = " + std::to_string(st.seed) + ", the same devices in every cell), "
+       " strategies, each cell an ordinary Monte Carlo of its strategy's N devices (at most " +
+       std::to_string(st.devices) + "; device i = device_rho(S, i), S = " + std::to_string(st.seed) +
+       ", the same devices in every cell), "
        "mapping `" + to_string(first.mapping) + "`, integrator `" + to_string(first.plant.integrator) + "`.\n\n";
   s += "Strategies (N: devices 0..N−1; K: operations per device; read at k):\n\n";
   s += row({"label", "strategy", "N", "K", "read at k", "its own config overlay"});
@@ -207,14 +228,18 @@ std::string sweep_report_markdown(const SweepJob& job, const std::vector<CellRes
        "whose median at k moved most from the baseline's (the same strategy and k on the plant of §2); under gap "
        "curvature θ_true is not defined (§11.2) and the ratio is to the device's linear-law θ. Per-operation "
        "percentiles of every cell: `cells/<plant>/<strategy>/percentiles.csv`; these tables as CSV: `cells.csv`.\n";
+  if (!plan.comparisons.empty())
+    s += "\nThe verdicts: R2R-IM keeps its advantage (§10) where its median NRMSE_z is below R2R-DM's (it tracks "
+         "the position reference better) and its median v_c/v_c,30V is at most " + pct(st.soft_landing) +
+         " (it lands softly); the t_c − t_ref width (p90 − p10) is shown beside, each strategy at its own K.\n";
 
   for (const RobustnessEffect& e : plan.effects) {
     const std::vector<std::size_t> points = effect_points_by_severity(plan, e);
     s += "\n## Effect: " + e.title + "\n\n";
     s += "Magnitudes (" + e.axis + "): ";
     for (std::size_t p : e.points) s += (p == e.points.front() ? "" : ", ") + plan.points[p].label;
-    s += "; the baseline sits at " + format_double(e.baseline_magnitude) + ". " + std::to_string(st.devices) +
-         " devices of seed " + std::to_string(st.seed) + " per cell.\n\n";
+    s += "; the baseline sits at " + format_double(e.baseline_magnitude) + ".\n\n";
+    s += plants_text(results, plan, points, &e);
     if (figures)
       s += "![" + e.title + "](figures/effect_" + e.name + ".png)\n\n";
     s += cell_rows(job, results, points, &e);
@@ -224,8 +249,7 @@ std::string sweep_report_markdown(const SweepJob& job, const std::vector<CellRes
     std::vector<std::size_t> points{b.point};
     if (const std::size_t base = plan.baseline_point(); base < plan.points.size()) points.insert(points.begin(), base);
     s += "\n## Bundle: " + b.title + "\n\n";
-    s += "Plant: `" + results[cell_index(plan, b.point, 0)].effects_text + "` (the strategies' own overlays apply "
-         "on top). " + std::to_string(st.devices) + " devices of seed " + std::to_string(st.seed) + " per cell.\n\n";
+    s += plants_text(results, plan, points, nullptr);
     if (figures) s += "![" + b.title + "](figures/bundle_" + b.name + ".png)\n\n";
     s += cell_rows(job, results, points, nullptr);
     s += verdict_table(job, results, {b.point}, nullptr);
@@ -234,10 +258,7 @@ std::string sweep_report_markdown(const SweepJob& job, const std::vector<CellRes
     s += "\n## Baseline: the plant of §2\n\n";
     s += cell_rows(job, results, {plan.baseline_point()}, nullptr);
   }
-  if (!plan.comparisons.empty())
-    s += "\nThe verdicts: R2R-IM keeps its advantage (§10) where its median NRMSE_z is below R2R-DM's (it tracks "
-         "the position reference better) and its median v_c/v_c,30V is at most " + pct(st.soft_landing) +
-         " (it lands softly); the t_c − t_ref width (p90 − p10) is shown beside, each strategy at its own K.\n";
+
   return s;
 }
 
