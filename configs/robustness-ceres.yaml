@@ -43,18 +43,17 @@ robustness:
       title: current sensor offset
       axis: "offset [A]"
       key: plant.effects.current_sensor.offset
-      values: [1.0e-3, 5.0e-3]
+      values: [2.0e-3]
     - name: noise          # white current noise (the noise variant of §9), no ADC
       title: current noise
       axis: "sigma [A]"
       key: plant.sensor.current_sigma
-      values: [0.5e-3, 1.0e-3]
-    - name: adc            # quantisation alone, 12 and 10 bits over ±1 A
+      values: [1.0e-3]
+    - name: adc            # quantisation alone, 12 bits over ±1 A (the ADC of the realistic bundle)
       title: current ADC
       axis: "ADC step [mA]"
       points:
         - {value: 0.488, label: 12bit, set: {plant: {sensor: {adc: true, adc_bits: 12}}}}
-        - {value: 1.95, label: 10bit, set: {plant: {sensor: {adc: true, adc_bits: 10}}}}
     - name: filter         # anti-alias filter: magnitude its time constant 1/(2 pi f_c)
       title: anti-alias filter
       axis: "1/(2 pi f_c) [us]"
@@ -76,17 +75,17 @@ robustness:
       title: driver voltage drop
       axis: "V_drop [V]"
       key: plant.effects.driver.drop
-      values: [0.25, 0.5]
+      values: [0.5]
     - name: lag
       title: driver lag
       axis: "tau_u [s]"
       key: plant.effects.driver.lag
-      values: [2.0e-6, 5.0e-6]
+      values: [5.0e-6]
     - name: restitution    # §11.7
       title: restitution
       axis: "e [1]"
       key: plant.contact.restitution
-      values: [0.1, 0.3]
+      values: [0.3]
 
   bundles:
     - name: realistic      # §11: eps 0.03, kappa 0.02, 1 mA + 12-bit ADC + 50 kHz filter, gain 1.01, 0.3 V drop,

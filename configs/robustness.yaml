@@ -38,7 +38,6 @@ robustness:
       axis: "peak delta_T [K]"
       read: [400]          # hot: the drift's worst; K = 600 is cold again
       points:
-        - {value: 20, set: {plant: {effects: {drift: {temperature: [[1, 0], [200, 20], [400, 20], [600, 0]]}}}}}
         - {value: 40, set: {plant: {effects: {drift: {temperature: [[1, 0], [200, 40], [400, 40], [600, 0]]}}}}}
     - name: spring_step    # §11.3: spring fatigue, a re-mounted device: k_s changes at operation 300
       title: step change of k_s at operation 300
@@ -46,7 +45,6 @@ robustness:
       read: [310]          # just after the step; K = 600: what adaptation recovered
       points:
         - {value: -0.03, label: down3pct, set: {plant: {effects: {drift: {steps: [{operation: 300, parameter: k_s, relative: -0.03}]}}}}}
-        - {value: -0.1, label: down10pct, set: {plant: {effects: {drift: {steps: [{operation: 300, parameter: k_s, relative: -0.1}]}}}}}
     - name: sensor_gain    # §11.4
       title: current sensor gain
       axis: "sensor gain [1]"
@@ -57,18 +55,17 @@ robustness:
       title: current sensor offset
       axis: "offset [A]"
       key: plant.effects.current_sensor.offset
-      values: [1.0e-3, 5.0e-3]
+      values: [2.0e-3]
     - name: noise          # white current noise (the noise variant of §9), no ADC
       title: current noise
       axis: "sigma [A]"
       key: plant.sensor.current_sigma
-      values: [0.5e-3, 1.0e-3]
-    - name: adc            # quantisation alone, 12 and 10 bits over ±1 A
+      values: [1.0e-3]
+    - name: adc            # quantisation alone, 12 bits over ±1 A (the ADC of the realistic bundle)
       title: current ADC
       axis: "ADC step [mA]"
       points:
         - {value: 0.488, label: 12bit, set: {plant: {sensor: {adc: true, adc_bits: 12}}}}
-        - {value: 1.95, label: 10bit, set: {plant: {sensor: {adc: true, adc_bits: 10}}}}
     - name: filter         # anti-alias filter: magnitude its time constant 1/(2 pi f_c)
       title: anti-alias filter
       axis: "1/(2 pi f_c) [us]"
@@ -90,17 +87,17 @@ robustness:
       title: driver voltage drop
       axis: "V_drop [V]"
       key: plant.effects.driver.drop
-      values: [0.25, 0.5]
+      values: [0.5]
     - name: lag
       title: driver lag
       axis: "tau_u [s]"
       key: plant.effects.driver.lag
-      values: [2.0e-6, 5.0e-6]
+      values: [5.0e-6]
     - name: restitution    # §11.7
       title: restitution
       axis: "e [1]"
       key: plant.contact.restitution
-      values: [0.1, 0.3]
+      values: [0.3]
 
   bundles:
     - name: realistic      # §11: eps 0.03, kappa 0.02, 1 mA + 12-bit ADC + 50 kHz filter, gain 1.01, 0.3 V drop,
@@ -111,8 +108,9 @@ robustness:
   strategies:
     - label: nelder_mead   # R2R-IM (§7)
       strategy: {id: nelder_mead}
-    - label: subspace      # R2R-IM: Nelder-Mead in the directions the cost can see
+    - label: subspace      # R2R-IM: Nelder-Mead in the directions the cost can see (devices 0..49: the cost)
       strategy: {id: subspace}
+      devices: 50
       read: [30, 600]
     - label: r2r_dm        # R2R-DM with the exact impact speed (an oracle on hardware), also in the bundle
       strategy: {id: r2r_dm}

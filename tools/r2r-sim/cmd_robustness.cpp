@@ -38,7 +38,7 @@ const char* kFooter =
     "  the config FILE: every section of an ordinary config is the base of every cell (plant, mapping, timeline,\n"
     "  strategy defaults); its 'robustness' section is the plan: devices, operations, seed, chunk_devices,\n"
     "  threads, baseline, effects (each a config key and its magnitudes, or points with their own overlays),\n"
-    "  bundles, strategies (each a label, a strategy and optionally its own overlay, K and the operations to\n"
+    "  bundles, strategies (each a label, a strategy and optionally its own overlay, N, K and the operations to\n"
     "  read), comparisons (R2R-IM against R2R-DM) and soft_landing (docs/config.md, docs/robustness.md).\n"
     "Does:\n"
     "  composes every cell (base + plant overlay + strategy overlay), validates all of them before any work (a\n"
