@@ -6,7 +6,8 @@
 #   - the merge as a job that depends on both (afterok);
 #   - `r2r-sim merge` refuses the set while shard 1 is incomplete (exit 5, naming it);
 #   - shard 1 gets SIGTERM (scancel --signal=TERM --full), requeues itself and completes with --resume;
-#   - the merge job then runs, and its outputs equal those of a single-process run byte for byte.
+#   - the merge job then runs, and its outputs equal those of a single-process run byte for byte;
+#   - a tiny robustness sweep (r2r-sim robustness) in 2 shards and its merge job: the same bytes as a single run.
 # Every wait is for an event (a line in a log, a number of record files, a job state); the time limits only stop
 # a hung cluster. Every daemon is stopped by its PID on exit, on failure too.
 #
@@ -274,9 +275,48 @@ diff -r -x records -x manifest.json "$T/single" "$T/mc/results" >"$T/log/diff.ou
 compared=$(cd "$T/mc/results" && find . -type f | sort)
 [ "$(echo "$compared" | wc -l)" -ge 8 ] || fail "too few merged outputs: $compared"
 step "merged outputs identical to the single-process run, byte for byte: $(echo $compared)"
+
+# --- the robustness sweep as an array ------------------------------------------------------------------------------
+# A tiny sweep (the baseline and one effect x two strategies, 6 devices x 20 operations, chunks of 2 devices) in 2
+# shards through the same array script, the merge as a job afterok; its outputs must equal a single run's.
+rcfg=$T/robustness.yaml
+cat >"$rcfg" <<'EOF'
+mapping: stops
+robustness:
+  devices: 6
+  operations: 20
+  seed: 1
+  chunk_devices: 2
+  effects:
+    - {name: eddy, key: plant.effects.eddy.epsilon, values: [0.05]}
+  strategies:
+    - {label: nelder_mead, strategy: {id: nelder_mead}}
+    - {label: r2r_dm, strategy: {id: r2r_dm}}
+  comparisons:
+    - {im: nelder_mead, dm: r2r_dm}
+EOF
+"$r2r_sim" robustness --config "$rcfg" --out "$T/rob-single" >"$T/log/rob-single.out" 2>&1 ||
+  fail "the single-process robustness run failed: $(cat "$T/log/rob-single.out")"
+step "single-process robustness run: $(grep -m1 '^robustness: 4 cells' "$T/log/rob-single.out")"
+rob_array=$(R2R_SHARDS=2 "${submit[@]}" --array=0-1 scripts/r2r-sim-array.sbatch robustness "$rcfg" "$T/rob")
+rob_merge=$(sbatch --parsable --chdir="$T/jobs" --output="$T/jobs/rob-merge-%j.out" --cpus-per-task=1 --mem=2G \
+  --job-name=r2r-rob-merge --dependency="afterok:$rob_array" \
+  --wrap "$r2r_sim merge --out $T/rob/results $T/rob/shard-0 $T/rob/shard-1")
+step "submitted: the robustness sweep's 2 shards as array job $rob_array, its merge as job $rob_merge"
+wait_for "the robustness shards to complete" 300 all_completed "$rob_array"
+rob_merge_done() { [ "$(job_field "$rob_merge" JobState)" != PENDING ] && [ "$(job_field "$rob_merge" JobState)" != RUNNING ]; }
+wait_for "the robustness merge job to end" 300 rob_merge_done
+[ "$(job_field "$rob_merge" JobState)" = COMPLETED ] && [ "$(job_field "$rob_merge" ExitCode)" = 0:0 ] ||
+  fail "the robustness merge job ended $(job_field "$rob_merge" JobState): $(cat "$T/jobs/rob-merge-$rob_merge.out")"
+diff -r -x records -x manifest.json "$T/rob-single" "$T/rob/results" >"$T/log/rob-diff.out" ||
+  fail "the merged robustness outputs differ from the single-process run: $(head -20 "$T/log/rob-diff.out")"
+rob_compared=$(cd "$T/rob/results" && find . -type f | sort)
+[ "$(echo "$rob_compared" | wc -l)" -ge 10 ] || fail "too few merged robustness outputs: $rob_compared"
+step "merged robustness outputs identical to the single-process run, byte for byte: $(echo $rob_compared)"
+
 echo "--- the log of shard 1 (job ${held}_1)"
 sed 's/^/    /' "$held_log"
 echo "--- the jobs (scontrol show job)"
 scontrol -o show job | awk '{ printf "   "; for (i = 1; i <= NF; i++)
   if ($i ~ /^(JobId|ArrayJobId|ArrayTaskId|JobName|JobState|Restarts|ExitCode)=/) printf " %s", $i; print "" }'
-say "every check passed in $((SECONDS - start)) s (robustness sweep: not run, r2r-sim has no sharded robustness subcommand yet)"
+say "every check passed in $((SECONDS - start)) s"
