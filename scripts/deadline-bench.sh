@@ -12,7 +12,8 @@
 # docs/daemon.md). The state directory is on /dev/shm (fsync on, as shipped); the config is configs/r2rd.yaml
 # with strategy.id, daemon.sim.rate (and realtime) set. r2rd, the driver and the hog run at the niceness
 # R2R_BENCH_NICE (default 0); R2R_BUILD is the build directory (default build); R2R_BENCH_HOG_RUNNING=1 when the
-# caller runs the hog itself. Each run's files stay in
+# caller runs the hog itself; R2R_BENCH_SED one more sed expression for the config, R2R_BENCH_TAG a suffix of
+# the run's name. Each run's files stay in
 # /tmp/r2r-deadline-bench/<name>/ until the next run of that name.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -23,7 +24,7 @@ export LD_LIBRARY_PATH="$build/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"  # a co
 case $plant in sim | driver) ;; *) echo "plant: sim or driver" >&2; exit 2 ;; esac
 case $load in idle | hog) ;; *) echo "load: idle or hog" >&2; exit 2 ;; esac
 case $rt in "" | rt) ;; *) echo "the 6th argument is rt or nothing" >&2; exit 2 ;; esac
-name="$strategy-$plant-$rate-$load${rt:+-rt}"
+name="$strategy-$plant-$rate-$load${rt:+-rt}${R2R_BENCH_TAG:-}"
 work=/tmp/r2r-deadline-bench/$name
 state=/dev/shm/r2r-deadline-bench-$name
 rm -rf "$work" "$state"
@@ -31,7 +32,7 @@ mkdir -p "$work" "$state"
 rt_enabled=false
 [ -z "$rt" ] || rt_enabled=true
 sed -e "s/^  id: nelder_mead .*/  id: $strategy/" -e "s/^    rate: 20 .*/    rate: $rate/" \
-  -e "s/^    enabled: false .*/    enabled: $rt_enabled/" configs/r2rd.yaml >"$work/r2rd.yaml"
+  -e "s/^    enabled: false .*/    enabled: $rt_enabled/" -e "${R2R_BENCH_SED:-s/^//}" configs/r2rd.yaml >"$work/r2rd.yaml"
 grep -q "id: $strategy" "$work/r2rd.yaml" && grep -q "rate: $rate" "$work/r2rd.yaml" || {
   echo "deadline-bench: could not set strategy.id / daemon.sim.rate in $work/r2rd.yaml" >&2
   exit 1

@@ -629,6 +629,7 @@ void AdaptationWorker::process(OpSlot* slot) {
   if (ready_ns > 0)
     o.body["compute_us"] = static_cast<double>(std::max<std::int64_t>(0, ready_ns - slot->captured_ns)) / 1e3;
   o.body["adapt_us"] = static_cast<double>(proto::monotonic_ns() - t0 - waited_ns) / 1e3;
+  o.body["received_us"] = static_cast<double>(t0 - slot->captured_ns) / 1e3;
   o.state = snapshot();
 
   shared_.returned_ops.push(slot);
