@@ -15,7 +15,8 @@ class ControlProtocol : public ::testing::Test {
     config_ = config_from(source("configs/r2rd.yaml"), d_ / "r2rd.yaml",
                           {{"event_queue: 256 ", "event_queue: 8 "}, {"max_clients: 16", "max_clients: 6"},
                            {"max_subscribers: 8", "max_subscribers: 2"}, {"max_pending: 16", "max_pending: 2"},
-                           {"fsync: true ", "fsync: false"}});
+                           {"fsync: true ", "fsync: false"},
+                           kPatient});  // a strategy change takes effect at the next operation, not a later one
     daemon_ = std::make_unique<Daemon>(d_, config_);
     daemon_->start({"--trigger", "manual"});
     ASSERT_TRUE(c_.connect(daemon_->control())) << daemon_->process.err();
