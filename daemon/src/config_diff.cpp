@@ -58,6 +58,7 @@ std::vector<std::string> restart_only_changes(const Config& a, const DaemonOptio
   check(ao.history_memory == bo.history_memory && ao.history_segment_operations == bo.history_segment_operations &&
             ao.history_keep_segments == bo.history_keep_segments && ao.fsync == bo.fsync,
         "daemon.history / daemon.persist", "old", "new");
+  check(a.actuation == b.actuation, "actuation", to_string(a.actuation), to_string(b.actuation));
   check(a.timeline.f_s == b.timeline.f_s, "timeline.f_s", std::to_string(a.timeline.f_s),
         std::to_string(b.timeline.f_s));
   check(a.timeline.samples() == b.timeline.samples(), "timeline (samples per window)",

@@ -91,6 +91,15 @@ std::vector<ConfigError> check_config(const DaemonArgs& args, ConfigLoad* load, 
   std::stable_sort(errors.begin(), errors.end(), [](const ConfigError& a, const ConfigError& b) {
     return a.line != b.line ? a.line < b.line : a.column < b.column;
   });
+  // Flux actuation runs in r2r-sim (run, montecarlo, sensitivity); r2rd's plants play voltage profiles only, so
+  // it is refused rather than played as voltage actuation.
+  if (load->config.actuation == Actuation::flux) {
+    ConfigError e{args.config_path, 0, 0, "actuation",
+                  "r2rd plays voltage profiles only (actuation: flux runs in r2r-sim); use actuation: voltage"};
+    if (const auto at = load->config.positions.find("actuation"); at != load->config.positions.end())
+      e.line = at->second.line, e.column = at->second.column;
+    errors.push_back(e);
+  }
   if (!errors.empty()) return errors;
   *options = dload.options;
   apply(args, options);

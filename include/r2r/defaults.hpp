@@ -19,6 +19,10 @@ inline constexpr double kRatedVoltage = 30.0;         // V, the uncontrolled act
 inline constexpr double kPullInMaxDuration = 20.0e-3; // s
 inline constexpr double kDriverPullInPulse = 10.0e-3; // s, fixed pulse a real driver applies on request
 
+// Flux actuation: the driver's flux-tracking loop (docs/model.md "Flux actuation").
+inline constexpr double kFluxLoopKp = 5.0e4;          // K_p, 1/s: the error halves every sample (1 − K_p/f_s = 0.5)
+inline constexpr double kFluxLoopKi = 0.0;            // K_i, 1/s²: none (an integral lags the model's error, ε ẋ3)
+
 // Contact model (§2).
 inline constexpr double kRestitution = 0.0;           // e, 1
 inline constexpr double kStickingSpeed = 1.0e-3;      // rebounds slower than this stick, m/s

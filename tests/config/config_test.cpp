@@ -171,6 +171,7 @@ model: {eddy: true, theta10_nominal: 5.0e-4, theta10_scale: 2.0e-3, theta10_boun
 adequacy: {factor: 5, window: 30, warmup: 40, sigma: 1.0e-3, numerical_floor: 2.0e-12}
 supply: {u_min: -24, u_max: 36}
 pull_in: {rated_voltage: 24, max_duration: 15.0e-3, driver_pulse: 5.0e-3}
+actuation: flux
 plant:
   integrator: cvode
   substeps: 4
@@ -178,6 +179,7 @@ plant:
   contact: {restitution: 0.3, sticking_speed: 2.0e-3, resolution: 2.0e-6, near_gap: 20.0e-6}
   sensor: {current_sigma: 1.0e-3, adc: true, adc_bits: 14, adc_range: 2.0, resistance_sigma: 0.1, impact_sensor: false}
   noise_seed: 77
+  flux_loop: {kp: 1.0e4, ki: 2.0e6}
   effects:
     preset: none
     eddy: {epsilon: 0.01}
@@ -243,6 +245,9 @@ TEST(ConfigKeys, EveryKeyIsReadIntoItsField) {
   EXPECT_EQ(c.plant.sensor.resistance_sigma, 0.1);
   EXPECT_FALSE(c.plant.sensor.impact_sensor);
   EXPECT_EQ(c.plant.noise_seed, 77u);
+  EXPECT_EQ(c.actuation, Actuation::flux);
+  EXPECT_EQ(c.plant.flux_loop.kp, 1.0e4);
+  EXPECT_EQ(c.plant.flux_loop.ki, 2.0e6);
   EXPECT_EQ(c.strategy.id, "ceres");
   EXPECT_EQ(c.strategy.adapted, (std::vector<int>{1, 2, 8}));
   EXPECT_EQ(c.strategy.bound_lower, 0.25);
@@ -668,6 +673,8 @@ TEST(ConfigDocs, DocumentedDefaultsAreThoseOfDefaultsHpp) {
       {"plant.sensor.adc_range", defaults::kAdcRange},
       {"plant.substeps", SimOptions{}.substeps},
       {"plant.rtol", SimOptions{}.rtol},
+      {"plant.flux_loop.kp", defaults::kFluxLoopKp},
+      {"plant.flux_loop.ki", defaults::kFluxLoopKi},
       {"strategy.initial_step", defaults::kSimplexStep},
       {"model.theta10_nominal", ModelOptions{}.theta10_nominal},
       {"model.theta10_scale", defaults::kTheta10Scale},
@@ -699,6 +706,7 @@ TEST(ConfigDocs, DocumentedDefaultsAreThoseOfDefaultsHpp) {
   EXPECT_EQ(doc.at("model.eddy"), "false");
   EXPECT_FALSE(ModelOptions{}.eddy);
   EXPECT_EQ(doc.at("mapping"), to_string(Config{}.mapping));
+  EXPECT_EQ(doc.at("actuation"), to_string(Config{}.actuation));
   EXPECT_EQ(doc.at("plant.integrator"), to_string(SimOptions{}.integrator));
   EXPECT_EQ(doc.at("strategy.id"), StrategySpec{}.id);
 }

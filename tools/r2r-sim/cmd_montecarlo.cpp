@@ -31,7 +31,7 @@ struct MonteCarloOptions {
 
 const char* kFooter =
     "Reads:\n"
-    "  the config FILE: timeline, mapping, supply, pull_in, plant (integrator, sensor noise), the strategies\n"
+    "  the config FILE: timeline, mapping, supply, pull_in, actuation, plant (integrator, effects), the strategies\n"
     "  ('strategies:' list; default R2R-IM nelder_mead and R2R-DM r2r_dm) and the 'montecarlo' section (devices,\n"
     "  operations, seed, chunk_devices, threads, labels; docs/config.md). The flags override the section.\n"
     "Does:\n"

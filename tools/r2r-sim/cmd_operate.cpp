@@ -6,6 +6,7 @@
 #include "command.hpp"
 #include "operation_output.hpp"
 #include "r2r/control/flat_controller.hpp"
+#include "r2r/experiment/operation_cycle.hpp"
 #include "r2r/experiment/metrics.hpp"
 #include "r2r/plant/simulated_relay.hpp"
 #include "r2r/plant/plant_theta.hpp"
@@ -31,7 +32,7 @@ struct OperateOptions {
 
 const char* kFooter =
     "Reads:\n"
-    "  the config FILE (device, timeline, mapping, supply, pull_in, plant sections); --rho or --seed/\n"
+    "  the config FILE (device, timeline, mapping, supply, pull_in, actuation, plant); --rho or --seed/\n"
     "  --device-index replace its device (the stops z_min, z_max stay the config's).\n"
     "Does:\n"
     "  theta-hat = theta1..theta6 (and theta8, theta9) of the nominal device (nominal rho with the config's stops)\n"
@@ -83,7 +84,7 @@ Status run_operate(const OperateOptions& o) {
   }
 
   Capture capture;
-  if (const PlantFault fault = plant.execute(profile.u, kOperationId, &capture); !fault.ok)
+  if (const PlantFault fault = actuate(plant, cfg.actuation, profile, theta_hat(7), kOperationId, &capture); !fault.ok)
     return fail(ExitCode::internal, "the simulated relay refused the profile: " + fault.reason);
   const SimTrace& trace = plant.trace();
   const OperationMetrics m = compute_metrics(cfg.timeline, rho, cfg.plant.contact, profile, capture, trace);
@@ -94,6 +95,7 @@ Status run_operate(const OperateOptions& o) {
   summary["operation"] = kOperationId;
   summary["mapping"] = to_string(cfg.mapping);
   summary["integrator"] = to_string(cfg.plant.integrator);
+  summary["actuation"] = to_string(cfg.actuation);
   summary["effects"] = nlohmann::json::parse(effects_json(cfg.plant));  // §11: "none" or the effects
   summary["theta_hat"] = theta_json(theta_hat);
   summary["theta_true"] = theta_json(plant_theta(rho, cfg.plant.effects));
@@ -108,7 +110,9 @@ Status run_operate(const OperateOptions& o) {
 
   StagedOutput out(o.out_dir);
   if (Status s = out.open(); !s.ok()) return s;
-  const OperationSeries series{&cfg.timeline, &rho, profile.u, capture.i, profile.y2_hat, trace.z, trace.v};
+  // Under flux actuation the voltage is the driver loop's.
+  const std::vector<double>& u = capture.u.empty() ? profile.u : capture.u;
+  const OperationSeries series{&cfg.timeline, &rho, u, capture.i, profile.y2_hat, trace.z, trace.v};
   const PlotRequest plot{!o.no_plot, "r2r-sim operate: mapping " + std::string(to_string(cfg.mapping)) +
                                          ", integrator " + to_string(cfg.plant.integrator) + ", J = " +
                                          format_short(m.J) + " A^2*s, v_c = " + format_short(m.v_c) + " m/s"};

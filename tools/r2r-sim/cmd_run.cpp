@@ -46,7 +46,7 @@ struct RunOptions {
 
 const char* kFooter =
     "Reads:\n"
-    "  the config FILE (device, timeline, mapping, supply, pull_in, plant, strategy). --strategy replaces\n"
+    "  the config FILE (device, timeline, mapping, supply, pull_in, actuation, plant, strategy). --strategy replaces\n"
     "  strategy.id, --options replaces strategy.options (a YAML mapping, e.g. '{impact: first}' or\n"
     "  '{algorithm: LN_SBPLX}'), --mapping replaces mapping, --rho or --seed/--device-index replace device.\n"
     "  The strategy plugin r2r_strategy_<ID>.so is searched in $R2R_PLUGIN_PATH (colon-separated), then next\n"
@@ -204,6 +204,7 @@ Status run_strategy(const RunOptions& o, const Config& cfg, std::uint64_t K, con
   summary["mapping"] = to_string(cfg.mapping);
   summary["integrator"] = to_string(cfg.plant.integrator);
   summary["effects"] = nlohmann::json::parse(effects_json(cfg.plant));  // §11: "none" or the effects
+  summary["actuation"] = to_string(cfg.actuation);
   summary["device"] = rho_json(rho);
   summary["device_spec"] = device_spec_json(cfg.device);
   summary["theta_true"] = theta_json(plant_theta(rho, cfg.plant.effects));

@@ -149,6 +149,9 @@ std::string report_markdown(const ReportInput& in) {
                                             num(job.config.plant.sensor.adc_range) + " A"
                                       : std::string());
   s += ". Plant effects (§11): `" + effects_text(job.config.plant) + "`";
+  if (job.config.actuation == Actuation::flux)  // said only then: the reports of voltage actuation stay as they were
+    s += ". Actuation: `flux` (the driver's flux loop: K_p = " + num(job.config.plant.flux_loop.kp) + " 1/s, K_i = " +
+         num(job.config.plant.flux_loop.ki) + " 1/s²)";
   s += ". Every strategy sees the same devices and noise streams (paired comparison). Percentiles across devices "
        "are Hyndman–Fan type 7 with NaN (no impact, not closed) ranked as +∞; `+inf` in a cell means more than "
        "that share of the devices had no value.\n\n";
@@ -314,6 +317,7 @@ nlohmann::json summary_json(const ReportInput& in) {
   return {{"config", job.config_source},
           {"mapping", to_string(job.config.mapping)},
           {"effects", nlohmann::json::parse(effects_json(job.config.plant))},
+          {"actuation", to_string(job.config.actuation)},
           {"devices", devices_in_results(job)},
           {"device_index", job.device_index.empty() ? nlohmann::json(nullptr) : nlohmann::json(job.device_index)},
           {"operations", job.settings.operations},

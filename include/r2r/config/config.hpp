@@ -63,6 +63,7 @@ struct Config {
   ModelOptions model;          // the controller's model: §3, or extended with the eddy loop θ10 (§11)
   SupplyLimits supply;
   PullIn pull_in;
+  Actuation actuation = Actuation::voltage;  // what the driver is handed: the voltage, or u_ff and x3_ref
   SimOptions plant;            // integrator, contact, sensor, noise keys
   StrategySpec strategy;
   std::vector<StrategySpec> strategies;  // experiment: several strategies side by side (may be empty)

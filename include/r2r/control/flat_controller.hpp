@@ -15,6 +15,7 @@ struct Profile {
   std::vector<double> u_ff;         // unclipped u_ff(t_k + 1/(2 f_s)), V
   std::vector<double> y1_hat;       // predicted x1 at t_k, H⁻¹
   std::vector<double> y2_hat;       // predicted (unclipped) coil current at t_k, A (î with the extended model)
+  std::vector<double> x3_ref;       // flux linkage x3 at t_k, Wb: the reference of flux actuation
   int clipped = 0;                  // samples where u ≠ u_ff
   void resize(int n);
   int size() const { return static_cast<int>(u.size()); }

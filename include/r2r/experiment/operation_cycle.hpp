@@ -10,6 +10,7 @@
 
 #include "r2r/adapt/strategy_instance.hpp"
 #include "r2r/control/flat_controller.hpp"
+#include "r2r/plant/flux_loop.hpp"
 #include "r2r/plant/plant.hpp"
 
 namespace r2r {
@@ -25,6 +26,11 @@ struct PlannedOperation {
   std::string fallback_reason; // why the ask was not used ("" when it was)
   Profile profile;
 };
+
+// Plays `profile` on `plant` as `actuation` says: its voltage u, or (flux) u as the feedforward u_ff with the
+// flux reference x3_ref and R_hat (θ̂7 of the profile) as the driver's R̂.
+PlantFault actuate(Plant& plant, Actuation actuation, const Profile& profile, double R_hat, std::int64_t operation,
+                   Capture* out);
 
 class OperationCycle {
  public:

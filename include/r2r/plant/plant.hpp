@@ -23,6 +23,18 @@ struct Capture {
   bool closed = false;          // held closed at t_f
   bool pull_in_applied = false; // the pull-in guarantee ran
   bool failure = false;         // still not closed after the pull-in phase (a simulator knows; a driver cannot)
+  // Flux actuation: the voltage the driver's loop commanded over [t_k, t_k+1), V, and how many of those samples
+  // hit a supply rail. Empty (and 0) in voltage actuation, where the command is the profile itself.
+  std::vector<double> u;
+  int clipped = 0;
+};
+
+// Flux actuation (docs/model.md): what the driver's flux loop is given for one operation, sample k of each span
+// for t_k. The loop forms u_k = clip(u_ff,k + K_p (x3_ref,k − λ̂_k) + K_i Σ …) with λ̂ from its R̂.
+struct FluxReference {
+  std::span<const double> u_ff;    // the feedforward held over [t_k, t_k+1) (the voltage profile), V
+  std::span<const double> x3_ref;  // the flux-linkage reference at t_k, Wb
+  double R_hat = 0;                // the coil resistance the driver integrates λ̂ with, Ω
 };
 
 // A fault: the plant could not do what was asked (not an outcome of the operation).
@@ -42,6 +54,12 @@ class Plant {
   virtual double power_up_resistance() = 0;
   // Plays u (held over [t_k, t_k+1)) and fills `out`. `operation` keys the noise streams and tags the capture.
   virtual PlantFault execute(std::span<const double> u, std::int64_t operation, Capture* out) = 0;
+  // Flux actuation: the driver tracks `ref` with its loop and reports what it commanded in Capture::u. A plant
+  // whose driver cannot track flux returns a fault.
+  virtual PlantFault execute(const FluxReference& ref, std::int64_t operation, Capture* out) {
+    (void)ref, (void)operation, (void)out;
+    return {false, "this plant's driver cannot track a flux reference (actuation: flux)"};
+  }
 };
 
 }  // namespace r2r

@@ -45,6 +45,7 @@ struct SimTrace {
   std::vector<double> z, v, lambda;      // at the sample instants t_k of the window, m, m/s, Wb
   std::vector<double> i;                 // coil current just after u_k is applied, i(t_k⁺) (noise-free), A
   std::vector<double> u;                 // voltage applied at t_k⁺ (after the driver stage), V
+  std::vector<double> lambda_hat;        // flux actuation: the driver's λ̂ at t_k, Wb (empty in voltage actuation)
   std::vector<Impact> impacts;           // every arrival at z_min, window and pull-in phase
   std::vector<double> take_offs;         // departures from z_min beyond the contact resolution, s
   double t_near = kNaN;                  // first time the gap falls below near_gap, s

@@ -11,6 +11,7 @@
 #include "r2r/plant/current_sensor.hpp"
 #include "r2r/plant/driver.hpp"
 #include "r2r/plant/effects.hpp"
+#include "r2r/plant/flux_loop.hpp"
 #include "r2r/plant/plant.hpp"
 #include "r2r/plant/relay_state.hpp"
 #include "r2r/plant/sensor_options.hpp"
@@ -34,7 +35,8 @@ struct SimOptions {
   std::uint64_t device_index = 0;  // i of §8
   PlantEffects effects;            // §11: all off by default
   SupplyLimits supply;             // the driver's rails, clipping its output when effects.driver is active
-                                   // (the loader copies Config::supply here)
+                                   // and the flux loop's (the loader copies Config::supply here)
+  FluxLoopOptions flux_loop;       // the driver's flux loop, used by execute(FluxReference)
   // Diagnostic (CVODE only): integrate the energy flows of the operation into SimTrace::energy.
   bool energy_ledger = false;
   std::string validate() const;
@@ -50,6 +52,8 @@ class SimulatedRelay final : public Plant {
 
   double power_up_resistance() override;
   PlantFault execute(std::span<const double> u, std::int64_t operation, Capture* out) override;
+  // Flux actuation: the flux loop (plant/flux_loop.hpp) forms each u_k in front of the driver stage.
+  PlantFault execute(const FluxReference& ref, std::int64_t operation, Capture* out) override;
 
   // The ground truth of the last execute().
   const SimTrace& trace() const { return trace_; }
@@ -59,9 +63,10 @@ class SimulatedRelay final : public Plant {
   const SimOptions& options() const { return options_; }
 
  private:
-  void play(std::span<const double> u, NoiseStream& noise, Capture* out);
+  PlantFault run(std::span<const double> u, const FluxReference* flux, std::int64_t operation, Capture* out);
+  void play(std::span<const double> u, const FluxReference* flux, NoiseStream& noise, Capture* out);
   template <bool kPlain>
-  void play_with(std::span<const double> u, NoiseStream& noise, Capture* out);
+  void play_with(std::span<const double> u, const FluxReference* flux, NoiseStream& noise, Capture* out);
 
   Rho rho_;
   Rho playing_;  // the ρ the integrator holds (rho_at of the last operation)
@@ -72,6 +77,7 @@ class SimulatedRelay final : public Plant {
   std::unique_ptr<HybridIntegrator> integrator_;
   Driver driver_;
   CurrentSensor sensor_;
+  FluxLoop flux_loop_;
 };
 
 }  // namespace r2r

@@ -194,6 +194,9 @@ std::vector<ConfigError> Config::validate() const {
   for (std::size_t i = 0; i < strategies.size(); ++i)
     add("strategies[" + std::to_string(i) + "]", strategies[i].validate(mapping, model));
 
+  // The flux loop runs at the timeline's sample rate.
+  if (timeline.validate().empty()) add("plant.flux_loop", plant.flux_loop.validate(timeline.dt()));
+
   // The plant's effects against the rest of the config.
   const PlantEffects& fx = plant.effects;
   if (timeline.validate().empty() && fx.current_sensor.delay >= timeline.samples())

@@ -213,6 +213,9 @@ void read_plant(const MapReader& top, const DeviceSpec& device, SimOptions* o) {
   sensor.read("adc_range", &o->sensor.adc_range);
   sensor.read("resistance_sigma", &o->sensor.resistance_sigma);
   sensor.read("impact_sensor", &o->sensor.impact_sensor);
+  const MapReader flux_loop = r.child("flux_loop", schema().flux_loop);
+  flux_loop.read("kp", &o->flux_loop.kp);
+  flux_loop.read("ki", &o->flux_loop.ki);
   read_effects(effects, o);
   // A seeded device keys its noise streams by (S, i) of §8 unless told otherwise.
   if (device.kind == DeviceSpec::Kind::seeded) {
@@ -313,6 +316,7 @@ void read_config(const YAML::Node& root, const std::string& yaml, YamlContext& c
   top.read_enum("mapping", {"paper", "stops"}, parse_mapping, &c->mapping);
   read_model(top, &c->model);
   read_limits(top, &c->supply, &c->pull_in);
+  top.read_enum("actuation", {"voltage", "flux"}, parse_actuation, &c->actuation);
   read_plant(top, c->device, &c->plant);
   c->plant.supply = c->supply;  // the driver stage clips to the same rails
   read_strategy(top.child("strategy", schema().strategy), &c->strategy);

@@ -11,14 +11,16 @@ namespace {
 
 Schema make_schema() {
   Schema s;
-  s.top = {"device", "timeline", "mapping", "model", "supply", "pull_in", "plant", "strategy", "strategies", "adequacy"};
+  s.top = {"device", "timeline", "mapping", "model", "supply", "pull_in", "actuation", "plant", "strategy", "strategies",
+           "adequacy"};
   for (const auto& e : extension_sections()) s.top.push_back(e);
   s.device = {"nominal", "rho", "seed", "index", "z_min", "z_max"};
   for (const char* n : Rho::names()) s.rho.emplace_back(n);
   s.timeline = {"t_p", "T", "t_f", "f_s", "margin", "margin_ramp"};
   s.supply = {"u_min", "u_max"};
   s.pull_in = {"rated_voltage", "max_duration", "driver_pulse"};
-  s.plant = {"integrator", "substeps", "rtol", "contact", "sensor", "noise_seed", "effects"};
+  s.plant = {"integrator", "substeps", "rtol", "contact", "sensor", "noise_seed", "flux_loop", "effects"};
+  s.flux_loop = {"kp", "ki"};
   s.contact = {"restitution", "sticking_speed", "resolution", "near_gap"};
   s.sensor = {"current_sigma", "adc", "adc_bits", "adc_range", "resistance_sigma", "impact_sensor"};
   s.effects = {"preset", "eddy", "gap", "drift", "driver", "current_sensor", "impact_sensor"};
@@ -67,6 +69,7 @@ const std::vector<std::string>& config_keys() {
     config_detail::add_section(&k, "plant", s.plant);
     config_detail::add_section(&k, "plant.contact", s.contact);
     config_detail::add_section(&k, "plant.sensor", s.sensor);
+    config_detail::add_section(&k, "plant.flux_loop", s.flux_loop);
     config_detail::add_section(&k, "plant.effects", s.effects);
     config_detail::add_section(&k, "plant.effects.eddy", s.eddy);
     config_detail::add_section(&k, "plant.effects.gap", s.gap);

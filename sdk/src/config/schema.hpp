@@ -17,6 +17,7 @@ struct Schema {
   std::vector<std::string> plant;
   std::vector<std::string> contact;   // plant.contact
   std::vector<std::string> sensor;    // plant.sensor
+  std::vector<std::string> flux_loop; // plant.flux_loop
   std::vector<std::string> effects;   // plant.effects
   std::vector<std::string> eddy, gap, drift, driver, current_sensor, impact_sensor;  // plant.effects.*
   std::vector<std::string> drift_step;  // every element of plant.effects.drift.steps

@@ -11,6 +11,7 @@ void Profile::resize(int n) {
   u_ff.resize(s);
   y1_hat.resize(s);
   y2_hat.resize(s);
+  x3_ref.resize(s);
 }
 
 namespace {
@@ -49,7 +50,8 @@ HeldBalance held_balance(const Theta& th, double x1) {
 }
 
 // FlatInversion::at for a held phase; false where at() would fail.
-bool held_point(const Theta& th, const HeldBalance& b, const FlatInversion::Shape& sh, double* y2, double* u) {
+bool held_point(const Theta& th, const HeldBalance& b, const FlatInversion::Shape& sh, double* y2, double* u,
+                double* x3_out) {
   if (!b.ok) return false;
   const double x3 = sh.a * b.X;
   const double x3_dot = sh.a_dot * b.X + sh.a * b.rate;
@@ -57,6 +59,7 @@ bool held_point(const Theta& th, const HeldBalance& b, const FlatInversion::Shap
   *y2 = x3 * (b.x1 + th(5) / (1.0 - x3 / th(6)));
   if (th(Theta::kEddy) != 0.0) *y2 += th(Theta::kEddy) * x3_dot;  // extended model, as in at()
   *u = x3_dot + th(7) * *y2;
+  *x3_out = x3;
   return true;
 }
 
@@ -83,24 +86,25 @@ Feasibility FlatController::compute(const Theta& th, Profile* out) const {
   std::string why;
   FlatPoint p;
   const HeldBalance open = held_balance(th, th(8)), closed = held_balance(th, th(9));
-  // x1, ŷ2 and u_ff at one instant: the held phases from their balance, the motion (and every failure) by at().
-  auto point = [&](const FlatInversion::Shape& sh, double* x1, double* y2, double* u) {
+  // x1, ŷ2, u_ff and x3 at one instant: the held phases from their balance, the motion (and every failure) by at().
+  auto point = [&](const FlatInversion::Shape& sh, double* x1, double* y2, double* u, double* x3) {
     if (sh.phase != Phase::motion) {
       const HeldBalance& b = sh.phase == Phase::pre_flux ? open : closed;
-      if (held_point(th, b, sh, y2, u)) return *x1 = b.x1, true;
+      if (held_point(th, b, sh, y2, u, x3)) return *x1 = b.x1, true;
     }
     if (!inv_.at(th, sh, &p, &why)) return false;
-    *x1 = p.x1, *y2 = p.y2, *u = p.u;
+    *x1 = p.x1, *y2 = p.y2, *u = p.u, *x3 = p.x3;
     return true;
   };
   for (int k = 0; k < n; ++k) {
     const auto s = static_cast<std::size_t>(k);
-    // ŷ at the sampling instant t_k, u at mid-interval.
-    double x1 = 0.0, y2 = 0.0, u_ff = 0.0, unused = 0.0;
-    if (!point(at_sample_[s], &x1, &y2, &unused)) return infeasible(k, tl.t(k), p.phase, why);
+    // ŷ and x3 at the sampling instant t_k, u at mid-interval.
+    double x1 = 0.0, y2 = 0.0, u_ff = 0.0, x3 = 0.0, unused = 0.0;
+    if (!point(at_sample_[s], &x1, &y2, &unused, &x3)) return infeasible(k, tl.t(k), p.phase, why);
     out->y1_hat[s] = x1;
     out->y2_hat[s] = y2;
-    if (!point(at_mid_[s], &x1, &unused, &u_ff)) return infeasible(k, tl.t(k) + 0.5 * tl.dt(), p.phase, why);
+    out->x3_ref[s] = x3;
+    if (!point(at_mid_[s], &x1, &unused, &u_ff, &unused)) return infeasible(k, tl.t(k) + 0.5 * tl.dt(), p.phase, why);
     const double u = std::clamp(u_ff, supply_.u_min, supply_.u_max);
     out->u_ff[s] = u_ff;
     out->u[s] = u;

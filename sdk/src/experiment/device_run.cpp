@@ -30,7 +30,7 @@ DeviceRun::DeviceRun(const Config& config, const Rho& rho, std::uint64_t noise_s
 StrategyStatus DeviceRun::step(OperationRecord* record) {
   ++k_;
   const StrategyStatus ask = cycle_.plan(strategy_, R_hat_, k_, &planned_);
-  const PlantFault fault = plant_.execute(planned_.profile.u, k_, &capture_);
+  const PlantFault fault = actuate(plant_, config_.actuation, planned_.profile, planned_.used(7), k_, &capture_);
   if (!fault.ok) return {R2R_ERR_INTERNAL, "plant: " + fault.reason};
   record->k = k_;
   record->metrics = compute_metrics(metrics_ref_, planned_.profile, capture_, plant_.trace());

@@ -96,8 +96,10 @@ std::string simulate_device(const DeviceJob& job, std::uint64_t index, DeviceRec
     if (op.fallback) flags |= record_flag::kFallback;
     if (m.clipped_samples > 0) flags |= record_flag::kClipped;
     const PlannedOperation& planned = run.last_planned();
-    if (adequacy.observe(k + 1, m.J, run.last_capture().i, planned.profile.y2_hat, planned.profile.u, planned.used(7))
-            .inadequate)
+    const Capture& capture = run.last_capture();
+    // Under flux actuation the voltage the coil saw is the driver loop's.
+    const std::vector<double>& u = capture.u.empty() ? planned.profile.u : capture.u;
+    if (adequacy.observe(k + 1, m.J, capture.i, planned.profile.y2_hat, u, planned.used(7)).inadequate)
       flags |= record_flag::kModelInadequate;
     out->flags[static_cast<std::size_t>(k)] = flags;
     if (operations_done != nullptr) operations_done->fetch_add(1, std::memory_order_relaxed);

@@ -67,7 +67,7 @@ OperationMetrics compute_metrics(const MetricsReference& ref, const Profile& pro
   m.nrmse_z = std::sqrt(err / ref.z_ref_squared_sum());
   m.closed_in_window = trace.closed_in_window;
   m.failure = !trace.closed_at_end;
-  m.clipped_samples = profile.clipped;
+  m.clipped_samples = capture.u.empty() ? profile.clipped : capture.clipped;  // flux actuation: the loop's
   m.R_hat = capture.R_hat;
   return m;
 }

@@ -71,6 +71,9 @@ std::string run_description(const Config& c, const MonteCarloSettings& s, const 
   // The effects of §11 (only when there are any, so that the records of the plant of §2 keep their fingerprint;
   // noise, ADC and restitution are on the lines above).
   if (p.effects.any()) d += "effects " + effects_text(p) + "\n";
+  // Flux actuation and its loop (only then, for the same reason).
+  if (c.actuation == Actuation::flux)
+    d += "actuation flux " + exact(p.flux_loop.kp) + " " + exact(p.flux_loop.ki) + "\n";
   const StrategySpec& sp = strategy.spec;
   d += "strategy " + strategy.label + " " + sp.id + " " + plugin_version + "\n";
   d += "options " + std::to_string(sp.options_yaml.size()) + " " + sp.options_yaml + "\n";

@@ -21,6 +21,12 @@ Theta OperationCycle::normalised(const StrategyProblem& problem, Theta theta, do
   return theta;
 }
 
+PlantFault actuate(Plant& plant, Actuation actuation, const Profile& profile, double R_hat, std::int64_t operation,
+                   Capture* out) {
+  if (actuation == Actuation::voltage) return plant.execute(profile.u, operation, out);
+  return plant.execute(FluxReference{profile.u, profile.x3_ref, R_hat}, operation, out);
+}
+
 StrategyStatus OperationCycle::plan(StrategyInstance& strategy, double R_hat, std::int64_t operation,
                                     PlannedOperation* out) {
   const StrategyProblem& problem = strategy.problem();
@@ -91,6 +97,7 @@ void OperationCycle::fall_back(const StrategyProblem& problem, const Theta* best
   out->profile.clipped = 0;
   std::fill(out->profile.u.begin(), out->profile.u.end(), 0.0);
   std::fill(out->profile.y2_hat.begin(), out->profile.y2_hat.end(), 0.0);
+  std::fill(out->profile.x3_ref.begin(), out->profile.x3_ref.end(), 0.0);  // flux actuation: no flux either
   out->fallback_reason += "; no feasible fallback (nominal infeasible)";
 }
 
@@ -105,7 +112,8 @@ Observation OperationCycle::observation(const PlannedOperation& planned, const C
   obs.failure = capture.failure;
   obs.i = capture.i;
   obs.y2_hat = planned.profile.y2_hat;
-  obs.u = planned.profile.u;
+  // Under flux actuation the driver's loop formed the voltage: the strategy is told what was applied.
+  obs.u = capture.u.empty() ? std::span<const double>(planned.profile.u) : std::span<const double>(capture.u);
   obs.f_s = controller_.timeline().f_s;
   obs.impact_measured = capture.impact_measured;
   obs.v_c = capture.v_c;

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 
 #include "r2r/control/flat_controller.hpp"
+#include "r2r/experiment/operation_cycle.hpp"
 #include "r2r/plant/simulated_relay.hpp"
 
 namespace r2r {
@@ -33,7 +34,7 @@ bool respond(const Config& config, const FlatController& fc, const Rho& device, 
   }
   SimulatedRelay plant(device, config.timeline, config.pull_in, config.plant);
   Capture capture;
-  if (PlantFault fault = plant.execute(profile.u, 1, &capture); !fault.ok) {
+  if (PlantFault fault = actuate(plant, config.actuation, profile, theta_hat(7), 1, &capture); !fault.ok) {
     *why = fault.reason;
     return false;
   }

@@ -29,6 +29,7 @@ void SimTrace::clear() {
   lambda.clear();
   i.clear();
   u.clear();
+  lambda_hat.clear();
   impacts.clear();
   take_offs.clear();
   t_near = kNaN;

@@ -24,7 +24,8 @@ SimulatedRelay::SimulatedRelay(const Rho& rho, const Timeline& timeline, const P
       pull_in_(pull_in),
       options_(options),
       driver_(options.effects.driver, options.supply),
-      sensor_(options.effects.current_sensor, options.sensor, timeline.dt()) {
+      sensor_(options.effects.current_sensor, options.sensor, timeline.dt()),
+      flux_loop_(options.flux_loop, options.supply, timeline.dt()) {
   const DynamicsOptions& dyn = options.effects.dynamics;
   const Rho first = rho_at(1);
   if (options.integrator == Integrator::cvode)
@@ -46,9 +47,13 @@ double SimulatedRelay::power_up_resistance() {
 // applied voltage (it sees the current the coil carries when it switches), the coil current i(t_k⁺) is taken
 // just after that voltage is applied (§11.1), the sensor reads it, and the dynamics integrate to t_k+1. After
 // the window the pull-in guarantee plays the rated voltage through the same driver. kPlain: no driver effect,
-// no eddy loop and no sensor chain, where every stage is the identity and the loop is that of the plant of §2.
+// no eddy loop, no sensor chain and no flux loop, where every stage is the identity and the loop is that of the
+// plant of §2. With `flux` the flux loop forms the command u_k in front of the driver from λ̂_k, which the
+// samples up to i_{k−1} gave (the sample of t_k is taken after u_k is applied), and advances λ̂ with the voltage
+// the driver applied over the interval and the reading of t_k.
 template <bool kPlain>
-void SimulatedRelay::play_with(std::span<const double> u, NoiseStream& noise, Capture* out) {
+void SimulatedRelay::play_with(std::span<const double> u, const FluxReference* flux, NoiseStream& noise,
+                               Capture* out) {
   HybridIntegrator& hi = *integrator_;
   const MagneticCircuit& mc = hi.dynamics().circuit;
   const bool eddy = mc.epsilon != 0.0;
@@ -58,6 +63,15 @@ void SimulatedRelay::play_with(std::span<const double> u, NoiseStream& noise, Ca
   out->i.resize(ns);
   driver_.reset();
   sensor_.reset();
+  if (flux != nullptr) {
+    flux_loop_.reset(flux->R_hat);
+    out->u.resize(ns);
+    trace_.lambda_hat.resize(ns);
+  } else {
+    out->u.clear();
+    out->clipped = 0;
+    trace_.lambda_hat.clear();
+  }
   const double dt = timeline_.dt();
   double u_end = 0.0;  // the voltage at the end of the previous interval (t_k⁻), V
   for (int k = 0; k < n; ++k) {
@@ -75,18 +89,25 @@ void SimulatedRelay::play_with(std::span<const double> u, NoiseStream& noise, Ca
     } else {
       const double t_k = timeline_.t(k);
       const double i_before = eddy ? mc.coil_current(y[0], y[2], u_end) : i_m;
-      const AppliedVoltage a = driver_.apply(u[s], i_before, t_k, dt);
+      double u_cmd = u[s];
+      if (flux != nullptr) {
+        trace_.lambda_hat[s] = flux_loop_.lambda_hat();
+        u_cmd = out->u[s] = flux_loop_.command(u[s], flux->x3_ref[s]);
+      }
+      const AppliedVoltage a = driver_.apply(u_cmd, i_before, t_k, dt);
       const double u_now = a.at(t_k);
       const double i_after = eddy ? mc.coil_current(y[0], y[2], u_now) : i_m;
       trace_.i[s] = i_after;
       trace_.u[s] = u_now;
       out->i[s] = sensor_.sample(i_before, i_after, noise);
+      if (flux != nullptr) flux_loop_.advance(interval_mean(a, t_k, dt), out->i[s]);
       const double t_next = timeline_.t(k + 1);
       hi.integrate_interval(t_next, a, false, &trace_);
       u_end = a.at(t_next);
     }
   }
   trace_.closed_in_window = hi.mode() == Mode::held_closed;
+  if (flux != nullptr) out->clipped = flux_loop_.clipped();
 
   // Pull-in guarantee (§5): the rated voltage until held closed, for at most max_duration.
   const double t_f = hi.t();
@@ -108,18 +129,35 @@ void SimulatedRelay::play_with(std::span<const double> u, NoiseStream& noise, Ca
   hi.finish(t_f, &trace_);
 }
 
-void SimulatedRelay::play(std::span<const double> u, NoiseStream& noise, Capture* out) {
+void SimulatedRelay::play(std::span<const double> u, const FluxReference* flux, NoiseStream& noise, Capture* out) {
   const PlantEffects& e = options_.effects;
-  if (!e.driver.active() && e.dynamics.eddy_epsilon == 0.0 && !e.current_sensor.active())
-    play_with<true>(u, noise, out);
+  if (flux == nullptr && !e.driver.active() && e.dynamics.eddy_epsilon == 0.0 && !e.current_sensor.active())
+    play_with<true>(u, nullptr, noise, out);
   else
-    play_with<false>(u, noise, out);
+    play_with<false>(u, flux, noise, out);
 }
 
 PlantFault SimulatedRelay::execute(std::span<const double> u, std::int64_t operation, Capture* out) {
   const int n = timeline_.samples();
   if (static_cast<int>(u.size()) != n)
     return {false, "profile has " + std::to_string(u.size()) + " samples, the timeline " + std::to_string(n)};
+  return run(u, nullptr, operation, out);
+}
+
+PlantFault SimulatedRelay::execute(const FluxReference& ref, std::int64_t operation, Capture* out) {
+  const std::size_t n = static_cast<std::size_t>(timeline_.samples());
+  if (ref.u_ff.size() != n || ref.x3_ref.size() != n)
+    return {false, "flux reference has " + std::to_string(ref.u_ff.size()) + " feedforward and " +
+                       std::to_string(ref.x3_ref.size()) + " flux samples, the timeline " + std::to_string(n)};
+  for (double x : ref.x3_ref)
+    if (!std::isfinite(x)) return {false, "flux reference contains a non-finite flux linkage"};
+  if (!(std::isfinite(ref.R_hat) && ref.R_hat > 0.0))
+    return {false, "flux reference: the driver's R_hat must be a positive resistance, got " + std::to_string(ref.R_hat)};
+  return run(ref.u_ff, &ref, operation, out);
+}
+
+PlantFault SimulatedRelay::run(std::span<const double> u, const FluxReference* flux, std::int64_t operation,
+                               Capture* out) {
   for (double x : u)
     if (!std::isfinite(x)) return {false, "profile contains a non-finite voltage"};
   // Drift (§11.3): the device this operation plays.
@@ -134,18 +172,21 @@ PlantFault SimulatedRelay::execute(std::span<const double> u, std::int64_t opera
 
   NoiseStream noise(options_.noise_seed, options_.device_index, static_cast<std::uint64_t>(operation));
   out->operation = operation;
-  play(u, noise, out);
+  play(u, flux, noise, out);
 
   // R̂ = u_hold / i_ss after the hold (§5). Under a constant voltage the coil settles where R i = u whatever the
   // gap, so the settled current is u_applied / R (the driver's steady output for the command u_hold); the
-  // sensor averages 64 of its samples, and R̂ is formed with the command, as a real driver would.
-  const double u_hold = u.back();
+  // sensor averages 64 of its samples, and R̂ is formed with the command, as a real driver would. Under flux
+  // actuation the command held at the end is the loop's, and R̂ is formed with the applied voltage.
+  const double u_hold = flux != nullptr ? out->u.back() : u.back();
   if (u_hold > 0.0) {
     constexpr int kAverage = 64;
     const double u_applied = driver_.steady(u_hold, u_hold);
     double sum = 0.0;
     for (int j = 0; j < kAverage; ++j) sum += sensor_.steady(u_applied / playing_.R, noise);
-    out->R_hat = u_hold / (sum / kAverage);
+    // A flux driver measures its output voltage (λ̂ needs it) and forms R̂ with that measurement.
+    const double u_measured = flux != nullptr ? u_applied : u_hold;
+    out->R_hat = u_measured > 0.0 ? u_measured / (sum / kAverage) : Capture::kNaN;
   } else {
     out->R_hat = Capture::kNaN;
   }
