@@ -210,6 +210,10 @@ TEST(EndToEnd, ModelInadequateIsRaisedOnceOnAPlantBeyondTheModel) {
 TEST(EndToEnd, ModelInadequateStaysQuietInsideTheModelClass) {
   // The plant of §2 under ceres, which reaches the numerical floor within 20 operations (docs/strategies.md):
   // the condition must not be raised.
+  // The ThreadSanitizer job builds only the plugins the daemon's own tests need (not ceres, whose library is not
+  // instrumented); the plain and AddressSanitizer suites run this test.
+  if (!fs::exists(fs::path(R2R_BINARY_DIR) / "lib/r2r/plugins/r2r_strategy_ceres.so"))
+    GTEST_SKIP() << "the ceres plugin is not built in this tree";
   TempDir d;
   const AdequacyOutcome o = adequacy_run(d, "ceres", "{}");
   ASSERT_TRUE(o.status["model_inadequate"].is_object()) << o.status.dump();
