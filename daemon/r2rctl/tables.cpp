@@ -59,6 +59,7 @@ std::string render_status(const json& s) {
   const json& pl = s["plant"];
   o << "plant\n";
   row(o, "kind", text(pl, "kind"));
+  if (pl.contains("actuation")) row(o, "actuation", text(pl, "actuation"));
   if (pl.contains("trigger")) row(o, "trigger", text(pl, "trigger") + " at " + num(pl["rate_hz"]) + " Hz");
   if (pl.contains("device"))
     row(o, "device", text(pl["device"], "kind") + " (seed " + text(pl["device"], "seed") + ", index " +

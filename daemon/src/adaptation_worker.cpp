@@ -53,6 +53,7 @@ ExecutorSettings executor_settings(const Config& c, const DaemonOptions& o) {
   }
   s.f_s = c.timeline.f_s;
   s.samples = c.timeline.samples();
+  s.flux_actuation = c.actuation == Actuation::flux;
   return s;
 }
 
@@ -113,7 +114,9 @@ void AdaptationWorker::reset_adequacy() {
 
 void AdaptationWorker::observe_adequacy(std::int64_t operation, double J, const Capture& c, const Profile& profile,
                                         double R_hat) {
-  const AdequacyState& a = adequacy_->observe(operation, J, c.i, profile.y2_hat, profile.u, R_hat);
+  // Under flux actuation the voltage the coil saw is the driver loop's (Capture::u), as in the Monte Carlo.
+  const std::vector<double>& u = c.u.empty() ? profile.u : c.u;
+  const AdequacyState& a = adequacy_->observe(operation, J, c.i, profile.y2_hat, u, R_hat);
   if (!a.raised && !a.cleared) return;
   // Once per transition: the event stream and the journal (the supervisor logs every event once).
   event("model_inadequate", {{"active", a.inadequate},
@@ -275,6 +278,7 @@ void AdaptationWorker::publish_safe() {
   std::fill(pr.u_ff.begin(), pr.u_ff.end(), u);
   std::fill(pr.y1_hat.begin(), pr.y1_hat.end(), std::nan(""));
   std::fill(pr.y2_hat.begin(), pr.y2_hat.end(), std::nan(""));
+  std::fill(pr.x3_ref.begin(), pr.x3_ref.end(), std::nan(""));  // no flux reference: a voltage in either actuation
   pr.clipped = 0;
   const Theta nominal = normalised(strategy_->problem().theta_nominal, R_hat_);
   p->kind = PlanKind::safe;
@@ -525,7 +529,7 @@ void AdaptationWorker::process(OpSlot* slot) {
     m.v_c_first = c.impact_measured ? c.v_c_first : OperationMetrics::kNaN;
     m.closed_in_window = c.closed_known && c.closed;
     m.failure = c.failure;
-    m.clipped_samples = pr.clipped;
+    m.clipped_samples = c.u.empty() ? pr.clipped : c.clipped;  // flux actuation: the driver loop's rails
     m.R_hat = c.R_hat;
   }
   if (!predicted) m.J = OperationMetrics::kNaN;

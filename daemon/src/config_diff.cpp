@@ -28,7 +28,8 @@ bool same_sim_plant(const Config& a, const Config& b) {
          sa.adc == sb.adc && sa.adc_bits == sb.adc_bits && sa.adc_range == sb.adc_range &&
          sa.resistance_sigma == sb.resistance_sigma && sa.impact_sensor == sb.impact_sensor &&
          pa.noise_seed == pb.noise_seed && pa.device_index == pb.device_index &&
-         effects_text(pa) == effects_text(pb) && same_supply(pa.supply, pb.supply);  // §11 effects, driver rails
+         effects_text(pa) == effects_text(pb) && same_supply(pa.supply, pb.supply) &&  // §11 effects, driver rails
+         pa.flux_loop.kp == pb.flux_loop.kp && pa.flux_loop.ki == pb.flux_loop.ki;     // the simulated flux loop
 }
 
 std::vector<std::string> restart_only_changes(const Config& a, const DaemonOptions& ao, const Config& b,

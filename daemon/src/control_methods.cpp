@@ -108,6 +108,8 @@ json Supervisor::status() const {
                 // Heap allocations of the plant thread after its first operations (0 is the design).
                 {"allocations", audited_allocations()},
                 {"last_error", last_plant_error_ ? *last_plant_error_ : json(nullptr)}};
+  // What the plant is handed: the voltage, or (flux) the feedforward with the flux reference for the driver's loop.
+  plant["actuation"] = to_string(s_.config->actuation);
   if (s_.options.plant == PlantKind::sim) {
     plant["trigger"] = to_string(s_.options.trigger);
     plant["rate_hz"] = s_.options.rate;

@@ -91,18 +91,19 @@ std::vector<ConfigError> check_config(const DaemonArgs& args, ConfigLoad* load, 
   std::stable_sort(errors.begin(), errors.end(), [](const ConfigError& a, const ConfigError& b) {
     return a.line != b.line ? a.line < b.line : a.column < b.column;
   });
-  // Flux actuation runs in r2r-sim (run, montecarlo, sensitivity); r2rd's plants play voltage profiles only, so
-  // it is refused rather than played as voltage actuation.
-  if (load->config.actuation == Actuation::flux) {
-    ConfigError e{args.config_path, 0, 0, "actuation",
-                  "r2rd plays voltage profiles only (actuation: flux runs in r2r-sim); use actuation: voltage"};
-    if (const auto at = load->config.positions.find("actuation"); at != load->config.positions.end())
-      e.line = at->second.line, e.column = at->second.column;
-    errors.push_back(e);
-  }
   if (!errors.empty()) return errors;
   *options = dload.options;
   apply(args, options);
+  // The built-in simulated relay runs the flux loop as r2r-sim does; the driver protocol carries voltage
+  // profiles only, so a socket plant is refused rather than played as voltage actuation.
+  if (load->config.actuation == Actuation::flux && options->plant == PlantKind::socket) {
+    ConfigError e{args.config_path, 0, 0, "actuation",
+                  "the driver plant (daemon.plant: socket) plays voltage profiles only; actuation: flux runs on "
+                  "the built-in simulated relay (daemon.plant: sim), or use actuation: voltage"};
+    if (const auto at = load->config.positions.find("actuation"); at != load->config.positions.end())
+      e.line = at->second.line, e.column = at->second.column;
+    return {e};
+  }
   if (const std::string p = options->validate(); !p.empty()) {
     // Only the command line's overrides can be out of range here (the file's values were checked above).
     std::size_t start = 0;
@@ -276,6 +277,9 @@ int run_daemon(const DaemonArgs& args) {
       state.R_hat = state.planned_R_hat = state.power_up_R_hat = sim->power_up_resistance();
       spdlog::info("power-up R_hat = {:.6g} ohm", state.R_hat);
     }
+    if (config->actuation == Actuation::flux)
+      spdlog::info("actuation: flux (the simulated driver's flux loop: K_p = {:.6g} 1/s, K_i = {:.6g} 1/s^2)",
+                   config->plant.flux_loop.kp, config->plant.flux_loop.ki);
   }
   state.daemon_version = R2R_VERSION_STRING;
   if (!store->save(state, &why)) {

@@ -71,9 +71,12 @@ struct OpSlot {
   explicit OpSlot(int samples) {
     planned.profile.resize(samples);
     capture.i.resize(static_cast<std::size_t>(samples));
-    // The ground truth is copied in on the plant thread: room for it now, not there.
+    // The ground truth is copied in on the plant thread: room for it now, not there (and for the voltage a
+    // flux loop applied).
     const auto n = static_cast<std::size_t>(samples);
+    capture.u.reserve(n);
     truth.z.reserve(n), truth.v.reserve(n), truth.lambda.reserve(n), truth.i.reserve(n);
+    truth.u.reserve(n), truth.lambda_hat.reserve(n);
     truth.impacts.reserve(256), truth.take_offs.reserve(256);
   }
 };
@@ -93,6 +96,7 @@ inline void copy_plan(const PlanSlot& from, OpSlot* to) {
   std::copy(a.profile.u_ff.begin(), a.profile.u_ff.end(), b.profile.u_ff.begin());
   std::copy(a.profile.y1_hat.begin(), a.profile.y1_hat.end(), b.profile.y1_hat.begin());
   std::copy(a.profile.y2_hat.begin(), a.profile.y2_hat.end(), b.profile.y2_hat.begin());
+  std::copy(a.profile.x3_ref.begin(), a.profile.x3_ref.end(), b.profile.x3_ref.begin());
   b.profile.clipped = a.profile.clipped;
   to->crc = from.crc;
   to->reason = from.reason;

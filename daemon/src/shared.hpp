@@ -80,6 +80,7 @@ struct ExecutorSettings {
   gid_t driver_gid = static_cast<gid_t>(-1);  // ... or a member of this group
   double f_s = 100e3;
   int samples = 800;
+  bool flux_actuation = false;  // actuation: flux (the driver's loop tracks x3_ref; the safe profile stays a voltage)
 };
 
 struct ExecutorReconfig {

@@ -7,6 +7,7 @@
 
 #include "daemon_options.hpp"
 #include "frame_io.hpp"
+#include "r2r/experiment/operation_cycle.hpp"
 
 namespace r2r::daemon {
 
@@ -32,7 +33,10 @@ bool SimExecutor::due(std::int64_t now_ns) const {
 }
 
 bool SimExecutor::play(OpSlot* s) {
-  const PlantFault f = plant_->execute(s->planned.profile.u, s->operation, &s->capture);
+  // As r2r-sim plays it (operation_cycle.hpp): flux actuation plays the flux reference through the simulated
+  // driver's loop with θ̂7 as its R̂. The safe profile is a constant voltage in either mode.
+  const Actuation a = settings_.flux_actuation && s->kind != PlayedKind::safe ? Actuation::flux : Actuation::voltage;
+  const PlantFault f = actuate(*plant_, a, s->planned.profile, s->planned.used(7), s->operation, &s->capture);
   if (!f.ok) {
     report(PlantEvent::Kind::error, s->operation, "simulator: %s", f.reason.c_str());
     return false;

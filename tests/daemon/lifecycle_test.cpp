@@ -79,8 +79,11 @@ TEST(Lifecycle, CheckRefusesWhatTheStartRefuses) {
       {"refused options", {{"  id: nelder_mead", "  id: nelder_mead\n  options: {no_such_option: 1}\n  #"}},
        "strategy.options"},
       {"unknown group", {{"    # group: r2r ", "    group: no_such_group_r2r "}}, "daemon.control.group"},
-      // r2rd's plants play voltage profiles; flux actuation is refused, not played as voltage.
-      {"flux actuation", {{"mapping: stops ", "actuation: flux\nmapping: stops "}}, "actuation"}};
+      // The driver protocol carries voltage profiles: flux actuation on a driver is refused, not played as
+      // voltage.
+      {"flux actuation on a driver",
+       {{"mapping: stops ", "actuation: flux\nmapping: stops "}, {"  plant: sim ", "  plant: socket "}},
+       "actuation"}};
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
     const std::string file = "case.yaml";

@@ -1,0 +1,133 @@
+// Flux actuation in r2rd (docs/daemon.md, "Flux actuation"): on the built-in simulated relay the daemon plays
+// each profile's flux reference through the simulated driver's flux loop, as `r2r-sim run` does, so that its
+// records are those of `r2r-sim run` on the same config, bit for bit; status says the actuation.
+#include <cmath>
+#include <map>
+#include <sstream>
+
+#include "daemon_test_support.hpp"
+
+using namespace r2r::daemon_test;
+
+namespace {
+
+constexpr int kOperations = 40;
+
+// configs/r2rd.yaml in flux actuation, every operation the strategy's ask (kPatient), back to back.
+std::string flux_config(TempDir& d, const std::string& name, const std::string& trigger) {
+  return config_from(source("configs/r2rd.yaml"), d / name,
+                     {kPatient,
+                      {"mapping: stops ", "actuation: flux\nmapping: stops "},
+                      {"trigger: periodic", "trigger: " + trigger},
+                      {"fsync: true ", "fsync: false"}});
+}
+
+// operations.csv of `r2r-sim run`: one map column → value per row; an empty field is NaN.
+std::vector<std::map<std::string, double>> read_operations_csv(const fs::path& p) {
+  std::istringstream in(read_text(p));
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> columns;
+  {
+    std::istringstream h(line);
+    for (std::string c; std::getline(h, c, ',');) columns.push_back(c);
+  }
+  std::vector<std::map<std::string, double>> rows;
+  while (std::getline(in, line)) {
+    std::map<std::string, double> row;
+    std::size_t at = 0;
+    for (const std::string& c : columns) {
+      const std::size_t end = std::min(line.find(',', at), line.size());
+      const std::string field = line.substr(at, end - at);
+      row[c] = field.empty() ? std::nan("") : std::strtod(field.c_str(), nullptr);
+      at = end + 1;
+    }
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+double number_of(const json& v) { return v.is_number() ? v.get<double>() : std::nan(""); }
+
+// Equal bit for bit, NaN (null in a record, an empty CSV field) equal to NaN.
+::testing::AssertionResult same(double record, double csv) {
+  if ((std::isnan(record) && std::isnan(csv)) || record == csv) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "record " << record << " vs r2r-sim " << csv << " (Δ " << record - csv
+                                       << ")";
+}
+
+// `r2r-sim run` of `config` for `operations` operations (DeviceRun: the same OperationCycle and actuate()).
+// Its summary.json must say `actuation`.
+std::vector<std::map<std::string, double>> r2r_sim_run(TempDir& d, const std::string& config, int operations,
+                                                       const char* actuation, const std::string& name = "sim") {
+  const fs::path out = d / name;
+  const Finished sim = run({exe("r2r-sim"), "run", "--config", config, "--operations", std::to_string(operations),
+                            "--out", out.string(), "--no-plot", "--quiet"},
+                           d.path(), 120);
+  EXPECT_EQ(sim.code, 0) << sim.err;
+  if (sim.code != 0) return {};
+  const json summary = json::parse(read_text(out / "summary.json"));
+  EXPECT_EQ(summary["actuation"], actuation) << summary.dump();
+  return read_operations_csv(out / "operations.csv");
+}
+
+// r2rd's records against r2r-sim run's rows: `keys` and x = θ̂_j/θ_nom,j of every adapted component (mapping
+// stops: 1..6, 8, 9, r2r-sim's theta_over_nom_<j>), bit for bit; every operation played and told the ask.
+void expect_records_match(const std::vector<json>& h, const std::vector<std::map<std::string, double>>& rows,
+                          const std::vector<std::string>& keys) {
+  ASSERT_EQ(h.size(), rows.size());
+  const std::vector<int> adapted{1, 2, 3, 4, 5, 6, 8, 9};
+  for (std::size_t k = 0; k < h.size(); ++k) {
+    SCOPED_TRACE("operation " + std::to_string(k + 1));
+    const json& rec = h[k];
+    const auto& row = rows[k];
+    EXPECT_EQ(rec["kind"], "planned");
+    EXPECT_TRUE(rec["told"].get<bool>());
+    EXPECT_EQ(rec["fallback"].get<bool>(), row.at("fallback") == 1.0);
+    for (const std::string& key : keys) EXPECT_TRUE(same(number_of(rec[key]), row.at(key))) << key;
+    ASSERT_EQ(rec["x"].size(), adapted.size());
+    for (std::size_t a = 0; a < adapted.size(); ++a)
+      EXPECT_TRUE(same(number_of(rec["x"][a]), row.at("theta_over_nom_" + std::to_string(adapted[a]))))
+          << "θ" << adapted[a];
+  }
+  // Nelder–Mead moved (a law that played one θ̂ throughout would make the comparison weak).
+  EXPECT_NE(h.back()["x"], h.front()["x"]);
+}
+
+}  // namespace
+
+TEST(FluxActuationDaemon, TheSimulatedRelaysRecordsAreThoseOfR2rSimRun) {
+  TempDir d;
+  const std::string config = flux_config(d, "flux.yaml", "manual");
+  Daemon daemon{d, config};
+  daemon.start();
+  ASSERT_TRUE(daemon.ready()) << daemon.process.err();
+  Control c;
+  ASSERT_TRUE(c.connect(daemon.control()));
+  const json r = c.call("operate", {{"n", kOperations}}, 120);
+  ASSERT_TRUE(r.contains("result")) << r.dump();
+  EXPECT_EQ(r["result"]["count"], kOperations);
+  const json status = c.result("status");
+  EXPECT_EQ(status["plant"]["actuation"], "flux") << status["plant"].dump();
+  EXPECT_EQ(status["plant"]["errors"], 0) << status["plant"].dump();
+  EXPECT_EQ(status["plant"]["allocations"], 0) << "the plant thread allocated on its path";
+  daemon.process.signal(SIGTERM);
+  ASSERT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
+  EXPECT_NE(read_text(d / "r2rd.err").find("actuation: flux"), std::string::npos) << "the start logs the mode";
+  const std::vector<json> h = history_on_disk(daemon.state());
+  ASSERT_EQ(h.size(), static_cast<std::size_t>(kOperations));
+  ASSERT_TRUE(contiguous(h));
+
+  const auto rows = r2r_sim_run(d, config, kOperations, "flux");
+  expect_records_match(h, rows, {"J", "v_c", "v_c_first", "t_c_error", "t_near_error", "nrmse_z", "R_hat"});
+  int clipped = 0;
+  for (const json& rec : h) clipped += rec["clipped"].get<int>();
+  RecordProperty("clipped_samples", clipped);
+
+  // And flux actuation is not voltage actuation: the first operation (θ_nom) differs from the voltage run's.
+  const std::string voltage = config_from(source("configs/r2rd.yaml"), d / "voltage.yaml", {});
+  const auto vrows = r2r_sim_run(d, voltage, 1, "voltage", "sim-voltage");
+  ASSERT_EQ(vrows.size(), 1u);
+  EXPECT_NE(vrows[0].at("J"), number_of(h[0]["J"]));
+  EXPECT_NE(vrows[0].at("nrmse_z"), number_of(h[0]["nrmse_z"]));
+}
