@@ -31,7 +31,8 @@ FakeDriver::FakeDriver(Options options, const Config& config)
       relay_(config.device.resolve(), config.timeline, config.pull_in, config.plant),
       writer_(static_cast<std::size_t>(config.timeline.samples())),
       samples_(config.timeline.samples()),
-      u_(static_cast<std::size_t>(samples_)) {
+      u_(static_cast<std::size_t>(samples_)),
+      x3_ref_(static_cast<std::size_t>(samples_)) {
   capture_.i.resize(static_cast<std::size_t>(samples_));
 }
 
@@ -162,7 +163,13 @@ bool FakeDriver::send_capture(const Kept& k, bool inject) {
     samples = std::span<const double>(i);
   }
   h.samples = static_cast<std::uint32_t>(samples.size());
-  const auto frame = writer_.capture(h, samples);
+  std::vector<double> u = k.u;  // flux actuation: as long as the current (also when injected short or long)
+  if (!u.empty()) u.resize(samples.size(), u.back());
+  if (inject && !u.empty() && once(o_.no_voltage_at, op, "no_voltage")) {
+    u.clear();
+    h.flags &= ~proto::kAppliedVoltage;
+  }
+  const auto frame = writer_.capture(h, samples, u);
   if (inject && once(o_.timeout_at, op, "timeout")) sleep_s(o_.stall >= 0 ? o_.stall : 2.0 * capture_timeout_);
   if (inject && once(o_.oversized_at, op, "oversized")) {
     // A header that claims a payload of ~4 GiB (the receiver must refuse it without allocating), then a
@@ -187,14 +194,22 @@ bool FakeDriver::send_capture(const Kept& k, bool inject) {
   return true;
 }
 
-bool FakeDriver::play(std::int64_t op, std::span<const std::uint8_t> samples, const proto::ProfileHeader& h) {
-  if (h.samples != static_cast<std::uint32_t>(samples_)) {
-    std::fprintf(stderr, "r2r-fake-driver: profile of %u samples, expected %d\n", h.samples, samples_);
+bool FakeDriver::play(const Served& p) {
+  const std::int64_t op = p.operation;
+  if (p.samples != static_cast<std::uint32_t>(samples_)) {
+    std::fprintf(stderr, "r2r-fake-driver: profile of %u samples, expected %d\n", p.samples, samples_);
     return false;
   }
-  proto::decode_samples(samples, u_.data());
+  proto::decode_samples(p.u, u_.data());
   if (std::all_of(u_.begin(), u_.end(), [this](double v) { return v == u_.front(); })) ++result_.safe_profiles;
-  const PlantFault fault = relay_.execute(u_, op, &capture_);
+  PlantFault fault;
+  if (p.flux) {
+    // The driver's flux loop closes on λ̂ at f_s: the same stage as the simulated relay's.
+    proto::decode_samples(p.x3_ref, x3_ref_.data());
+    fault = relay_.execute(FluxReference{u_, x3_ref_, p.R_hat}, op, &capture_);
+  } else {
+    fault = relay_.execute(u_, op, &capture_);
+  }
   if (!fault.ok) {
     send(writer_.fault({proto::FaultCode::driver, op, fault.reason}));
     return true;
@@ -202,7 +217,7 @@ bool FakeDriver::play(std::int64_t op, std::span<const std::uint8_t> samples, co
   if (o_.realtime) sleep_s(config_.timeline.t_f + relay_.trace().pull_in_duration);
   Kept k;
   k.header.operation = op;
-  k.header.profile_crc = h.profile_crc;
+  k.header.profile_crc = p.profile_crc;
   k.header.f_s = config_.timeline.f_s;
   k.header.R_hat = capture_.R_hat;
   k.header.v_c = capture_.v_c;
@@ -214,9 +229,12 @@ bool FakeDriver::play(std::int64_t op, std::span<const std::uint8_t> samples, co
   if (closed) flags |= proto::kClosed;
   if (capture_.pull_in_applied) flags |= proto::kPullInApplied;
   if (capture_.failure) flags |= proto::kFailure;
+  if (p.flux) flags |= proto::kAppliedVoltage;
   k.header.flags = flags;
   k.header.samples = static_cast<std::uint32_t>(samples_);
+  k.header.clipped = static_cast<std::uint32_t>(capture_.clipped);
   k.i = capture_.i;
+  if (p.flux) k.u = capture_.u;
   if (once(o_.r_hat_at, op, "r_hat")) k.header.R_hat = o_.r_hat;
   if (once(o_.wrong_id_at, op, "wrong_id")) k.header.operation = op + 1;
   if (once(o_.fault_then_next_at, op, "fault_then_next")) {
@@ -231,7 +249,8 @@ bool FakeDriver::play(std::int64_t op, std::span<const std::uint8_t> samples, co
 FakeDriver::Session FakeDriver::session() {
   proto::Hello hello;
   hello.version = o_.protocol_version;
-  hello.flags = proto::kSensesClosed | (config_.plant.sensor.impact_sensor ? proto::kHasImpactSensor : 0u);
+  hello.flags = proto::kSensesClosed | (config_.plant.sensor.impact_sensor ? proto::kHasImpactSensor : 0u) |
+                (o_.voltage_only ? 0u : proto::kTracksFlux);
   hello.power_up_R_hat = relay_.power_up_resistance();
   hello.name = kName;
   // A daemon that refuses the connection (busy) says why and closes at once: read that even if the hello
@@ -255,6 +274,7 @@ FakeDriver::Session FakeDriver::session() {
       std::fprintf(stderr, "r2r-fake-driver: refused by the daemon (%s): %s\n", proto::to_string(fa.code),
                    result_.message.c_str());
       if (fa.code == proto::FaultCode::version) return result_.exit_code = 3, Session::fatal;
+      if (fa.code == proto::FaultCode::capability) return result_.exit_code = 5, Session::fatal;
       return Session::refused;
     }
   }
@@ -289,23 +309,34 @@ FakeDriver::Session FakeDriver::session() {
       if (!send(writer_.profile_request())) return Session::lost;
       for (;;) {
         if (!next_frame(&f, 60000, &lost)) return Session::lost;
-        if (f.type != static_cast<std::uint16_t>(proto::Type::profile)) {
+        Served served;
+        if (f.type == static_cast<std::uint16_t>(proto::Type::profile)) {
+          proto::ProfileHeader h;
+          if (!proto::decode(f.payload, &h, &served.u)) {
+            std::fprintf(stderr, "r2r-fake-driver: malformed profile\n");
+            return Session::lost;
+          }
+          served.operation = h.operation, served.samples = h.samples, served.profile_crc = h.profile_crc;
+        } else if (f.type == static_cast<std::uint16_t>(proto::Type::flux_profile) && !o_.voltage_only) {
+          proto::FluxProfileHeader h;
+          if (!proto::decode(f.payload, &h, &served.u, &served.x3_ref)) {
+            std::fprintf(stderr, "r2r-fake-driver: malformed flux profile\n");
+            return Session::lost;
+          }
+          served.operation = h.operation, served.samples = h.samples, served.profile_crc = h.profile_crc;
+          served.flux = true;
+          served.R_hat = h.R_hat;
+        } else {
           side_frame(f);
           continue;
         }
-        proto::ProfileHeader h;
-        std::span<const std::uint8_t> samples;
-        if (!proto::decode(f.payload, &h, &samples)) {
-          std::fprintf(stderr, "r2r-fake-driver: malformed profile\n");
-          return Session::lost;
-        }
-        if (once(o_.silent_at, h.operation, "silent")) {
+        if (once(o_.silent_at, served.operation, "silent")) {
           // The profile is taken and never played: no capture, no heartbeat. The daemon's capture timeout
           // drops the connection; the operation is served again after the reconnect.
           wait_for_close(60);
           return Session::lost;
         }
-        if (!play(h.operation, samples, h)) return fd_ < 0 ? Session::lost : Session::fatal;
+        if (!play(served)) return fd_ < 0 ? Session::lost : Session::fatal;
         break;
       }
       next_switch = proto::monotonic_ms() + static_cast<std::int64_t>(o_.period * 1000.0);

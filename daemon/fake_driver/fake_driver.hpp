@@ -49,6 +49,8 @@ struct Options {
   std::int64_t r_hat_at = -1;         // report R_hat = r_hat in its capture
   double r_hat = 1e12;                // Ω
   std::uint32_t protocol_version = proto::kVersion;
+  bool voltage_only = false;          // say no flux loop in the hello (a driver that cannot track flux)
+  std::int64_t no_voltage_at = -1;    // flux actuation: send that capture without the applied voltage
 };
 
 struct Result {
@@ -67,6 +69,7 @@ class FakeDriver {
   struct Kept {
     proto::CaptureHeader header;
     std::vector<double> i;
+    std::vector<double> u;  // flux actuation: what the loop applied (kAppliedVoltage)
   };
   enum class Session { lost, refused, done, fatal };
 
@@ -78,7 +81,17 @@ class FakeDriver {
   // Handles a frame that is not the one being waited for (acks, heartbeats, faults, pull-in requests).
   bool side_frame(const proto::Frame& f);
   bool send_capture(const Kept& k, bool inject);
-  bool play(std::int64_t op, std::span<const std::uint8_t> samples, const proto::ProfileHeader& h);
+  // A profile (voltage) or, with `flux`, a flux profile's feedforward, reference and R̂ (the loop of
+  // plant/flux_loop.hpp, as the simulator runs it).
+  struct Served {
+    std::int64_t operation = 0;
+    std::uint32_t samples = 0, profile_crc = 0;
+    std::span<const std::uint8_t> u;
+    bool flux = false;
+    std::span<const std::uint8_t> x3_ref;
+    double R_hat = 0;
+  };
+  bool play(const Served& p);
   bool once(std::int64_t at, std::int64_t op, const char* name);
   // Reads (and drops) whatever comes until the daemon closes the connection or max_s pass; true if it closed.
   bool wait_for_close(double max_s);
@@ -93,7 +106,7 @@ class FakeDriver {
   int samples_;
   std::deque<Kept> unacked_;
   std::set<std::string> fired_;
-  std::vector<double> u_;
+  std::vector<double> u_, x3_ref_;
   Capture capture_;
   Result result_;
   std::uint32_t max_unacked_ = 1;

@@ -57,8 +57,16 @@ int main(int argc, char** argv) {
   faults->add_option("--r-hat-at", o.r_hat_at, "Report the resistance --r-hat in that operation's capture");
   faults->add_option("--r-hat", o.r_hat, "Ohm reported by --r-hat-at (default 1e12)");
   faults->add_option("--protocol-version", o.protocol_version, "Say this protocol version in the hello");
-  app.footer("Exit codes: 0 done (or the daemon went away without --operations); 1 error; 3 the daemon refused "
-             "the protocol version; 4 no daemon within --give-up seconds before --operations were done.");
+  faults->add_option("--no-voltage-at", o.no_voltage_at,
+                     "Flux actuation: send that operation's capture without the voltage the loop applied");
+  faults->add_flag("--voltage-only", o.voltage_only,
+                   "Say in the hello that this driver has no flux loop (r2rd under actuation: flux refuses it)");
+  app.footer("Flux actuation: the driver advertises a flux loop; under r2rd's actuation: flux it plays each "
+             "flux_profile with the simulated relay's flux loop (plant.flux_loop of the config: K_p, K_i) and "
+             "returns the voltage it applied with the current.\n"
+             "Exit codes: 0 done (or the daemon went away without --operations); 1 error; 3 the daemon refused "
+             "the protocol version; 4 no daemon within --give-up seconds before --operations were done; 5 the "
+             "daemon refused the driver's capabilities (flux actuation and --voltage-only).");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -94,16 +94,6 @@ std::vector<ConfigError> check_config(const DaemonArgs& args, ConfigLoad* load, 
   if (!errors.empty()) return errors;
   *options = dload.options;
   apply(args, options);
-  // The built-in simulated relay runs the flux loop as r2r-sim does; the driver protocol carries voltage
-  // profiles only, so a socket plant is refused rather than played as voltage actuation.
-  if (load->config.actuation == Actuation::flux && options->plant == PlantKind::socket) {
-    ConfigError e{args.config_path, 0, 0, "actuation",
-                  "the driver plant (daemon.plant: socket) plays voltage profiles only; actuation: flux runs on "
-                  "the built-in simulated relay (daemon.plant: sim), or use actuation: voltage"};
-    if (const auto at = load->config.positions.find("actuation"); at != load->config.positions.end())
-      e.line = at->second.line, e.column = at->second.column;
-    return {e};
-  }
   if (const std::string p = options->validate(); !p.empty()) {
     // Only the command line's overrides can be out of range here (the file's values were checked above).
     std::size_t start = 0;
@@ -280,6 +270,8 @@ int run_daemon(const DaemonArgs& args) {
     if (config->actuation == Actuation::flux)
       spdlog::info("actuation: flux (the simulated driver's flux loop: K_p = {:.6g} 1/s, K_i = {:.6g} 1/s^2)",
                    config->plant.flux_loop.kp, config->plant.flux_loop.ki);
+  } else if (config->actuation == Actuation::flux) {
+    spdlog::info("actuation: flux (only a driver whose hello says tracks_flux is served)");
   }
   state.daemon_version = R2R_VERSION_STRING;
   if (!store->save(state, &why)) {
@@ -347,7 +339,7 @@ int run_daemon(const DaemonArgs& args) {
   if (options.plant == PlantKind::sim)
     executor = std::make_unique<SimExecutor>(*shared, settings, samples, std::move(sim));
   else
-    executor = std::make_unique<DriverExecutor>(*shared, settings, samples, driver_fd);
+    executor = std::make_unique<DriverExecutor>(*shared, settings, samples, driver_fd, args.config_path);
 
   std::thread worker_thread([&worker, &options] {
     if (options.realtime) prefault_stack(256 * 1024);

@@ -26,8 +26,12 @@ constexpr const char* kName = "r2rd " R2R_VERSION_STRING;
 constexpr std::int64_t kRefusalReportMs = 10'000;
 }  // namespace
 
-DriverExecutor::DriverExecutor(Shared& shared, const ExecutorSettings& settings, int samples, int listen_fd)
-    : Executor(shared, settings, samples), listen_fd_(listen_fd), writer_(static_cast<std::size_t>(samples)) {}
+DriverExecutor::DriverExecutor(Shared& shared, const ExecutorSettings& settings, int samples, int listen_fd,
+                               std::string config_path)
+    : Executor(shared, settings, samples),
+      listen_fd_(listen_fd),
+      config_path_(std::move(config_path)),
+      writer_(static_cast<std::size_t>(samples)) {}
 
 DriverExecutor::~DriverExecutor() {
   if (fd_ >= 0) ::close(fd_);
@@ -133,6 +137,24 @@ bool DriverExecutor::on_hello(const proto::Frame& f) {
     }
     return false;
   }
+  if (settings_.flux_actuation && (h.flags & proto::kTracksFlux) == 0) {
+    // Refused with the reason, before anything is served: a voltage-only driver would play the feedforward
+    // alone, without the loop the profile was computed for.
+    char m[600];
+    // The config file and key first: a log line is cut at 240 characters.
+    std::snprintf(m, sizeof m,
+                  "%.300s: actuation: flux needs a driver that tracks a flux reference, and driver '%.*s' cannot (its "
+                  "hello lacks the tracks_flux flag): attach a driver with a flux loop, or set actuation: voltage",
+                  config_path_.c_str(), static_cast<int>(std::min<std::size_t>(h.name.size(), 80)), h.name.data());
+    report(PlantEvent::Kind::error, 0, "%s", m);
+    send(writer_.fault({proto::FaultCode::capability, 0, m}));
+    if (fd_ >= 0) {
+      ::close(fd_);
+      fd_ = -1;
+      reader_.clear();
+    }
+    return false;
+  }
   hello_done_ = true;
   shared_.driver_connected.store(true);
   report(PlantEvent::Kind::connected, 0, "driver '%.*s' attached (power-up R_hat %.6g ohm)",
@@ -157,6 +179,7 @@ void DriverExecutor::try_welcome() {
   w.max_unacked = static_cast<std::uint32_t>(settings_.max_unacked);
   w.f_s = settings_.f_s;
   w.samples = static_cast<std::uint32_t>(samples_);
+  w.flags = settings_.flux_actuation ? proto::kFluxActuation : 0u;
   w.last_durable = shared_.last_durable.load();
   w.capture_timeout = settings_.capture_timeout;
   w.heartbeat_interval = settings_.heartbeat_interval;
@@ -183,17 +206,33 @@ void DriverExecutor::try_serve() {
   in_flight_ = s;
   shared_.in_flight.store(s->operation, std::memory_order_relaxed);
   capture_deadline_ms_ = now + static_cast<std::int64_t>(settings_.capture_timeout * 1000.0);
-  proto::ProfileHeader h;
-  h.operation = s->operation;
-  h.f_s = settings_.f_s;
-  h.profile_crc = s->crc;
-  if (!send(writer_.profile(h, s->planned.profile.u))) return;
+  const Profile& pr = s->planned.profile;
+  if (served_flux(*s)) {
+    // Flux actuation: the feedforward (the profile's u, whose CRC identifies it), the reference and θ̂7.
+    proto::FluxProfileHeader h;
+    h.operation = s->operation;
+    h.f_s = settings_.f_s;
+    h.profile_crc = s->crc;
+    h.R_hat = s->planned.used(7);
+    if (!send(writer_.flux_profile(h, pr.u, pr.x3_ref))) return;
+  } else {
+    proto::ProfileHeader h;
+    h.operation = s->operation;
+    h.f_s = settings_.f_s;
+    h.profile_crc = s->crc;
+    if (!send(writer_.profile(h, pr.u))) return;
+  }
   if (settings_.pull_in_always)
     send(writer_.pull_in({s->operation, settings_.pull_in_voltage, settings_.pull_in_duration}));
 }
 
+bool DriverExecutor::served_flux(const OpSlot& s) const {
+  return settings_.flux_actuation && s.kind != PlayedKind::safe;
+}
+
 bool DriverExecutor::take_capture(const proto::CaptureHeader& h, std::span<const std::uint8_t> samples,
-                                  OpSlot* slot, FixedText* why) const {
+                                  std::span<const std::uint8_t> applied, OpSlot* slot, bool flux_served,
+                                  FixedText* why) const {
   char m[200];
   if (h.samples != static_cast<std::uint32_t>(samples_)) {
     std::snprintf(m, sizeof m, "short or long capture: %u samples, the window has %d", h.samples, samples_);
@@ -203,6 +242,9 @@ bool DriverExecutor::take_capture(const proto::CaptureHeader& h, std::span<const
     std::snprintf(m, sizeof m, "capture sampled at %.9g Hz, the profile at %.9g Hz", h.f_s, settings_.f_s);
     return why->set(m), false;
   }
+  if (flux_served && applied.empty())
+    return why->set("the capture of a flux profile must carry the voltage the driver applied (capture flag bit 6)"),
+           false;
   Capture& c = slot->capture;
   proto::decode_samples(samples, c.i.data());
   for (int k = 0; k < samples_; ++k)
@@ -210,6 +252,15 @@ bool DriverExecutor::take_capture(const proto::CaptureHeader& h, std::span<const
       std::snprintf(m, sizeof m, "non-finite current at sample %d", k);
       return why->set(m), false;
     }
+  // Flux actuation: what the loop applied (within the capacity reserved for it: no allocation here).
+  c.u.resize(applied.size() / 8);
+  proto::decode_samples(applied, c.u.data());
+  for (std::size_t k = 0; k < c.u.size(); ++k)
+    if (!std::isfinite(c.u[k])) {
+      std::snprintf(m, sizeof m, "non-finite applied voltage at sample %zu", k);
+      return why->set(m), false;
+    }
+  c.clipped = static_cast<int>(std::min<std::uint32_t>(h.clipped, static_cast<std::uint32_t>(samples_)));
   c.operation = h.operation;
   c.R_hat = h.R_hat;
   c.impact_measured = (h.flags & proto::kImpactMeasured) != 0;
@@ -236,8 +287,8 @@ void DriverExecutor::accepted(OpSlot* slot) {
 
 bool DriverExecutor::on_capture(const proto::Frame& f) {
   proto::CaptureHeader h;
-  std::span<const std::uint8_t> samples;
-  if (!proto::decode(f.payload, &h, &samples)) {
+  std::span<const std::uint8_t> samples, applied;
+  if (!proto::decode(f.payload, &h, &samples, &applied)) {
     FixedText why;
     why.set("malformed capture payload (its sample count does not match its length)");
     proto::PayloadReader r(f.payload);
@@ -283,7 +334,7 @@ bool DriverExecutor::on_capture(const proto::Frame& f) {
       std::snprintf(m, sizeof m, "the capture is of another profile (crc %08x, served %08x)", h.profile_crc,
                     target->crc);
       why.set(m);
-    } else if (take_capture(h, samples, target, &why)) {
+    } else if (take_capture(h, samples, applied, target, served_flux(*target), &why)) {
       accepted(target);
       return true;
     }
@@ -302,7 +353,7 @@ bool DriverExecutor::on_capture(const proto::Frame& f) {
       reject(op, why);
       return fd_ >= 0;
     }
-    if (!take_capture(h, samples, s, &why)) {
+    if (!take_capture(h, samples, applied, s, false, &why)) {
       release(s);
       reject(op, why);
       return fd_ >= 0;

@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstdint>
+#include <string>
 
 #include "driver_protocol.hpp"
 #include "executor.hpp"
@@ -17,8 +18,10 @@ namespace r2r::daemon {
 
 class DriverExecutor final : public Executor {
  public:
-  // `listen_fd`: a bound, listening, non-blocking AF_UNIX stream socket (owned from now on).
-  DriverExecutor(Shared& shared, const ExecutorSettings& settings, int samples, int listen_fd);
+  // `listen_fd`: a bound, listening, non-blocking AF_UNIX stream socket (owned from now on); `config_path`
+  // names the config file in what a refused driver is told.
+  DriverExecutor(Shared& shared, const ExecutorSettings& settings, int samples, int listen_fd,
+                 std::string config_path);
   ~DriverExecutor() override;
   void run() override;
 
@@ -36,13 +39,18 @@ class DriverExecutor final : public Executor {
   void send_acks();
   void check_timeouts(std::int64_t now_ms);
   // Fills slot->capture from a capture frame and checks it; "" when usable, else why not (in *why).
-  bool take_capture(const proto::CaptureHeader& h, std::span<const std::uint8_t> samples, OpSlot* slot,
-                    FixedText* why) const;
+  // `applied`: the voltage bytes of a capture with kAppliedVoltage (else empty); `flux_served`: the operation was
+  // served as a flux profile, whose capture must carry them.
+  bool take_capture(const proto::CaptureHeader& h, std::span<const std::uint8_t> samples,
+                    std::span<const std::uint8_t> applied, OpSlot* slot, bool flux_served, FixedText* why) const;
+  // Whether operation `s` is served as a flux profile (flux actuation; the safe profile is always a voltage).
+  bool served_flux(const OpSlot& s) const;
   void reject(std::int64_t operation, const FixedText& why);
   void accepted(OpSlot* slot);
   bool stopping_done(std::int64_t now_ms) const;
 
   int listen_fd_;
+  const std::string config_path_;
   int fd_ = -1;
   proto::FrameReader reader_;
   proto::FrameWriter writer_;

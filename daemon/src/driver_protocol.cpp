@@ -19,11 +19,12 @@ const char* to_string(Type t) {
     case Type::ack: return "ack";
     case Type::fault: return "fault";
     case Type::heartbeat: return "heartbeat";
+    case Type::flux_profile: return "flux_profile";
   }
   return "unknown";
 }
 
-bool known_type(std::uint16_t t) { return t >= 1 && t <= 9; }
+bool known_type(std::uint16_t t) { return t >= 1 && t <= 10; }
 
 const char* to_string(AckStatus s) {
   switch (s) {
@@ -44,6 +45,7 @@ const char* to_string(FaultCode c) {
     case FaultCode::timeout: return "timeout";
     case FaultCode::unexpected: return "unexpected";
     case FaultCode::refused: return "refused";
+    case FaultCode::capability: return "capability";
     case FaultCode::driver: return "driver";
   }
   return "unknown";
@@ -79,7 +81,7 @@ std::uint32_t profile_crc(std::span<const double> samples) {
 // ---- FrameWriter -------------------------------------------------------------------------------------------
 
 FrameWriter::FrameWriter(std::size_t max_samples)
-    : buf_(kHeaderBytes + kTrailerBytes + 128 + 8 * max_samples + 2 * kMaxText) {}
+    : buf_(kHeaderBytes + kTrailerBytes + 128 + 16 * max_samples + 2 * kMaxText) {}  // two arrays (flux, u)
 
 void FrameWriter::begin(Type t) {
   n_ = 0;
@@ -139,7 +141,7 @@ std::span<const std::uint8_t> FrameWriter::welcome(const Welcome& m) {
   u32(m.max_unacked);
   f64(m.f_s);
   u32(m.samples);
-  u32(0);
+  u32(m.flags);
   i64(m.last_durable);
   f64(m.capture_timeout);
   f64(m.heartbeat_interval);
@@ -162,6 +164,20 @@ std::span<const std::uint8_t> FrameWriter::profile(const ProfileHeader& h, std::
   return finish();
 }
 
+std::span<const std::uint8_t> FrameWriter::flux_profile(const FluxProfileHeader& h, std::span<const double> u_ff,
+                                                        std::span<const double> x3_ref) {
+  begin(Type::flux_profile);
+  i64(h.operation);
+  f64(h.f_s);
+  u32(static_cast<std::uint32_t>(u_ff.size()));
+  u32(h.profile_crc);
+  f64(h.R_hat);
+  if (x3_ref.size() != u_ff.size()) overflow_ = true;  // a programming error: no frame
+  for (double x : u_ff) f64(x);
+  for (double x : x3_ref) f64(x);
+  return finish();
+}
+
 std::span<const std::uint8_t> FrameWriter::pull_in(const PullIn& m) {
   begin(Type::pull_in);
   i64(m.operation);
@@ -170,8 +186,11 @@ std::span<const std::uint8_t> FrameWriter::pull_in(const PullIn& m) {
   return finish();
 }
 
-std::span<const std::uint8_t> FrameWriter::capture(const CaptureHeader& h, std::span<const double> i) {
+std::span<const std::uint8_t> FrameWriter::capture(const CaptureHeader& h, std::span<const double> i,
+                                                   std::span<const double> u) {
   begin(Type::capture);
+  const bool applied = (h.flags & kAppliedVoltage) != 0;
+  if (applied && u.size() != i.size()) overflow_ = true;  // a programming error: no frame
   i64(h.operation);
   u32(h.profile_crc);
   u32(h.flags);
@@ -180,8 +199,10 @@ std::span<const std::uint8_t> FrameWriter::capture(const CaptureHeader& h, std::
   f64(h.v_c);
   f64(h.v_c_first);
   u32(static_cast<std::uint32_t>(i.size()));
-  u32(0);
+  u32(applied ? h.clipped : 0u);
   for (double x : i) f64(x);
+  if (applied)
+    for (double x : u) f64(x);
   return finish();
 }
 
@@ -279,7 +300,7 @@ bool decode(std::span<const std::uint8_t> p, Welcome* out) {
   out->max_unacked = r.u32();
   out->f_s = r.f64();
   out->samples = r.u32();
-  r.u32();
+  out->flags = r.u32();
   out->last_durable = r.i64();
   out->capture_timeout = r.f64();
   out->heartbeat_interval = r.f64();
@@ -330,7 +351,23 @@ bool decode(std::span<const std::uint8_t> p, ProfileHeader* out, std::span<const
   return true;
 }
 
-bool decode(std::span<const std::uint8_t> p, CaptureHeader* out, std::span<const std::uint8_t>* samples) {
+bool decode(std::span<const std::uint8_t> p, FluxProfileHeader* out, std::span<const std::uint8_t>* u_ff,
+            std::span<const std::uint8_t>* x3_ref) {
+  PayloadReader r(p);
+  out->operation = r.i64();
+  out->f_s = r.f64();
+  out->samples = r.u32();
+  out->profile_crc = r.u32();
+  out->R_hat = r.f64();
+  if (!r.ok() || r.remaining() != 16ull * out->samples) return false;
+  const std::size_t at = p.size() - r.remaining(), n = 8ull * out->samples;
+  *u_ff = p.subspan(at, n);
+  *x3_ref = p.subspan(at + n, n);
+  return true;
+}
+
+bool decode(std::span<const std::uint8_t> p, CaptureHeader* out, std::span<const std::uint8_t>* samples,
+            std::span<const std::uint8_t>* applied) {
   PayloadReader r(p);
   out->operation = r.i64();
   out->profile_crc = r.u32();
@@ -340,9 +377,13 @@ bool decode(std::span<const std::uint8_t> p, CaptureHeader* out, std::span<const
   out->v_c = r.f64();
   out->v_c_first = r.f64();
   out->samples = r.u32();
-  r.u32();
-  if (!r.ok() || r.remaining() != 8ull * out->samples) return false;
-  *samples = p.subspan(p.size() - r.remaining());
+  out->clipped = r.u32();
+  const bool with_u = (out->flags & kAppliedVoltage) != 0;
+  if (!r.ok() || r.remaining() != (with_u ? 16ull : 8ull) * out->samples) return false;
+  const std::size_t at = p.size() - r.remaining(), n = 8ull * out->samples;
+  *samples = p.subspan(at, n);
+  if (applied != nullptr) *applied = with_u ? p.subspan(at + n, n) : std::span<const std::uint8_t>();
+  if (!with_u) out->clipped = 0;  // reserved in a voltage capture
   return true;
 }
 

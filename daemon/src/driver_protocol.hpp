@@ -29,6 +29,7 @@ enum class Type : std::uint16_t {
   ack = 7,              // daemon → driver: what became of a capture (durable, duplicate, rejected)
   fault = 8,            // either way: something went wrong (the daemon closes after its own faults)
   heartbeat = 9,        // either way; the daemon answers each one with its own
+  flux_profile = 10,    // daemon → driver (flux actuation): feedforward, flux reference and R̂ of one operation
 };
 const char* to_string(Type t);  // "hello", ...; "unknown" for others
 bool known_type(std::uint16_t t);
@@ -40,10 +41,16 @@ inline constexpr std::uint32_t kClosed = 1u << 2;          // held closed at t_f
 inline constexpr std::uint32_t kPullInApplied = 1u << 3;   // the pull-in pulse ran after the window
 inline constexpr std::uint32_t kFailureKnown = 1u << 4;    // the driver knows whether pull-in closed it
 inline constexpr std::uint32_t kFailure = 1u << 5;         // still not closed after the pull-in phase
+inline constexpr std::uint32_t kAppliedVoltage = 1u << 6;  // u[n] follows i[n]: the voltage the driver's loop
+                                                           // commanded (flux actuation); `clipped` counts rails
 
 // Hello flags.
 inline constexpr std::uint32_t kHasImpactSensor = 1u << 0;
 inline constexpr std::uint32_t kSensesClosed = 1u << 1;
+inline constexpr std::uint32_t kTracksFlux = 1u << 2;      // runs a flux loop: can play flux_profile frames
+
+// Welcome flags.
+inline constexpr std::uint32_t kFluxActuation = 1u << 0;   // this r2rd sends flux_profile frames (actuation: flux)
 
 enum class AckStatus : std::uint32_t {
   durable = 0,    // the operation's record is on disk: forget the capture
@@ -61,6 +68,7 @@ enum class FaultCode : std::uint32_t {
   timeout = 6,        // the capture did not come in time (closed)
   unexpected = 7,     // a frame that makes no sense now (e.g. a capture before hello; closed)
   refused = 8,        // the peer is not the configured driver user or group (closed)
+  capability = 9,     // the driver lacks what this r2rd needs (a flux loop under actuation: flux; closed)
   driver = 100,       // driver → daemon: a hardware or driver-side problem
 };
 const char* to_string(FaultCode c);
@@ -81,6 +89,7 @@ struct Welcome {
   double capture_timeout = 0;          // s from the profile to the end of its capture frame
   double heartbeat_interval = 0;       // s: send a heartbeat when idle this long
   std::string_view name;               // "r2rd 0.1.0"
+  std::uint32_t flags = 0;             // kFluxActuation (on the wire after `samples`, where version 1 had 0)
 };
 
 struct ProfileHeader {
@@ -88,6 +97,15 @@ struct ProfileHeader {
   double f_s = 0;
   std::uint32_t samples = 0;
   std::uint32_t profile_crc = 0;  // CRC-32 of the sample bytes as sent; the capture echoes it
+};
+
+// flux_profile: the header; u_ff[n] and x3_ref[n] follow (decode_flux_profile gives both).
+struct FluxProfileHeader {
+  std::int64_t operation = 0;
+  double f_s = 0;
+  std::uint32_t samples = 0;
+  std::uint32_t profile_crc = 0;  // CRC-32 of the u_ff bytes as sent (profile_crc(u_ff)); the capture echoes it
+  double R_hat = 0;               // Ω: the coil resistance to integrate λ̂ with (θ̂7 of the profile)
 };
 
 struct PullIn {
@@ -105,6 +123,7 @@ struct CaptureHeader {
   double v_c = 0;                 // m/s, largest impact speed when measured; NaN otherwise or no impact
   double v_c_first = 0;           // m/s
   std::uint32_t samples = 0;
+  std::uint32_t clipped = 0;      // with kAppliedVoltage: samples whose commanded voltage hit a rail (else 0)
 };
 
 struct Ack {
@@ -140,8 +159,12 @@ class FrameWriter {
   std::span<const std::uint8_t> welcome(const Welcome& m);
   std::span<const std::uint8_t> profile_request();
   std::span<const std::uint8_t> profile(const ProfileHeader& h, std::span<const double> u);
+  std::span<const std::uint8_t> flux_profile(const FluxProfileHeader& h, std::span<const double> u_ff,
+                                             std::span<const double> x3_ref);
   std::span<const std::uint8_t> pull_in(const PullIn& m);
-  std::span<const std::uint8_t> capture(const CaptureHeader& h, std::span<const double> i);
+  // With kAppliedVoltage in h.flags, `u` (of i's length) follows the current.
+  std::span<const std::uint8_t> capture(const CaptureHeader& h, std::span<const double> i,
+                                        std::span<const double> u = {});
   std::span<const std::uint8_t> ack(const Ack& m);
   std::span<const std::uint8_t> fault(const Fault& m);
   std::span<const std::uint8_t> heartbeat(const Heartbeat& m);
@@ -203,7 +226,11 @@ bool decode(std::span<const std::uint8_t> p, Heartbeat* out);
 // Header only; the samples follow it (use decode_samples). False if the declared count does not match the
 // payload's length.
 bool decode(std::span<const std::uint8_t> p, ProfileHeader* out, std::span<const std::uint8_t>* samples);
-bool decode(std::span<const std::uint8_t> p, CaptureHeader* out, std::span<const std::uint8_t>* samples);
+// A capture with kAppliedVoltage carries u[n] after i[n]: its bytes go to *applied when given (else empty).
+bool decode(std::span<const std::uint8_t> p, CaptureHeader* out, std::span<const std::uint8_t>* samples,
+            std::span<const std::uint8_t>* applied = nullptr);
+bool decode(std::span<const std::uint8_t> p, FluxProfileHeader* out, std::span<const std::uint8_t>* u_ff,
+            std::span<const std::uint8_t>* x3_ref);
 // Little-endian doubles of `bytes` into out[0..bytes.size()/8).
 void decode_samples(std::span<const std::uint8_t> bytes, double* out);
 

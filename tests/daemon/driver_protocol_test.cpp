@@ -174,3 +174,86 @@ TEST(DriverProtocol, InconsistentPayloadsAreRefused) {
   ASSERT_TRUE(proto::decode(v9, &h));
   EXPECT_EQ(h.version, 9u);
 }
+
+// Flux actuation: the flux profile carries the feedforward, the reference and R̂; its capture carries the voltage
+// the driver's loop applied after the current (flag bit 6) and the count of clipped samples in the formerly
+// reserved word; the welcome's formerly reserved word says flux actuation. Layout by bytes where documented.
+TEST(DriverProtocol, FluxActuationFramesRoundTrip) {
+  proto::FrameWriter w(800);
+  proto::FrameReader r;
+  std::vector<double> u_ff(800), x3(800), u(800), i(800);
+  for (std::size_t k = 0; k < u_ff.size(); ++k) {
+    u_ff[k] = 20.0 * std::sin(0.01 * static_cast<double>(k));
+    x3[k] = 0.02 * std::cos(0.013 * static_cast<double>(k));
+    u[k] = u_ff[k] + 0.5;
+    i[k] = 0.1 + 1e-4 * static_cast<double>(k);
+  }
+  proto::FluxProfileHeader fh;
+  fh.operation = 7;
+  fh.f_s = 1e5;
+  fh.profile_crc = proto::profile_crc(u_ff);
+  fh.R_hat = 51.25;
+  const auto frame = w.flux_profile(fh, u_ff, x3);
+  ASSERT_EQ(frame.size(), proto::kHeaderBytes + 32 + 16 * 800 + proto::kTrailerBytes);
+  EXPECT_EQ(frame[4], 10);  // type flux_profile
+  ASSERT_TRUE(r.feed(frame));
+  const proto::Frame f = only_frame(r);
+  EXPECT_EQ(f.type, static_cast<std::uint16_t>(proto::Type::flux_profile));
+  EXPECT_TRUE(proto::known_type(f.type));
+  proto::FluxProfileHeader back;
+  std::span<const std::uint8_t> a, b;
+  ASSERT_TRUE(proto::decode(f.payload, &back, &a, &b));
+  EXPECT_EQ(back.operation, 7);
+  EXPECT_EQ(back.samples, 800u);
+  EXPECT_EQ(back.R_hat, 51.25);
+  EXPECT_EQ(back.profile_crc, r2r::daemon::crc32_of(a.data(), a.size()));  // the CRC of the u_ff bytes
+  std::vector<double> u_back(800), x3_back(800);
+  proto::decode_samples(a, u_back.data());
+  proto::decode_samples(b, x3_back.data());
+  EXPECT_EQ(u_back, u_ff);
+  EXPECT_EQ(x3_back, x3);
+  // One sample short of the two arrays: refused.
+  std::vector<std::uint8_t> cut(f.payload.begin(), f.payload.end() - 8);
+  EXPECT_FALSE(proto::decode(cut, &back, &a, &b));
+
+  proto::CaptureHeader ch;
+  ch.operation = 7;
+  ch.profile_crc = fh.profile_crc;
+  ch.flags = proto::kClosedKnown | proto::kAppliedVoltage;
+  ch.f_s = 1e5;
+  ch.clipped = 3;
+  const auto cf = w.capture(ch, i, u);
+  ASSERT_EQ(cf.size(), proto::kHeaderBytes + 56 + 16 * 800 + proto::kTrailerBytes);
+  ASSERT_TRUE(r.feed(cf));
+  const proto::Frame c = only_frame(r);
+  proto::CaptureHeader cb;
+  std::span<const std::uint8_t> ib, ub;
+  ASSERT_TRUE(proto::decode(c.payload, &cb, &ib, &ub));
+  EXPECT_EQ(cb.clipped, 3u);
+  std::vector<double> i_back(800), v_back(800);
+  ASSERT_EQ(ib.size(), 8u * 800);
+  ASSERT_EQ(ub.size(), 8u * 800);
+  proto::decode_samples(ib, i_back.data());
+  proto::decode_samples(ub, v_back.data());
+  EXPECT_EQ(i_back, i);
+  EXPECT_EQ(v_back, u);
+  // The flag without the voltages is a payload of the wrong length.
+  std::vector<std::uint8_t> no_u(c.payload.begin(), c.payload.end() - 8 * 800);
+  EXPECT_FALSE(proto::decode(no_u, &cb, &ib, &ub));
+  // A voltage capture: no voltage bytes, and the word that counts clipped samples reads 0.
+  ch.flags = proto::kClosedKnown;
+  ASSERT_TRUE(r.feed(w.capture(ch, i)));
+  ASSERT_TRUE(proto::decode(only_frame(r).payload, &cb, &ib, &ub));
+  EXPECT_TRUE(ub.empty());
+  EXPECT_EQ(cb.clipped, 0u);
+
+  proto::Welcome wl{proto::kVersion, 4, 1e5, 800, 41, 1.5, 0.5, "r2rd"};
+  wl.flags = proto::kFluxActuation;
+  const auto wf = w.welcome(wl);
+  EXPECT_EQ(wf[proto::kHeaderBytes + 20], 1);  // u32 version, u32 max_unacked, f64 f_s, u32 samples, then flags
+  ASSERT_TRUE(r.feed(wf));
+  proto::Welcome wb;
+  ASSERT_TRUE(proto::decode(only_frame(r).payload, &wb));
+  EXPECT_EQ(wb.flags, proto::kFluxActuation);
+  EXPECT_EQ(wb.last_durable, 41);
+}

@@ -78,12 +78,7 @@ TEST(Lifecycle, CheckRefusesWhatTheStartRefuses) {
       {"unknown strategy", {{"  id: nelder_mead", "  id: no_such_strategy"}}, "strategy.id"},
       {"refused options", {{"  id: nelder_mead", "  id: nelder_mead\n  options: {no_such_option: 1}\n  #"}},
        "strategy.options"},
-      {"unknown group", {{"    # group: r2r ", "    group: no_such_group_r2r "}}, "daemon.control.group"},
-      // The driver protocol carries voltage profiles: flux actuation on a driver is refused, not played as
-      // voltage.
-      {"flux actuation on a driver",
-       {{"mapping: stops ", "actuation: flux\nmapping: stops "}, {"  plant: sim ", "  plant: socket "}},
-       "actuation"}};
+      {"unknown group", {{"    # group: r2r ", "    group: no_such_group_r2r "}}, "daemon.control.group"}};
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
     const std::string file = "case.yaml";
