@@ -79,7 +79,7 @@ void decode_frame(Buffers& b, const proto::Frame& f) {
       if (!proto::decode(f.payload, &m) || !text_fits(m.name)) return;
       R2R_FUZZ_CHECK(proto::decode(payload_of(b.writer.welcome(m)), &r), "welcome round trip decodes");
       R2R_FUZZ_CHECK(r.version == m.version && r.max_unacked == m.max_unacked && same(r.f_s, m.f_s) &&
-                         r.samples == m.samples && r.last_durable == m.last_durable &&
+                         r.samples == m.samples && r.flags == m.flags && r.last_durable == m.last_durable &&
                          same(r.capture_timeout, m.capture_timeout) &&
                          same(r.heartbeat_interval, m.heartbeat_interval) && r.name == m.name,
                      "welcome round trip");
@@ -110,18 +110,44 @@ void decode_frame(Buffers& b, const proto::Frame& f) {
     }
     case Type::capture: {
       proto::CaptureHeader h, r;
-      std::span<const std::uint8_t> bytes, rbytes;
-      if (!proto::decode(f.payload, &h, &bytes)) return;
+      std::span<const std::uint8_t> bytes, applied, rbytes, rapplied;
+      if (!proto::decode(f.payload, &h, &bytes, &applied)) return;
       R2R_FUZZ_CHECK(bytes.size() == 8ull * h.samples && h.samples <= kMaxSamples, "capture sample count");
+      const bool with_u = (h.flags & proto::kAppliedVoltage) != 0;
+      R2R_FUZZ_CHECK(applied.size() == (with_u ? bytes.size() : 0u), "capture applied-voltage count");
+      R2R_FUZZ_CHECK(with_u || h.clipped == 0, "a voltage capture's clipped word reads 0");
+      // Current and applied voltage side by side in one buffer (each at most half of it: the payload limit).
       proto::decode_samples(bytes, b.samples.data());
+      proto::decode_samples(applied, b.samples.data() + h.samples);
       const std::span<const double> i(b.samples.data(), h.samples);
-      R2R_FUZZ_CHECK(proto::decode(payload_of(b.writer.capture(h, i)), &r, &rbytes), "capture round trip decodes");
+      const std::span<const double> u(b.samples.data() + h.samples, with_u ? h.samples : 0u);
+      R2R_FUZZ_CHECK(proto::decode(payload_of(b.writer.capture(h, i, u)), &r, &rbytes, &rapplied),
+                     "capture round trip decodes");
       proto::decode_samples(rbytes, b.again.data());
+      proto::decode_samples(rapplied, b.again.data() + h.samples);
       R2R_FUZZ_CHECK(r.operation == h.operation && r.profile_crc == h.profile_crc && r.flags == h.flags &&
                          same(r.f_s, h.f_s) && same(r.R_hat, h.R_hat) && same(r.v_c, h.v_c) &&
-                         same(r.v_c_first, h.v_c_first) && r.samples == h.samples &&
-                         std::memcmp(b.again.data(), b.samples.data(), 8ull * h.samples) == 0,
+                         same(r.v_c_first, h.v_c_first) && r.samples == h.samples && r.clipped == h.clipped &&
+                         std::memcmp(b.again.data(), b.samples.data(), (with_u ? 16ull : 8ull) * h.samples) == 0,
                      "capture round trip");
+      return;
+    }
+    case Type::flux_profile: {
+      proto::FluxProfileHeader h, r;
+      std::span<const std::uint8_t> u_ff, x3, ru_ff, rx3;
+      if (!proto::decode(f.payload, &h, &u_ff, &x3)) return;
+      R2R_FUZZ_CHECK(u_ff.size() == 8ull * h.samples && x3.size() == u_ff.size() && 2ull * h.samples <= kMaxSamples,
+                     "flux_profile sample count");
+      proto::decode_samples(u_ff, b.samples.data());
+      proto::decode_samples(x3, b.samples.data() + h.samples);
+      const std::span<const double> a(b.samples.data(), h.samples), c(b.samples.data() + h.samples, h.samples);
+      R2R_FUZZ_CHECK(proto::decode(payload_of(b.writer.flux_profile(h, a, c)), &r, &ru_ff, &rx3),
+                     "flux_profile round trip decodes");
+      R2R_FUZZ_CHECK(r.operation == h.operation && same(r.f_s, h.f_s) && r.samples == h.samples &&
+                         r.profile_crc == h.profile_crc && same(r.R_hat, h.R_hat) &&
+                         std::memcmp(ru_ff.data(), u_ff.data(), u_ff.size()) == 0 &&
+                         std::memcmp(rx3.data(), x3.data(), x3.size()) == 0,
+                     "flux_profile round trip");
       return;
     }
     case Type::ack: {

@@ -51,6 +51,17 @@ int main(int argc, char** argv) {
   const Bytes pull_in = copy(w.pull_in({42, 30.0, 10e-3}));
   const Bytes capture = copy(w.capture(
       {42, crc, proto::kImpactMeasured | proto::kClosedKnown | proto::kClosed, 100e3, 68.4, 0.05, 0.04, 16}, i));
+  // Flux actuation: the flux profile (feedforward, reference, R̂) and the capture with the applied voltage.
+  std::vector<double> x3(16), applied(16);
+  for (std::size_t k = 0; k < x3.size(); ++k) {
+    x3[k] = 1e-3 * static_cast<double>(k);
+    applied[k] = u[k] + 0.5;
+  }
+  const Bytes flux_profile = copy(w.flux_profile({42, 100e3, 16, crc, 68.4}, u, x3));
+  proto::CaptureHeader flux_capture_header{
+      42, crc, proto::kClosedKnown | proto::kClosed | proto::kAppliedVoltage, 100e3, 68.4, 0.05, 0.04, 16};
+  flux_capture_header.clipped = 2;
+  const Bytes flux_capture = copy(w.capture(flux_capture_header, i, applied));
   const Bytes ack = copy(w.ack({42, proto::AckStatus::rejected, "non-finite sample"}));
   const Bytes fault = copy(w.fault({proto::FaultCode::driver, 42, "coil open"}));
   const Bytes heartbeat = copy(w.heartbeat({7}));
@@ -71,6 +82,8 @@ int main(int argc, char** argv) {
       {"ack", with_mode(1, {ack})},
       {"fault", with_mode(1, {fault})},
       {"heartbeat", with_mode(1, {heartbeat})},
+      {"flux_profile", with_mode(1, {flux_profile})},
+      {"flux_capture", with_mode(1, {flux_capture})},
       {"operation_raw", with_mode(0, {hello, welcome, request, profile, pull_in, capture, ack})},
       {"operation_bytewise", with_mode(3, {hello, request, capture, heartbeat})},
       {"operation_pieces", with_mode(0x1f, {welcome, profile, pull_in, ack, fault})},
