@@ -156,6 +156,34 @@ TEST_F(MonteCarloCli, ShardsAndMergeEqualTheSingleRun) {
   expect_same_results("single", "merged", plots);
 }
 
+// The records are streamed: the summary reads the chunk files back in passes of operations. Any number of passes,
+// the records of a --device-index run of every device (kept in memory) and a merge give the same bytes.
+TEST_F(MonteCarloCli, StreamedRecordsInAnyNumberOfPassesGiveTheBytesOfRecordsInMemory) {
+  ASSERT_EQ(montecarlo("one_pass", {"--no-plot"}).exit_code, 0);
+  // 1 byte: one operation per pass, 40 passes; 60 kB: a few operations per pass.
+  for (const char* budget : {"1", "60000"}) {
+    const std::string dir = std::string("budget") + budget;
+    const ToolRun r = montecarlo(dir, {"--no-plot", "--summary-memory", budget});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    expect_same_results("one_pass", dir, false);
+  }
+  const ToolRun all = montecarlo("in_memory", {"--no-plot", "--device-index", "0,1,2,3,4,5,6,7,8,9,10,11"});
+  ASSERT_EQ(all.exit_code, 0) << all.err;
+  for (const char* f : {"r2r_im/percentiles.csv", "r2r_dm/percentiles.csv", "r2r_im/worst.csv", "r2r_dm/worst.csv"}) {
+    const std::string x = read_text(tmp_ / "one_pass" / f);
+    EXPECT_FALSE(x.empty()) << f;
+    EXPECT_TRUE(x == read_text(tmp_ / "in_memory" / f)) << f << " differs between streamed and in-memory records";
+  }
+  for (const char* shard : {"0/2", "1/2"}) {
+    const ToolRun r = montecarlo(std::string("half") + shard[0], {"--shard", shard, "--no-plot"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  const ToolRun merged = run({"merge", "--out", (tmp_ / "merged").string(), (tmp_ / "half1").string(),
+                              (tmp_ / "half0").string(), "--no-plot", "--summary-memory", "1"});
+  ASSERT_EQ(merged.exit_code, 0) << merged.err;
+  expect_same_results("one_pass", "merged", false);
+}
+
 // PNG: the 8-byte signature, then the IHDR chunk with a plausible size.
 void expect_png(const fs::path& p) {
   const std::string b = read_text(p);

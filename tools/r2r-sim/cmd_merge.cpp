@@ -21,6 +21,7 @@ struct MergeOptions {
   std::string out_dir;
   int threads = 0;
   bool no_plot = false;
+  std::size_t summary_memory = kSummaryMemoryBudget;  // hidden: bytes of records the summary holds at once
 };
 
 const char* kFooter =
@@ -120,6 +121,7 @@ Status run_merge(const MergeOptions& o) {
       for (StrategyRecords& r : records) {
         r.devices.resize(static_cast<std::size_t>(job.settings.devices));
         r.present.assign(static_cast<std::size_t>(job.settings.devices), 0);
+        r.streamed = true;  // the records stay in the shards' files; the summary reads them back
       }
     } else {
       bool same = other.strategies.size() == job.strategies.size() && other.settings.devices == job.settings.devices &&
@@ -160,7 +162,11 @@ Status run_merge(const MergeOptions& o) {
                    "recorded\n", o.dirs[d].c_str(), dirs[d].shard.str().c_str());
   const int threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::string headline;
-  if (Status s = write_montecarlo_outputs(job, records, o.out_dir, {threads, !o.no_plot}, &headline); !s.ok()) return s;
+  OutputOptions out;
+  out.threads = threads;
+  out.plot = !o.no_plot;
+  out.memory_budget = o.summary_memory;
+  if (Status s = write_montecarlo_outputs(job, records, o.out_dir, out, &headline); !s.ok()) return s;
   std::printf("merge: %zu directories, %llu devices per strategy; %s; wrote %s/report.md\n", o.dirs.size(),
               static_cast<unsigned long long>(job.settings.devices), headline.c_str(), o.out_dir.c_str());
   return ok_status();
@@ -178,6 +184,7 @@ Registration register_merge(CLI::App& app) {
   cmd->add_option("--out", o->out_dir, "Output directory (created when missing).")->required()->type_name("OUT");
   cmd->add_option("--threads", o->threads, "Threads for the percentile tables (0: every core).")->type_name("T");
   cmd->add_flag("--no-plot", o->no_plot, "Do not write the figures.");
+  cmd->add_option("--summary-memory", o->summary_memory)->group("");  // test hook, as in montecarlo
   cmd->footer(std::string(kFooter) + kExitCodes + common_conventions());
   return {cmd, [o] { return run_merge(*o); }};
 }

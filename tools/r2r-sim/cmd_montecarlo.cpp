@@ -27,6 +27,7 @@ struct MonteCarloOptions {
   bool no_plot = false;
   std::int64_t stop_after_devices = -1;  // hidden test hooks
   std::int64_t hold_after_devices = -1;
+  std::size_t summary_memory = kSummaryMemoryBudget;  // hidden: bytes of records the summary holds at once
 };
 
 const char* kFooter =
@@ -147,6 +148,7 @@ Status run_montecarlo_command(const MonteCarloOptions& o) {
   ro.threads = threads;
   ro.records_dir = dir / kRecordsDir;
   ro.resume = o.resume;
+  ro.keep_records = false;  // streamed: the summary reads the chunk files back
   ro.stop_after_units = o.stop_after_devices;
   const bool hold = o.hold_after_devices >= 0 && no_records_yet(ro.records_dir);
   if (hold) ro.stop_after_units = o.hold_after_devices;
@@ -196,7 +198,11 @@ Status run_montecarlo_command(const MonteCarloOptions& o) {
     return ok_status();
   }
   std::string headline;
-  if (Status s = write_montecarlo_outputs(job, records, dir, {threads, !o.no_plot}, &headline); !s.ok()) return s;
+  OutputOptions out;
+  out.threads = threads;
+  out.plot = !o.no_plot;
+  out.memory_budget = o.summary_memory;
+  if (Status s = write_montecarlo_outputs(job, records, dir, out, &headline); !s.ok()) return s;
   std::printf("montecarlo: %s; wrote %s/report.md\n", headline.c_str(), dir.string().c_str());
   return ok_status();
 }
@@ -233,6 +239,8 @@ Registration register_montecarlo(CLI::App& app) {
   // cluster test signals it, and completes when requeued).
   cmd->add_option("--stop-after-devices", o->stop_after_devices)->group("");
   cmd->add_option("--hold-after-devices", o->hold_after_devices)->group("");
+  // Test hook: the summary's memory budget in bytes (smaller: more passes over the record files, same bytes).
+  cmd->add_option("--summary-memory", o->summary_memory)->group("");
   cmd->footer(std::string(kFooter) + kExitCodes + common_conventions());
   return {cmd, [o] { return run_montecarlo_command(*o); }};
 }

@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <tuple>
 
 #include "cli_values.hpp"
 #include "gnuplot.hpp"
@@ -39,25 +40,19 @@ std::string float_cell(float x) {
 
 // worst.csv: z_ref and z of the worst devices at the last operation, one block of rows per criterion:
 //   criterion,device,value,t,z_ref,z   (criterion nrmse_z: value NRMSE_z [1]; t_c_error: value |t_c - t_ref| [s])
-std::string worst_csv(const MonteCarloJob& job, const StrategySummary& s, const StrategyRecords& records) {
+std::string worst_csv(const MonteCarloJob& job, const StrategySummary& s) {
   const Timeline& tl = job.config.timeline;
   const Rho geometry = job.config.device.resolve();
-  // By device index: the records of a --device-index run hold only the chosen devices.
-  auto record_of = [&records](std::uint64_t device) -> const DeviceRecord& {
-    for (const DeviceRecord& d : records.devices)
-      if (d.device == device) return d;
-    return records.devices.front();  // unreachable: the worst device is one of the records
-  };
   std::string text = "criterion,device,value,t,z_ref,z\n";
-  for (const auto& [criterion, worst] : {std::pair<const char*, WorstDevice>{"nrmse_z", s.worst_nrmse},
-                                         std::pair<const char*, WorstDevice>{"t_c_error", s.worst_t_c}}) {
-    const DeviceRecord& d = record_of(worst.device);
-    const std::string head = std::string(criterion) + "," + std::to_string(d.device) + "," +
+  for (const auto& [criterion, worst, z_last] :
+       {std::tuple<const char*, WorstDevice, const std::vector<float>*>{"nrmse_z", s.worst_nrmse, &s.worst_nrmse_z_last},
+        std::tuple<const char*, WorstDevice, const std::vector<float>*>{"t_c_error", s.worst_t_c, &s.worst_t_c_z_last}}) {
+    const std::string head = std::string(criterion) + "," + std::to_string(worst.device) + "," +
                              (std::isnan(worst.value) ? std::string() : format_double(worst.value)) + ",";
     for (int k = 0; k < tl.samples(); ++k) {
       const auto u = static_cast<std::size_t>(k);
       text += head + format_double(tl.t(k)) + "," +
-              format_double(z_reference(tl, geometry.z_min, geometry.z_max, tl.t(k))) + "," + float_cell(d.z_last[u]) +
+              format_double(z_reference(tl, geometry.z_min, geometry.z_max, tl.t(k))) + "," + float_cell((*z_last)[u]) +
               "\n";
     }
   }
@@ -238,15 +233,19 @@ Status write_montecarlo_outputs(const MonteCarloJob& job, const std::vector<Stra
                                           std::to_string(devices_in_results(job)) + " devices recorded");
   ReportInput report;
   report.job = &job;
+  report.strategies.resize(job.strategies.size());
   for (std::size_t s = 0; s < job.strategies.size(); ++s)
-    report.strategies.push_back(summarise(job.strategies[s], records[s], options.threads));
+    if (std::string e = summarise(job.strategies[s], records[s], options.threads, options.memory_budget,
+                                  &report.strategies[s]);
+        !e.empty())
+      return fail(ExitCode::bad_input, e);
 
   // 1. The per-strategy data, committed first: the figure scripts read them.
   for (std::size_t s = 0; s < job.strategies.size(); ++s) {
     StagedOutput out(dir / job.strategies[s].strategy.label);
     if (Status st = out.open(); !st.ok()) return st;
     if (Status st = out.write("percentiles.csv", percentiles_csv(report.strategies[s].table)); !st.ok()) return st;
-    if (Status st = out.write("worst.csv", worst_csv(job, report.strategies[s], records[s])); !st.ok()) return st;
+    if (Status st = out.write("worst.csv", worst_csv(job, report.strategies[s])); !st.ok()) return st;
     if (Status st = out.commit(); !st.ok()) return st;
   }
   // 2. The sensitivity table (a function of the config alone).

@@ -19,6 +19,7 @@ namespace r2r::sim {
 struct OutputOptions {
   int threads = 1;    // for the percentile tables
   bool plot = true;   // false: no figures (--no-plot)
+  std::size_t memory_budget = kSummaryMemoryBudget;  // bytes of streamed records the summary holds at once
 };
 
 // Writes everything listed above; every strategy's records must be complete. *headline (if given) gets a

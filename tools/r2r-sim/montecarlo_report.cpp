@@ -71,13 +71,19 @@ std::string row(const std::string& what, const std::vector<std::string>& cells) 
 
 }  // namespace
 
-StrategySummary summarise(const RunnerStrategy& strategy, const StrategyRecords& records, int threads) {
+std::string summarise(const RunnerStrategy& strategy, const StrategyRecords& records, int threads,
+                      std::size_t memory_budget, StrategySummary* out) {
+  RecordSummary r;
+  if (std::string e = summarise_records(strategy.layout, records, threads, memory_budget, &r); !e.empty())
+    return "strategy " + strategy.strategy.label + ": " + e;
   StrategySummary s;
   s.strategy = &strategy;
-  s.table = percentile_table(strategy.layout, records, threads);
-  s.worst_nrmse = worst_by_nrmse_z(strategy.layout, records);
-  s.worst_t_c = worst_by_t_c_error(strategy.layout, records);
-  s.mean_uncontrolled_v_c = mean_uncontrolled_v_c(records);
+  s.table = std::move(r.table);
+  s.worst_nrmse = r.worst_nrmse;
+  s.worst_t_c = r.worst_t_c;
+  s.worst_nrmse_z_last = std::move(r.worst_nrmse_z_last);
+  s.worst_t_c_z_last = std::move(r.worst_t_c_z_last);
+  s.mean_uncontrolled_v_c = r.mean_uncontrolled_v_c;
   for (int k = 0; k < s.table.operations; ++k) {
     const auto u = static_cast<std::size_t>(k);
     s.total_failures += s.table.failures[u];
@@ -85,7 +91,8 @@ StrategySummary summarise(const RunnerStrategy& strategy, const StrategyRecords&
     s.total_not_closed += s.table.not_closed[u];
     s.total_clipped += s.table.clipped[u];
   }
-  return s;
+  *out = std::move(s);
+  return {};
 }
 
 std::string sensitivity_csv(const SensitivityTable& t) {

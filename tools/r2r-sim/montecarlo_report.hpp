@@ -21,10 +21,14 @@ struct StrategySummary {
   PercentileTable table;
   WorstDevice worst_nrmse;  // at operation K
   WorstDevice worst_t_c;    // by |t_c − t_ref| at operation K
+  std::vector<float> worst_nrmse_z_last, worst_t_c_z_last;  // their z(t_k) at operation K, m
   double mean_uncontrolled_v_c = 0.0;  // m/s
   std::int64_t total_failures = 0, total_fallbacks = 0, total_not_closed = 0, total_clipped = 0;  // over all ops
 };
-StrategySummary summarise(const RunnerStrategy& strategy, const StrategyRecords& records, int threads);
+// "" or what went wrong reading the records (a streamed run reads its record files back, in passes of at most
+// `memory_budget` bytes).
+std::string summarise(const RunnerStrategy& strategy, const StrategyRecords& records, int threads,
+                      std::size_t memory_budget, StrategySummary* out);
 
 struct ReportInput {
   const MonteCarloJob* job = nullptr;

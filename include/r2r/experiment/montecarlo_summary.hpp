@@ -3,13 +3,16 @@
 // last operation, the mean uncontrolled v_c, and which θ̂_j converge.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "r2r/experiment/device_record.hpp"
 #include "r2r/experiment/montecarlo_runner.hpp"
 #include "r2r/experiment/percentiles.hpp"
+#include "r2r/experiment/record_source.hpp"
 
 namespace r2r {
 
@@ -39,20 +42,44 @@ struct PercentileTable {
   std::size_t index(const std::string& name) const;
 };
 
-// Percentiles over every device of `records` (all must be present), operation by operation, computed on
-// `threads` threads (each operation independently: the table is the same for any thread count).
-PercentileTable percentile_table(const RecordLayout& layout, const StrategyRecords& records, int threads);
-
 // The device with the largest value at the last operation (NaN ranks as +∞; ties: the lowest index).
 struct WorstDevice {
   std::uint64_t device = 0;
   double value = 0.0;  // NaN when the worst has no value (e.g. not closed)
 };
-WorstDevice worst_by_nrmse_z(const RecordLayout& layout, const StrategyRecords& records);
-WorstDevice worst_by_t_c_error(const RecordLayout& layout, const StrategyRecords& records);  // by |t_c − t_ref|
 
-// Mean over devices of the uncontrolled v_c (finite values only), m/s.
-double mean_uncontrolled_v_c(const StrategyRecords& records);
+// Everything §9 reports of one strategy's records: the percentile table, the worst devices at the last
+// operation with their z(t), and the mean uncontrolled v_c.
+struct RecordSummary {
+  PercentileTable table;
+  WorstDevice worst_nrmse;                // by NRMSE_z at operation K
+  WorstDevice worst_t_c;                  // by |t_c − t_ref| at operation K
+  std::vector<float> worst_nrmse_z_last;  // z(t_k) at operation K of those two devices, m
+  std::vector<float> worst_t_c_z_last;
+  double mean_uncontrolled_v_c = 0.0;     // over devices with a finite value, summed in device order, m/s
+  int passes = 0;                         // how often the source was read
+};
+
+// What the summary may hold of the records at once: the values and flags of a block of operations for every
+// device. At N = 10 000 and 14 fields, 128 MiB are 236 operations: three passes over the records of K = 600.
+inline constexpr std::size_t kSummaryMemoryBudget = std::size_t{128} << 20;
+
+// Summarises `source`, which must hold exactly the devices listed in `devices` (ascending), once each, each
+// fitting `layout`. The table is computed in blocks of operations, one pass over the source per block, each
+// block as large as `memory_budget` bytes allow (at least one operation); within a block the operations are
+// spread over `threads` threads. The result is the same bits for any budget, thread count and visiting order.
+// "" or what went wrong (the source's error, a device missing, twice or not expected, a record of another layout).
+std::string summarise_records(const RecordLayout& layout, std::span<const std::uint64_t> devices,
+                              const RecordSource& source, int threads, std::size_t memory_budget, RecordSummary* out);
+
+// The same over the records of a run (in memory, or streamed from their files): every device 0..N−1 when
+// streamed, else the devices of records.devices (ascending; all must be present).
+std::string summarise_records(const RecordLayout& layout, const StrategyRecords& records, int threads,
+                              std::size_t memory_budget, RecordSummary* out);
+
+// The percentile table alone of records in memory (all present); throws std::invalid_argument when they do not
+// fit the layout.
+PercentileTable percentile_table(const RecordLayout& layout, const StrategyRecords& records, int threads);
 
 // §9: a parameter converges when at K its θ̂_j/θ_j,true has median within 1 % of 1 and p10–p90 width under 2 %.
 inline constexpr double kConvergedMedianTolerance = 0.01;

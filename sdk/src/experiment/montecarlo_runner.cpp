@@ -49,12 +49,14 @@ std::string read_checked(const std::filesystem::path& file, const RunnerStrategy
   return {};
 }
 
-void store(ChunkFile& f, StrategyRecords* records) {
+// The checked chunk `f`, read from `file`, into *records: its records, or (streamed) only which devices it holds.
+void store(ChunkFile& f, const std::filesystem::path& file, StrategyRecords* records) {
   for (DeviceRecord& r : f.records) {
     const auto i = static_cast<std::size_t>(r.device);
     records->present[i] = 1;
-    records->devices[i] = std::move(r);
+    if (!records->streamed) records->devices[i] = std::move(r);
   }
+  if (records->streamed) records->files.push_back(file);
 }
 
 struct Unit {
@@ -73,7 +75,7 @@ std::string load_chunk_into(const std::filesystem::path& file, const RunnerStrat
     if (r.device >= records->present.size() || records->present[static_cast<std::size_t>(r.device)] != 0)
       return "record file " + file.string() + ": device " + std::to_string(r.device) +
              " is already recorded by another file (overlapping shards?)";
-  store(f, records);
+  store(f, file, records);
   return {};
 }
 
@@ -90,6 +92,7 @@ RunnerOutcome run_montecarlo(const Config& config, const std::vector<RunnerStrat
   for (StrategyRecords& r : *records) {
     r.devices.resize(static_cast<std::size_t>(settings.devices));
     r.present.assign(static_cast<std::size_t>(settings.devices), 0);
+    r.streamed = !options.keep_records;
   }
 
   // What is already on disk, what is left to do: units ordered chunk by chunk so that chunks complete (and are
@@ -127,7 +130,7 @@ RunnerOutcome run_montecarlo(const Config& config, const std::vector<RunnerStrat
           outcome.error = e;
           return outcome;
         }
-        store(f, &(*records)[s]);
+        store(f, file, &(*records)[s]);
         outcome.units_resumed += devices.size();
         remaining[s * n_chunks + c].store(0);
         continue;
@@ -143,7 +146,7 @@ RunnerOutcome run_montecarlo(const Config& config, const std::vector<RunnerStrat
   std::atomic<std::uint64_t> next{0}, units_done{0}, chunks_written{0};
   std::atomic<std::int64_t> operations_done{0};
   std::atomic<bool> stop{false}, hook_stopped{false};
-  std::mutex mutex;  // error, finished, cv
+  std::mutex mutex;  // error, finished, cv, the streamed records' file lists
   std::condition_variable cv;
   std::string error;
   RunnerOutcome::Failure failure = RunnerOutcome::Failure::none;
@@ -155,7 +158,16 @@ RunnerOutcome run_montecarlo(const Config& config, const std::vector<RunnerStrat
     for (std::uint64_t i : chunk_devices(settings, c, options.shard)) chunk.push_back(&r.devices[static_cast<std::size_t>(i)]);
     const RunnerStrategy& st = strategies[s];
     const std::string bytes = encode_chunk(st.fingerprint, st.strategy.label, c, options.shard, st.layout, chunk);
-    return write_file_atomically(options.records_dir / st.strategy.label / chunk_file_name(c, options.shard), bytes);
+    const std::filesystem::path file = options.records_dir / st.strategy.label / chunk_file_name(c, options.shard);
+    if (std::string e = write_file_atomically(file, bytes); !e.empty()) return e;
+    if (r.streamed) {
+      // Only this thread touches the chunk's records now (the other units of the chunk are done).
+      StrategyRecords& w = (*records)[s];
+      for (std::uint64_t i : chunk_devices(settings, c, options.shard)) w.devices[static_cast<std::size_t>(i)] = DeviceRecord{};
+      std::lock_guard<std::mutex> lock(mutex);
+      w.files.push_back(file);
+    }
+    return {};
   };
   auto fail = [&](RunnerOutcome::Failure kind, std::string e) {
     std::lock_guard<std::mutex> lock(mutex);
@@ -233,6 +245,7 @@ RunnerOutcome run_montecarlo(const Config& config, const std::vector<RunnerStrat
   outcome.operations_run = operations_done.load();
   outcome.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   outcome.complete = error.empty() && outcome.units_run == units.size();
+  for (StrategyRecords& r : *records) std::sort(r.files.begin(), r.files.end());  // in chunk order, however run
   outcome.interrupted = error.empty() && !outcome.complete;
   return outcome;
 }
