@@ -16,7 +16,8 @@ namespace {
 
 constexpr int kOperations = 40;
 
-// configs/r2rd.yaml in flux actuation, every operation the strategy's ask (kPatient), back to back.
+// configs/r2rd.yaml in flux actuation with the simulator's `trigger`; every operation plays the strategy's ask
+// (kPatient).
 std::string flux_config(TempDir& d, const std::string& name, const std::string& trigger) {
   return config_from(source("configs/r2rd.yaml"), d / name,
                      {kPatient,
