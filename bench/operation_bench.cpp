@@ -2,9 +2,14 @@
 // with each integrator. Run: build/bin/r2r_bench (see docs/performance.md for recorded numbers).
 #include <benchmark/benchmark.h>
 
+#include <memory>
+#include <span>
+#include <vector>
+
 #include "r2r/control/flat_controller.hpp"
 #include "r2r/experiment/metrics.hpp"
 #include "r2r/model/device.hpp"
+#include "r2r/plant/relay_batch.hpp"
 #include "r2r/plant/simulated_relay.hpp"
 
 namespace r2r {
@@ -72,6 +77,46 @@ void BM_RealisticOperation(benchmark::State& state) {
   state.SetLabel("fast substeps=1, " + effects_text(so));
 }
 BENCHMARK(BM_RealisticOperation)->Unit(benchmark::kMicrosecond);
+
+// Eight devices' operations played one relay at a time (range(0) = 0) or in the lanes of RelayBatch (1), the same
+// profiles: range(1) = 0, each device's own θ (a converged Monte Carlo: soft landings in the window); 1, the
+// nominal model (most devices need the pull-in, which runs per lane). Time per iteration = 8 operations.
+void BM_PlantLanes(benchmark::State& state) {
+  constexpr int kDevices = RelayBatch::kLanes;
+  const bool lanes = state.range(0) == 1;
+  FlatController fc(Timeline{}, SupplyLimits{});
+  std::vector<std::unique_ptr<SimulatedRelay>> relays;
+  std::vector<Profile> profiles(kDevices);
+  std::vector<Capture> captures(kDevices);
+  std::vector<SimulatedRelay*> ptr;
+  std::vector<std::span<const double>> u;
+  std::vector<Capture*> out;
+  for (int d = 0; d < kDevices; ++d) {
+    const Rho rho = device_rho(1, static_cast<std::uint64_t>(d));
+    relays.push_back(std::make_unique<SimulatedRelay>(rho, Timeline{}, PullIn{}, SimOptions{}));
+    fc.compute(state.range(1) == 0 ? theta_of(rho) : theta_of(Rho::nominal()), &profiles[static_cast<std::size_t>(d)]);
+    ptr.push_back(relays.back().get());
+    u.push_back(profiles[static_cast<std::size_t>(d)].u);
+    out.push_back(&captures[static_cast<std::size_t>(d)]);
+  }
+  std::vector<std::int64_t> ops(kDevices, 0);
+  std::vector<PlantFault> faults(kDevices);
+  for (auto _ : state) {
+    for (auto& k : ops) ++k;
+    if (lanes) {
+      RelayBatch::execute(ptr, u, ops, out, faults);
+    } else {
+      for (int d = 0; d < kDevices; ++d) {
+        const auto s = static_cast<std::size_t>(d);
+        faults[s] = ptr[s]->execute(u[s], ops[s], out[s]);
+      }
+    }
+    benchmark::DoNotOptimize(captures.data());
+  }
+  state.SetItemsProcessed(state.iterations() * kDevices);
+  state.SetLabel(std::string(lanes ? "lanes" : "one at a time") + (state.range(1) == 0 ? ", own θ" : ", nominal θ"));
+}
+BENCHMARK(BM_PlantLanes)->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace r2r

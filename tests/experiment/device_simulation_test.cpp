@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <span>
 
 #include "r2r/adapt/strategy_host.hpp"
 #include "r2r/config/config.hpp"
@@ -78,6 +80,47 @@ TEST(DeviceSimulation, AStrategyThatCannotStartIsReported) {
   const std::string e = simulate_device(job, 9, &r);
   EXPECT_NE(e.find("device 9"), std::string::npos) << e;
   EXPECT_NE(e.find("no_such_option"), std::string::npos) << e;
+}
+
+// Devices simulated together (their plants in the lanes of RelayBatch) get exactly the records of each one
+// alone, over the adaptation's early operations (wild asks: bounces, pull-ins, fallbacks) and after, under both
+// mappings and with R2R-DM, a batch of 8 lanes and a partial one.
+TEST(DeviceSimulation, DevicesInLockStepGetTheRecordsOfEachAlone) {
+  for (const char* id : {"nelder_mead", "r2r_dm"}) {
+    for (Mapping mapping : {Mapping::paper, Mapping::stops}) {
+      Config c;
+      c.mapping = mapping;
+      StrategySpec spec;
+      spec.id = id;
+      const StrategyPlugin p = plugin(id);
+      constexpr int K = 30;
+      const DeviceJob job{&c, &p, &spec, 5, record_layout(c, spec, K)};
+      const std::vector<std::uint64_t> devices{0, 3, 4, 7, 8, 9, 12, 20, 21, 22, 40};
+      std::vector<DeviceRecord> together(devices.size()), alone(devices.size());
+      std::vector<DeviceRecord*> out;
+      for (DeviceRecord& r : together) out.push_back(&r);
+      std::atomic<std::int64_t> ops{0};
+      ASSERT_EQ(simulate_devices(job, std::span(devices).first(8), std::span(out).first(8), &ops), "");
+      ASSERT_EQ(simulate_devices(job, std::span(devices).subspan(8), std::span(out).subspan(8), &ops), "");
+      EXPECT_EQ(ops.load(), static_cast<std::int64_t>(K * devices.size()));
+      int failures_or_pull_in = 0;
+      for (std::size_t l = 0; l < devices.size(); ++l) {
+        ASSERT_EQ(simulate_device(job, devices[l], &alone[l]), "");
+        const DeviceRecord& a = alone[l];
+        const DeviceRecord& b = together[l];
+        EXPECT_EQ(a.device, b.device);
+        EXPECT_EQ(std::memcmp(&a.v_c_uncontrolled, &b.v_c_uncontrolled, sizeof(double)), 0);
+        ASSERT_EQ(a.values.size(), b.values.size());
+        EXPECT_EQ(std::memcmp(a.values.data(), b.values.data(), a.values.size() * sizeof(float)), 0)
+            << id << " device " << devices[l];
+        EXPECT_EQ(a.flags, b.flags) << id << " device " << devices[l];
+        EXPECT_EQ(std::memcmp(a.z_last.data(), b.z_last.data(), a.z_last.size() * sizeof(float)), 0);
+        for (std::uint8_t f : a.flags) failures_or_pull_in += (f & record_flag::kClosedInWindow) == 0;
+      }
+      // Early asks of the adaptation leave devices open at t_f: the pull-in was compared too.
+      EXPECT_GT(failures_or_pull_in, 0) << id;
+    }
+  }
 }
 
 }  // namespace

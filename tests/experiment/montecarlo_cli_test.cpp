@@ -184,6 +184,24 @@ TEST_F(MonteCarloCli, StreamedRecordsInAnyNumberOfPassesGiveTheBytesOfRecordsInM
   expect_same_results("one_pass", "merged", false);
 }
 
+// Devices of a chunk in lock-step (--lanes, the default 8) or one at a time: the same bytes, record files too.
+TEST_F(MonteCarloCli, LanesGiveTheBytesOfDevicesOneAtATime) {
+  ASSERT_EQ(montecarlo("lanes1", {"--no-plot", "--lanes", "1"}).exit_code, 0);
+  ASSERT_EQ(montecarlo("lanes8", {"--no-plot", "--lanes", "8", "--threads", "2"}).exit_code, 0);
+  ASSERT_EQ(montecarlo("lanes3", {"--no-plot", "--lanes", "3", "--threads", "1"}).exit_code, 0);
+  for (const char* other : {"lanes8", "lanes3"}) {
+    expect_same_results("lanes1", other, false);
+    for (const char* label : {"r2r_im", "r2r_dm"})
+      for (const char* chunk : {"chunk-000000.rec", "chunk-000001.rec", "chunk-000002.rec"}) {
+        const fs::path rec = fs::path("records") / label / chunk;
+        const std::string a = read_text(tmp_ / "lanes1" / rec);
+        EXPECT_FALSE(a.empty()) << rec;
+        EXPECT_TRUE(a == read_text(tmp_ / other / rec)) << rec << " differs with " << other;
+      }
+  }
+  EXPECT_EQ(montecarlo("lanes0", {"--no-plot", "--lanes", "0"}).exit_code, 2);
+}
+
 // PNG: the 8-byte signature, then the IHDR chunk with a plausible size.
 void expect_png(const fs::path& p) {
   const std::string b = read_text(p);

@@ -13,6 +13,7 @@
 #include "montecarlo_selection.hpp"
 #include "progress_meter.hpp"
 #include "r2r/experiment/record_store.hpp"
+#include "r2r/plant/relay_batch.hpp"
 
 namespace r2r::sim {
 
@@ -28,6 +29,7 @@ struct MonteCarloOptions {
   std::int64_t stop_after_devices = -1;  // hidden test hooks
   std::int64_t hold_after_devices = -1;
   std::size_t summary_memory = kSummaryMemoryBudget;  // hidden: bytes of records the summary holds at once
+  int lanes = RelayBatch::kLanes;
 };
 
 const char* kFooter =
@@ -149,6 +151,7 @@ Status run_montecarlo_command(const MonteCarloOptions& o) {
   ro.records_dir = dir / kRecordsDir;
   ro.resume = o.resume;
   ro.keep_records = false;  // streamed: the summary reads the chunk files back
+  ro.lanes = o.lanes;
   ro.stop_after_units = o.stop_after_devices;
   const bool hold = o.hold_after_devices >= 0 && no_records_yet(ro.records_dir);
   if (hold) ro.stop_after_units = o.hold_after_devices;
@@ -230,6 +233,10 @@ Registration register_montecarlo(CLI::App& app) {
                       "Run only these devices of the N (e.g. the worst ones of a large run): their records are the "
                       "full run's, bit for bit; the results describe just them.")
           ->type_name("i[,j...]");
+  cmd->add_option("--lanes", o->lanes, "Devices of a chunk simulated together on one thread, their plants in "
+                                      "lock-step (1: one at a time). Results do not depend on it.")
+      ->check(CLI::Range(1, 64))
+      ->type_name("L");
   cmd->add_flag("--resume", o->resume, "Continue the run in DIR: complete chunk files are loaded (after checking "
                                        "that they belong to this run), the rest is run.");
   cmd->add_flag("--progress", o->progress, "Draw the progress bar even when stderr is not a terminal.");

@@ -35,6 +35,19 @@ class DeviceRun {
   // Performs the next operation. A strategy error (ask or tell) is returned after the operation is recorded.
   StrategyStatus step(OperationRecord* record);
 
+  // step() in pieces, for a host that plays several devices' plants at once (DeviceBatch): begin_step() plans
+  // the next operation (its ask status is end_step's `ask`); the host plays last_planned().profile on plant()
+  // as operation operation() into capture(), or calls play() to do it alone; end_step() computes the record from
+  // the capture and tells the strategy.
+  StrategyStatus begin_step();
+  PlantFault play();
+  StrategyStatus end_step(const StrategyStatus& ask, const PlantFault& fault, OperationRecord* record);
+  SimulatedRelay& plant() { return plant_; }
+  Capture* capture() { return &capture_; }
+  std::int64_t operation() const { return k_; }
+  // Whether the plant plays the profile as a voltage (what RelayBatch lanes do); flux actuation plays alone.
+  bool voltage_actuation() const { return config_.actuation == Actuation::voltage; }
+
   const SimTrace& last_trace() const { return plant_.trace(); }
   const PlannedOperation& last_planned() const { return planned_; }
   const Capture& last_capture() const { return capture_; }

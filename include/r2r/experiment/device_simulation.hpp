@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <span>
 #include <string>
 
 #include "r2r/adapt/strategy_host.hpp"
@@ -46,5 +47,11 @@ struct DeviceJob {
 // and the operation.
 std::string simulate_device(const DeviceJob& job, std::uint64_t index, DeviceRecord* out,
                             std::atomic<std::int64_t>* operations_done = nullptr);
+
+// simulate_device for several devices at once, operation by operation in lock-step, their plants in the lanes
+// of RelayBatch: out[l] gets exactly the record simulate_device(job, indices[l], ...) writes. The first failure
+// found (the earliest operation, then the first device) is returned.
+std::string simulate_devices(const DeviceJob& job, std::span<const std::uint64_t> indices,
+                             std::span<DeviceRecord* const> out, std::atomic<std::int64_t>* operations_done = nullptr);
 
 }  // namespace r2r

@@ -54,6 +54,7 @@ struct RunnerOptions {
   std::filesystem::path records_dir;    // <records_dir>/<label>/chunk-*.rec
   bool resume = false;                  // reuse complete chunk files; without it, existing ones are an error
   bool keep_records = true;             // false: stream (records freed once their chunk file is written)
+  int lanes = 1;                        // devices of one chunk simulated together (simulate_devices); 1: alone
   std::int64_t stop_after_units = -1;   // test hook: dispatch only this many units, then stop as if interrupted
   const std::atomic<bool>* interrupt = nullptr;      // set (e.g. by SIGINT): finish in-flight units, then stop
   std::function<void(const RunProgress&)> progress;  // called on the calling thread, every progress_period_s

@@ -63,10 +63,21 @@ class SimulatedRelay final : public Plant {
   const SimOptions& options() const { return options_; }
 
  private:
+  friend class RelayBatch;  // plays several relays' windows in lock-step (relay_batch.hpp)
+
   PlantFault run(std::span<const double> u, const FluxReference* flux, std::int64_t operation, Capture* out);
+  // run() in pieces: the checks of the profile and the device of this operation (drift); the start of the play
+  // (trace, capture and stages reset); after the play, R̂ and the impact readings.
+  PlantFault prepare(std::span<const double> u, std::int64_t operation);
+  void begin_play(std::size_t samples, const FluxReference* flux, Capture* out);
+  void conclude(std::span<const double> u, const FluxReference* flux, NoiseStream& noise, Capture* out);
   void play(std::span<const double> u, const FluxReference* flux, NoiseStream& noise, Capture* out);
   template <bool kPlain>
   void play_with(std::span<const double> u, const FluxReference* flux, NoiseStream& noise, Capture* out);
+  // After the window (trace_.closed_in_window set): the pull-in of §5, then the trace's end (u_end: the applied
+  // voltage at t_f⁻, V).
+  template <bool kPlain>
+  void pull_in_and_finish(double u_end);
 
   Rho rho_;
   Rho playing_;  // the ρ the integrator holds (rho_at of the last operation)

@@ -28,9 +28,20 @@ DeviceRun::DeviceRun(const Config& config, const Rho& rho, std::uint64_t noise_s
 }
 
 StrategyStatus DeviceRun::step(OperationRecord* record) {
+  const StrategyStatus ask = begin_step();
+  return end_step(ask, play(), record);
+}
+
+StrategyStatus DeviceRun::begin_step() {
   ++k_;
-  const StrategyStatus ask = cycle_.plan(strategy_, R_hat_, k_, &planned_);
-  const PlantFault fault = actuate(plant_, config_.actuation, planned_.profile, planned_.used(7), k_, &capture_);
+  return cycle_.plan(strategy_, R_hat_, k_, &planned_);
+}
+
+PlantFault DeviceRun::play() {
+  return actuate(plant_, config_.actuation, planned_.profile, planned_.used(7), k_, &capture_);
+}
+
+StrategyStatus DeviceRun::end_step(const StrategyStatus& ask, const PlantFault& fault, OperationRecord* record) {
   if (!fault.ok) return {R2R_ERR_INTERNAL, "plant: " + fault.reason};
   record->k = k_;
   record->metrics = compute_metrics(metrics_ref_, planned_.profile, capture_, plant_.trace());

@@ -143,7 +143,9 @@ RunnerOutcome run_montecarlo(const Config& config, const std::vector<RunnerStrat
   for (std::size_t s = 0; s < n_strategies; ++s)
     jobs[s] = {&config, &strategies[s].plugin, &strategies[s].strategy.spec, settings.seed, strategies[s].layout};
 
-  std::atomic<std::uint64_t> next{0}, units_done{0}, chunks_written{0};
+  std::atomic<std::uint64_t> units_done{0}, chunks_written{0};
+  std::uint64_t next = 0;  // the next unit to dispatch (under `dispatch`)
+  std::mutex dispatch;
   std::atomic<std::int64_t> operations_done{0};
   std::atomic<bool> stop{false}, hook_stopped{false};
   std::mutex mutex;  // error, finished, cv, the streamed records' file lists
@@ -174,30 +176,58 @@ RunnerOutcome run_montecarlo(const Config& config, const std::vector<RunnerStrat
     if (error.empty()) error = std::move(e), failure = kind;
     stop.store(true);
   };
+  const std::uint64_t lanes = static_cast<std::uint64_t>(std::max(1, options.lanes));
   auto worker = [&] {
-    DeviceRecord record;
+    std::vector<DeviceRecord> record(lanes);
+    std::vector<DeviceRecord*> record_ptr;
+    for (DeviceRecord& r : record) record_ptr.push_back(&r);
+    std::vector<std::uint64_t> devices;
     while (!stop.load(std::memory_order_relaxed) &&
            !(options.interrupt != nullptr && options.interrupt->load(std::memory_order_relaxed))) {
-      const std::uint64_t u = next.fetch_add(1);
-      if (u >= units.size()) break;
-      if (options.stop_after_units >= 0 && u >= static_cast<std::uint64_t>(options.stop_after_units)) {
-        hook_stopped.store(true);
-        break;
+      // Up to `lanes` consecutive units of one strategy and chunk (never past the test hook's limit).
+      std::uint64_t first = 0, count = 0;
+      {
+        std::lock_guard<std::mutex> lock(dispatch);
+        std::uint64_t limit = units.size();
+        if (options.stop_after_units >= 0) limit = std::min(limit, static_cast<std::uint64_t>(options.stop_after_units));
+        first = next;
+        if (first >= limit) {
+          if (first < units.size()) hook_stopped.store(true);
+          break;
+        }
+        count = 1;
+        while (count < lanes && first + count < limit && units[first + count].strategy == units[first].strategy &&
+               units[first + count].chunk == units[first].chunk)
+          ++count;
+        next = first + count;
       }
-      const Unit& unit = units[u];
-      if (std::string e = simulate_device(jobs[unit.strategy], unit.device, &record, &operations_done); !e.empty()) {
+      const Unit& unit = units[first];
+      std::string e;
+      if (count == 1) {
+        e = simulate_device(jobs[unit.strategy], unit.device, record_ptr[0], &operations_done);
+      } else {
+        devices.clear();
+        for (std::uint64_t j = 0; j < count; ++j) devices.push_back(units[first + j].device);
+        e = simulate_devices(jobs[unit.strategy], devices, std::span(record_ptr).first(count), &operations_done);
+      }
+      if (!e.empty()) {
         fail(RunnerOutcome::Failure::simulation, "strategy " + strategies[unit.strategy].strategy.label + ", " + e);
         break;
       }
       // By index, never in completion order: the results do not depend on the thread count.
       StrategyRecords& r = (*records)[unit.strategy];
-      r.devices[static_cast<std::size_t>(unit.device)] = std::move(record);
-      r.present[static_cast<std::size_t>(unit.device)] = 1;
-      units_done.fetch_add(1);
+      for (std::uint64_t j = 0; j < count; ++j) {
+        const auto i = static_cast<std::size_t>(units[first + j].device);
+        r.devices[i] = std::move(record[j]);
+        r.present[i] = 1;
+      }
+      units_done.fetch_add(count);
       // acq_rel: the last unit of a chunk sees every record of that chunk written by the other threads.
-      if (remaining[unit.strategy * n_chunks + unit.chunk].fetch_sub(1, std::memory_order_acq_rel) == 1) {
-        if (std::string e = write_chunk(unit.strategy, unit.chunk); !e.empty()) {
-          fail(RunnerOutcome::Failure::io, e);
+      if (remaining[unit.strategy * n_chunks + unit.chunk].fetch_sub(static_cast<std::int64_t>(count),
+                                                                      std::memory_order_acq_rel) ==
+          static_cast<std::int64_t>(count)) {
+        if (std::string we = write_chunk(unit.strategy, unit.chunk); !we.empty()) {
+          fail(RunnerOutcome::Failure::io, we);
           break;
         }
         chunks_written.fetch_add(1);

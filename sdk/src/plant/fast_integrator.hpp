@@ -11,6 +11,8 @@ class FastIntegrator final : public HybridIntegrator {
   FastIntegrator(const Rho& rho, const ContactOptions& contact, const DynamicsOptions& dynamics,
                  const Timeline& timeline, int substeps);
 
+  double step() const { return h_; }  // nominal RK4 step, s
+
  protected:
   int advance(Mode mode, const AppliedVoltage& u, double t_end, bool armed_take_off, bool near_pending, double* t,
               detail::State* y) override;

@@ -34,6 +34,11 @@ class HybridIntegrator {
   const detail::State& state() const { return y_; }
   Mode mode() const { return mode_; }
   double t() const { return t_; }
+  bool armed_take_off() const { return armed_take_off_; }
+  bool near_pending() const { return near_pending_; }
+  // What integrate_interval(t_end, ...) leaves when its interval is one step to `y` that meets no event (the
+  // lock-step of RelayBatch computed that step): the state and t = t_end, mode and flags unchanged.
+  void end_interval_at(const detail::State& y, double t_end) { y_ = y, t_ = t_end; }
   const detail::RelayDynamics& dynamics() const { return dyn_; }
 
  protected:

@@ -58,20 +58,7 @@ void SimulatedRelay::play_with(std::span<const double> u, const FluxReference* f
   const MagneticCircuit& mc = hi.dynamics().circuit;
   const bool eddy = mc.epsilon != 0.0;
   const int n = static_cast<int>(u.size());
-  const auto ns = static_cast<std::size_t>(n);
-  hi.start(&trace_, ns);
-  out->i.resize(ns);
-  driver_.reset();
-  sensor_.reset();
-  if (flux != nullptr) {
-    flux_loop_.reset(flux->R_hat);
-    out->u.resize(ns);
-    trace_.lambda_hat.resize(ns);
-  } else {
-    out->u.clear();
-    out->clipped = 0;
-    trace_.lambda_hat.clear();
-  }
+  begin_play(static_cast<std::size_t>(n), flux, out);
   const double dt = timeline_.dt();
   double u_end = 0.0;  // the voltage at the end of the previous interval (t_k⁻), V
   for (int k = 0; k < n; ++k) {
@@ -108,8 +95,17 @@ void SimulatedRelay::play_with(std::span<const double> u, const FluxReference* f
   }
   trace_.closed_in_window = hi.mode() == Mode::held_closed;
   if (flux != nullptr) out->clipped = flux_loop_.clipped();
+  pull_in_and_finish<kPlain>(u_end);
+}
 
-  // Pull-in guarantee (§5): the rated voltage until held closed, for at most max_duration.
+// Pull-in guarantee (§5): the rated voltage until held closed, for at most max_duration.
+template <bool kPlain>
+void SimulatedRelay::pull_in_and_finish(double u_end) {
+  HybridIntegrator& hi = *integrator_;
+  const MagneticCircuit& mc = hi.dynamics().circuit;
+  const bool eddy = mc.epsilon != 0.0;
+  const double dt = timeline_.dt();
+  const int n = timeline_.samples();
   const double t_f = hi.t();
   if (hi.mode() != Mode::held_closed) {
     for (int k = n; hi.mode() != Mode::held_closed; ++k) {
@@ -127,6 +123,25 @@ void SimulatedRelay::play_with(std::span<const double> u, const FluxReference* f
     }
   }
   hi.finish(t_f, &trace_);
+}
+
+// RelayBatch plays the window of the plain path itself and hands each lane to this.
+template void SimulatedRelay::pull_in_and_finish<true>(double u_end);
+
+void SimulatedRelay::begin_play(std::size_t samples, const FluxReference* flux, Capture* out) {
+  integrator_->start(&trace_, samples);
+  out->i.resize(samples);
+  driver_.reset();
+  sensor_.reset();
+  if (flux != nullptr) {
+    flux_loop_.reset(flux->R_hat);
+    out->u.resize(samples);
+    trace_.lambda_hat.resize(samples);
+  } else {
+    out->u.clear();
+    out->clipped = 0;
+    trace_.lambda_hat.clear();
+  }
 }
 
 void SimulatedRelay::play(std::span<const double> u, const FluxReference* flux, NoiseStream& noise, Capture* out) {
@@ -158,6 +173,15 @@ PlantFault SimulatedRelay::execute(const FluxReference& ref, std::int64_t operat
 
 PlantFault SimulatedRelay::run(std::span<const double> u, const FluxReference* flux, std::int64_t operation,
                                Capture* out) {
+  if (PlantFault f = prepare(u, operation); !f.ok) return f;
+  NoiseStream noise(options_.noise_seed, options_.device_index, static_cast<std::uint64_t>(operation));
+  out->operation = operation;
+  play(u, flux, noise, out);
+  conclude(u, flux, noise, out);
+  return {};
+}
+
+PlantFault SimulatedRelay::prepare(std::span<const double> u, std::int64_t operation) {
   for (double x : u)
     if (!std::isfinite(x)) return {false, "profile contains a non-finite voltage"};
   // Drift (§11.3): the device this operation plays.
@@ -169,11 +193,11 @@ PlantFault SimulatedRelay::run(std::span<const double> u, const FluxReference* f
       playing_ = now;
     }
   }
+  return {};
+}
 
-  NoiseStream noise(options_.noise_seed, options_.device_index, static_cast<std::uint64_t>(operation));
-  out->operation = operation;
-  play(u, flux, noise, out);
-
+void SimulatedRelay::conclude(std::span<const double> u, const FluxReference* flux, NoiseStream& noise,
+                              Capture* out) {
   // R̂ = u_hold / i_ss after the hold (§5). Under a constant voltage the coil settles where R i = u whatever the
   // gap, so the settled current is u_applied / R (the driver's steady output for the command u_hold); the
   // sensor averages 64 of its samples, and R̂ is formed with the command, as a real driver would. Under flux
@@ -196,7 +220,7 @@ PlantFault SimulatedRelay::run(std::span<const double> u, const FluxReference* f
   const ImpactSensorOptions& impact = options_.effects.impact_sensor;
   if (impact.active()) {
     // §11.6: each impact read by the sensor, from the impact stream of this operation.
-    NoiseStream heard(options_.noise_seed, options_.device_index, static_cast<std::uint64_t>(operation),
+    NoiseStream heard(options_.noise_seed, options_.device_index, static_cast<std::uint64_t>(out->operation),
                       NoiseStream::kImpactSalt);
     for (std::size_t j = 0; j < trace_.impacts.size(); ++j) {
       const double reading = impact.read(trace_.impacts[j].speed, heard);
@@ -214,7 +238,6 @@ PlantFault SimulatedRelay::run(std::span<const double> u, const FluxReference* f
   out->closed = trace_.closed_in_window;
   out->pull_in_applied = !trace_.closed_in_window;
   out->failure = !trace_.closed_at_end;
-  return {};
 }
 
 }  // namespace r2r
