@@ -35,7 +35,7 @@ class DeviceRun {
   // Performs the next operation. A strategy error (ask or tell) is returned after the operation is recorded.
   StrategyStatus step(OperationRecord* record);
 
-  // step() in pieces, for a host that plays several devices' plants at once (DeviceBatch): begin_step() plans
+  // step() in pieces, for a host that plays several devices' plants at once (simulate_devices): begin_step() plans
   // the next operation (its ask status is end_step's `ask`); the host plays last_planned().profile on plant()
   // as operation operation() into capture(), or calls play() to do it alone; end_step() computes the record from
   // the capture and tells the strategy.
