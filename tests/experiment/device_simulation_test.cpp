@@ -10,6 +10,7 @@
 #include "r2r/experiment/device_run.hpp"
 #include "r2r/experiment/device_simulation.hpp"
 #include "r2r/model/device.hpp"
+#include "r2r/plant/simulated_relay.hpp"
 
 namespace r2r {
 namespace {
@@ -18,6 +19,39 @@ StrategyPlugin plugin(const char* id) {
   PluginLoad found = find_strategy(id, {R2R_TEST_PLUGIN_DIR});
   EXPECT_TRUE(found.ok()) << found.error.message;
   return *found.plugin;
+}
+
+// What the strategy is told about the armature is read off the current (§11 item 4), not the plant's flag: a
+// profile that leaves the armature at the open stop, and the landing profile, each with the plant's flag forged
+// to the opposite; a capture without R̂ gives no verdict.
+TEST(OperationCycle, TheStrategyIsToldTheClosedDetectorsVerdictNotThePlantsFlag) {
+  const Rho rho = device_rho(1, 3);
+  const Timeline tl;
+  OperationCycle cycle(tl, SupplyLimits{});
+  PlannedOperation planned;
+  planned.used = theta_of(rho);
+  planned.profile.resize(tl.samples());
+  ASSERT_TRUE(cycle.controller().compute(planned.used, &planned.profile).ok());
+  PullIn window_only;
+  window_only.max_duration = 0.0;
+  for (double gain : {1.0, 0.5}) {
+    Profile played = planned.profile;
+    for (double& u : played.u) u *= gain;
+    PlannedOperation p = planned;
+    p.profile = played;
+    SimulatedRelay plant(rho, tl, window_only, SimOptions{});
+    Capture c;
+    ASSERT_TRUE(plant.execute(played.u, 1, &c).ok);
+    const bool truth = plant.trace().closed_in_window;
+    EXPECT_EQ(truth, gain == 1.0);  // the landing profile is held closed at t_f, the half one never leaves
+    c.closed_known = true;
+    c.closed = !truth;  // a plant that reports the wrong thing
+    const Observation obs = cycle.observation(p, c);
+    EXPECT_TRUE(obs.closed_known) << "gain " << gain;
+    EXPECT_EQ(obs.closed_in_window, truth) << "gain " << gain;
+    c.R_hat = std::nan("");
+    EXPECT_FALSE(cycle.observation(p, c).closed_known) << "no R̂, no verdict";
+  }
 }
 
 TEST(DeviceSimulation, DevicesAreTheSeededDrawsWithTheConfigStops) {

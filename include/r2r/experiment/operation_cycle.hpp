@@ -9,6 +9,7 @@
 #include <string>
 
 #include "r2r/adapt/strategy_instance.hpp"
+#include "r2r/control/closed_detector.hpp"
 #include "r2r/control/flat_controller.hpp"
 #include "r2r/plant/flux_loop.hpp"
 #include "r2r/plant/plant.hpp"
@@ -32,6 +33,12 @@ struct PlannedOperation {
 PlantFault actuate(Plant& plant, Actuation actuation, const Profile& profile, double R_hat, std::int64_t operation,
                    Capture* out);
 
+// Whether the armature is held closed at t_f as a driver without a position sensor can tell (§11 "What a real
+// driver can know", docs/strategies.md): the closed detector on the voltage the coil was given (the profile, or
+// the flux loop's command), the sampled current and the R̂ measured after this operation's hold, with the θ̂ the
+// profile was computed from. Not known when the capture has no R̂ or no current.
+ClosedDetection read_closed(const PlannedOperation& planned, const Capture& capture, double f_s);
+
 class OperationCycle {
  public:
   OperationCycle(const Timeline& timeline, const SupplyLimits& supply);
@@ -52,6 +59,7 @@ class OperationCycle {
   // Tells the strategy what the operation did.
   StrategyStatus observe(StrategyInstance& strategy, const PlannedOperation& planned, const Capture& capture);
   // What observe() tells (its spans show `planned` and `capture`), for a host that tells on another thread.
+  // `closed_in_window` is read_closed()'s verdict, never the simulator's truth.
   Observation observation(const PlannedOperation& planned, const Capture& capture) const;
 
   const FlatController& controller() const { return controller_; }

@@ -1,6 +1,7 @@
 #include "r2r/experiment/operation_cycle.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace r2r {
 
@@ -101,14 +102,23 @@ void OperationCycle::fall_back(const StrategyProblem& problem, const Theta* best
   out->fallback_reason += "; no feasible fallback (nominal infeasible)";
 }
 
+ClosedDetection read_closed(const PlannedOperation& planned, const Capture& capture, double f_s) {
+  const std::span<const double> u =
+      capture.u.empty() ? std::span<const double>(planned.profile.u) : std::span<const double>(capture.u);
+  if (!(std::isfinite(capture.R_hat) && capture.R_hat > 0.0)) return {};
+  return detect_closed(u, capture.i, capture.R_hat, f_s, planned.used);
+}
+
 Observation OperationCycle::observation(const PlannedOperation& planned, const Capture& capture) const {
   Observation obs;
   obs.operation = planned.operation;
   obs.theta_asked = planned.asked;
   obs.theta_used = planned.used;
   if (planned.fallback) obs.mark_ask_failed(planned.used, planned.asked_feasible, planned.asked_in_bounds);
-  obs.closed_known = capture.closed_known;
-  obs.closed_in_window = capture.closed;
+  // What the strategy is told about the armature is what a driver could read off the current (§11 item 4).
+  const ClosedDetection closed = read_closed(planned, capture, controller_.timeline().f_s);
+  obs.closed_known = closed.known;
+  obs.closed_in_window = closed.closed;
   obs.failure = capture.failure;
   obs.i = capture.i;
   obs.y2_hat = planned.profile.y2_hat;
