@@ -90,6 +90,9 @@ std::string summarise(const RunnerStrategy& strategy, const StrategyRecords& rec
     s.total_fallbacks += s.table.fallbacks[u];
     s.total_not_closed += s.table.not_closed[u];
     s.total_clipped += s.table.clipped[u];
+    s.total_false_closed += s.table.false_closed[u];
+    s.total_missed_closed += s.table.missed_closed[u];
+    s.total_closed_unread += s.table.closed_unread[u];
   }
   *out = std::move(s);
   return {};
@@ -224,6 +227,10 @@ std::string report_markdown(const ReportInput& in) {
   s += row("clipped profiles at K (all operations)", cells([&](const StrategySummary& x) {
              return count_of(x.table.clipped.back(), devices_in_results(job)) + " (" + std::to_string(x.total_clipped) + ")";
            }));
+  s += row("closed detector, all operations: false closed, missed closed, no verdict", cells([](const StrategySummary& x) {
+             return std::to_string(x.total_false_closed) + ", " + std::to_string(x.total_missed_closed) + ", " +
+                    std::to_string(x.total_closed_unread);
+           }));
   s += row("worst NRMSE_z at K (device)", cells([](const StrategySummary& x) {
              return num(x.worst_nrmse.value, 100.0) + " % (" + std::to_string(x.worst_nrmse.device) + ")";
            }));
@@ -302,6 +309,9 @@ nlohmann::json summary_json(const ReportInput& in) {
                           {"failures_total", x.total_failures},
                           {"fallbacks_total", x.total_fallbacks},
                           {"clipped_total", x.total_clipped},
+                          {"closed_detector", {{"false_closed_total", x.total_false_closed},
+                                               {"missed_closed_total", x.total_missed_closed},
+                                               {"unread_total", x.total_closed_unread}}},
                           {"worst_nrmse_z", {{"device", x.worst_nrmse.device}, {"value", number_or_null(x.worst_nrmse.value)}}},
                           {"worst_t_c_error", {{"device", x.worst_t_c.device}, {"value", number_or_null(x.worst_t_c.value)}}}});
     // The model-adequacy alarm (§11): reported when the config asks for it with an `adequacy` section, so that

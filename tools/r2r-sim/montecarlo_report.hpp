@@ -24,6 +24,8 @@ struct StrategySummary {
   std::vector<float> worst_nrmse_z_last, worst_t_c_z_last;  // their z(t_k) at operation K, m
   double mean_uncontrolled_v_c = 0.0;  // m/s
   std::int64_t total_failures = 0, total_fallbacks = 0, total_not_closed = 0, total_clipped = 0;  // over all ops
+  // The closed detector against the truth, over all operations (PercentileTable::false_closed, …).
+  std::int64_t total_false_closed = 0, total_missed_closed = 0, total_closed_unread = 0;
 };
 // "" or what went wrong reading the records (a streamed run reads its record files back, in passes of at most
 // `memory_budget` bytes).

@@ -60,6 +60,7 @@ std::string cells_csv(const SweepJob& job, const std::vector<CellResult>& result
   for (const char* q : kQuantities)
     for (const char* level : {"p10", "p50", "p90"}) s += std::string(",") + q + "_" + level;
   s += ",J_noise,J_p50_over_J_noise,not_closed,failures,fallbacks,clipped";
+  s += ",model_inadequate,false_closed,missed_closed,closed_unread";
   for (int j : thetas) s += ",theta" + std::to_string(j) + "_ratio_p50";
   s += "\n";
   for (std::size_t c = 0; c < plan.cells.size(); ++c) {
@@ -81,6 +82,8 @@ std::string cells_csv(const SweepJob& job, const std::vector<CellResult>& result
       const Counts n = counts_at(r, k);
       s += "," + std::to_string(n.not_closed) + "," + std::to_string(n.failures) + "," + std::to_string(n.fallbacks) +
            "," + std::to_string(n.clipped);
+      s += "," + std::to_string(n.model_inadequate) + "," + std::to_string(n.false_closed) + "," +
+           std::to_string(n.missed_closed) + "," + std::to_string(n.closed_unread);
       for (int j : thetas) s += "," + num(reading(r, k, "theta" + std::to_string(j) + "_ratio")[2]);
       s += "\n";
     }

@@ -84,8 +84,8 @@ std::string cell_rows(const SweepJob& job, const std::vector<CellResult>& result
   const RobustnessPlan& plan = job.plan;
   std::string s = row({"magnitude", "strategy", "k", "v_c/v_c,30V p50", "p90", "NRMSE_z p50", "p90",
                        "t_c − t_ref p50 [ms]", "p90", "t_near err. p50 [ms]", "p90", "not closed", "failures",
-                       "J p50 [A²·s]", "J_noise [A²·s]", "θ̂ moved most"});
-  s += rule(16);
+                       "J p50 [A²·s]", "J_noise [A²·s]", "alarm", "θ̂ moved most"});
+  s += rule(17);
   for (std::size_t p : points)
     for (std::size_t v = 0; v < plan.variants.size(); ++v) {
       const std::size_t c = cell_index(plan, p, v);
@@ -101,7 +101,7 @@ std::string cell_rows(const SweepJob& job, const std::vector<CellResult>& result
                   pct(vc[kP50]), pct(vc[kP90]), num(nz[kP50]), num(nz[kP90]), num(tc[kP50], 1e3), num(tc[kP90], 1e3),
                   num(tn[kP50], 1e3), num(tn[kP90], 1e3), std::to_string(n.not_closed) + "/" + N,
                   std::to_string(n.failures) + "/" + N, J_text(job, results, c, k), num(r.J_noise),
-                  theta_shift_text(largest_theta_shift(job, results, c, k))});
+                  std::to_string(n.model_inadequate) + "/" + N, theta_shift_text(largest_theta_shift(job, results, c, k))});
       }
     }
   return s;
@@ -148,7 +148,9 @@ const Percentiles& reading(const CellResult& r, int k, const std::string& quanti
 Counts counts_at(const CellResult& r, int k) {
   if (k < 1 || k > r.table.operations) return {};
   const auto u = static_cast<std::size_t>(k - 1);
-  return {r.table.not_closed[u], r.table.failures[u], r.table.fallbacks[u], r.table.clipped[u]};
+  const PercentileTable& t = r.table;
+  return {t.not_closed[u],       t.failures[u],     t.fallbacks[u],     t.clipped[u],
+          t.model_inadequate[u], t.false_closed[u], t.missed_closed[u], t.closed_unread[u]};
 }
 
 ThetaShift largest_theta_shift(const SweepJob& job, const std::vector<CellResult>& results, std::size_t cell, int k) {
@@ -226,7 +228,8 @@ std::string sweep_report_markdown(const SweepJob& job, const std::vector<CellRes
        "the same plant. J_noise = N_s (σ² + Δ²/12) / f_s, the noise floor of J (§11; Δ only with the ADC); a "
        "noise-free plant has J_noise = 0 and J's floor is the integrator's. \"θ̂ moved most\": the θ̂_j/θ_j,true "
        "whose median at k moved most from the baseline's (the same strategy and k on the plant of §2); under gap "
-       "curvature θ_true is not defined (§11.2) and the ratio is to the device's linear-law θ. Per-operation "
+       "curvature θ_true is not defined (§11.2) and the ratio is to the device's linear-law θ. \"alarm\": devices "
+       "whose model-adequacy alarm (§11, config section `adequacy`) is raised after operation k. Per-operation "
        "percentiles of every cell: `cells/<plant>/<strategy>/percentiles.csv`; these tables as CSV: `cells.csv`.\n";
   if (!plan.comparisons.empty())
     s += "\nThe verdicts: R2R-IM keeps its advantage (§10) where its median NRMSE_z is below R2R-DM's (it tracks "
@@ -308,6 +311,9 @@ nlohmann::json sweep_summary_json(const SweepJob& job, const std::vector<CellRes
       at["failures"] = n.failures;
       at["fallbacks"] = n.fallbacks;
       at["clipped"] = n.clipped;
+      at["model_inadequate"] = n.model_inadequate;
+      at["closed_detector"] = {{"false_closed", n.false_closed}, {"missed_closed", n.missed_closed},
+                               {"unread", n.closed_unread}};
       const double J50 = reading(r, k, "J")[kP50];
       at["J_p50_over_J_noise"] = r.J_noise > 0 ? number_or_null(J50 / r.J_noise) : nlohmann::json();
       readings.push_back(std::move(at));

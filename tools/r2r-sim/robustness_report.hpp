@@ -21,6 +21,8 @@ const Percentiles& reading(const CellResult& r, int k, const std::string& quanti
 // The counts at operation k.
 struct Counts {
   std::int64_t not_closed = 0, failures = 0, fallbacks = 0, clipped = 0;
+  std::int64_t model_inadequate = 0;  // devices whose model-adequacy alarm is raised after operation k
+  std::int64_t false_closed = 0, missed_closed = 0, closed_unread = 0;  // the closed detector against the truth
 };
 Counts counts_at(const CellResult& r, int k);
 

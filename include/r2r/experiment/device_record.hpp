@@ -31,6 +31,12 @@ inline constexpr std::uint8_t kFailure = 2;         // not closed at the end of 
 inline constexpr std::uint8_t kFallback = 4;        // the ask was not used (out of bounds, infeasible, error)
 inline constexpr std::uint8_t kClipped = 8;         // some sample of the profile was clipped to the supply
 inline constexpr std::uint8_t kModelInadequate = 16; // the model-adequacy alarm (§11) is raised after this operation
+// The closed detector (read_closed, what the strategy is told) against the simulator's gap at t_f (below the
+// detector's closed_fraction of the stroke: closed); all 0 where it reads the truth, so a record only changes
+// where the detector errs.
+inline constexpr std::uint8_t kFalseClosed = 32;   // read closed, the gap is not below the threshold
+inline constexpr std::uint8_t kMissedClosed = 64;  // read open, the gap is below the threshold
+inline constexpr std::uint8_t kClosedUnread = 128; // the detector could not tell (no R̂, no current, NaN, λ̂ ≥ θ6)
 }  // namespace record_flag
 
 // The shape of every record of one strategy in one run.

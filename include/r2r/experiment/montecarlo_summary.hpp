@@ -36,6 +36,9 @@ struct PercentileTable {
   // the percentile CSV of a plain run (whose bytes stay those of the runs in docs/results); the robustness
   // sweep reports it as the alarm rate of a cell.
   std::vector<std::int64_t> model_inadequate;
+  // Per operation: the closed detector (read_closed) against the simulator's gap (record_flag::kFalseClosed,
+  // kMissedClosed, kClosedUnread). In the summary and the sweep, not in the percentile CSV.
+  std::vector<std::int64_t> false_closed, missed_closed, closed_unread;
 
   const Percentiles& at(int k, std::size_t q) const { return bands[static_cast<std::size_t>(k) * quantities.size() + q]; }
   // Index of the quantity `name`; quantities.size() when absent.

@@ -57,9 +57,18 @@ RecordLayout record_layout(const Config& config, const StrategySpec& spec, int o
 
 namespace {
 
+// The armature's gap as a fraction of its stroke, averaged over the closed detector's tail samples.
+double tail_gap(const std::vector<double>& z, const Rho& rho) {
+  const auto tail = std::min<std::size_t>(z.size(), static_cast<std::size_t>(ClosedDetectorOptions{}.tail));
+  double sum = 0.0;
+  for (std::size_t k = z.size() - tail; k < z.size(); ++k) sum += (z[k] - rho.z_min) / (rho.z_max - rho.z_min);
+  return tail > 0 ? sum / static_cast<double>(tail) : std::nan("");
+}
+
 // One device of a Monte Carlo unit: its run, the model-adequacy alarm, its record.
 struct DeviceUnit {
   std::uint64_t index = 0;
+  Rho rho;
   std::unique_ptr<DeviceRun> run;
   std::unique_ptr<AdequacyMonitor> adequacy;
   DeviceRecord* out = nullptr;
@@ -72,6 +81,7 @@ std::string start_device(const DeviceJob& job, std::uint64_t index, DeviceRecord
   unit->out = out;
   unit->where = "device " + std::to_string(index);
   const Rho rho = montecarlo_device(config, job.seed, index);
+  unit->rho = rho;
   StrategyCreate made = StrategyInstance::create(
       *job.plugin, strategy_problem(config, *job.spec, montecarlo_strategy_seed(job.seed, index)));
   if (!made.ok()) return unit->where + ": " + made.error.message;
@@ -113,6 +123,12 @@ void record_operation(const DeviceJob& job, int k, const OperationRecord& op, De
   const Capture& capture = unit->run->last_capture();
   // Under flux actuation the voltage the coil saw is the driver loop's.
   const std::vector<double>& u = capture.u.empty() ? planned.profile.u : capture.u;
+  // The closed detector against the simulator's gap over the same tail samples (a fraction of the stroke).
+  const ClosedDetection read = read_closed(planned, capture, config.timeline.f_s);
+  const bool closed = tail_gap(unit->run->last_trace().z, unit->rho) < ClosedDetectorOptions{}.closed_fraction;
+  if (!read.known) flags |= record_flag::kClosedUnread;
+  if (read.known && read.closed && !closed) flags |= record_flag::kFalseClosed;
+  if (read.known && !read.closed && closed) flags |= record_flag::kMissedClosed;
   if (unit->adequacy->observe(k + 1, m.J, capture.i, planned.profile.y2_hat, u, planned.used(7)).inadequate)
     flags |= record_flag::kModelInadequate;
   out->flags[static_cast<std::size_t>(k)] = flags;

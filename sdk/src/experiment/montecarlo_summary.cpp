@@ -75,6 +75,7 @@ void tabulate(const Block& block, const std::vector<double>& v_c_unc, int thread
     for (int k; (k = next.fetch_add(1)) < k1;) {
       const auto u = static_cast<std::size_t>(k);
       std::int64_t not_closed = 0, failures = 0, fallbacks = 0, clipped = 0, inadequate = 0;
+      std::int64_t false_closed = 0, missed_closed = 0, unread = 0;
       for (std::size_t i = 0; i < n; ++i) {
         for (std::size_t q = 0; q < nq; ++q) {
           const double x = block.value(i, k, t->quantities[q].field);
@@ -86,10 +87,14 @@ void tabulate(const Block& block, const std::vector<double>& v_c_unc, int thread
         fallbacks += (f & record_flag::kFallback) ? 1 : 0;
         clipped += (f & record_flag::kClipped) ? 1 : 0;
         inadequate += (f & record_flag::kModelInadequate) ? 1 : 0;
+        false_closed += (f & record_flag::kFalseClosed) ? 1 : 0;
+        missed_closed += (f & record_flag::kMissedClosed) ? 1 : 0;
+        unread += (f & record_flag::kClosedUnread) ? 1 : 0;
       }
       for (std::size_t q = 0; q < nq; ++q) t->bands[u * nq + q] = percentiles(columns[q], &scratch);
       t->not_closed[u] = not_closed, t->failures[u] = failures, t->fallbacks[u] = fallbacks, t->clipped[u] = clipped;
       t->model_inadequate[u] = inadequate;
+      t->false_closed[u] = false_closed, t->missed_closed[u] = missed_closed, t->closed_unread[u] = unread;
     }
   };
   const int workers = std::max(1, std::min(threads, block.width));
@@ -125,6 +130,9 @@ std::string summarise_records(const RecordLayout& layout, std::span<const std::u
   t.fallbacks.assign(K_size, 0);
   t.clipped.assign(K_size, 0);
   t.model_inadequate.assign(K_size, 0);
+  t.false_closed.assign(K_size, 0);
+  t.missed_closed.assign(K_size, 0);
+  t.closed_unread.assign(K_size, 0);
   if (K <= 0 || n == 0)
     return "no records to summarise (" + std::to_string(n) + " devices, " + std::to_string(K) + " operations)";
 
