@@ -68,7 +68,10 @@ step='    drift:
 write_config recovery 600 "$step" "  - {id: ceres, adapted: [1, 2, 3, 4, 5, 6, 8, 9]}
   - {id: nelder_mead, adapted: [1, 2, 3, 4, 5, 6, 8, 9]}
   - {id: nelder_mead, adapted: [1, 2, 3, 4, 5, 6, 8, 9], options: {recheck_every: 20, restart_factor: 3, noise_sigma: 0}}
-  - {id: nelder_mead, adapted: [1, 2, 3, 4, 5, 6, 8, 9], options: {recheck_every: 20, restart_factor: 10, noise_sigma: 0}}"
+  - {id: nelder_mead, adapted: [1, 2, 3, 4, 5, 6, 8, 9], options: {recheck_every: 20, restart_factor: 10, noise_sigma: 0}}
+  - {id: nelder_mead, adapted: [1, 2, 3, 4, 5, 6, 8, 9], options: {recheck_every: 20, restart_factor: 10, noise_sigma: 0, restart_step: 0.4}}
+  - {id: nelder_mead, adapted: [1, 2, 3, 4, 5, 6, 8, 9], options: {recheck_every: 20, restart_factor: 10, noise_sigma: 0, restart_step: 0.2}}
+  - {id: nelder_mead, adapted: [1, 2, 3, 4, 5, 6, 8, 9], options: {recheck_every: 20, restart_factor: 10, noise_sigma: 0, restart_step: 0.1}}"
 run recovery
 
 # Spurious restarts: Nelder–Mead with the change detector on unchanging devices under the paper-noise sensor

@@ -35,12 +35,14 @@ inline OnlineNelderMead::Options read_nelder_mead_options(sdk::OptionReader& opt
 //                   cost replaces the recorded one (under noise a lucky low J no longer holds the simplex).
 //                   A collapsed simplex re-measures its best vertex at every operation anyway.
 //   restart_factor: a change: the re-measured J exceeds restart_factor · max(recorded J, J_noise). The search
-//                   then re-opens around the best point: a new simplex of the initial size there.
+//                   then re-opens around the best point: a new simplex there whose steps are restart_step
+//                   times the initial ones (1: the initial size; a change of a few % needs less).
 //   noise_sigma / estimate_noise: J_noise = σ²·N/f_s from a configured σ (A), or from σ estimated on the
 //                   pre-flux samples of the operations told (§11 "Model adequacy"); restart_factor needs one.
 struct RecoveryOptions {
   std::int64_t recheck_every = 0;  // 0: never
   double restart_factor = 0.0;     // 0: never restart
+  double restart_step = 1.0;       // the re-opened simplex's steps over the initial ones, (0, 1]
   double noise_sigma = -1.0;       // A; < 0: not configured
   bool estimate_noise = false;
   double numerical_floor = 1e-12;  // A²·s: J_noise's lower bound (the integrator's in-class J, docs)
@@ -50,6 +52,7 @@ struct RecoveryOptions {
     if (on())
       h.integer(recheck_every).number(restart_factor).number(noise_sigma).integer(estimate_noise ? 1 : 0).number(
           numerical_floor);
+    if (restart_step != 1.0) h.number(restart_step);  // fingerprints of the runs before the option stay
     return h;
   }
 };
@@ -61,6 +64,9 @@ inline RecoveryOptions read_recovery_options(sdk::OptionReader& opts) {
   o.restart_factor = opts.number("restart_factor", 0.0);
   opts.check(std::isfinite(o.restart_factor) && (o.restart_factor == 0.0 || o.restart_factor > 1.0), "restart_factor",
              "must be 0 (off) or > 1");
+  o.restart_step = opts.number("restart_step", 1.0);
+  opts.check(std::isfinite(o.restart_step) && o.restart_step > 0.0 && o.restart_step <= 1.0, "restart_step",
+             "must be a number in (0, 1]");
   o.noise_sigma = opts.number("noise_sigma", -1.0);
   opts.check(std::isfinite(o.noise_sigma), "noise_sigma", "must be a number of A (>= 0)");
   o.estimate_noise = opts.boolean("estimate_noise", false);
@@ -232,11 +238,13 @@ class NelderMeadStrategy : public sdk::Strategy {
   }
 
   // Whether the re-measured cost f of the best vertex (recorded at `recorded`) says the device changed; if so the
-  // search re-opens around the best vertex with a simplex of the initial size. NaN never triggers.
+  // search re-opens around the best vertex with a simplex of restart_step × the initial size. NaN never triggers.
   bool changed(double recorded, double f) {
     if (!(recovery_.restart_factor > 0.0) || !std::isfinite(f) || !std::isfinite(recorded)) return false;
     if (!(f > recovery_.restart_factor * std::max(recorded, noise_floor_J()))) return false;
-    nm_ = OnlineNelderMead(nm_.vertex(0), space_.steps(), options_);
+    std::vector<double> steps = space_.steps();
+    for (double& h : steps) h *= recovery_.restart_step;
+    nm_ = OnlineNelderMead(nm_.vertex(0), steps, options_);
     ++restarts_;
     since_check_ = 0;
     return true;

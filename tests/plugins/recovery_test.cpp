@@ -95,6 +95,50 @@ TEST(Recovery, AStepIsDetectedWithinTheRecheckPeriodAndRestartsOnce) {
   EXPECT_LT(J(600, best), 1e-10);
 }
 
+// The largest |x_j − x_j,centre| over the n + 1 asks after the first restart, x = θ̂/θ_nom, the centre the best
+// vertex at the restart: the size of the re-opened simplex.
+double reopened_size(const std::string& options) {
+  StrategyCreate c = make(options);
+  EXPECT_TRUE(c.ok()) << c.error.message;
+  if (!c.ok()) return NAN;
+  StrategyInstance& s = *c.instance;
+  const SteppingCost J{test::make_problem(), 300, 1e-12};
+  const std::vector<int> a = s.problem().adapted_or_default();
+  Theta centre;
+  int after = -1;
+  double size = 0.0;
+  for (int op = 1; op <= 600 && after < static_cast<int>(a.size()) + 1; ++op) {
+    Theta t;
+    EXPECT_TRUE(s.ask(&t).ok());
+    if (after >= 0) {
+      for (int j : a) size = std::max(size, std::abs((t(j) - centre(j)) / s.problem().theta_nominal(j)));
+      ++after;
+    }
+    test::SyntheticOperation o(op, t, J(op, t));
+    EXPECT_TRUE(s.tell(o.obs).ok());
+    if (after < 0 && restarts_of(s) == 1) {
+      double cost = 0;
+      EXPECT_TRUE(s.best(&centre, &cost).ok());
+      after = 0;
+    }
+  }
+  EXPECT_EQ(after, static_cast<int>(a.size()) + 1) << "no restart in 600 operations";
+  return size;
+}
+
+TEST(Recovery, TheReopenedSimplexHasRestartStepTimesTheInitialSize) {
+  const std::string detector = "recheck_every: 20\nrestart_factor: 3\nnoise_sigma: 0\n";
+  const double full = reopened_size(detector);
+  const double small = reopened_size(detector + "restart_step: 0.4\n");
+  EXPECT_NEAR(full, test::make_problem().initial_step, 1e-12);  // the initial size, x units
+  EXPECT_NEAR(small / full, 0.4, 1e-9);
+  for (const char* bad : {"restart_step: 0\n", "restart_step: 1.5\n", "restart_step: .nan\n"}) {
+    StrategyCreate c = make(detector + bad);
+    ASSERT_FALSE(c.ok()) << bad;
+    EXPECT_NE(c.error.message.find("restart_step"), std::string::npos) << c.error.message;
+  }
+}
+
 TEST(Recovery, NoSpuriousRestartOnANoisyUnchangingCost) {
   // J = quadratic + J_noise (1 + 5 % white noise), J_noise of σ = 1 mA over 800 samples at 100 kHz: what an
   // unchanging device under a noisy sensor gives. 600 operations, 20 seeds: never a restart.
