@@ -107,8 +107,11 @@ bool model_current(const FitModel& model, const std::vector<double>& x, const Fi
   if (!rho.validate().empty()) return false;  // e.g. θ8 ≤ θ9 (no positive k_g), or z_s inside the stroke
   SimOptions options = model_options(substeps);
   // The extended model's eddy loop (§11): ε = R/R_e = θ10·R̂. θ10 = 0 is the model of §3 (the plain plant).
+  // The central difference at the bound θ10 = 0 evaluates a small negative ε: the loop's equations continue
+  // smoothly through 0 (λ̇ = (u − R i_m)/(1 + ε)), so the model answers there instead of failing the whole
+  // Jacobian (which left the fit at its start whenever θ10 began on its bound); the bounds keep ε ≥ 0.
   options.effects.dynamics.eddy_epsilon = theta(Theta::kEddy) * data.R;
-  if (!(options.effects.dynamics.eddy_epsilon >= 0.0)) return false;
+  if (!(options.effects.dynamics.eddy_epsilon > -0.5)) return false;
   SimulatedRelay plant(rho, model.timeline, no_pull_in(), options);
   Capture capture;
   if (!plant.execute(data.u, 1, &capture).ok) return false;

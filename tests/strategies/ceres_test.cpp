@@ -63,6 +63,25 @@ TEST(Ceres, ExtendedModelFitsAnEddyPlantLikeTheModelOfSectionThree) {
   EXPECT_GT(test::ranked(r.back().metrics.nrmse_z), 1e-3);
 }
 
+TEST(Ceres, ExtendedModelFitsAPlantWithoutAnEddyLoop) {
+  // θ10 starts on its lower bound (0) and the plant has no eddy loop (ε = 0): the central differences of the fit
+  // step below the bound, where the model must still answer (it once failed every Jacobian there and left the
+  // fit at θ_nom: NRMSE_z 0.16–0.63 after 15 operations). The fit finds the plant of §2 and θ10 = 0.
+  for (std::uint64_t d = 0; d < 2; ++d) {
+    Config c = test::device_config(d, Mapping::stops, "ceres");
+    c.model.eddy = true;
+    const std::vector<OperationRecord> r = test::run_device(c, 30);
+    double worst_late = 0.0;  // over operations 21..30
+    for (const OperationRecord& rec : r)
+      if (rec.k > 20) worst_late = std::max(worst_late, test::ranked(rec.metrics.nrmse_z));
+    std::printf("device %llu, epsilon 0, extended model: worst NRMSE_z of operations 21..30 %.2e, theta10 %.3e S\n",
+                static_cast<unsigned long long>(d), worst_late, r.back().theta_used(Theta::kEddy));
+    EXPECT_LE(worst_late, 1e-3) << "device " << d;
+    EXPECT_GE(r.back().theta_used(Theta::kEddy), 0.0);                       // never below its bound
+    EXPECT_LT(r.back().theta_used(Theta::kEddy), 1e-3 * c.model.theta10_scale) << "device " << d;  // ε̂ ≈ 0
+  }
+}
+
 TEST(Ceres, PaperMappingAsksTheIdentifiedThetaWithNominalStops) {
   const Config c = test::device_config(1, Mapping::paper, "ceres");
   const std::vector<OperationRecord> r = test::run_device(c, 6);
