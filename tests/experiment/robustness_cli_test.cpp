@@ -1,6 +1,6 @@
 // r2r-sim robustness as a real process on a small plan: each cell is an ordinary Monte Carlo (the same bytes as
 // `r2r-sim montecarlo` of the cell's config), the same results after an interrupt and a resume, from shards and
-// merge, for any thread count; bad input refused before anything is written.
+// merge, for any thread count and lanes; bad input refused before anything is written.
 #include <algorithm>
 #include <filesystem>
 #include <string>
@@ -129,6 +129,9 @@ TEST_F(RobustnessCli, InterruptResumeThreadsAndShardsGiveTheSameBytes) {
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
   EXPECT_NE(resumed.out.find("cell 2/6 baseline/r2r_dm: 2 units run, 4 resumed"), std::string::npos) << resumed.out;
   expect_same_results("full", "part");
+  // The plants of a chunk in lock-step (the default) or one at a time: the same bytes.
+  ASSERT_EQ(sweep("alone", {"--threads", "1", "--no-plot", "--lanes", "1"}).exit_code, 0);
+  expect_same_results("full", "alone");
 
   // Shards: 0/2 and 1/2, then merge; an incomplete shard and a missing one are refused.
   const ToolRun s0 = sweep("sh0", {"--no-plot", "--shard", "0/2"});

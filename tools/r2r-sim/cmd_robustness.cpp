@@ -14,6 +14,7 @@
 #include "progress_meter.hpp"
 #include "r2r/experiment/record_store.hpp"
 #include "r2r/plant/effects.hpp"
+#include "r2r/plant/relay_batch.hpp"
 #include "robustness_job.hpp"
 #include "robustness_output.hpp"
 
@@ -29,6 +30,7 @@ struct RobustnessOptions {
   bool progress = false;
   bool no_plot = false;
   bool list = false;
+  int lanes = RelayBatch::kLanes;
   std::int64_t stop_after_devices = -1;  // hidden test hooks, as montecarlo's (counted over all cells)
   std::int64_t hold_after_devices = -1;
 };
@@ -201,6 +203,7 @@ Status run_robustness_command(const RobustnessOptions& o) {
       ro.settings = cell.settings;
       ro.shard = shard;
       ro.threads = threads;
+      ro.lanes = o.lanes;
       ro.records_dir = cdir / kRecordsDir;
       ro.resume = o.resume;
       ro.stop_after_units = budget;
@@ -295,6 +298,10 @@ Registration register_robustness(CLI::App& app) {
   o->shard_opt = cmd->add_option("--shard", o->shard, "Run only devices i = k (mod n) of every cell and write their "
                                                       "records (for a cluster; combine with 'r2r-sim merge').")
                      ->type_name("k/n");
+  cmd->add_option("--lanes", o->lanes, "Devices of a chunk simulated together on one thread, their plants in "
+                                      "lock-step (1: one at a time). Results do not depend on it.")
+      ->check(CLI::Range(1, 64))
+      ->type_name("L");
   cmd->add_flag("--resume", o->resume, "Continue the sweep in DIR: complete chunk files are loaded (after checking "
                                        "that they belong to this sweep), the rest is run.");
   cmd->add_flag("--progress", o->progress, "Draw the progress bar even when stderr is not a terminal.");

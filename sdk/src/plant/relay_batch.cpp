@@ -146,13 +146,13 @@ void RelayBatch::execute(std::span<SimulatedRelay* const> relays, std::span<cons
     SimulatedRelay& relay = *relays[r];
     const int n = relay.timeline_.samples();
     if (n_lanes < L && eligible(relay) && static_cast<int>(u[r].size()) == n) {
+      // A profile that prepare() refuses leaves its fault, which is what execute() would return.
       faults[r] = relay.prepare(u[r], operations[r]);
       if (faults[r].ok) {
         lane[n_lanes] = &relay;
         index[n_lanes++] = r;
-        continue;
       }
-      continue;  // prepare() refused the profile: execute() would return the same
+      continue;
     }
     faults[r] = relay.execute(u[r], operations[r], out[r]);
     ++st.scalar_operations;
