@@ -19,6 +19,11 @@ struct CeresOptions {
   double model_tolerance = 0.05;   // relative residual above which the model does not explain the current
   bool safeguard = true;           // Nelder–Mead on J_IM while the model does not explain the data
   bool twin = false;               // ask the minimiser of J_IM on the fitted model rather than the fit
+  // Restarts (plugins/ceres/README.md): a fit whose relative residual exceeds restart_factor × the lowest any fit
+  // reached (at least kExactResidual), or whose point the host refused, is repeated from other starts.
+  bool restart = true;
+  double restart_factor = 100.0;   // > 1
+  double restart_shift = 0.02;     // displacement of x9 (θ9/θ9,nom) on each side of the last fit, (0, 0.5]
   OnlineNelderMead::Options nelder_mead;
 
   Fnv1a fingerprint() const {
@@ -26,6 +31,10 @@ struct CeresOptions {
     h.integer(static_cast<int>(fit.loss)).number(fit.loss_scale).number(fit.relative_step);
     h.integer(fit.max_iterations).integer(fit.stages).integer(fit.substeps).integer(window).number(model_tolerance);
     h.integer(safeguard ? 1 : 0).integer(twin ? 1 : 0).number(nelder_mead.tol_x);
+    // The restart options join the fingerprint only when they differ from their defaults: a state saved before
+    // restarts existed (format 1) belongs to the same problem as one saved with the default restarts.
+    if (!restart || restart_factor != 100.0 || restart_shift != 0.02)
+      h.integer(restart ? 1 : 0).number(restart_factor).number(restart_shift);
     return h;
   }
 };
@@ -56,6 +65,12 @@ inline CeresOptions read_ceres_options(const std::string& yaml) {
   opts.check(std::isfinite(o.model_tolerance) && o.model_tolerance > 0.0, "model_tolerance", "must be a number > 0");
   o.safeguard = opts.choice("safeguard", "nelder_mead", {"nelder_mead", "none"}) == "nelder_mead";
   o.twin = opts.choice("propose", "fit", {"fit", "twin"}) == "twin";
+  o.restart = opts.boolean("restart", o.restart);
+  o.restart_factor = opts.number("restart_factor", o.restart_factor);
+  opts.check(std::isfinite(o.restart_factor) && o.restart_factor > 1.0, "restart_factor", "must be a number > 1");
+  o.restart_shift = opts.number("restart_shift", o.restart_shift);
+  opts.check(std::isfinite(o.restart_shift) && o.restart_shift > 0.0 && o.restart_shift <= 0.5, "restart_shift",
+             "must be a number in (0, 0.5]");
   o.nelder_mead = read_nelder_mead_options(opts);
   opts.finish();
   return o;

@@ -11,6 +11,13 @@
 // the fitted point (infeasible, out of bounds), the strategy searches on J_IM with the online Nelder–Mead of
 // §7 from the best point told, until a fit explains the data again with a point that was not refused.
 //
+// Restarts: a fit warm-started from the last one can stay in a spurious minimum. The residual has a kink where the
+// model's closed stop θ9 sits at the end of the asked reference (the start of every fit: the ask is the last fit),
+// and on a device whose θ9 the first operation did not show (the armature hovered short of the stop) the fit can
+// stay there, compensating with the damping θ2 on its bound (J 50× the numerical floor for ever). A fit far above
+// the lowest residual the fits reached, or whose point the host refused, is therefore repeated from x9 displaced
+// to either side of the last fit and from θ_nom (with `stages`, then twice as many horizons), keeping the lowest.
+//
 // `propose: twin` asks instead the minimiser of J_IM on the fitted model (twin_proposal.hpp): under `paper`, where
 // the fit itself (θ̂ = θ with nominal stops) tracks poorly (§4), that is the compromise R2R-IM converges to.
 #include <algorithm>
@@ -45,7 +52,8 @@ using r2r::plugins::StateReader;
 using r2r::plugins::StateWriter;
 
 constexpr const char* kId = "ceres";
-constexpr int kFormat = 1;
+// Format 2 adds the restart state (fit_floor, restart_backoff, restart_wait, restarts); format 1 still loads.
+constexpr int kFormat = 2;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 // A fitted point within this distance (max-norm in x) of a point the host refused is that point again.
 constexpr double kRefusedRadius = 1e-6;
@@ -57,6 +65,9 @@ constexpr std::int64_t kMaxFitBackoff = 64;
 // minimiser, in its basin).
 constexpr double kTwinRefit = 1e-4;
 constexpr int kTwinSearch = 600;
+// A restart that did not resolve its trigger waits 1, 2, 4, ... fits before the next one, at most this many: a
+// plant whose residual jumps for other reasons should not cost four extra fits per operation.
+constexpr std::int64_t kMaxRestartBackoff = 64;
 
 enum class Mode : int { fit = 0, search = 1 };  // values are part of the saved state
 
@@ -140,7 +151,8 @@ class CeresStrategy final : public r2r::sdk::Strategy {
       best_cost_ = ranked;
     }
     if (mode_ == Mode::search) nm_.tell(J);
-    if (mode_ == Mode::fit && refused) {
+    const bool fit_refused = mode_ == Mode::fit && refused;
+    if (fit_refused) {
       refused_ = proposal_;
       has_refused_ = true;
     }
@@ -154,10 +166,12 @@ class CeresStrategy final : public r2r::sdk::Strategy {
     } else if (fresh) {
       // Under sensor noise the residual never falls below the noise: a start within twice the last fit's residual
       // is as near as a start can be, and needs no continuation.
-      const FitResult fit = r2r::plugins::fit_current(model_, options_.fit, window_, x_fit_, 2.0 * fit_residual_);
+      FitResult fit = r2r::plugins::fit_current(model_, options_.fit, window_, x_fit_, 2.0 * fit_residual_);
+      if (wants_restart(fit, fit_refused)) fit = restart(std::move(fit));
       if (fit.ok) {
         x_fit_ = fit.x;
         fit_residual_ = fit.relative_residual;
+        fit_floor_ = std::min(fit_floor_, fit.relative_residual);
       }
       trusted = fit.ok && fit.relative_residual <= options_.model_tolerance;
       fit_backoff_ = trusted ? 1 : std::min<std::int64_t>(2 * fit_backoff_, kMaxFitBackoff);
@@ -198,6 +212,10 @@ class CeresStrategy final : public r2r::sdk::Strategy {
     w.number("fit_residual", fit_residual_);
     w.integer("fit_backoff", fit_backoff_);
     w.integer("fit_wait", fit_wait_);
+    w.number("fit_floor", fit_floor_);
+    w.integer("restart_backoff", restart_backoff_);
+    w.integer("restart_wait", restart_wait_);
+    w.integer("restarts", restarts_);
     w.integer("has_twin", has_twin_ ? 1 : 0);
     w.number("twin_R", twin_R_);
     w.numbers("twin_fit", twin_fit_);
@@ -212,7 +230,10 @@ class CeresStrategy final : public r2r::sdk::Strategy {
   }
 
   void load_state(std::string_view bytes) override {
-    StateReader r(bytes, kId, kFormat, fingerprint_);
+    // Format 1 (before restarts) has the same fields but the restart state: it loads as a fresh restart state.
+    const std::string_view format1 = "r2r-strategy-state ceres 1\n";
+    const int format = bytes.substr(0, format1.size()) == format1 ? 1 : kFormat;
+    StateReader r(bytes, kId, format, fingerprint_);
     const std::size_t n = space_.dimension();
     const std::int64_t mode = r.integer("mode");
     if (mode != static_cast<int>(Mode::fit) && mode != static_cast<int>(Mode::search)) r.fail("unknown mode");
@@ -228,6 +249,18 @@ class CeresStrategy final : public r2r::sdk::Strategy {
     if (!(fit_residual >= 0.0)) r.fail("negative or NaN fit residual");
     const std::int64_t backoff = r.integer("fit_backoff"), wait = r.integer("fit_wait");
     if (backoff < 1 || backoff > kMaxFitBackoff || wait < 0 || wait >= backoff) r.fail("inconsistent fit backoff");
+    double fit_floor = kInf;
+    std::int64_t restart_backoff = 1, restart_wait = 0, restarts = 0;
+    if (format >= 2) {
+      fit_floor = r.number("fit_floor");
+      restart_backoff = r.integer("restart_backoff");
+      restart_wait = r.integer("restart_wait");
+      restarts = r.integer("restarts");
+    }
+    if (!(fit_floor >= 0.0)) r.fail("negative or NaN fit floor");
+    if (restart_backoff < 1 || restart_backoff > kMaxRestartBackoff || restart_wait < 0 ||
+        restart_wait >= restart_backoff || restarts < 0)
+      r.fail("inconsistent restart backoff");
     const std::int64_t has_twin = r.integer("has_twin");
     const double twin_R = r.number("twin_R");
     std::vector<double> twin_fit = r.numbers("twin_fit", has_twin == 1 ? model_.free.size() : 0);
@@ -266,6 +299,10 @@ class CeresStrategy final : public r2r::sdk::Strategy {
     twin_x_ = std::move(twin_x);
     fit_backoff_ = backoff;
     fit_wait_ = wait;
+    fit_floor_ = fit_floor;
+    restart_backoff_ = restart_backoff;
+    restart_wait_ = restart_wait;
+    restarts_ = restarts;
   }
 
  private:
@@ -281,6 +318,54 @@ class CeresStrategy final : public r2r::sdk::Strategy {
       p[k] = x[static_cast<std::size_t>(at)];
     }
     return space_.clamp(p);
+  }
+
+  // Whether this fit is repeated from other starts: it failed, or stayed restart_factor above the lowest residual
+  // any fit reached (rounding, kExactResidual, at least), or the host refused the last fitted point; not while a
+  // restart that did not help is backing off.
+  bool wants_restart(const FitResult& fit, bool fit_refused) {
+    if (!options_.restart) return false;
+    const bool far =
+        !fit.ok || fit.relative_residual > options_.restart_factor * std::max(fit_floor_, r2r::plugins::kExactResidual);
+    if (!far && !fit_refused) return false;
+    if (restart_wait_ > 0) {
+      --restart_wait_;
+      return false;
+    }
+    return true;
+  }
+
+  // The fit repeated from x9 displaced by ±restart_shift from the last fit (the start the fit began on), then from
+  // θ_nom with `stages` and with twice as many horizons, in that order, until one is restart_factor below the fit
+  // (resolved); the lowest residual found is kept.
+  FitResult restart(FitResult fit) {
+    ++restarts_;
+    const double goal = fit.ok ? fit.relative_residual / options_.restart_factor : kInf;
+    const std::size_t k9 =
+        static_cast<std::size_t>(std::find(model_.free.begin(), model_.free.end(), 9) - model_.free.begin());
+    std::vector<std::pair<std::vector<double>, int>> starts;
+    for (double side : {-1.0, 1.0}) {
+      std::vector<double> x = x_fit_;
+      x[k9] += side * options_.restart_shift;
+      starts.emplace_back(std::move(x), options_.fit.stages);
+    }
+    const std::vector<double> nominal(model_.free.size(), 1.0);
+    starts.emplace_back(nominal, options_.fit.stages);
+    starts.emplace_back(nominal, 2 * options_.fit.stages);
+    bool resolved = false;
+    for (const auto& [start, stages] : starts) {
+      r2r::plugins::FitSettings settings = options_.fit;
+      settings.stages = stages;
+      FitResult again = r2r::plugins::fit_current(model_, settings, window_, start);
+      if (again.ok && (!fit.ok || again.relative_residual < fit.relative_residual)) fit = std::move(again);
+      if (fit.ok && fit.relative_residual <= goal) {
+        resolved = true;
+        break;
+      }
+    }
+    restart_backoff_ = resolved ? 1 : std::min<std::int64_t>(2 * restart_backoff_, kMaxRestartBackoff);
+    restart_wait_ = resolved ? 0 : restart_backoff_ - 1;
+    return fit;
   }
 
   // `propose: twin`: the minimiser of J_IM on the fitted model, solved again only when the fit (or R̂) changed.
@@ -363,6 +448,10 @@ class CeresStrategy final : public r2r::sdk::Strategy {
   double fit_residual_ = 0.0;     // relative residual of the last successful fit
   std::int64_t fit_backoff_ = 1;  // operations between fit attempts while the model is not trusted
   std::int64_t fit_wait_ = 0;     // operations to wait before the next attempt
+  double fit_floor_ = kInf;       // the lowest relative residual any fit reached (the restarts' reference)
+  std::int64_t restart_backoff_ = 1;  // fits between restarts while restarts do not resolve their trigger
+  std::int64_t restart_wait_ = 0;     // triggering fits to let pass before the next restart
+  std::int64_t restarts_ = 0;         // restarts so far (reported in the saved state)
   r2r::SupplyLimits supply_;      // propose: twin computes profiles
   bool has_twin_ = false;         // propose: twin — the last twin solve: for which fit and R̂, and its answer
   double twin_R_ = 0.0;

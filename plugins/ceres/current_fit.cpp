@@ -12,9 +12,6 @@ namespace r2r::plugins {
 
 namespace {
 
-// A relative residual this small is rounding: the model reproduces the data exactly.
-constexpr double kExactResidual = 1e-10;
-
 // The model plant stops at t_f: the pull-in phase lies outside the measured window and would only cost time.
 PullIn no_pull_in() {
   PullIn p;

@@ -31,6 +31,9 @@ struct FitData {
   double R = 0.0;         // Ω
 };
 
+// A relative residual this small is rounding: the model reproduces the data exactly.
+inline constexpr double kExactResidual = 1e-10;
+
 enum class FitLoss { none, huber, cauchy };
 
 struct FitSettings {

@@ -1,7 +1,9 @@
 // ceres (plugins/ceres): identifying θ from the whole current residual gives the exact-model tracking in a
 // handful of operations under `stops`; under `paper` it asks θ̂1..6 = θ1..6 with the stops nominal (§4).
 #include <cstdio>
+#include <string>
 
+#include "../../plugins/common/state_codec.hpp"  // Fnv1a: to write a state of the previous format
 #include "device_loop.hpp"
 #include "r2r/model/device.hpp"
 
@@ -107,6 +109,80 @@ TEST(Ceres, TwinProposalFindsTheR2rImCompromiseInAFewOperations) {
     if (J <= 1.2 * level) ++reached;
   }
   EXPECT_GE(reached, 4);
+}
+
+// The numerical floor of J on the in-class plant without sensor noise (docs/results/robustness/report.md): the
+// model-adequacy alarm's J_noise there.
+constexpr double kFloorJ = 1e-12;  // A²·s
+
+TEST(Ceres, RestartLeavesASpuriousMinimumOfTheFit) {
+  // Seed-1 devices on which the warm-started fit once stayed in a spurious minimum for ever (model-adequacy alarm
+  // raised on the in-class plant): 48 and 147 (operation 1 did not show θ9; the fit of operation 2, started on the
+  // kink where the model's closed stop is the reference's end, stayed there with θ2 on its bound: J 5e-11 A²·s,
+  // NRMSE_z 0.9 %), 193 (the continuation from θ_nom ended at the bounds, relative residual 4.4e-2; its point was
+  // infeasible, and so were the 590 fits that followed). With restarts each tracks to the floor within 10.
+  for (std::uint64_t d : {48, 147, 193}) {
+    const std::vector<OperationRecord> r = test::run_device(test::device_config(d, Mapping::stops, "ceres"), 10);
+    std::printf("device %llu: J at operation 10 %.3e A^2*s, NRMSE_z %.2e\n", static_cast<unsigned long long>(d),
+                r.back().metrics.J, r.back().metrics.nrmse_z);
+    EXPECT_LE(test::ranked(r.back().metrics.J), 10 * kFloorJ) << "device " << d;
+    EXPECT_LE(test::ranked(r.back().metrics.nrmse_z), 1e-3) << "device " << d;
+    EXPECT_FALSE(r.back().fallback) << "device " << d;
+  }
+  // Without restarts device 147 stays in the minimum: what the restart is for.
+  const std::vector<OperationRecord> r =
+      test::run_device(test::device_config(147, Mapping::stops, "ceres", "restart: false\n"), 10);
+  std::printf("device 147 without restarts: J at operation 10 %.3e A^2*s\n", r.back().metrics.J);
+  EXPECT_GT(test::ranked(r.back().metrics.J), 10 * kFloorJ);
+}
+
+TEST(Ceres, BadRestartOptionsAreRefusedNamingTheOption) {
+  for (const char* bad : {"restart_factor: 1\n", "restart_factor: .nan\n", "restart_shift: 0\n",
+                          "restart_shift: 0.6\n", "restart: sometimes\n"}) {
+    const std::string options = bad;
+    const std::string key = options.substr(0, options.find(':'));
+    try {
+      test::make_strategy(test::device_config(0, Mapping::stops, "ceres", options));
+      ADD_FAILURE() << "accepted " << options;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_NO_THROW(test::make_strategy(test::device_config(0, Mapping::stops, "ceres",
+                                                          "{restart: false, restart_factor: 10, restart_shift: 0.5}")));
+}
+
+TEST(Ceres, StateOfTheFormatBeforeRestartsStillLoads) {
+  // A daemon that saved a ceres state before restarts existed (format 1: the same fields without the restart
+  // state) must still start: the state loads, and the restored strategy asks what the saved one asks.
+  const Config c = test::device_config(0, Mapping::stops, "ceres");
+  std::unique_ptr<DeviceRun> run = test::device_run(c, test::make_strategy(c));
+  OperationRecord rec;
+  for (int k = 0; k < 3; ++k) ASSERT_TRUE(run->step(&rec).ok());
+  std::string state;
+  ASSERT_TRUE(run->strategy().save_state(&state).ok());
+  const std::string header2 = "r2r-strategy-state ceres 2\n";
+  ASSERT_EQ(state.substr(0, header2.size()), header2);
+  std::string old = "r2r-strategy-state ceres 1\n" + state.substr(header2.size(), state.rfind("checksum ") - header2.size());
+  for (const char* key : {"fit_floor ", "restart_backoff ", "restart_wait ", "restarts "}) {
+    const std::size_t at = old.find(std::string("\n") + key);
+    ASSERT_NE(at, std::string::npos) << key;
+    old.erase(at + 1, old.find('\n', at + 1) - at);
+  }
+  old += "checksum " + plugins::hex64(plugins::Fnv1a().bytes(old.data(), old.size()).value()) + "\n";
+  StrategyInstance restored = test::make_strategy(c);
+  const StrategyStatus loaded = restored.load_state(old);
+  ASSERT_TRUE(loaded.ok()) << loaded.message;
+  Theta a, b;
+  ASSERT_TRUE(run->strategy().ask(&a).ok());
+  ASSERT_TRUE(restored.ask(&b).ok());
+  for (int j = 1; j <= Theta::kSize; ++j) EXPECT_EQ(a(j), b(j)) << "theta" << j;
+  // The restart state is what makes format 2: a format-2 state without it is corrupt, not old.
+  std::string truncated = "r2r-strategy-state ceres 2\n" + old.substr(std::string("r2r-strategy-state ceres 1\n").size());
+  truncated = truncated.substr(0, truncated.rfind("checksum "));
+  truncated += "checksum " + plugins::hex64(plugins::Fnv1a().bytes(truncated.data(), truncated.size()).value()) + "\n";
+  StrategyInstance fresh = test::make_strategy(c);
+  EXPECT_FALSE(fresh.load_state(truncated).ok());
 }
 
 }  // namespace

@@ -55,6 +55,10 @@ TEST(RestoreInLoop, CeresAsksWhatTheOriginalAsks) {
   // The twin's solution is part of the state: restored before and after the first twin solve.
   expect_restored_run_matches(test::device_config(1, Mapping::paper, "ceres", "propose: twin\n"), 1, 3);
   expect_restored_run_matches(test::device_config(1, Mapping::paper, "ceres", "propose: twin\n"), 3, 3);
+  // The restarts' reference (the lowest residual reached) and back-off are part of the state: device 147 of seed 1
+  // restarts its fit at operation 2, device 193 after its refused fit of operation 2.
+  expect_restored_run_matches(test::device_config(147, Mapping::stops, "ceres"), 1, 3);
+  expect_restored_run_matches(test::device_config(193, Mapping::stops, "ceres"), 2, 3);
 }
 
 TEST(RestoreInLoop, SubspaceAsksWhatTheOriginalAsks) {
