@@ -15,16 +15,20 @@
 namespace r2r {
 namespace {
 
+// FlatController::compute at the nominal θ (range(0) = 0: §3's model) or with the extended model's eddy loop
+// (1: θ10 = ε/R, ε = 0.05): what r2rd spends between a capture and the next profile besides the strategy.
 void BM_ProfileAndPrediction(benchmark::State& state) {
   FlatController fc(Timeline{}, SupplyLimits{});
   Profile p;
-  const Theta th = theta_of(Rho::nominal());
+  Theta th = theta_of(Rho::nominal());
+  if (state.range(0) == 1) th(Theta::kEddy) = 0.05 / th(7);
   for (auto _ : state) {
     benchmark::DoNotOptimize(fc.compute(th, &p));
     benchmark::ClobberMemory();
   }
+  state.SetLabel(state.range(0) == 0 ? "theta10 = 0" : "theta10 = 0.05/R");
 }
-BENCHMARK(BM_ProfileAndPrediction);
+BENCHMARK(BM_ProfileAndPrediction)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 void BM_Sensitivity(benchmark::State& state) {
   FlatController fc(Timeline{}, SupplyLimits{});

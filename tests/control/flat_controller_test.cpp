@@ -1,7 +1,12 @@
 // The feedforward profile, the predicted current and its analytic sensitivity (§3, §5).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
+#include <random>
+#include <string>
 
 #include "r2r/control/flat_controller.hpp"
 #include "r2r/model/device.hpp"
@@ -81,6 +86,83 @@ TEST(FlatController, SupplyClippingIsCountedAndPredictionStaysUnclipped) {
   }
   EXPECT_GT(expected, 0);
   EXPECT_EQ(p.clipped, expected);
+}
+
+// compute() evaluates the instants of a phase in vectors (and a phase's odd last instant alone); every sample must
+// carry the bits of FlatInversion::at at that instant, for any θ̂, timeline and supply, and an infeasible θ̂ must
+// be reported at the first instant where at() fails, with at()'s reason. θ̂ from the devices' own θ, scattered
+// ±35 % (some infeasible), the stops of the `stops` mapping moved, the extended model's θ10, θ5 = 0; timelines
+// whose phases begin and end at odd and even samples; a narrow supply that clips.
+TEST(FlatController, EveryInstantHasTheBitsOfTheInversionAtThatInstant) {
+  auto bits = [](double x) { return std::bit_cast<std::uint64_t>(x); };
+  Timeline odd;
+  odd.f_s = 37.0e3;  // 296 samples: pre-flux [0, 74), motion [74, 241), hold [241, 296)
+  odd.t_p = 2.03e-3;
+  Timeline ramp;
+  ramp.margin_ramp = 0.7e-3;
+  ramp.margin = 0.35;
+  SupplyLimits narrow;
+  narrow.u_min = -1.5;
+  narrow.u_max = 14.0;
+  std::mt19937_64 rng(20261218);
+  std::uniform_real_distribution<double> scatter(0.65, 1.35);
+  int feasible = 0, infeasible = 0, clipped = 0, eddy = 0;
+  int failed_in[3] = {0, 0, 0};
+  for (const Timeline& tl : {Timeline{}, odd, ramp}) {
+    const FlatController fc(tl, narrow);
+    const FlatInversion inv(tl);
+    for (int d = 0; d < 60; ++d) {
+      Theta th = theta_of(device_rho(7, static_cast<std::uint64_t>(d)));
+      if (d % 3 != 0)
+        for (int j = 1; j <= 7; ++j) th(j) *= scatter(rng);
+      if (d % 4 == 1) th(8) *= scatter(rng), th(9) *= scatter(rng);  // the stops mapping adapts θ8, θ9
+      if (d % 5 == 2) th(Theta::kEddy) = 0.02 * scatter(rng) / th(7), ++eddy;
+      if (d == 11) th(5) = 0.0;
+      Profile p;
+      const Feasibility f = fc.compute(th, &p);
+      // What at() says, instant by instant, and where it first fails.
+      Feasibility expected;
+      int clipped_here = 0;
+      std::string why;
+      for (int k = 0; k < tl.samples() && expected.ok(); ++k) {
+        const auto s = static_cast<std::size_t>(k);
+        FlatPoint a, m;
+        for (const double t : {tl.t(k), tl.t(k) + 0.5 * tl.dt()}) {
+          FlatPoint& pt = t == tl.t(k) ? a : m;
+          if (!inv.at(th, t, &pt, &why)) {
+            expected.feasible = false, expected.sample = k, expected.t = t;
+            expected.reason = "sample " + std::to_string(k) + " (" + to_string(pt.phase) + "): " + why;
+            ++failed_in[static_cast<int>(pt.phase)];
+            break;
+          }
+        }
+        if (!expected.ok() || !f.ok()) continue;
+        ASSERT_EQ(bits(p.y1_hat[s]), bits(a.x1)) << "theta " << d << " sample " << k;
+        ASSERT_EQ(bits(p.y2_hat[s]), bits(a.y2)) << "theta " << d << " sample " << k;
+        ASSERT_EQ(bits(p.x3_ref[s]), bits(a.x3)) << "theta " << d << " sample " << k;
+        ASSERT_EQ(bits(p.u_ff[s]), bits(m.u)) << "theta " << d << " sample " << k;
+        ASSERT_EQ(bits(p.u[s]), bits(std::clamp(m.u, narrow.u_min, narrow.u_max))) << "theta " << d << " sample " << k;
+        clipped_here += p.u[s] != p.u_ff[s];
+      }
+      ASSERT_EQ(f.ok(), expected.ok()) << "theta " << d << ": " << f.reason << " / " << expected.reason;
+      if (f.ok()) {
+        ++feasible;
+        EXPECT_EQ(p.clipped, clipped_here);
+        clipped += clipped_here > 0;
+      } else {
+        ++infeasible;
+        EXPECT_EQ(f.sample, expected.sample);
+        EXPECT_EQ(bits(f.t), bits(expected.t));
+        EXPECT_EQ(f.reason, expected.reason);
+      }
+    }
+  }
+  // Every path was taken: feasible and infeasible θ̂, failures in each phase, clipped profiles, the eddy loop.
+  EXPECT_GT(feasible, 60);
+  EXPECT_GT(infeasible, 5);
+  EXPECT_GT(clipped, 10);
+  EXPECT_GT(eddy, 10);
+  for (int ph = 0; ph < 3; ++ph) EXPECT_GT(failed_in[ph], 0) << to_string(static_cast<Phase>(ph));
 }
 
 TEST(FlatController, InfeasibleThetaNamesTheSampleAndTheReason) {

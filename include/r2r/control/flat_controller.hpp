@@ -25,7 +25,10 @@ class FlatController {
  public:
   FlatController(const Timeline& timeline, const SupplyLimits& supply);
 
-  // Fills `out` (resized if needed). On an infeasible θ̂ returns where and why, and `out` is unspecified.
+  // Fills `out` (resized if needed). On an infeasible θ̂ returns where and why, and `out` is unspecified. Every
+  // sample has the bits of FlatInversion::at at t_k and at t_k + 1/(2 f_s): the samples of a phase are evaluated
+  // a vector of them at a time by at()'s operations in at()'s order (no contraction, no reassociation), and an
+  // infeasible θ̂ is evaluated again instant by instant (compute_by_instants) for the first failing instant.
   Feasibility compute(const Theta& theta_hat, Profile* out) const;
 
   // ∂ŷ2,k/∂θ̂_j at t_k, analytic, column j−1 for j = 1..10 (θ7 does not enter ŷ2; its column is zero; column 10
@@ -36,10 +39,21 @@ class FlatController {
   const SupplyLimits& supply() const { return supply_; }
 
  private:
+  // compute() one instant at a time: FlatInversion::at (with the held phases' balance computed once per phase),
+  // stopping at the first infeasible instant with its reason.
+  Feasibility compute_by_instants(const Theta& theta_hat, Profile* out) const;
+
   FlatInversion inv_;
   SupplyLimits supply_;
   // The θ-independent part of the inversion at t_k and at t_k + 1/(2 f_s), computed once.
   std::vector<FlatInversion::Shape> at_sample_, at_mid_;
+  // The same shapes a field per array (what the vector evaluation loads), and where the phases change: the
+  // instants [0, motion) are pre-flux, [motion, hold) motion, [hold, n) hold (shape() is monotone in t).
+  struct ShapeColumns {
+    std::vector<double> s0, s1, s2, s3, a, a_dot;
+    int motion = 0, hold = 0;
+  };
+  ShapeColumns sample_columns_, mid_columns_;
 };
 
 }  // namespace r2r
