@@ -100,7 +100,6 @@ inline V root(V x) {
   return r;
 #endif
 }
-inline bool all(bool m) { return m; }
 inline bool all(M m) {
   bool a = true;
   for (int l = 0; l < W; ++l) a = a && m[l] != 0;
