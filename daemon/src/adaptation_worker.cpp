@@ -113,10 +113,10 @@ void AdaptationWorker::reset_adequacy() {
 }
 
 void AdaptationWorker::observe_adequacy(std::int64_t operation, double J, const Capture& c, const Profile& profile,
-                                        double R_hat) {
+                                        const Theta& used) {
   // Under flux actuation the voltage the coil saw is the driver loop's (Capture::u), as in the Monte Carlo.
   const std::vector<double>& u = c.u.empty() ? profile.u : c.u;
-  const AdequacyState& a = adequacy_->observe(operation, J, c.i, profile.y2_hat, u, R_hat);
+  const AdequacyState& a = adequacy_->observe(operation, J, c.i, profile.y2_hat, u, used(7), used(Theta::kEddy));
   if (!a.raised && !a.cleared) return;
   // Once per transition: the event stream and the journal (the supervisor logs every event once).
   event("model_inadequate", {{"active", a.inadequate},
@@ -609,7 +609,7 @@ void AdaptationWorker::process(OpSlot* slot) {
   // Only operations the strategy planned say anything about its model: late, paused and safe profiles are not
   // judged (a NaN J never counts anyway). After the next profile: it does not change it.
   if (slot->kind == PlayedKind::planned && predicted)
-    observe_adequacy(slot->operation, m.J, c, slot->planned.profile, slot->planned.used(7));
+    observe_adequacy(slot->operation, m.J, c, slot->planned.profile, slot->planned.used);
 
   RecordInput in;
   in.slot = slot;

@@ -104,7 +104,7 @@ class AdaptationWorker {
   // anew); not persisted: after a restart it warms up again.
   std::optional<AdequacyMonitor> adequacy_;
   void reset_adequacy();
-  void observe_adequacy(std::int64_t operation, double J, const Capture& c, const Profile& profile, double R_hat);
+  void observe_adequacy(std::int64_t operation, double J, const Capture& c, const Profile& profile, const Theta& used);
   StrategyRunner runner_;  // after the strategies: destroyed first, it waits for a turn still running in them
   std::optional<Theta> best_;  // the strategy's best θ̂ (and cost) from its last turn: read while one runs
   double best_cost_ = 0;

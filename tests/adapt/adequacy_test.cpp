@@ -2,12 +2,19 @@
 // monitor's condition on constructed sequences, including NaN, which never raises it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <vector>
 
 #include "r2r/adapt/adequacy.hpp"
+#include "r2r/adapt/cost.hpp"
+#include "r2r/control/flat_controller.hpp"
 #include "r2r/control/smoothstep.hpp"
+#include "r2r/model/device.hpp"
+#include "r2r/plant/plant_theta.hpp"
+#include "r2r/plant/simulated_relay.hpp"
 
 namespace r2r {
 namespace {
@@ -88,14 +95,14 @@ TEST(Adequacy, MonitorRaisesOnceAfterWarmupAndClearsWithHysteresis) {
   std::int64_t op = 0;
   // 300 operations at the floor (±5 %, as J of white noise over 800 samples): never.
   for (int k = 0; k < 300; ++k) {
-    const AdequacyState& s = m.observe(++op, J_noise * (1.0 + 0.05 * std::sin(k)), f.i, f.y2, f.u, 50.0);
+    const AdequacyState& s = m.observe(++op, J_noise * (1.0 + 0.05 * std::sin(k)), f.i, f.y2, f.u, 50.0, 0.0);
     EXPECT_FALSE(s.inadequate);
     EXPECT_NEAR(s.J_noise, J_noise, 1e-20);
   }
   // A compromise 20× above the floor: raised once, when the whole window is above (the window's lowest J).
   std::int64_t raised_at = 0;
   for (int k = 0; k < 100; ++k) {
-    const AdequacyState& s = m.observe(++op, 20 * J_noise, f.i, f.y2, f.u, 50.0);
+    const AdequacyState& s = m.observe(++op, 20 * J_noise, f.i, f.y2, f.u, 50.0, 0.0);
     if (s.raised) ++raised, raised_at = op;
   }
   EXPECT_EQ(raised, 1);
@@ -104,9 +111,9 @@ TEST(Adequacy, MonitorRaisesOnceAfterWarmupAndClearsWithHysteresis) {
   EXPECT_EQ(m.state().since, raised_at);
   EXPECT_NEAR(m.state().ratio, 20.0, 1e-9);
   // 7× the floor: inside the hysteresis band (below k, above k/2): stays raised. At 2×: cleared, once.
-  for (int k = 0; k < 30; ++k) EXPECT_TRUE(m.observe(++op, 7 * J_noise, f.i, f.y2, f.u, 50.0).inadequate);
+  for (int k = 0; k < 30; ++k) EXPECT_TRUE(m.observe(++op, 7 * J_noise, f.i, f.y2, f.u, 50.0, 0.0).inadequate);
   int cleared = 0;
-  for (int k = 0; k < 30; ++k) cleared += m.observe(++op, 2 * J_noise, f.i, f.y2, f.u, 50.0).cleared;
+  for (int k = 0; k < 30; ++k) cleared += m.observe(++op, 2 * J_noise, f.i, f.y2, f.u, 50.0, 0.0).cleared;
   EXPECT_EQ(cleared, 1);
   EXPECT_FALSE(m.state().inadequate);
 }
@@ -118,10 +125,10 @@ TEST(Adequacy, NothingDuringWarmupAndNothingOnNaN) {
   o.warmup = 50;
   AdequacyMonitor m(o, kFs, 200);
   Feed f;
-  for (std::int64_t op = 1; op <= 50; ++op) EXPECT_FALSE(m.observe(op, 1.0, f.i, f.y2, f.u, 50.0).inadequate);
+  for (std::int64_t op = 1; op <= 50; ++op) EXPECT_FALSE(m.observe(op, 1.0, f.i, f.y2, f.u, 50.0, 0.0).inadequate);
   AdequacyMonitor n(o, kFs, 200);
   for (std::int64_t op = 1; op <= 200; ++op) {
-    const AdequacyState& s = n.observe(op, std::nan(""), f.i, f.y2, f.u, 50.0);
+    const AdequacyState& s = n.observe(op, std::nan(""), f.i, f.y2, f.u, 50.0, 0.0);
     EXPECT_FALSE(s.inadequate);
     EXPECT_TRUE(std::isnan(s.ratio));
   }
@@ -130,7 +137,7 @@ TEST(Adequacy, NothingDuringWarmupAndNothingOnNaN) {
   e.sigma = std::nan("");
   AdequacyMonitor q(e, kFs, 200);
   std::vector<double> bad(kN, std::nan(""));
-  for (std::int64_t op = 1; op <= 200; ++op) EXPECT_FALSE(q.observe(op, 1.0, bad, f.y2, f.u, 50.0).inadequate);
+  for (std::int64_t op = 1; op <= 200; ++op) EXPECT_FALSE(q.observe(op, 1.0, bad, f.y2, f.u, 50.0, 0.0).inadequate);
 }
 
 TEST(Adequacy, EstimatedSigmaSetsTheFloor) {
@@ -142,10 +149,54 @@ TEST(Adequacy, EstimatedSigmaSetsTheFloor) {
   std::mt19937_64 gen(7);
   std::normal_distribution<double> n(0.0, 2e-3);
   for (double& x : f.i) x += n(gen);
-  const AdequacyState& s = m.observe(1, 3.2e-8, f.i, f.y2, f.u, 50.0);
+  const AdequacyState& s = m.observe(1, 3.2e-8, f.i, f.y2, f.u, 50.0, 0.0);
   EXPECT_TRUE(s.sigma_estimated);
   EXPECT_NEAR(s.sigma, 2e-3, 0.3e-3);
   EXPECT_NEAR(s.J_noise, 3.2e-8, 0.9e-8);  // (2 mA)²·800/f_s
+}
+
+// J of θ's flat profile played on `rho` with an eddy loop of `epsilon` (0: none), θ the plant's own (θ10 = ε/R):
+// the model describes the plant exactly, so J is the floor the hold of the voltage leaves. Noise-free sensor.
+struct Floor {
+  double J = 0.0;
+  double hold = 0.0;  // hold_floor() of the profile
+};
+Floor floor_of(const Rho& rho, double epsilon) {
+  const Timeline tl;
+  SimOptions options;
+  options.effects.dynamics.eddy_epsilon = epsilon;
+  const Theta theta = plant_theta(rho, options.effects);
+  FlatController fc(tl, SupplyLimits{});
+  Profile profile;
+  EXPECT_TRUE(fc.compute(theta, &profile).ok());
+  SimulatedRelay plant(rho, tl, PullIn{}, options);
+  Capture c;
+  EXPECT_TRUE(plant.execute(profile.u, 1, &c).ok);
+  return {cost_im(c.i.data(), profile.y2_hat.data(), c.i.size(), tl.f_s),
+          hold_floor(profile.u, theta(Theta::kEddy), theta(7), tl.f_s)};
+}
+
+TEST(Adequacy, TheHoldFloorIsWhatTheExtendedModelLeavesOfJOnAPlantItDescribes) {
+  // 10 random devices × ε ∈ {0.02, 0.05, 0.1}: J at the true θ minus the same device's J without the eddy loop
+  // (the §3 floor, 1e-13..1e-12 A²·s) is the hold floor to within 15 % (the two errors are not independent:
+  // their cross term is what is left).
+  double lo = 1.0, hi = 1.0;
+  for (std::uint64_t dev = 0; dev < 10; ++dev) {
+    const Rho rho = device_rho(7, dev);
+    const Floor plain = floor_of(rho, 0.0);
+    EXPECT_EQ(plain.hold, 0.0);
+    EXPECT_LT(plain.J, 1e-12) << "device " << dev;
+    for (double eps : {0.02, 0.05, 0.1}) {
+      const Floor f = floor_of(rho, eps);
+      const double ratio = (f.J - plain.J) / f.hold;
+      lo = std::min(lo, ratio), hi = std::max(hi, ratio);
+      EXPECT_NEAR(ratio, 1.0, 0.15) << "device " << dev << " epsilon " << eps << " J " << f.J
+                                                      << " hold " << f.hold << " plain " << plain.J;
+    }
+  }
+  std::printf("(J - J without the eddy loop) / hold floor: %.3f..%.3f\n", lo, hi);
+  EXPECT_TRUE(std::isnan(hold_floor(std::vector<double>(3, 1.0), std::nan(""), 50.0, kFs)));
+  EXPECT_EQ(hold_floor(std::vector<double>{0.0, 24.0}, 0.0, 50.0, kFs), 0.0);
 }
 
 TEST(Adequacy, OptionsValidateNamingTheKey) {

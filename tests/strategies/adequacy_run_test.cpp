@@ -1,5 +1,6 @@
 // The model-adequacy alarm on small simulated Monte Carlo runs (simulate_device, the record's flag): silent on the
-// in-class plant (`stops`) where ceres reaches the noise floor, with sensor noise and without; raised under
+// in-class plant (`stops`) where ceres reaches the noise floor, with sensor noise and without, and on an eddy
+// plant with the extended model, whose floor includes the hold floor; raised under
 // `paper`, a plant outside the model class (§4), where J converges to a compromise far above the floor.
 #include <gtest/gtest.h>
 
@@ -39,6 +40,20 @@ TEST(AdequacyRun, CeresInClassNeverRaisesIt) {
   noisy.plant.sensor.current_sigma = 0.5e-3;  // the paper-noise sensor: σ = 0.5 mA, 12-bit ADC over ±1 A
   noisy.plant.sensor.adc = true;
   EXPECT_EQ(flagged(noisy, 3, 30), 0) << "paper-noise sensor";
+}
+
+TEST(AdequacyRun, CeresWithTheExtendedModelOnAnEddyPlantNeverRaisesIt) {
+  // The extended model describes the eddy plant exactly, but its J floor is not the §3 one: the hold floor grows
+  // as θ10² (9e-11 A²·s at ε = 0.05, 90× the numerical floor). The alarm adds it to J_noise; without it every
+  // one of these operations would be called inadequate. No sensor noise; ε = 0.1, the largest of the sweep.
+  for (std::uint64_t d : {0u, 3u}) {
+    Config c = short_alarm(test::device_config(d, Mapping::stops, "ceres"));
+    c.model.eddy = true;
+    c.plant.effects.dynamics.eddy_epsilon = 0.1;
+    EXPECT_EQ(flagged(c, d, 30), 0) << "device " << d;
+    c.model.eddy = false;  // §3's model on the same plant: the alarm's job
+    EXPECT_GT(flagged(c, d, 30), 10) << "device " << d;
+  }
 }
 
 TEST(AdequacyRun, PaperMappingIsOutsideTheModelClassAndRaisesIt) {

@@ -14,6 +14,8 @@
 // current of a held-open armature follows the smooth flux build-up s(t/t_p) exactly: the second difference
 // leaves 6σ² of white noise and of the smooth part a few µA at 100 kHz (adding ~1e-4 to σ² at σ = 0.5 mA). With neither
 // noise nor ADC the floor is the integrator's own (defaults::kNumericalFloor*, measured, docs/strategies.md).
+// The extended model (θ10 ≠ 0) adds the hold floor: the current predicts the continuous flux rate at t_k, but the
+// coil sampled at t_k⁺ carries the eddy share θ10·ẋ3 of the held voltage u_k = u_ff(t_k + T/2) (hold_floor()).
 // A non-finite J, σ or residual is never counted: no alarm is ever raised on NaN.
 #pragma once
 
@@ -32,12 +34,19 @@ struct AdequacyOptions {
   double sigma = std::numeric_limits<double>::quiet_NaN();  // configured white current noise, A (NaN: estimate)
   double adc_step = 0.0;     // quantisation step of the current's ADC, A (0: none)
   double numerical_floor = 1e-12;  // A²·s: J_noise's lower bound (the integrator's converged in-class J)
+  //                                  (plus hold_floor() under the extended model)
   // "" when usable; else one "key: message" per line (keys "factor", "window", "warmup", ...).
   std::string validate() const;
 };
 
 // J_noise = (σ² + Δ²/12)·N/f_s, A²·s; NaN for a non-finite or negative σ.
 double noise_floor(double sigma, double adc_step, int samples, double f_s);
+
+// What the extended model's prediction leaves of J on a plant it describes exactly, A²·s: the sample of t_k⁺
+// carries the eddy current of the voltage held over [t_k, t_k+1], u_k = u_ff(t_k + T/2), the prediction that of
+// u_ff(t_k), so e_k = θ10·(u_k − u_ff(t_k))/(1 + θ10 R̂), with u_ff(t_k) ≈ (u_{k−1} + u_k)/2. Grows as θ10²
+// (docs/strategies.md "Model adequacy"); 0 for θ10 = 0 (the model of §3); NaN for non-finite inputs.
+double hold_floor(std::span<const double> u, double theta10, double R_hat, double f_s);
 
 // σ of white noise on samples i[first, first + count) of a smooth signal, from their second differences
 // (E[(Δ²n)²] = 6σ²); NaN when fewer than 3 samples or any is not finite.
@@ -67,9 +76,11 @@ struct AdequacyState {
 class AdequacyMonitor {
  public:
   AdequacyMonitor(const AdequacyOptions& options, double f_s, int preflux_samples);
-  // One performed operation: its J, its samples (current, prediction, voltage) and R̂. Returns the new state.
+  // One performed operation: its J, its samples (current, prediction, applied voltage), R̂ and the θ̂10 of its
+  // profile (0 for the model of §3). Returns the new state.
   const AdequacyState& observe(std::int64_t operation, double J, std::span<const double> i,
-                               std::span<const double> y2_hat, std::span<const double> u, double R_hat);
+                               std::span<const double> y2_hat, std::span<const double> u, double R_hat,
+                               double theta10);
   const AdequacyState& state() const { return state_; }
   const AdequacyOptions& options() const { return options_; }
 

@@ -57,6 +57,18 @@ double noise_floor(double sigma, double adc_step, int samples, double f_s) {
   return (sigma * sigma + adc_step * adc_step / 12.0) * samples / f_s;
 }
 
+double hold_floor(std::span<const double> u, double theta10, double R_hat, double f_s) {
+  if (!(std::isfinite(theta10) && std::isfinite(R_hat) && f_s > 0.0)) return kNaN;
+  if (theta10 == 0.0) return 0.0;
+  const double g = theta10 / (1.0 + theta10 * R_hat);  // A/V: the eddy share of the coil current
+  double sum = 0.0;
+  for (std::size_t k = 1; k < u.size(); ++k) {
+    const double e = g * 0.5 * (u[k] - u[k - 1]);
+    sum += e * e;
+  }
+  return std::isfinite(sum) ? sum / f_s : kNaN;
+}
+
 double estimate_sigma(std::span<const double> i, int first, int count) {
   if (first < 0 || count < 3 || static_cast<std::size_t>(first + count) > i.size()) return kNaN;
   double sum = 0.0;
@@ -107,7 +119,7 @@ AdequacyMonitor::AdequacyMonitor(const AdequacyOptions& options, double f_s, int
 
 const AdequacyState& AdequacyMonitor::observe(std::int64_t operation, double J, std::span<const double> i,
                                               std::span<const double> y2_hat, std::span<const double> u,
-                                              double R_hat) {
+                                              double R_hat, double theta10) {
   state_.raised = state_.cleared = false;
   ++seen_;
   // σ: configured, else the median of the window's pre-flux estimates.
@@ -125,8 +137,11 @@ const AdequacyState& AdequacyMonitor::observe(std::int64_t operation, double J, 
     state_.sigma = options_.sigma;
   }
   const int n = static_cast<int>(i.size());
+  // Sensor noise, the integrator's floor and the hold floor are independent errors: their J add.
   const double floor = noise_floor(state_.sigma, options_.adc_step, n, f_s_);
-  state_.J_noise = std::isfinite(floor) ? std::max(floor, options_.numerical_floor) : kNaN;
+  const double hold = hold_floor(u, theta10, R_hat, f_s_);
+  state_.J_noise = std::isfinite(floor) && std::isfinite(hold) ? std::max(floor, options_.numerical_floor) + hold
+                                                               : kNaN;
 
   const bool fresh = std::isfinite(J) && J >= 0.0;
   if (fresh) {

@@ -129,8 +129,9 @@ void record_operation(const DeviceJob& job, int k, const OperationRecord& op, De
   if (!read.known) flags |= record_flag::kClosedUnread;
   if (read.known && read.closed && !closed) flags |= record_flag::kFalseClosed;
   if (read.known && !read.closed && closed) flags |= record_flag::kMissedClosed;
-  if (unit->adequacy->observe(k + 1, m.J, capture.i, planned.profile.y2_hat, u, planned.used(7)).inadequate)
-    flags |= record_flag::kModelInadequate;
+  const AdequacyState& adequacy = unit->adequacy->observe(k + 1, m.J, capture.i, planned.profile.y2_hat, u,
+                                                          planned.used(7), planned.used(Theta::kEddy));
+  if (adequacy.inadequate) flags |= record_flag::kModelInadequate;
   out->flags[static_cast<std::size_t>(k)] = flags;
 }
 
