@@ -223,8 +223,10 @@ bool FakeDriver::play(const Served& p) {
   k.header.v_c = capture_.v_c;
   k.header.v_c_first = capture_.v_c_first;
   bool closed = capture_.closed;
-  if (o_.open_from >= 0 && op >= o_.open_from) closed = false;
-  std::uint32_t flags = proto::kClosedKnown | proto::kFailureKnown;
+  const bool forced_open = o_.open_from >= 0 && op >= o_.open_from;
+  if (forced_open) closed = false;
+  std::uint32_t flags = proto::kFailureKnown;
+  if (!o_.no_closed_flag || forced_open) flags |= proto::kClosedKnown;
   if (capture_.impact_measured) flags |= proto::kImpactMeasured;
   if (closed) flags |= proto::kClosed;
   if (capture_.pull_in_applied) flags |= proto::kPullInApplied;

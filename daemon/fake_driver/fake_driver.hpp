@@ -44,6 +44,7 @@ struct Options {
   std::int64_t silent_at = -1;        // take the profile, then send nothing until the daemon closes
   bool no_hello = false;              // first connection: send nothing (no hello) until the daemon closes
   std::int64_t open_from = -1;        // report "not closed in the window" from this operation on
+  bool no_closed_flag = false;        // no position sensor: send no closed flag (r2rd reads the current)
   std::int64_t fault_then_next_at = -1;  // send a driver fault for it, then a capture claiming the next id
   std::int64_t wrong_id_at = -1;      // send its capture tagged with the next operation's id
   std::int64_t r_hat_at = -1;         // report R_hat = r_hat in its capture

@@ -51,6 +51,9 @@ int main(int argc, char** argv) {
                      "Take that operation's profile, then send nothing until the daemon closes the connection");
   faults->add_flag("--no-hello", o.no_hello, "On the first connection send nothing (no hello) until it is closed");
   faults->add_option("--open-from", o.open_from, "Report 'not closed in the window' from this operation on");
+  faults->add_flag("--no-closed-flag", o.no_closed_flag,
+                   "A driver without a position sensor: send no closed flag (r2rd's closed detector reads the "
+                   "current); --open-from still reports 'not closed' from its operation on");
   faults->add_option("--fault-then-next-at", o.fault_then_next_at,
                      "Report a driver fault for that operation, then send a capture claiming the next id");
   faults->add_option("--wrong-id-at", o.wrong_id_at, "Send that operation's capture tagged with the next id");

@@ -420,7 +420,7 @@ void AdaptationWorker::begin_turn(const OpSlot* slot) {
   if (runner_.busy()) return;  // cannot happen: a turn starts only after the plant played the previous answer
   StrategyInstance* told = nullptr;
   if (slot != nullptr) {
-    runner_.set_observation(cycle_->observation(slot->planned, slot->capture));
+    runner_.set_observation(cycle_->observation(slot->planned, slot->capture, slot->closed));
     told = &*strategy_;
     state_.strategy_untold = slot->operation;  // until this turn's save_state
   }
@@ -495,11 +495,27 @@ void AdaptationWorker::start() {
   refresh_status();
 }
 
+// What r2rd knows of the armature at t_f (§11 "What a real driver can know"): a driver's own measurement when it
+// reports one (an end switch, an auxiliary contact), else the closed detector on the voltage and current. Never
+// the simulator's state: that stays in the record as the ground truth.
+namespace {
+ClosedDetection read_armature(const OpSlot& slot, double f_s) {
+  if (!slot.has_truth && slot.capture.closed_known) {
+    ClosedDetection reported;
+    reported.known = true;
+    reported.closed = slot.capture.closed;
+    return reported;
+  }
+  return read_closed(slot.planned, slot.capture, f_s);
+}
+}  // namespace
+
 void AdaptationWorker::process(OpSlot* slot) {
   take_commands();
   const std::int64_t t0 = proto::monotonic_ns();
   const Config& cfg = *config_;
   const Capture& c = slot->capture;
+  slot->closed = read_armature(*slot, cfg.timeline.f_s);
   const bool predicted = slot->kind != PlayedKind::safe && slot->kind != PlayedKind::unknown;
   // The record names the strategy that planned (and is told) this operation, even when a change takes effect
   // at this boundary.
@@ -561,9 +577,9 @@ void AdaptationWorker::process(OpSlot* slot) {
     case PlayedKind::unknown: ++n.unknown_profile; break;
   }
   if (m.clipped_samples > 0) ++n.clipped_operations;
-  const bool closed_known = slot->has_truth || c.closed_known;
-  if (closed_known) {
-    if (!m.closed_in_window) {
+  // The safety alarm counts what r2rd reads of the armature, as a strategy is told it.
+  if (slot->closed.known) {
+    if (!slot->closed.closed) {
       ++n.not_closed;
       ++state_.consecutive_failures;
     } else {

@@ -40,6 +40,9 @@ json make_record(const RecordInput& in) {
   r["impacts"] = in.ground_truth ? json(m.impacts) : json(nullptr);
   r["bounces"] = in.ground_truth ? json(m.bounces) : json(nullptr);
   r["closed"] = in.ground_truth || c.closed_known ? json(m.closed_in_window) : json(nullptr);
+  r["closed_read"] = s.closed.known ? json(s.closed.closed) : json(nullptr);  // what r2rd acted on
+  // The detector's gap, a fraction of the stroke (null for a driver's own report, which has none).
+  r["gap_read"] = s.closed.known && (s.has_truth || !c.closed_known) ? number(s.closed.gap) : json(nullptr);
   r["failure"] = in.ground_truth || c.closed_known ? json(m.failure) : json(nullptr);
   r["pull_in"] = c.pull_in_applied;
   r["clipped"] = m.clipped_samples;

@@ -67,6 +67,7 @@ struct OpSlot {
   std::int64_t served_ns = 0, captured_ns = 0;  // CLOCK_MONOTONIC
   int attempts = 0;          // times played (an operation is served again after a plant error)
   bool replayed = false;     // a driver's capture received after a daemon restart
+  ClosedDetection closed;    // what r2rd reads of the armature at t_f (the worker fills it: read_armature())
 
   explicit OpSlot(int samples) {
     planned.profile.resize(samples);

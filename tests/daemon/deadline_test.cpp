@@ -60,7 +60,8 @@ TEST(Deadline, AFastStrategysRecordsAreThoseOfTheSynchronousLaw) {
     const json& r = h[static_cast<std::size_t>(k - 1)];
     ASSERT_TRUE(cycle.plan(strategy, R_hat, k, &planned).ok());
     ASSERT_TRUE(relay.execute(planned.profile.u, k, &capture).ok);
-    ASSERT_TRUE(cycle.observe(strategy, planned, capture).ok());
+    const r2r::ClosedDetection closed = r2r::read_closed(planned, capture, cfg.timeline.f_s);
+    ASSERT_TRUE(cycle.observe(strategy, planned, capture, closed).ok());
     fallbacks += planned.fallback ? 1 : 0;
     EXPECT_EQ(r["kind"], "planned") << r.dump();
     EXPECT_TRUE(r["told"].get<bool>()) << r.dump();

@@ -46,11 +46,11 @@ TEST(OperationCycle, TheStrategyIsToldTheClosedDetectorsVerdictNotThePlantsFlag)
     EXPECT_EQ(truth, gain == 1.0);  // the landing profile is held closed at t_f, the half one never leaves
     c.closed_known = true;
     c.closed = !truth;  // a plant that reports the wrong thing
-    const Observation obs = cycle.observation(p, c);
+    const Observation obs = cycle.observation(p, c, read_closed(p, c, tl.f_s));
     EXPECT_TRUE(obs.closed_known) << "gain " << gain;
     EXPECT_EQ(obs.closed_in_window, truth) << "gain " << gain;
     c.R_hat = std::nan("");
-    EXPECT_FALSE(cycle.observation(p, c).closed_known) << "no R̂, no verdict";
+    EXPECT_FALSE(cycle.observation(p, c, read_closed(p, c, tl.f_s)).closed_known) << "no R̂, no verdict";
   }
 }
 

@@ -29,7 +29,7 @@ void expect_restored_run_matches(const Config& c, int before, int after) {
     ++op;
     ASSERT_TRUE(cycle_a.plan(original, R_hat, op, &planned_a).ok());
     operate(planned_a);
-    ASSERT_TRUE(cycle_a.observe(original, planned_a, capture).ok());
+    ASSERT_TRUE(cycle_a.observe(original, planned_a, capture, read_closed(planned_a, capture, c.timeline.f_s)).ok());
   }
   std::string state;
   ASSERT_TRUE(original.save_state(&state).ok());
@@ -44,8 +44,9 @@ void expect_restored_run_matches(const Config& c, int before, int after) {
     ASSERT_EQ(std::memcmp(planned_a.asked.v.data(), planned_b.asked.v.data(), sizeof planned_a.asked.v), 0)
         << c.strategy.id << ": operation " << op << " after a restore at " << before;
     operate(planned_a);
-    ASSERT_TRUE(cycle_a.observe(original, planned_a, capture).ok());
-    ASSERT_TRUE(cycle_b.observe(copy, planned_b, capture).ok());
+    const ClosedDetection closed = read_closed(planned_a, capture, c.timeline.f_s);
+    ASSERT_TRUE(cycle_a.observe(original, planned_a, capture, closed).ok());
+    ASSERT_TRUE(cycle_b.observe(copy, planned_b, capture, closed).ok());
   }
 }
 

@@ -51,6 +51,8 @@ class DeviceRun {
   const SimTrace& last_trace() const { return plant_.trace(); }
   const PlannedOperation& last_planned() const { return planned_; }
   const Capture& last_capture() const { return capture_; }
+  // read_closed() of the last operation: what its strategy was told about the armature (computed once).
+  const ClosedDetection& last_closed() const { return closed_; }
   StrategyInstance& strategy() { return strategy_; }
   const Rho& rho() const { return plant_.rho(); }
   double R_hat() const { return R_hat_; }
@@ -63,6 +65,7 @@ class DeviceRun {
   MetricsReference metrics_ref_;  // z_ref and t_near,ref of this device's geometry, computed once
   PlannedOperation planned_;
   Capture capture_;
+  ClosedDetection closed_;
   double R_hat_;
   std::int64_t k_ = 0;
 };

@@ -56,11 +56,13 @@ class OperationCycle {
   void reject(const StrategyProblem& problem, const std::string& reason, double R_hat, PlannedOperation* out) const;
   void fall_back(const StrategyProblem& problem, const Theta* best, double R_hat, PlannedOperation* out);
 
-  // Tells the strategy what the operation did.
-  StrategyStatus observe(StrategyInstance& strategy, const PlannedOperation& planned, const Capture& capture);
+  // Tells the strategy what the operation did; `closed` is what the host reads of the armature (read_closed(), or
+  // a driver's own measurement), never the simulator's truth.
+  StrategyStatus observe(StrategyInstance& strategy, const PlannedOperation& planned, const Capture& capture,
+                         const ClosedDetection& closed);
   // What observe() tells (its spans show `planned` and `capture`), for a host that tells on another thread.
-  // `closed_in_window` is read_closed()'s verdict, never the simulator's truth.
-  Observation observation(const PlannedOperation& planned, const Capture& capture) const;
+  Observation observation(const PlannedOperation& planned, const Capture& capture,
+                          const ClosedDetection& closed) const;
 
   const FlatController& controller() const { return controller_; }
   // The θ̂ that fallbacks use when the strategy's best() cannot be had: the last θ̂ actually played.

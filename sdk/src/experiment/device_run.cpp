@@ -52,7 +52,8 @@ StrategyStatus DeviceRun::end_step(const StrategyStatus& ask, const PlantFault& 
   record->asked_in_bounds = planned_.asked_in_bounds;
   // §5: operation k uses the R̂ of operation k − 1 (a failed measurement keeps the previous one).
   if (std::isfinite(capture_.R_hat) && capture_.R_hat > 0.0) R_hat_ = capture_.R_hat;
-  const StrategyStatus tell = cycle_.observe(strategy_, planned_, capture_);
+  closed_ = read_closed(planned_, capture_, config_.timeline.f_s);
+  const StrategyStatus tell = cycle_.observe(strategy_, planned_, capture_, closed_);
   return ask.ok() ? tell : ask;
 }
 

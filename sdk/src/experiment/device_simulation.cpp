@@ -124,7 +124,7 @@ void record_operation(const DeviceJob& job, int k, const OperationRecord& op, De
   // Under flux actuation the voltage the coil saw is the driver loop's.
   const std::vector<double>& u = capture.u.empty() ? planned.profile.u : capture.u;
   // The closed detector against the simulator's gap over the same tail samples (a fraction of the stroke).
-  const ClosedDetection read = read_closed(planned, capture, config.timeline.f_s);
+  const ClosedDetection& read = unit->run->last_closed();
   const bool closed = tail_gap(unit->run->last_trace().z, unit->rho) < ClosedDetectorOptions{}.closed_fraction;
   if (!read.known) flags |= record_flag::kClosedUnread;
   if (read.known && read.closed && !closed) flags |= record_flag::kFalseClosed;

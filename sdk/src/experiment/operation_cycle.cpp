@@ -109,14 +109,14 @@ ClosedDetection read_closed(const PlannedOperation& planned, const Capture& capt
   return detect_closed(u, capture.i, capture.R_hat, f_s, planned.used);
 }
 
-Observation OperationCycle::observation(const PlannedOperation& planned, const Capture& capture) const {
+Observation OperationCycle::observation(const PlannedOperation& planned, const Capture& capture,
+                                        const ClosedDetection& closed) const {
   Observation obs;
   obs.operation = planned.operation;
   obs.theta_asked = planned.asked;
   obs.theta_used = planned.used;
   if (planned.fallback) obs.mark_ask_failed(planned.used, planned.asked_feasible, planned.asked_in_bounds);
-  // What the strategy is told about the armature is what a driver could read off the current (§11 item 4).
-  const ClosedDetection closed = read_closed(planned, capture, controller_.timeline().f_s);
+  // What the strategy is told about the armature is what a driver could know (§11 item 4).
   obs.closed_known = closed.known;
   obs.closed_in_window = closed.closed;
   obs.failure = capture.failure;
@@ -133,8 +133,8 @@ Observation OperationCycle::observation(const PlannedOperation& planned, const C
 }
 
 StrategyStatus OperationCycle::observe(StrategyInstance& strategy, const PlannedOperation& planned,
-                                       const Capture& capture) {
-  return strategy.tell(observation(planned, capture));
+                                       const Capture& capture, const ClosedDetection& closed) {
+  return strategy.tell(observation(planned, capture, closed));
 }
 
 }  // namespace r2r

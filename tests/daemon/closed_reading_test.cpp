@@ -1,0 +1,124 @@
+// What r2rd knows of the armature (§11 "What a real driver can know"): the record's `closed_read`, which the
+// strategy is told and the safety alarm counts, is the closed detector's verdict on the current, on the built-in
+// simulated relay (whose own state stays in the record as `closed`, the ground truth) and for a driver without
+// a position sensor; a driver that reports a closed flag is believed.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "daemon_test_support.hpp"
+
+using namespace r2r::daemon_test;
+
+namespace {
+
+using Replace = std::vector<std::pair<std::string, std::string>>;
+
+double number_of(const json& v) { return v.is_number() ? v.get<double>() : std::nan(""); }
+
+// A 3 V supply (and pull-in pulse): the flat profile is clipped everywhere and the armature stays at the open
+// stop. The alarm after 3 such operations.
+const Replace kWeakSupply{{"mapping: stops ",
+                           "supply: {u_min: -3.0, u_max: 3.0}\npull_in: {rated_voltage: 3.0}\nmapping: stops "},
+                          {"max_consecutive_failures: 50", "max_consecutive_failures: 3 "}};
+
+std::string sim_config(TempDir& d, Replace extra = {}) {
+  extra.insert(extra.begin(), {kPatient, {"trigger: periodic", "trigger: manual"}, {"fsync: true ", "fsync: false"}});
+  return config_from(source("configs/r2rd.yaml"), d / "r2rd.yaml", extra);
+}
+
+std::vector<json> operate_sim(TempDir& d, const std::string& config, int n) {
+  Daemon daemon{d, config};
+  daemon.start();
+  const bool ready = daemon.ready();
+  EXPECT_TRUE(ready) << daemon.process.err();
+  if (!ready) return {};
+  Control c;
+  EXPECT_TRUE(c.connect(daemon.control()));
+  const json r = c.call("operate", {{"n", n}}, 120);
+  EXPECT_TRUE(r.contains("result")) << r.dump();
+  daemon.process.signal(SIGTERM);
+  EXPECT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
+  return history_on_disk(daemon.state());
+}
+
+}  // namespace
+
+TEST(ClosedReading, OnTheSimulatedRelayTheDetectorReadsWhatTheSimulatorKnows) {
+  // configs/r2rd.yaml's device 3 from θ_nom: its first operations land late (not closed at t_f), later ones on
+  // time, so both verdicts occur. The detector judges the gap averaged over the window's last 32 samples
+  // (0.32 ms), the simulator the contact at t_f: they may differ only for an armature that landed (or bounced)
+  // late in the window, which the detector then reads near the stop and not closed. It never calls an
+  // armature closed that is not.
+  TempDir d;
+  const std::vector<json> h = operate_sim(d, sim_config(d), 40);
+  ASSERT_EQ(h.size(), 40u);
+  int closed = 0, open = 0, late = 0;
+  for (const json& r : h) {
+    ASSERT_TRUE(r["closed"].is_boolean()) << r.dump();       // the ground truth
+    ASSERT_TRUE(r["closed_read"].is_boolean()) << r.dump();  // what r2rd read off the current
+    (r["closed"].get<bool>() ? closed : open)++;
+    if (r["closed_read"] == r["closed"]) continue;
+    ++late;
+    EXPECT_TRUE(r["closed"].get<bool>()) << "read closed, but open: " << r.dump();
+    EXPECT_GT(number_of(r["t_c_error"]), 0.0) << r.dump();  // landed after t_ref
+    EXPECT_LT(number_of(r["gap_read"]), 0.5) << r.dump();
+  }
+  EXPECT_GT(closed, 0);
+  EXPECT_GT(open, 0);
+  EXPECT_LE(late, 4) << "of 40";
+}
+
+TEST(ClosedReading, OnTheSimulatedRelayTheAlarmCountsTheDetectorsVerdict) {
+  TempDir d;
+  const std::vector<json> h = operate_sim(d, sim_config(d, kWeakSupply), 6);
+  ASSERT_EQ(h.size(), 6u);
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(h[k]["kind"], "planned") << h[k].dump();
+    EXPECT_EQ(h[k]["closed_read"], false) << h[k].dump();
+    EXPECT_EQ(h[k]["closed"], false) << h[k].dump();
+  }
+  for (std::size_t k = 3; k < 6; ++k) EXPECT_EQ(h[k]["kind"], "safe") << h[k].dump();
+}
+
+TEST(ClosedReading, ADriverWithoutAClosedFlagIsReadOffItsCurrent) {
+  // r2r-fake-driver --no-closed-flag: no position sensor. Its relay is the built-in one, so r2rd's readings are
+  // those it makes on the simulated relay, operation by operation; the record has no `closed` (nobody measured
+  // it). With the weak supply the alarm comes after 3 operations read open.
+  TempDir sim_dir;
+  const std::vector<json> sim = operate_sim(sim_dir, sim_config(sim_dir), 40);
+  ASSERT_EQ(sim.size(), 40u);
+  for (bool weak : {false, true}) {
+    SCOPED_TRACE(weak ? "3 V supply" : "shipped supply");
+    TempDir d;
+    Replace replace{kPatient, {"fsync: true ", "fsync: false"}};
+    if (weak) replace.insert(replace.end(), kWeakSupply.begin(), kWeakSupply.end());
+    Daemon daemon{d, config_from(source("configs/r2rd.yaml"), d / "r2rd.yaml", replace)};
+    daemon.start({"--plant", "socket"});
+    ASSERT_TRUE(daemon.ready()) << daemon.process.err();
+    const Finished drv = run({exe("r2r-fake-driver"), "--socket", daemon.driver().string(), "--config",
+                              daemon.config, "--operations", "40", "--no-closed-flag"},
+                             d.path(), 120);
+    ASSERT_EQ(drv.code, 0) << drv.err;
+    daemon.process.signal(SIGTERM);
+    ASSERT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
+    const std::vector<json> h = history_on_disk(daemon.state());
+    ASSERT_EQ(h.size(), 40u);
+    int safe = 0;
+    for (std::size_t k = 0; k < h.size(); ++k) {
+      const json& r = h[k];
+      EXPECT_TRUE(r["closed"].is_null()) << r.dump();
+      if (r["kind"] == "safe") {
+        ++safe;
+        continue;
+      }
+      ASSERT_TRUE(r["closed_read"].is_boolean()) << r.dump();
+      if (weak) {
+        EXPECT_FALSE(r["closed_read"].get<bool>()) << r.dump();
+      } else {
+        EXPECT_EQ(r["closed_read"], sim[k]["closed_read"]) << "operation " << k + 1;
+      }
+    }
+    EXPECT_EQ(safe, weak ? 37 : 0);
+  }
+}
