@@ -506,6 +506,8 @@ ClosedDetection read_armature(const OpSlot& slot, double f_s) {
     reported.closed = slot.capture.closed;
     return reported;
   }
+  // A replayed capture whose profile was not identified: neither the voltage nor the θ̂ is known.
+  if (slot.kind == PlayedKind::unknown) return {};
   return read_closed(slot.planned, slot.capture, f_s);
 }
 }  // namespace
