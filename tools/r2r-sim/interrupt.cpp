@@ -28,6 +28,9 @@ SignalGuard::SignalGuard() {
 }
 
 SignalGuard::~SignalGuard() {
+  // An interrupted run is on its way out (it reports and exits 5): a repeated SIGTERM that arrives after this
+  // scope, e.g. sent a moment later through a second path, must not kill it first with the default action.
+  if (g_interrupt.load()) return;
   ::sigaction(SIGINT, &old_int_, nullptr);
   ::sigaction(SIGTERM, &old_term_, nullptr);
 }

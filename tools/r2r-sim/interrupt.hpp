@@ -14,7 +14,8 @@ namespace r2r::sim {
 // The flag the signals set (process-wide).
 std::atomic<bool>& interrupt_flag();
 
-// Installs the handlers for its lifetime (and clears the flag); restores the previous ones after.
+// Installs the handlers for its lifetime (and clears the flag); restores the previous ones after, unless a signal
+// came: then they stay until the process exits, so that a repeated SIGTERM cannot kill the interrupted run.
 class SignalGuard {
  public:
   SignalGuard();
