@@ -82,12 +82,17 @@ void BM_RealisticOperation(benchmark::State& state) {
 }
 BENCHMARK(BM_RealisticOperation)->Unit(benchmark::kMicrosecond);
 
-// Eight devices' operations played one relay at a time (range(0) = 0) or in the lanes of RelayBatch (1), the same
-// profiles: range(1) = 0, each device's own θ (a converged Monte Carlo: soft landings in the window); 1, the
+// Eight devices' operations played one relay at a time (range(0) = 0) or in the lanes of RelayBatch (1: SSE2
+// vectors, 2: AVX2 where the CPU has it), the same profiles: range(1) = 0, each device's own θ (a converged Monte Carlo: soft landings in the window); 1, the
 // nominal model (most devices need the pull-in, which runs per lane). Time per iteration = 8 operations.
 void BM_PlantLanes(benchmark::State& state) {
   constexpr int kDevices = RelayBatch::kLanes;
-  const bool lanes = state.range(0) == 1;
+  const bool lanes = state.range(0) >= 1;
+  const RelayBatch::Simd width = state.range(0) == 2 ? RelayBatch::Simd::avx2 : RelayBatch::Simd::sse2;
+  if (lanes && !RelayBatch::available(width)) {
+    state.SkipWithError("this CPU has no AVX2");
+    return;
+  }
   FlatController fc(Timeline{}, SupplyLimits{});
   std::vector<std::unique_ptr<SimulatedRelay>> relays;
   std::vector<Profile> profiles(kDevices);
@@ -108,7 +113,7 @@ void BM_PlantLanes(benchmark::State& state) {
   for (auto _ : state) {
     for (auto& k : ops) ++k;
     if (lanes) {
-      RelayBatch::execute(ptr, u, ops, out, faults);
+      RelayBatch::execute(ptr, u, ops, out, faults, nullptr, width);
     } else {
       for (int d = 0; d < kDevices; ++d) {
         const auto s = static_cast<std::size_t>(d);
@@ -118,9 +123,12 @@ void BM_PlantLanes(benchmark::State& state) {
     benchmark::DoNotOptimize(captures.data());
   }
   state.SetItemsProcessed(state.iterations() * kDevices);
-  state.SetLabel(std::string(lanes ? "lanes" : "one at a time") + (state.range(1) == 0 ? ", own θ" : ", nominal θ"));
+  state.SetLabel((lanes ? std::string("lanes, ") + RelayBatch::name(width) : std::string("one at a time")) +
+                 (state.range(1) == 0 ? ", own θ" : ", nominal θ"));
 }
-BENCHMARK(BM_PlantLanes)->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PlantLanes)
+    ->ArgsProduct({{0, 1, 2}, {0, 1}})
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace r2r

@@ -1,7 +1,8 @@
 // RelayBatch plays several relays in lock-step: every capture and trace is bit for bit the one of each relay's
 // own execute(), over operations that hit every hybrid mode of §2 (soft landings, bounces, take-offs, pull-ins,
-// failures, leaving a stop, refined steps), clipped and fallback profiles, noise and drift; relays that cannot
-// join the lanes (effects of §11, CVODE, a bad profile) run alone with the same result.
+// failures, leaving a stop, refined steps), clipped and fallback profiles, noise and drift, in both vector widths
+// of the lock-step step (SSE2 and, where the CPU has it, AVX2); relays that cannot join the lanes (effects of
+// §11, CVODE, a bad profile) run alone with the same result.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -58,14 +59,19 @@ struct Coverage {
   int mid_window_release = 0;  // left the closed stop in the window (held → free)
 };
 
-TEST(RelayBatch, LanesGiveTheBitsOfEachRelaysOwnExecute) {
+TEST(RelayBatch, LanesGiveTheBitsOfEachRelaysOwnExecuteInEveryVectorWidth) {
+  std::vector<RelayBatch::Simd> widths = {RelayBatch::Simd::sse2};
+  if (RelayBatch::available(RelayBatch::Simd::avx2)) widths.push_back(RelayBatch::Simd::avx2);
+  const std::size_t n_widths = widths.size();
   const Timeline tl;
   const SupplyLimits supply;
   const PullIn pull_in;
   FlatController fc(tl, supply);
   constexpr int kRelays = 11;  // a full batch of 8 and a partial one of 3
   constexpr int kOperations = 40;
-  std::vector<std::unique_ptr<SimulatedRelay>> alone, lanes;
+  // alone: each relay's own execute(); lanes[w]: the same relays in the lanes of width widths[w].
+  std::vector<std::unique_ptr<SimulatedRelay>> alone;
+  std::vector<std::vector<std::unique_ptr<SimulatedRelay>>> lanes(n_widths);
   std::vector<Rho> rho;
   for (int r = 0; r < kRelays; ++r) {
     rho.push_back(device_rho(7, static_cast<std::uint64_t>(r)));
@@ -81,18 +87,19 @@ TEST(RelayBatch, LanesGiveTheBitsOfEachRelaysOwnExecute) {
     short_pull_in.max_duration = 0.3e-3;
     const PullIn& pi = r % 5 == 4 ? short_pull_in : pull_in;
     alone.push_back(std::make_unique<SimulatedRelay>(rho.back(), tl, pi, so));
-    lanes.push_back(std::make_unique<SimulatedRelay>(rho.back(), tl, pi, so));
+    for (auto& set : lanes) set.push_back(std::make_unique<SimulatedRelay>(rho.back(), tl, pi, so));
   }
-  EXPECT_FALSE(RelayBatch::eligible(*lanes[5]));
-  EXPECT_FALSE(RelayBatch::eligible(*lanes[9]));
-  EXPECT_TRUE(RelayBatch::eligible(*lanes[2]));
+  EXPECT_FALSE(RelayBatch::eligible(*alone[5]));
+  EXPECT_FALSE(RelayBatch::eligible(*alone[9]));
+  EXPECT_TRUE(RelayBatch::eligible(*alone[2]));
 
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> spread(-0.35, 0.35);
   Coverage seen;
-  RelayBatch::Stats stats;
+  std::vector<RelayBatch::Stats> stats(n_widths);
   std::vector<Profile> profiles(kRelays);
-  std::vector<Capture> a(kRelays), b(kRelays);
+  std::vector<Capture> a(kRelays);
+  std::vector<std::vector<Capture>> b(n_widths, std::vector<Capture>(kRelays));
   for (int k = 1; k <= kOperations; ++k) {
     for (int r = 0; r < kRelays; ++r) {
       // θ̂ around the device's own θ: too strong slams and bounces, too weak needs the pull-in; every 7th
@@ -112,32 +119,41 @@ TEST(RelayBatch, LanesGiveTheBitsOfEachRelaysOwnExecute) {
       }
       if (p.clipped > 0) ++seen.clipped;
     }
-    std::vector<SimulatedRelay*> ptr;
-    std::vector<std::span<const double>> u;
-    std::vector<std::int64_t> ops;
-    std::vector<Capture*> out;
-    std::vector<PlantFault> faults(kRelays);
     for (int r = 0; r < kRelays; ++r) {
       const auto s = static_cast<std::size_t>(r);
       const PlantFault f = alone[s]->execute(profiles[s].u, k, &a[s]);
       ASSERT_TRUE(f.ok) << f.reason;
-      ptr.push_back(lanes[s].get());
-      u.push_back(profiles[s].u);
-      ops.push_back(k);
-      out.push_back(&b[s]);
     }
-    for (int first = 0; first < kRelays; first += RelayBatch::kLanes) {
-      const auto from = static_cast<std::size_t>(first);
-      const std::size_t count = std::min<std::size_t>(RelayBatch::kLanes, ptr.size() - from);
-      RelayBatch::execute(std::span(ptr).subspan(from, count), std::span(u).subspan(from, count),
-                          std::span(ops).subspan(from, count), std::span(out).subspan(from, count),
-                          std::span(faults).subspan(from, count), &stats);
+    for (std::size_t w = 0; w < n_widths; ++w) {
+      std::vector<SimulatedRelay*> ptr;
+      std::vector<std::span<const double>> u;
+      std::vector<std::int64_t> ops;
+      std::vector<Capture*> out;
+      std::vector<PlantFault> faults(kRelays);
+      for (int r = 0; r < kRelays; ++r) {
+        const auto s = static_cast<std::size_t>(r);
+        ptr.push_back(lanes[w][s].get());
+        u.push_back(profiles[s].u);
+        ops.push_back(k);
+        out.push_back(&b[w][s]);
+      }
+      for (int first = 0; first < kRelays; first += RelayBatch::kLanes) {
+        const auto from = static_cast<std::size_t>(first);
+        const std::size_t count = std::min<std::size_t>(RelayBatch::kLanes, ptr.size() - from);
+        RelayBatch::execute(std::span(ptr).subspan(from, count), std::span(u).subspan(from, count),
+                            std::span(ops).subspan(from, count), std::span(out).subspan(from, count),
+                            std::span(faults).subspan(from, count), &stats[w], widths[w]);
+      }
+      for (int r = 0; r < kRelays; ++r) {
+        const auto s = static_cast<std::size_t>(r);
+        ASSERT_TRUE(faults[s].ok) << faults[s].reason;
+        expect_same(a[s], alone[s]->trace(), b[w][s], lanes[w][s]->trace(),
+                    std::string(RelayBatch::name(widths[w])) + " lanes, relay " + std::to_string(r) +
+                        ", operation " + std::to_string(k));
+      }
     }
     for (int r = 0; r < kRelays; ++r) {
       const auto s = static_cast<std::size_t>(r);
-      ASSERT_TRUE(faults[s].ok) << faults[s].reason;
-      expect_same(a[s], alone[s]->trace(), b[s], lanes[s]->trace(),
-                  "relay " + std::to_string(r) + ", operation " + std::to_string(k));
       const SimTrace& t = alone[s]->trace();
       seen.soft += t.impacts.size() == 1 && t.closed_in_window;
       seen.bounced += t.impacts.size() > 1;
@@ -163,10 +179,49 @@ TEST(RelayBatch, LanesGiveTheBitsOfEachRelaysOwnExecute) {
   EXPECT_GT(seen.fallback, 0);
   EXPECT_GT(seen.never_moved, 0);
   EXPECT_GT(seen.mid_window_release, 0);
-  // Both ways of taking an interval were used, and the lock-step one for most.
-  EXPECT_GT(stats.lockstep_steps, 10 * stats.scalar_intervals);
-  EXPECT_GT(stats.scalar_intervals, 0);
-  EXPECT_EQ(stats.scalar_operations, 2 * kOperations);  // relays 5 and 9
+  for (std::size_t w = 0; w < n_widths; ++w) {
+    // Both ways of taking an interval were used, and the lock-step one for most; each width took the same ones.
+    EXPECT_GT(stats[w].lockstep_steps, 10 * stats[w].scalar_intervals);
+    EXPECT_GT(stats[w].scalar_intervals, 0);
+    EXPECT_EQ(stats[w].scalar_operations, 2 * kOperations);  // relays 5 and 9
+    EXPECT_EQ(stats[w].lockstep_steps, stats[0].lockstep_steps);
+    EXPECT_EQ(stats[w].scalar_intervals, stats[0].scalar_intervals);
+  }
+  if (n_widths == 1) GTEST_SKIP() << "this CPU has no AVX2: only the SSE2 lanes were compared";
+}
+
+TEST(RelayBatch, R2rSimdChoosesTheVectorWidth) {
+  using Simd = RelayBatch::Simd;
+  std::string warning;
+  EXPECT_EQ(RelayBatch::simd_for(nullptr, true, &warning), Simd::avx2);
+  EXPECT_EQ(warning, "");
+  EXPECT_EQ(RelayBatch::simd_for("", false, &warning), Simd::sse2);
+  EXPECT_EQ(RelayBatch::simd_for("auto", true, &warning), Simd::avx2);
+  EXPECT_EQ(RelayBatch::simd_for("sse2", true, &warning), Simd::sse2);
+  EXPECT_EQ(warning, "");
+  EXPECT_EQ(RelayBatch::simd_for("avx2", true, &warning), Simd::avx2);
+  EXPECT_EQ(warning, "");
+  // Never a width the CPU cannot run, and a bad value is named with what was expected.
+  EXPECT_EQ(RelayBatch::simd_for("avx2", false, &warning), Simd::sse2);
+  EXPECT_EQ(warning, "R2R_SIMD=avx2: this CPU (or build) has no AVX2; using sse2");
+  EXPECT_EQ(RelayBatch::simd_for("avx512", true, &warning), Simd::avx2);
+  EXPECT_EQ(warning, "R2R_SIMD=avx512: expected auto, sse2 or avx2; using avx2");
+  EXPECT_EQ(RelayBatch::simd_for("AVX2", false, &warning), Simd::sse2);
+  EXPECT_EQ(warning, "R2R_SIMD=AVX2: expected auto, sse2 or avx2; using sse2");
+  // What this process uses is available, and asking for an unavailable width is refused, not run.
+  EXPECT_TRUE(RelayBatch::available(RelayBatch::simd()));
+  EXPECT_TRUE(RelayBatch::available(Simd::sse2));
+  if (!RelayBatch::available(Simd::avx2)) {
+    SimulatedRelay x(Rho::nominal(), Timeline{}, PullIn{}, SimOptions{});
+    std::vector<double> u(static_cast<std::size_t>(Timeline{}.samples()), 5.0);
+    SimulatedRelay* relays[] = {&x};
+    Capture c;
+    Capture* out[] = {&c};
+    const std::span<const double> us[] = {u};
+    const std::int64_t ops[] = {1};
+    PlantFault faults[1];
+    EXPECT_THROW(RelayBatch::execute(relays, us, ops, out, faults, nullptr, Simd::avx2), std::invalid_argument);
+  }
 }
 
 TEST(RelayBatch, ARefusedProfileIsRefusedAsByExecute) {
