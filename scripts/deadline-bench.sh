@@ -2,7 +2,8 @@
 # Times r2rd's deadline: capture → next profile over N operations of one strategy on one plant at one rate,
 # optionally under a CPU hog (one busy loop per core, at the same niceness as r2rd). Prints one Markdown row:
 # p50 / p99 / max of the records' compute_us (capture → the profile the next operation plays, docs/daemon.md
-# "Deadline") and of strategy_us (the strategy's turn), and the counters late / late_answers / deadline_missed.
+# "Deadline") and of strategy_us (the strategy's turn), and the counters late / late_answers / deadline_missed;
+# then a line that splits capture → the strategy's plan into the records' received_us and turn_us pieces.
 # Measured, never asserted: docs/performance.md#daemon quotes its rows.
 #
 #   scripts/deadline-bench.sh STRATEGY sim|driver RATE_HZ OPERATIONS idle|hog [rt]
@@ -84,5 +85,12 @@ missed = sum(r.get("compute_us") is None for r in recs)
 print(f"| {name} | {len(recs)} | {q(c,.5):.0f} | {q(c,.99):.0f} | {max(c):.0f} | "
       f"{q(s,.5):.0f} / {q(s,.99):.0f} / {max(s) if s else float('nan'):.0f} | {late} | {late_answers} | "
       f"{sum(x > 1000 for x in c)} | {float(t1)-float(t0):.0f} s | {lb} → {la} |")
+# Where capture → the strategy's plan went (the records' received_us and turn_us, p50 / p99 µs; turn_us only
+# for the turns that ended within the budget).
+pieces = [("received", [r["received_us"] for r in recs if r.get("received_us") is not None])]
+turns = [r["turn_us"] for r in recs if r.get("turn_us")]
+for k in ("begin", "wake", "tell", "best", "save", "ask", "seen", "plan"):
+    pieces.append((k, [t[k] for t in turns]))
+print("  split p50 / p99 µs: " + ", ".join(f"{k} {q(v,.5):.1f} / {q(v,.99):.1f}" for k, v in pieces if v))
 PY
 grep -h "strategy turns:\|real time" "$work/r2rd.log" | sed 's/^[^]]*] */  r2rd: /' || true

@@ -455,6 +455,8 @@ AdaptationWorker::TurnEnd AdaptationWorker::finish_turn() {
   retired_.reset();  // its last tell is done
   TurnEnd end;
   end.strategy_us = static_cast<double>(r.finished_ns - r.started_ns) / 1e3;
+  end.started_ns = r.started_ns, end.woke_ns = r.woke_ns, end.told_ns = r.told_ns, end.best_ns = r.best_ns;
+  end.saved_ns = r.saved_ns, end.finished_ns = r.finished_ns;
   last_turn_s_ = end.strategy_us / 1e6;
   max_turn_s_ = std::max(max_turn_s_, last_turn_s_);
   ++turns_;
@@ -601,11 +603,12 @@ void AdaptationWorker::process(OpSlot* slot) {
   // else after the strategy's plan (off the capture → profile path; paused and later late operations use it).
   const std::int64_t budget_ns = static_cast<std::int64_t>(options_.budget * 1e9);
   const std::int64_t deadline_ns = slot->captured_ns + budget_ns;
-  std::int64_t waited_ns = 0;
+  std::int64_t waited_ns = 0, seen_ns = 0;
   auto wait = [&](std::int64_t until_ns) {
     const std::int64_t from = proto::monotonic_ns();
     const bool done = wait_for_turn(until_ns);
-    waited_ns += proto::monotonic_ns() - from;
+    seen_ns = proto::monotonic_ns();
+    waited_ns += seen_ns - from;
     return done;
   };
   const bool early = turn && wait(slot->captured_ns + static_cast<std::int64_t>(kFallbackAfter * budget_ns));
@@ -647,7 +650,15 @@ void AdaptationWorker::process(OpSlot* slot) {
   o.operation = slot->operation;
   o.body = make_record(in);
   o.body["answer_late"] = turn && !in_time;
-  if (in_time) o.body["strategy_us"] = end.strategy_us;
+  if (in_time) {
+    o.body["strategy_us"] = end.strategy_us;
+    // Where capture → the strategy's plan went, piece by piece (docs/performance.md#daemon).
+    auto us = [](std::int64_t from, std::int64_t to) { return static_cast<double>(to - from) / 1e3; };
+    o.body["turn_us"] = {{"begin", us(slot->captured_ns, end.started_ns)}, {"wake", us(end.started_ns, end.woke_ns)},
+                         {"tell", us(end.woke_ns, end.told_ns)},          {"best", us(end.told_ns, end.best_ns)},
+                         {"save", us(end.best_ns, end.saved_ns)},         {"ask", us(end.saved_ns, end.finished_ns)},
+                         {"seen", us(end.finished_ns, seen_ns)},          {"plan", us(seen_ns, next_ready_ns_)}};
+  }
   if (ready_ns > 0)
     o.body["compute_us"] = static_cast<double>(std::max<std::int64_t>(0, ready_ns - slot->captured_ns)) / 1e3;
   o.body["adapt_us"] = static_cast<double>(proto::monotonic_ns() - t0 - waited_ns) / 1e3;

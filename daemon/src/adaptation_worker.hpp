@@ -69,6 +69,8 @@ class AdaptationWorker {
     bool told = true;        // false: its tell failed
     std::string tell_error;  // the plugin's message then
     double strategy_us = 0;  // how long the turn took
+    // Its pieces (CLOCK_MONOTONIC ns, StrategyRunner::Result): the records' turn_us.
+    std::int64_t started_ns = 0, woke_ns = 0, told_ns = 0, best_ns = 0, saved_ns = 0, finished_ns = 0;
   };
   // Takes a finished turn: its errors, best θ̂, saved state, and its ask as the next plan.
   TurnEnd finish_turn();

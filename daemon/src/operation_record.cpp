@@ -61,6 +61,7 @@ json make_record(const RecordInput& in) {
   r["ground_truth"] = in.ground_truth;
   r["answer_late"] = false;     // the worker sets these once the strategy's turn has ended or the budget passed
   r["strategy_us"] = nullptr;
+  r["turn_us"] = nullptr;      // the worker sets it with strategy_us: the turn's pieces
   r["compute_us"] = number(in.compute_us);
   r["adapt_us"] = number(in.adapt_us);
   r["received_us"] = nullptr;  // the worker sets it: capture → the worker started on it

@@ -84,14 +84,18 @@ void StrategyRunner::loop() {
     const Turn t = turn_;
     Result r;
     r.started_ns = started_ns_;
+    r.woke_ns = proto::monotonic_ns();
     // The order of one boundary (§7's ask → operate → tell, then the next ask): the state saved is the
     // strategy's after its last tell and before its next ask, so a restart that loads it asks the same θ̂.
     if (t.told != nullptr) {
       r.operation = t.operation;
       r.tell = t.told->tell(observation_);
     }
+    r.told_ns = t.told != nullptr ? proto::monotonic_ns() : r.woke_ns;
     r.best = t.planner->best(&r.best_theta, &r.best_cost);
+    r.best_ns = proto::monotonic_ns();
     r.save = t.planner->save_state(&r.state);
+    r.saved_ns = proto::monotonic_ns();
     r.ask = t.planner->ask(&r.theta);
     r.finished_ns = proto::monotonic_ns();
     result_ = std::move(r);

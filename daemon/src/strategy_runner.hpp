@@ -44,7 +44,9 @@ class StrategyRunner {
     std::string state;                     // save_state's bytes (when save is ok)
     StrategyStatus ask;
     Theta theta;                           // the ask's θ̂ (when ask is ok)
-    std::int64_t started_ns = 0, finished_ns = 0;  // CLOCK_MONOTONIC
+    // CLOCK_MONOTONIC: start() was called, this thread took the turn, then each call ended (told_ns =
+    // woke_ns when nothing was told); finished_ns = the last of them. What the records' turn_us splits.
+    std::int64_t started_ns = 0, woke_ns = 0, told_ns = 0, best_ns = 0, saved_ns = 0, finished_ns = 0;
   };
 
   // `done` is signalled when a turn finishes (the worker's wake-up); `samples` sizes the observation buffers.
