@@ -5,6 +5,7 @@
 // §11, CVODE, a bad profile) run alone with the same result.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <memory>
@@ -13,6 +14,8 @@
 
 #include "r2r/control/flat_controller.hpp"
 #include "r2r/model/device.hpp"
+#include "r2r/model/noise.hpp"
+#include "r2r/plant/current_sensor.hpp"
 #include "r2r/plant/relay_batch.hpp"
 #include "r2r/plant/simulated_relay.hpp"
 
@@ -79,6 +82,7 @@ TEST(RelayBatch, LanesGiveTheBitsOfEachRelaysOwnExecuteInEveryVectorWidth) {
     so.noise_seed = 7;
     so.device_index = static_cast<std::uint64_t>(r);
     if (r % 3 == 1) so.sensor.current_sigma = 1e-3;           // §9 noise and its R̂
+    if (r == 3 || r == 4) so.sensor.adc = true;                // the §9 ADC (relay 4 with noise as well)
     if (r % 4 == 2) so.effects.drift.temperature = {{0, 0.0}, {20, 40.0}, {40, 0.0}};  // a warming coil: ρ per operation
     if (r == 5) so.effects.dynamics.eddy_epsilon = 0.02;      // not eligible: runs alone inside the batch
     if (r == 9) so.integrator = Integrator::cvode;            // not eligible either
@@ -222,6 +226,31 @@ TEST(RelayBatch, R2rSimdChoosesTheVectorWidth) {
     PlantFault faults[1];
     EXPECT_THROW(RelayBatch::execute(relays, us, ops, out, faults, nullptr, Simd::avx2), std::invalid_argument);
   }
+}
+
+// The lanes store an exact sensor's reading without calling digitise(): exact() must mean that digitise() is the
+// identity and draws no noise.
+TEST(RelayBatch, AnExactSensorReadsTheCurrentAsItIs) {
+  SensorOptions noisy, adc, ideal;
+  noisy.current_sigma = 1e-3;
+  adc.adc = true;
+  const double dt = Timeline{}.dt();
+  EXPECT_TRUE(CurrentSensor({}, ideal, dt).exact());
+  EXPECT_FALSE(CurrentSensor({}, noisy, dt).exact());
+  EXPECT_FALSE(CurrentSensor({}, adc, dt).exact());
+  const CurrentSensor sensor({}, ideal, dt);
+  NoiseStream a(3, 1, 2), b(3, 1, 2);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> current(-2.0, 2.0);
+  for (int j = 0; j < 1000; ++j) {
+    const double i = j < 4 ? std::array{0.0, -0.0, 1e-300, -3.5}[static_cast<std::size_t>(j)] : current(rng);
+    EXPECT_TRUE(same_bits(sensor.digitise(i, a), i)) << i;
+  }
+  EXPECT_TRUE(same_bits(a.normal(), b.normal()));  // no draw was taken from a
+  // Either non-exact sensor changes some reading.
+  NoiseStream c(3, 1, 2);
+  EXPECT_FALSE(same_bits(CurrentSensor({}, noisy, dt).digitise(0.3, c), 0.3));
+  EXPECT_FALSE(same_bits(CurrentSensor({}, adc, dt).digitise(0.3001, c), 0.3001));
 }
 
 TEST(RelayBatch, ARefusedProfileIsRefusedAsByExecute) {

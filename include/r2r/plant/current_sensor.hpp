@@ -42,6 +42,8 @@ class CurrentSensor {
 
   // White noise then the mid-tread ADC over ±range (saturating), the §9 sensor.
   double digitise(double i, NoiseStream& noise) const;
+  // Whether digitise() returns its argument unchanged and draws no noise (no white noise, no ADC).
+  bool exact() const { return !(sensor_.current_sigma > 0.0) && !sensor_.adc; }
 
  private:
   CurrentSensorOptions chain_;

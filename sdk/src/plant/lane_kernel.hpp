@@ -80,6 +80,11 @@ struct Kernel {
     M ok[G];
     for (int g = 0; g < G; ++g) {
       const V z = load(y.z, g), v = load(y.v, g), lambda = load(y.lambda, g);
+      // The sample's current, with the state's z whatever the mode (the trace's i_m); its division is the first
+      // stage's, which the compiler computes once.
+      const V i = lambda * (load(p.R_g0, g) + load(p.k_g, g) * z +
+                            load(p.R_c0, g) / (1.0 - vabs(lambda) * load(p.inv_lambda_sat, g)));
+      store(i, &s->i_start, g);
       rhs(p, y, g, z, v, lambda, &k1z[g], &k1v[g], &k1l[g]);
       const V c = 0.5 * load(y.h, g);
       sz[g] = z + c * k1z[g], sv[g] = v + c * k1v[g], sl[g] = lambda + c * k1l[g];

@@ -36,10 +36,12 @@ struct States {
   Flags armed, near;   // HybridIntegrator::armed_take_off(), near_pending()
 };
 
-// One step of every lane, and whether FastIntegrator::advance would take it as it is.
+// One step of every lane, and whether FastIntegrator::advance would take it as it is; and the magnetizing
+// current at the start of the interval (MagneticCircuit::magnetizing_current(z, λ) of the state, κ = 0).
 struct Step {
   Values z, v, lambda;
   Flags plain;
+  Values i_start;
 };
 
 // FastIntegrator::rk4<true> (free lanes) and rk4_held<true> (held lanes) of step h for every lane, and whether

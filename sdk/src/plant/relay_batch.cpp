@@ -125,6 +125,9 @@ void RelayBatch::execute(std::span<SimulatedRelay* const> relays, std::span<cons
     out[r]->operation = operations[r];
     relay.begin_play(u[r].size(), nullptr, out[r]);
   }
+  // A sensor without noise and ADC reads the current as it is (CurrentSensor::digitise is then the identity).
+  bool ideal[L];
+  for (int l = 0; l < n_lanes; ++l) ideal[l] = lane[l]->sensor_.exact();
   const Timeline& timeline = lane[0]->timeline_;
   const int n = timeline.samples();
   lanes::States y;
@@ -135,26 +138,15 @@ void RelayBatch::execute(std::span<SimulatedRelay* const> relays, std::span<cons
     bool one_step[L];
     for (int l = 0; l < L; ++l) {
       const int from = std::min(l, n_lanes - 1);
-      SimulatedRelay& relay = *lane[from];
       const HybridIntegrator& hi = *fi[l];
       const detail::State& x = hi.state();
-      const double u_k = u[index[from]][ks];
-      if (l < n_lanes) {
-        const double i_m = hi.dynamics().circuit.magnetizing_current(x[0], x[2]);
-        relay.trace_.z[ks] = x[0];
-        relay.trace_.v[ks] = x[1];
-        relay.trace_.lambda[ks] = x[2];
-        relay.trace_.i[ks] = i_m;
-        relay.trace_.u[ks] = u_k;
-        out[index[l]]->i[ks] = relay.sensor_.digitise(i_m, noise[static_cast<std::size_t>(l)]);
-      }
       // advance_with<true>: one step of h = min(h_, t_end − t) ends the interval when t + h reaches t_end
       // within its 1e-15 s; otherwise the lane's own integrator takes the interval.
       const double t = hi.t();
       const double h = std::min(fi[l]->step(), t_end - t);
       one_step[l] = t_end - t > 1e-15 && !(t_end - (t + h) > 1e-15);
       const Mode mode = hi.mode();
-      y.z.x[l] = x[0], y.v.x[l] = x[1], y.lambda.x[l] = x[2], y.h.x[l] = h, y.u.x[l] = u_k;
+      y.z.x[l] = x[0], y.v.x[l] = x[1], y.lambda.x[l] = x[2], y.h.x[l] = h, y.u.x[l] = u[index[from]][ks];
       y.free.x[l] = mode == Mode::free ? -1 : 0;
       y.closed.x[l] = mode == Mode::held_closed ? -1 : 0;
       y.stop.x[l] = (mode == Mode::held_closed ? hi.dynamics().p.z_min : hi.dynamics().p.z_max);
@@ -163,6 +155,15 @@ void RelayBatch::execute(std::span<SimulatedRelay* const> relays, std::span<cons
     }
     step(p, y, &s);
     for (int l = 0; l < n_lanes; ++l) {
+      // The sample at t_k, as play_with<true> stores it, from the state the interval starts from.
+      SimulatedRelay& relay = *lane[l];
+      const double i_m = s.i_start.x[l];
+      relay.trace_.z[ks] = y.z.x[l];
+      relay.trace_.v[ks] = y.v.x[l];
+      relay.trace_.lambda[ks] = y.lambda.x[l];
+      relay.trace_.i[ks] = i_m;
+      relay.trace_.u[ks] = y.u.x[l];
+      out[index[l]]->i[ks] = ideal[l] ? i_m : relay.sensor_.digitise(i_m, noise[static_cast<std::size_t>(l)]);
       if (one_step[l] && s.plain.x[l] != 0) {
         fi[l]->end_interval_at({s.z.x[l], s.v.x[l], s.lambda.x[l]}, t_end);
         ++st.lockstep_steps;
