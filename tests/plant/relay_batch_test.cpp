@@ -190,6 +190,10 @@ TEST(RelayBatch, LanesGiveTheBitsOfEachRelaysOwnExecuteInEveryVectorWidth) {
     EXPECT_EQ(stats[w].scalar_operations, 2 * kOperations);  // relays 5 and 9
     EXPECT_EQ(stats[w].lockstep_steps, stats[0].lockstep_steps);
     EXPECT_EQ(stats[w].scalar_intervals, stats[0].scalar_intervals);
+    // The pull-in too: in lock-step for most of its intervals, by the lane's integrator at the impacts.
+    EXPECT_GT(stats[w].pull_in_lockstep_steps, 5 * stats[w].pull_in_scalar_intervals);
+    EXPECT_GT(stats[w].pull_in_scalar_intervals, 0);
+    EXPECT_EQ(stats[w].pull_in_lockstep_steps, stats[0].pull_in_lockstep_steps);
   }
   if (n_widths == 1) GTEST_SKIP() << "this CPU has no AVX2: only the SSE2 lanes were compared";
 }

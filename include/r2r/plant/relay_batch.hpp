@@ -8,7 +8,7 @@
 // FastIntegrator::rk4 and rk4_held, so each lane gets the scalar bits). A lane whose interval is anything else
 // (an impact, a bounce, a take-off, t_near, leaving a stop, a refined step) finishes that interval in its own
 // integrator from where it stands, which is exactly what the scalar loop does; the pull-in after the window runs
-// per lane. Only the plain plant of §2 on the fast integrator at one step per sample (the Monte Carlo's) joins
+// in the lanes the same way. Only the plain plant of §2 on the fast integrator at one step per sample (the Monte Carlo's) joins
 // the lanes: any other relay runs its own execute().
 //
 // The lock-step step comes in two vector widths with the same bits: 2 doubles (SSE2, every x86-64 CPU) and 4
@@ -45,6 +45,8 @@ class RelayBatch {
     std::int64_t lockstep_steps = 0;    // sample intervals taken by the lock-step step
     std::int64_t scalar_intervals = 0;  // window intervals finished by the lane's own integrator
     std::int64_t scalar_operations = 0; // relays that ran their own execute() (not eligible)
+    std::int64_t pull_in_lockstep_steps = 0;    // pull-in intervals taken by the lock-step step
+    std::int64_t pull_in_scalar_intervals = 0;  // pull-in intervals finished by the lane's own integrator
   };
 
   // Whether `relay` can join the lanes: voltage actuation on the plain plant of §2 (no effect of §11 that acts

@@ -132,12 +132,11 @@ void RelayBatch::execute(std::span<SimulatedRelay* const> relays, std::span<cons
   const int n = timeline.samples();
   lanes::States y;
   lanes::Step s;
-  for (int k = 0; k < n; ++k) {
-    const auto ks = static_cast<std::size_t>(k);
-    const double t_end = timeline.t(k + 1);
-    bool one_step[L];
+  bool one_step[L];
+  // Each lane's state at the start of the interval ending at t_end under its voltage u_of(l), and the lock-step
+  // step from it.
+  auto step_lanes = [&](double t_end, auto u_of) {
     for (int l = 0; l < L; ++l) {
-      const int from = std::min(l, n_lanes - 1);
       const HybridIntegrator& hi = *fi[l];
       const detail::State& x = hi.state();
       // advance_with<true>: one step of h = min(h_, t_end − t) ends the interval when t + h reaches t_end
@@ -146,7 +145,7 @@ void RelayBatch::execute(std::span<SimulatedRelay* const> relays, std::span<cons
       const double h = std::min(fi[l]->step(), t_end - t);
       one_step[l] = t_end - t > 1e-15 && !(t_end - (t + h) > 1e-15);
       const Mode mode = hi.mode();
-      y.z.x[l] = x[0], y.v.x[l] = x[1], y.lambda.x[l] = x[2], y.h.x[l] = h, y.u.x[l] = u[index[from]][ks];
+      y.z.x[l] = x[0], y.v.x[l] = x[1], y.lambda.x[l] = x[2], y.h.x[l] = h, y.u.x[l] = u_of(std::min(l, n_lanes - 1));
       y.free.x[l] = mode == Mode::free ? -1 : 0;
       y.closed.x[l] = mode == Mode::held_closed ? -1 : 0;
       y.stop.x[l] = (mode == Mode::held_closed ? hi.dynamics().p.z_min : hi.dynamics().p.z_max);
@@ -154,6 +153,25 @@ void RelayBatch::execute(std::span<SimulatedRelay* const> relays, std::span<cons
       y.near.x[l] = hi.near_pending() ? -1 : 0;
     }
     step(p, y, &s);
+  };
+  // Lane l's interval to t_end: the lock-step's step where it is one plain step, its own integrator otherwise
+  // (HybridIntegrator::integrate_interval, which stops at the closed stop when `stop_when_closed`).
+  auto finish_interval = [&](int l, double t_end, bool stop_when_closed, std::int64_t* lockstep,
+                             std::int64_t* scalar) {
+    if (one_step[l] && s.plain.x[l] != 0) {
+      fi[l]->end_interval_at({s.z.x[l], s.v.x[l], s.lambda.x[l]}, t_end);
+      ++*lockstep;
+    } else {
+      fi[l]->integrate_interval(t_end, AppliedVoltage::constant(y.u.x[l]), stop_when_closed, &lane[l]->trace_);
+      ++*scalar;
+    }
+  };
+
+  // The window (SimulatedRelay::play_with<true>).
+  for (int k = 0; k < n; ++k) {
+    const auto ks = static_cast<std::size_t>(k);
+    const double t_end = timeline.t(k + 1);
+    step_lanes(t_end, [&](int l) { return u[index[l]][ks]; });
     for (int l = 0; l < n_lanes; ++l) {
       // The sample at t_k, as play_with<true> stores it, from the state the interval starts from.
       SimulatedRelay& relay = *lane[l];
@@ -164,20 +182,36 @@ void RelayBatch::execute(std::span<SimulatedRelay* const> relays, std::span<cons
       relay.trace_.i[ks] = i_m;
       relay.trace_.u[ks] = y.u.x[l];
       out[index[l]]->i[ks] = ideal[l] ? i_m : relay.sensor_.digitise(i_m, noise[static_cast<std::size_t>(l)]);
-      if (one_step[l] && s.plain.x[l] != 0) {
-        fi[l]->end_interval_at({s.z.x[l], s.v.x[l], s.lambda.x[l]}, t_end);
-        ++st.lockstep_steps;
-      } else {
-        fi[l]->integrate_interval(t_end, AppliedVoltage::constant(u[index[l]][ks]), false, &lane[l]->trace_);
-        ++st.scalar_intervals;
-      }
+      finish_interval(l, t_end, false, &st.lockstep_steps, &st.scalar_intervals);
     }
+  }
+
+  // The pull-in (SimulatedRelay::pull_in_and_finish<true>): the rated voltage, interval by interval, to each lane
+  // not held closed until it is, for at most its max_duration since t_f, the end of the window.
+  double t_f[L];
+  bool pulling[L];
+  for (int l = 0; l < n_lanes; ++l) {
+    t_f[l] = fi[l]->t();
+    pulling[l] = fi[l]->mode() != Mode::held_closed;
+    lane[l]->trace_.closed_in_window = !pulling[l];
+  }
+  for (int k = n;; ++k) {
+    const double t_next = timeline.t(k + 1);
+    bool any = false;
+    for (int l = 0; l < n_lanes; ++l) {
+      pulling[l] = pulling[l] && fi[l]->mode() != Mode::held_closed &&
+                   !(t_next - t_f[l] > lane[l]->pull_in_.max_duration * (1.0 + 1e-12));
+      any = any || pulling[l];
+    }
+    if (!any) break;
+    step_lanes(t_next, [&](int l) { return lane[l]->pull_in_.rated_voltage; });
+    for (int l = 0; l < n_lanes; ++l)
+      if (pulling[l]) finish_interval(l, t_next, true, &st.pull_in_lockstep_steps, &st.pull_in_scalar_intervals);
   }
   for (int l = 0; l < n_lanes; ++l) {
     SimulatedRelay& relay = *lane[l];
     const std::size_t r = index[l];
-    relay.trace_.closed_in_window = fi[l]->mode() == Mode::held_closed;
-    relay.pull_in_and_finish<true>(0.0);
+    fi[l]->finish(t_f[l], &relay.trace_);
     relay.conclude(u[r], nullptr, noise[static_cast<std::size_t>(l)], out[r]);
     faults[r] = {};
   }
