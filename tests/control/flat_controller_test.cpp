@@ -10,6 +10,7 @@
 
 #include "r2r/control/flat_controller.hpp"
 #include "r2r/model/device.hpp"
+#include "r2r/plant/relay_batch.hpp"
 
 namespace r2r {
 namespace {
@@ -108,6 +109,8 @@ TEST(FlatController, EveryInstantHasTheBitsOfTheInversionAtThatInstant) {
   std::uniform_real_distribution<double> scatter(0.65, 1.35);
   int feasible = 0, infeasible = 0, clipped = 0, eddy = 0;
   int failed_in[3] = {0, 0, 0};
+  const bool avx2 = RelayBatch::available(RelayBatch::Simd::avx2);
+  int compared = 0;  // feasible θ̂ evaluated in both widths
   for (const Timeline& tl : {Timeline{}, odd, ramp}) {
     const FlatController fc(tl, narrow);
     const FlatInversion inv(tl);
@@ -118,8 +121,24 @@ TEST(FlatController, EveryInstantHasTheBitsOfTheInversionAtThatInstant) {
       if (d % 4 == 1) th(8) *= scatter(rng), th(9) *= scatter(rng);  // the stops mapping adapts θ8, θ9
       if (d % 5 == 2) th(Theta::kEddy) = 0.02 * scatter(rng) / th(7), ++eddy;
       if (d == 11) th(5) = 0.0;
+      // The SSE2 evaluation (2 doubles a vector) is checked against at() below; the AVX2 one (4 doubles), where
+      // the CPU has it, must give its bits, its clipped count and its answer on infeasible θ̂.
       Profile p;
-      const Feasibility f = fc.compute(th, &p);
+      const Feasibility f = fc.compute(th, &p, 2);
+      if (avx2) {
+        Profile p4;
+        const Feasibility f4 = fc.compute(th, &p4, 4);
+        ASSERT_EQ(f4.ok(), f.ok()) << "theta " << d;
+        EXPECT_EQ(f4.sample, f.sample);
+        EXPECT_EQ(f4.reason, f.reason);
+        if (f.ok()) {
+          for (const auto member : {&Profile::u, &Profile::u_ff, &Profile::y1_hat, &Profile::y2_hat, &Profile::x3_ref})
+            for (std::size_t k = 0; k < (p.*member).size(); ++k)
+              ASSERT_EQ(bits((p4.*member)[k]), bits((p.*member)[k])) << "theta " << d << " sample " << k;
+          EXPECT_EQ(p4.clipped, p.clipped);
+          ++compared;
+        }
+      }
       // What at() says, instant by instant, and where it first fails.
       Feasibility expected;
       int clipped_here = 0;
@@ -163,6 +182,8 @@ TEST(FlatController, EveryInstantHasTheBitsOfTheInversionAtThatInstant) {
   EXPECT_GT(clipped, 10);
   EXPECT_GT(eddy, 10);
   for (int ph = 0; ph < 3; ++ph) EXPECT_GT(failed_in[ph], 0) << to_string(static_cast<Phase>(ph));
+  if (!avx2) GTEST_SKIP() << "this CPU has no AVX2: only the SSE2 evaluation was checked";
+  EXPECT_EQ(compared, feasible);
 }
 
 TEST(FlatController, InfeasibleThetaNamesTheSampleAndTheReason) {

@@ -30,6 +30,9 @@ class FlatController {
   // a vector of them at a time by at()'s operations in at()'s order (no contraction, no reassociation), and an
   // infeasible θ̂ is evaluated again instant by instant (compute_by_instants) for the first failing instant.
   Feasibility compute(const Theta& theta_hat, Profile* out) const;
+  // compute() with a given vector width: 2 doubles (SSE2) or 4 (AVX2, only where RelayBatch::available says so).
+  // compute() takes the width of RelayBatch::simd() (R2R_SIMD); every width gives the same bits.
+  Feasibility compute(const Theta& theta_hat, Profile* out, int vector_width) const;
 
   // ∂ŷ2,k/∂θ̂_j at t_k, analytic, column j−1 for j = 1..10 (θ7 does not enter ŷ2; its column is zero; column 10
   // is ∂î/∂θ10 = ẋ3, the eddy loop's).

@@ -2,13 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <stdexcept>
+#include <string>
 #include <utility>
 
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
+#include "inversion_phase.hpp"
+#include "r2r/plant/relay_batch.hpp"
 
 namespace r2r {
 
@@ -70,124 +69,14 @@ bool held_point(const Theta& th, const HeldBalance& b, const FlatInversion::Shap
   return true;
 }
 
-// The vector evaluation. Within one θ̂ the instants of a phase are independent, so W of them are evaluated at
-// once with GCC's vector extensions (also Clang's): each operator is the elementwise IEEE operation, so the
-// expressions of at() and held_point() written in their order give their bits in every lane (the sources are
-// compiled with -ffp-contract=off; sqrtpd is correctly rounded like sqrtsd). Two doubles: the SSE2 register of the
-// x86-64 baseline; the iterations are independent, so the core overlaps the division chains of several vectors.
-// The functions are templates over T = double (a phase's last odd instant) and V.
-constexpr int W = 2;  // splat() fills two
-using V = double __attribute__((vector_size(W * sizeof(double))));
-using M = decltype(V{} < V{});
-
-inline double splat(double x, double) { return x; }
-inline V splat(double x, V) { return V{x, x}; }
-inline double load(const double* p, double) { return *p; }
-inline V load(const double* p, V) {
-  V v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-inline void store(double* p, double x) { *p = x; }
-inline void store(double* p, V x) { std::memcpy(p, &x, sizeof x); }
-inline double root(double x) { return std::sqrt(x); }
-inline V root(V x) {
-#if defined(__SSE2__)
-  return reinterpret_cast<V>(_mm_sqrt_pd(reinterpret_cast<__m128d>(x)));
-#else
-  V r;
-  for (int l = 0; l < W; ++l) r[l] = std::sqrt(x[l]);
-  return r;
+// The vector evaluation of the phases (inversion_kernel.hpp) in the width asked for.
+inversion::PhaseKernel phase_kernel(int vector_width) {
+  if (vector_width == 2) return inversion::phase_sse2;
+#ifdef R2R_INVERSION_AVX2
+  if (vector_width == 4 && RelayBatch::available(RelayBatch::Simd::avx2)) return inversion::phase_avx2;
 #endif
-}
-inline bool all(M m) {
-  bool a = true;
-  for (int l = 0; l < W; ++l) a = a && m[l] != 0;
-  return a;
-}
-inline int count(bool m) { return m ? 1 : 0; }
-inline int count(M m) {
-  int c = 0;
-  for (int l = 0; l < W; ++l) c += m[l] != 0 ? 1 : 0;
-  return c;
-}
-inline bool both(bool a, bool b) { return a && b; }
-inline M both(M a, M b) { return a & b; }
-// std::clamp(u, lo, hi): (u < lo) ? lo : (hi < u) ? hi : u.
-inline double clamp(double u, double lo, double hi) { return std::clamp(u, lo, hi); }
-inline V clamp(V u, double lo, double hi) {
-  const V vlo = splat(lo, V{}), vhi = splat(hi, V{});
-  return u < vlo ? vlo : (vhi < u ? vhi : u);
-}
-template <class T>
-using Mask = decltype(T{} < T{});
-
-// What one θ̂ gives every instant of a phase.
-struct Constants {
-  double th1, th2, th3, th4, th5, th6, th7, th8, th10, span;  // span = θ9 − θ8 (FlatInversion::reference)
-  bool eddy;                                                  // θ10 ≠ 0
-  double u_min, u_max;
-};
-
-enum class Instant { sample, mid };  // ŷ1, ŷ2, x3 at t_k; u_ff and u at t_k + 1/(2 f_s)
-
-// FlatInversion::at (motion) or held_point (a held phase of balance `held`) at the instants k .. k + (W or 1),
-// stored into `out` as compute_by_instants stores them; the mask says where it is feasible.
-template <class T, Instant what, bool motion>
-Mask<T> evaluate(const Constants& c, const HeldBalance* held, const std::vector<double>* const col[6], std::size_t k,
-                 Profile* out) {
-  const T a = load(&(*col[4])[k], T{}), a_dot = load(&(*col[5])[k], T{});
-  T x1, x3, x3_dot{};
-  Mask<T> ok;
-  if constexpr (motion) {
-    // FlatInversion::reference and at().
-    const T s0 = load(&(*col[0])[k], T{}), s1 = load(&(*col[1])[k], T{}), s2 = load(&(*col[2])[k], T{});
-    x1 = c.th8 + c.span * s0;
-    const T x1d = c.span * s1, x1dd = c.span * s2;
-    const T q = -c.th1 * x1 - c.th2 * x1d - c.th3 - x1dd;
-    const T X = root(2.0 * q / c.th4);
-    x3 = a * X;
-    if (what == Instant::mid || c.eddy) {
-      const T x1ddd = c.span * load(&(*col[3])[k], T{});
-      const T q_dot = -c.th1 * x1d - c.th2 * x1dd - x1ddd;
-      x3_dot = a_dot * X + a * q_dot / (c.th4 * X);
-    }
-    ok = both(q > 0.0, x3 < c.th6);
-  } else {
-    x1 = splat(held->x1, T{});
-    x3 = a * held->X;
-    if (what == Instant::mid || c.eddy) x3_dot = a_dot * held->X + a * held->rate;
-    ok = x3 < c.th6;
-  }
-  T y2 = x3 * (x1 + c.th5 / (1.0 - x3 / c.th6));
-  if (c.eddy) y2 += c.th10 * x3_dot;
-  if (what == Instant::sample) {
-    store(&out->y1_hat[k], x1);
-    store(&out->y2_hat[k], y2);
-    store(&out->x3_ref[k], x3);
-  } else {
-    const T u_ff = x3_dot + c.th7 * y2;
-    const T u = clamp(u_ff, c.u_min, c.u_max);
-    store(&out->u_ff[k], u_ff);
-    store(&out->u[k], u);
-    out->clipped += count(u != u_ff);
-  }
-  return ok;
-}
-
-// evaluate() over the instants [begin, end) of one phase (motion, or held with balance `held`); false where any
-// is infeasible.
-template <Instant what, bool motion>
-bool evaluate_phase(const Constants& c, const HeldBalance* held, const std::vector<double>* const col[6], int begin,
-                    int end, Profile* out) {
-  if (!motion && !held->ok && begin < end) return false;
-  M ok = V{} == V{};
-  auto k = static_cast<std::size_t>(begin);
-  const auto e = static_cast<std::size_t>(end);
-  for (; k + W <= e; k += W) ok &= evaluate<V, what, motion>(c, held, col, k, out);
-  bool tail = true;
-  for (; k < e; ++k) tail = evaluate<double, what, motion>(c, held, col, k, out) && tail;
-  return all(ok) && tail;
+  throw std::invalid_argument("FlatController: no vector width " + std::to_string(vector_width) +
+                              " on this CPU (or build)");
 }
 
 }  // namespace
@@ -226,24 +115,33 @@ FlatController::FlatController(const Timeline& timeline, const SupplyLimits& sup
 }
 
 Feasibility FlatController::compute(const Theta& th, Profile* out) const {
+  static const int width = RelayBatch::simd() == RelayBatch::Simd::avx2 ? 4 : 2;
+  return compute(th, out, width);
+}
+
+Feasibility FlatController::compute(const Theta& th, Profile* out, int vector_width) const {
+  const inversion::PhaseKernel phase = phase_kernel(vector_width);
   if (Feasibility f = check_theta(th); !f.ok()) return f;
   const int n = timeline().samples();
   if (out->size() != n) out->resize(n);
-  out->clipped = 0;
-  const Constants c{th(1), th(2), th(3), th(4), th(5), th(6), th(7), th(8), th(Theta::kEddy), th(9) - th(8),
-                    th(Theta::kEddy) != 0.0, supply_.u_min, supply_.u_max};
-  const HeldBalance open = held_balance(th, th(8)), closed = held_balance(th, th(9));
+  const inversion::Constants c{th(1), th(2), th(3), th(4), th(5), th(6), th(7), th(8), th(Theta::kEddy),
+                               th(9) - th(8), th(Theta::kEddy) != 0.0, supply_.u_min, supply_.u_max};
+  const HeldBalance open_b = held_balance(th, th(8)), closed_b = held_balance(th, th(9));
+  const inversion::Held open{open_b.ok, open_b.x1, open_b.X, open_b.rate};
+  const inversion::Held closed{closed_b.ok, closed_b.x1, closed_b.X, closed_b.rate};
   const ShapeColumns& sc = sample_columns_;
   const ShapeColumns& mc = mid_columns_;
-  const std::vector<double>* const at_t[6] = {&sc.s0, &sc.s1, &sc.s2, &sc.s3, &sc.a, &sc.a_dot};
-  const std::vector<double>* const at_mid[6] = {&mc.s0, &mc.s1, &mc.s2, &mc.s3, &mc.a, &mc.a_dot};
-  if (evaluate_phase<Instant::sample, false>(c, &open, at_t, 0, sc.motion, out) &&
-      evaluate_phase<Instant::sample, true>(c, nullptr, at_t, sc.motion, sc.hold, out) &&
-      evaluate_phase<Instant::sample, false>(c, &closed, at_t, sc.hold, n, out) &&
-      evaluate_phase<Instant::mid, false>(c, &open, at_mid, 0, mc.motion, out) &&
-      evaluate_phase<Instant::mid, true>(c, nullptr, at_mid, mc.motion, mc.hold, out) &&
-      evaluate_phase<Instant::mid, false>(c, &closed, at_mid, mc.hold, n, out))
-    return {};
+  const inversion::Columns at_t{sc.s0.data(), sc.s1.data(), sc.s2.data(), sc.s3.data(), sc.a.data(), sc.a_dot.data()};
+  const inversion::Columns at_mid{mc.s0.data(), mc.s1.data(), mc.s2.data(), mc.s3.data(), mc.a.data(), mc.a_dot.data()};
+  inversion::Out o{out->y1_hat.data(), out->y2_hat.data(), out->x3_ref.data(), out->u_ff.data(), out->u.data(), 0};
+  const bool feasible = phase(c, &open, at_t, 0, sc.motion, false, &o) &&
+                        phase(c, nullptr, at_t, sc.motion, sc.hold, false, &o) &&
+                        phase(c, &closed, at_t, sc.hold, n, false, &o) &&
+                        phase(c, &open, at_mid, 0, mc.motion, true, &o) &&
+                        phase(c, nullptr, at_mid, mc.motion, mc.hold, true, &o) &&
+                        phase(c, &closed, at_mid, mc.hold, n, true, &o);
+  out->clipped = o.clipped;
+  if (feasible) return {};
   // Infeasible at some instant: find the first and say why.
   return compute_by_instants(th, out);
 }
