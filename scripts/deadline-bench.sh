@@ -3,7 +3,8 @@
 # optionally under a CPU hog (one busy loop per core, at the same niceness as r2rd). Prints one Markdown row:
 # p50 / p99 / max of the records' compute_us (capture → the profile the next operation plays, docs/daemon.md
 # "Deadline") and of strategy_us (the strategy's turn), and the counters late / late_answers / deadline_missed;
-# then a line that splits capture → the strategy's plan into the records' received_us and turn_us pieces.
+# then a line that splits capture → the strategy's plan into the records' received_us and turn_us pieces (save
+# is off that path: it runs after the answer).
 # Measured, never asserted: docs/performance.md#daemon quotes its rows.
 #
 #   scripts/deadline-bench.sh STRATEGY sim|driver RATE_HZ OPERATIONS idle|hog [rt]
@@ -90,7 +91,7 @@ print(f"| {name} | {len(recs)} | {q(c,.5):.0f} | {q(c,.99):.0f} | {max(c):.0f} |
 pieces = [("received", [r["received_us"] for r in recs if r.get("received_us") is not None])]
 turns = [r["turn_us"] for r in recs if r.get("turn_us")]
 for k in ("begin", "wake", "tell", "best", "save", "ask", "seen", "plan"):
-    pieces.append((k, [t[k] for t in turns]))
+    pieces.append((k, [t[k] for t in turns if t.get(k) is not None]))
 print("  split p50 / p99 µs: " + ", ".join(f"{k} {q(v,.5):.1f} / {q(v,.99):.1f}" for k, v in pieces if v))
 PY
 grep -h "strategy turns:\|real time" "$work/r2rd.log" | sed 's/^[^]]*] */  r2rd: /' || true

@@ -439,24 +439,24 @@ void AdaptationWorker::begin_turn(const OpSlot* slot) {
   runner_.start({told, slot != nullptr ? slot->operation : 0, &*strategy_});
 }
 
-bool AdaptationWorker::wait_for_turn(std::int64_t deadline_ns) {
+bool AdaptationWorker::wait_for_turn(std::int64_t deadline_ns, bool answer) {
   // In slices, so that a stop is not held up by a long budget (a stop waits for the turn anyway, bounded by
   // daemon.safety.stop_timeout).
   for (;;) {
-    const std::int64_t now = proto::monotonic_ns();
-    if (runner_.wait_until(std::min(deadline_ns, now + 250'000'000))) return true;
+    const std::int64_t until = std::min(deadline_ns, proto::monotonic_ns() + 250'000'000);
+    if (answer ? runner_.wait_answer_until(until) : runner_.wait_until(until)) return true;
     if (proto::monotonic_ns() >= deadline_ns || shared_.stop.load(std::memory_order_acquire)) return false;
   }
 }
 
-AdaptationWorker::TurnEnd AdaptationWorker::finish_turn() {
-  StrategyRunner::Result r = runner_.take();
+AdaptationWorker::TurnEnd AdaptationWorker::take_answer() {
+  StrategyRunner::Result r = runner_.take_answer();
   busy_since_ns_ = 0;
   retired_.reset();  // its last tell is done
   TurnEnd end;
-  end.strategy_us = static_cast<double>(r.finished_ns - r.started_ns) / 1e3;
+  end.strategy_us = static_cast<double>(r.asked_ns - r.started_ns) / 1e3;
   end.started_ns = r.started_ns, end.woke_ns = r.woke_ns, end.told_ns = r.told_ns, end.best_ns = r.best_ns;
-  end.saved_ns = r.saved_ns, end.finished_ns = r.finished_ns;
+  end.asked_ns = r.asked_ns;
   last_turn_s_ = end.strategy_us / 1e6;
   max_turn_s_ = std::max(max_turn_s_, last_turn_s_);
   ++turns_;
@@ -472,14 +472,26 @@ AdaptationWorker::TurnEnd AdaptationWorker::finish_turn() {
     best_.reset();
     plugin_error("best", r.best.message, r.best.code, state_.operations);
   }
-  if (r.save.ok()) {
-    state_.strategy_state = std::move(r.state);
-    state_.strategy_untold = 0;
-  } else {
-    plugin_error("save_state", r.save.message, r.save.code, state_.operations);
-  }
   // Only the strategy's plan: the plant's fallback, the best θ̂'s profile, is the caller's.
   publish_next(r, plan_R_hat_);
+  return end;
+}
+
+std::int64_t AdaptationWorker::take_saved() {
+  StrategyRunner::Saved s = runner_.take_saved();
+  if (s.save.ok()) {
+    state_.strategy_state = std::move(s.state);
+    state_.strategy_untold = 0;
+  } else {
+    plugin_error("save_state", s.save.message, s.save.code, state_.operations);
+  }
+  return s.saved_ns;
+}
+
+AdaptationWorker::TurnEnd AdaptationWorker::finish_turn() {
+  TurnEnd end;
+  if (!runner_.saving()) end = take_answer();
+  end.saved_ns = take_saved();
   return end;
 }
 
@@ -525,34 +537,34 @@ void AdaptationWorker::process(OpSlot* slot) {
   // at this boundary.
   const std::string planned_by = spec_.id;
 
+  const std::int64_t budget_ns = static_cast<std::int64_t>(options_.budget * 1e9);
+  const std::int64_t deadline_ns = slot->captured_ns + budget_ns;
+  std::int64_t waited_ns = 0, seen_ns = 0;
+  auto wait = [&](std::int64_t until_ns, bool answer) {
+    const std::int64_t from = proto::monotonic_ns();
+    const bool done = wait_for_turn(until_ns, answer);
+    seen_ns = proto::monotonic_ns();
+    waited_ns += seen_ns - from;
+    return done;
+  };
+  // This operation played the answer of a turn whose save_state has not ended (it normally ends microseconds
+  // after the answer, see below): only an idle runner takes the next turn, so it is waited for within the
+  // first part of the budget. If it still runs then, this operation is not told (its measurement is lost to
+  // the strategy) and, once the save has ended, the strategy is asked again: its ask is pure, so it asks the
+  // θ̂ just played, and the next operation plays and tells it (docs/daemon.md, "The pairing rule").
+  if (slot->kind == PlayedKind::planned && runner_.saving() &&
+      wait(slot->captured_ns + static_cast<std::int64_t>(kFallbackAfter * budget_ns), false))
+    take_saved();
   // First the strategy's turn, so that it runs while the rest is computed here: an operation that played the
   // strategy's ask (or its §7 fallback) is told; the others (late, paused, safe, unknown) were not asked.
   const bool turn = slot->kind == PlayedKind::planned && !runner_.busy();
-  if (turn) {
-    next_published_ = false;
-    begin_turn(slot);
-  }
+  if (slot->kind == PlayedKind::planned) next_published_ = false;  // its plan is used (not told: ask again)
+  if (turn) begin_turn(slot);
   // A change at this boundary moved the strategy that planned this operation to retired_, for its last tell:
   // the record keeps a copy of its problem (retired_ goes when the turn is taken).
   std::optional<StrategyProblem> retired_problem;
   if (turn && retired_) retired_problem = retired_->problem();
   const StrategyProblem& planned_problem = retired_problem ? *retired_problem : strategy_->problem();
-
-  OperationMetrics m;
-  if (slot->has_truth) {
-    m = compute_metrics(cfg.timeline, slot->truth_rho, cfg.plant.contact, slot->planned.profile, c, slot->truth);
-  } else {
-    // A driver: only what the capture carries.
-    const Profile& pr = slot->planned.profile;
-    m.J = cost_im(c.i.data(), pr.y2_hat.data(), c.i.size(), cfg.timeline.f_s);
-    m.v_c = c.impact_measured ? c.v_c : OperationMetrics::kNaN;
-    m.v_c_first = c.impact_measured ? c.v_c_first : OperationMetrics::kNaN;
-    m.closed_in_window = c.closed_known && c.closed;
-    m.failure = c.failure;
-    m.clipped_samples = c.u.empty() ? pr.clipped : c.clipped;  // flux actuation: the driver loop's rails
-    m.R_hat = c.R_hat;
-  }
-  if (!predicted) m.J = OperationMetrics::kNaN;
 
   // §5: the next operation uses this operation's R̂. A failed measurement (NaN) keeps the previous one, and
   // so does an implausible one, which is counted and reported as a plant error: a resistance off by orders of
@@ -580,7 +592,6 @@ void AdaptationWorker::process(OpSlot* slot) {
     case PlayedKind::safe: ++n.safe; break;
     case PlayedKind::unknown: ++n.unknown_profile; break;
   }
-  if (m.clipped_samples > 0) ++n.clipped_operations;
   // The safety alarm counts what r2rd reads of the armature, as a strategy is told it.
   if (slot->closed.known) {
     if (!slot->closed.closed) {
@@ -589,7 +600,6 @@ void AdaptationWorker::process(OpSlot* slot) {
     } else {
       state_.consecutive_failures = 0;
     }
-    if (m.failure) ++n.failures;
     if (!state_.alarm && state_.consecutive_failures >= options_.max_consecutive_failures)
       raise_alarm(std::to_string(state_.consecutive_failures) +
                   " consecutive operations not closed in the window: the safe profile (constant " +
@@ -601,21 +611,12 @@ void AdaptationWorker::process(OpSlot* slot) {
   // The fallback, the best θ̂'s profile with this capture's R̂, is what the plant plays if it needs a profile
   // before the answer comes: made at once when the turn has not answered within the first part of the budget,
   // else after the strategy's plan (off the capture → profile path; paused and later late operations use it).
-  const std::int64_t budget_ns = static_cast<std::int64_t>(options_.budget * 1e9);
-  const std::int64_t deadline_ns = slot->captured_ns + budget_ns;
-  std::int64_t waited_ns = 0, seen_ns = 0;
-  auto wait = [&](std::int64_t until_ns) {
-    const std::int64_t from = proto::monotonic_ns();
-    const bool done = wait_for_turn(until_ns);
-    seen_ns = proto::monotonic_ns();
-    waited_ns += seen_ns - from;
-    return done;
-  };
-  const bool early = turn && wait(slot->captured_ns + static_cast<std::int64_t>(kFallbackAfter * budget_ns));
+  const bool early = turn && wait(slot->captured_ns + static_cast<std::int64_t>(kFallbackAfter * budget_ns), true);
   const std::int64_t best_ns = early ? 0 : publish_best();
-  const bool in_time = early || (turn && wait(deadline_ns));
+  const bool in_time = early || (turn && wait(deadline_ns, true));
+  const std::int64_t answer_seen_ns = seen_ns;
   TurnEnd end;
-  if (in_time) end = finish_turn();
+  if (in_time) end = take_answer();
   if (early) publish_best();
   // When the first profile the plant may play for the next operation was ready: the strategy's plan when it
   // came first (or by the deadline), else the best θ̂'s.
@@ -627,10 +628,35 @@ void AdaptationWorker::process(OpSlot* slot) {
   if (turn && !in_time) ++n.late_answers;
   if (ready_ns > deadline_ns) ++n.deadline_missed;  // 0: nothing feasible, the plant keeps its previous best
 
+  // The operation's metrics, for its record and the adequacy monitor: after the next profile, which does not
+  // need them (its θ7 is this capture's R̂, the strategy computes its own cost from the observation).
+  OperationMetrics m;
+  if (slot->has_truth) {
+    m = compute_metrics(cfg.timeline, slot->truth_rho, cfg.plant.contact, slot->planned.profile, c, slot->truth);
+  } else {
+    // A driver: only what the capture carries.
+    const Profile& pr = slot->planned.profile;
+    m.J = cost_im(c.i.data(), pr.y2_hat.data(), c.i.size(), cfg.timeline.f_s);
+    m.v_c = c.impact_measured ? c.v_c : OperationMetrics::kNaN;
+    m.v_c_first = c.impact_measured ? c.v_c_first : OperationMetrics::kNaN;
+    m.closed_in_window = c.closed_known && c.closed;
+    m.failure = c.failure;
+    m.clipped_samples = c.u.empty() ? pr.clipped : c.clipped;  // flux actuation: the driver loop's rails
+    m.R_hat = c.R_hat;
+  }
+  if (!predicted) m.J = OperationMetrics::kNaN;
+  if (m.clipped_samples > 0) ++n.clipped_operations;
+  if (slot->closed.known && m.failure) ++n.failures;
+
   // Only operations the strategy planned say anything about its model: late, paused and safe profiles are not
   // judged (a NaN J never counts anyway). After the next profile: it does not change it.
   if (slot->kind == PlayedKind::planned && predicted)
     observe_adequacy(slot->operation, m.J, c, slot->planned.profile, slot->planned.used);
+
+  // The turn's save_state ran while the plan and the fallback were made: the record carries the state it saved
+  // when it has ended by then (else the state from before the turn, with strategy_untold, and the state after
+  // it is written when the save ends; "Persistence").
+  if (in_time && runner_.saving() && wait(deadline_ns + budget_ns, false)) end.saved_ns = take_saved();
 
   RecordInput in;
   in.slot = slot;
@@ -654,10 +680,15 @@ void AdaptationWorker::process(OpSlot* slot) {
     o.body["strategy_us"] = end.strategy_us;
     // Where capture → the strategy's plan went, piece by piece (docs/performance.md#daemon).
     auto us = [](std::int64_t from, std::int64_t to) { return static_cast<double>(to - from) / 1e3; };
-    o.body["turn_us"] = {{"begin", us(slot->captured_ns, end.started_ns)}, {"wake", us(end.started_ns, end.woke_ns)},
-                         {"tell", us(end.woke_ns, end.told_ns)},          {"best", us(end.told_ns, end.best_ns)},
-                         {"save", us(end.best_ns, end.saved_ns)},         {"ask", us(end.saved_ns, end.finished_ns)},
-                         {"seen", us(end.finished_ns, seen_ns)},          {"plan", us(seen_ns, next_ready_ns_)}};
+    // begin .. plan add up to capture → the strategy's plan; save ran after the answer, off that path.
+    o.body["turn_us"] = {{"begin", us(slot->captured_ns, end.started_ns)},
+                         {"wake", us(end.started_ns, end.woke_ns)},
+                         {"tell", us(end.woke_ns, end.told_ns)},
+                         {"best", us(end.told_ns, end.best_ns)},
+                         {"ask", us(end.best_ns, end.asked_ns)},
+                         {"seen", us(end.asked_ns, answer_seen_ns)},
+                         {"plan", us(answer_seen_ns, next_ready_ns_)},
+                         {"save", end.saved_ns > 0 ? json(us(end.asked_ns, end.saved_ns)) : json(nullptr)}};
   }
   if (ready_ns > 0)
     o.body["compute_us"] = static_cast<double>(std::max<std::int64_t>(0, ready_ns - slot->captured_ns)) / 1e3;
@@ -721,10 +752,15 @@ void AdaptationWorker::run() {
       }
       take_commands();
     }
+    if (runner_.answered()) {
+      // A late answer: it becomes the next plan now.
+      take_answer();
+      did = true;
+    }
     if (runner_.finished()) {
-      // A late answer: it becomes the next plan now, and the state it saved is persisted (the records went
-      // before it, with the state from before this turn).
-      finish_turn();
+      // A late turn's save (or one that ended after its record): the state it saved is persisted (the records
+      // went before it, with the state from before this turn).
+      take_saved();
       WorkerOutput o;
       o.kind = WorkerOutput::Kind::state;
       o.operation = state_.operations;
@@ -761,11 +797,12 @@ void AdaptationWorker::run() {
     } else {
       abandoned_ = true;
       char text[200];
+      const bool saving = runner_.saving() || runner_.answered();  // else its tell, best or ask
       std::snprintf(text, sizeof text,
-                    "no answer at the stop after %.2f s (daemon.safety.stop_timeout %.3g s): the call is abandoned; "
+                    "%s at the stop after %.2f s (daemon.safety.stop_timeout %.3g s): the call is abandoned; "
                     "the state file keeps the strategy from before it",
-                    runner_.running_s(), options_.stop_timeout);
-      plugin_error("ask", text, nullptr, shared_.next_operation.load());
+                    saving ? "save_state has not returned" : "no answer", runner_.running_s(), options_.stop_timeout);
+      plugin_error(saving ? "save_state" : "ask", text, nullptr, shared_.next_operation.load());
     }
   }
   shared_.worker_done.store(true);

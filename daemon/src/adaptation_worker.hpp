@@ -69,13 +69,18 @@ class AdaptationWorker {
     bool told = true;        // false: its tell failed
     std::string tell_error;  // the plugin's message then
     double strategy_us = 0;  // how long the turn took
-    // Its pieces (CLOCK_MONOTONIC ns, StrategyRunner::Result): the records' turn_us.
-    std::int64_t started_ns = 0, woke_ns = 0, told_ns = 0, best_ns = 0, saved_ns = 0, finished_ns = 0;
+    // Its pieces (CLOCK_MONOTONIC ns, StrategyRunner::Result; saved_ns 0 while the save runs): turn_us.
+    std::int64_t started_ns = 0, woke_ns = 0, told_ns = 0, best_ns = 0, asked_ns = 0, saved_ns = 0;
   };
-  // Takes a finished turn: its errors, best θ̂, saved state, and its ask as the next plan.
+  // Takes the turn's answer: its errors, best θ̂, and its ask as the next plan (the runner is saving then).
+  TurnEnd take_answer();
+  // Takes the turn's saved state (the runner has finished); when it was saved (CLOCK_MONOTONIC ns).
+  std::int64_t take_saved();
+  // Takes a finished turn: its answer (unless taken already) and its saved state.
   TurnEnd finish_turn();
-  // Waits for the running turn until `deadline_ns` (or a stop); true when it has finished.
-  bool wait_for_turn(std::int64_t deadline_ns);
+  // Waits for the running turn's answer (`answer`) or its end until `deadline_ns` (or a stop); true when it is
+  // there.
+  bool wait_for_turn(std::int64_t deadline_ns, bool answer = false);
   std::optional<StrategyInstance> apply_pending();
   void apply_reload(const WorkerCommand& c, std::optional<StrategyInstance>* replacement);
   void publish_next(const StrategyRunner::Result& r, double R_hat);

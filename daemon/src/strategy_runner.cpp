@@ -40,7 +40,9 @@ void StrategyRunner::set_observation(const Observation& o) {
 void StrategyRunner::start(const Turn& turn) {
   turn_ = turn;
   started_ = true;
+  answer_taken_ = false;
   started_ns_ = proto::monotonic_ns();
+  answered_.store(false, std::memory_order_relaxed);
   finished_.store(false, std::memory_order_relaxed);
   {
     // The runner holds this lock only to take a turn, and it is idle now (waiting for one): no wait here.
@@ -50,25 +52,38 @@ void StrategyRunner::start(const Turn& turn) {
   cv_.notify_one();
 }
 
-bool StrategyRunner::wait_until(std::int64_t deadline_ns) {
+bool StrategyRunner::wait_for(const std::atomic<bool>& flag, std::int64_t deadline_ns) {
   for (;;) {
-    if (finished_.load(std::memory_order_acquire)) return true;
+    if (flag.load(std::memory_order_acquire)) return true;
     const std::int64_t left = deadline_ns - proto::monotonic_ns();
     if (left <= 0) return false;
-    pollfd p{answered_.fd(), POLLIN, 0};
+    pollfd p{signal_.fd(), POLLIN, 0};
     const timespec t{static_cast<time_t>(left / 1'000'000'000), static_cast<long>(left % 1'000'000'000)};
-    if (::ppoll(&p, 1, &t, nullptr) > 0) answered_.drain();  // an older turn's signal, or this one's: look again
+    if (::ppoll(&p, 1, &t, nullptr) > 0) signal_.drain();  // an older signal, or this one's: look again
   }
 }
+
+bool StrategyRunner::wait_answer_until(std::int64_t deadline_ns) {
+  return answer_taken_ || wait_for(answered_, deadline_ns);
+}
+
+bool StrategyRunner::wait_until(std::int64_t deadline_ns) { return wait_for(finished_, deadline_ns); }
 
 double StrategyRunner::running_s() const {
   return started_ ? static_cast<double>(proto::monotonic_ns() - started_ns_) / 1e9 : 0.0;
 }
 
-StrategyRunner::Result StrategyRunner::take() {
-  started_ = false;
-  finished_.store(false, std::memory_order_relaxed);
+StrategyRunner::Result StrategyRunner::take_answer() {
+  answer_taken_ = true;
   return std::move(result_);
+}
+
+StrategyRunner::Saved StrategyRunner::take_saved() {
+  started_ = false;
+  answer_taken_ = false;
+  answered_.store(false, std::memory_order_relaxed);
+  finished_.store(false, std::memory_order_relaxed);
+  return std::move(saved_);
 }
 
 void StrategyRunner::loop() {
@@ -85,8 +100,7 @@ void StrategyRunner::loop() {
     Result r;
     r.started_ns = started_ns_;
     r.woke_ns = proto::monotonic_ns();
-    // The order of one boundary (§7's ask → operate → tell, then the next ask): the state saved is the
-    // strategy's after its last tell and before its next ask, so a restart that loads it asks the same θ̂.
+    // The order of one boundary (§7's ask → operate → tell, then the next ask).
     if (t.told != nullptr) {
       r.operation = t.operation;
       r.tell = t.told->tell(observation_);
@@ -94,14 +108,21 @@ void StrategyRunner::loop() {
     r.told_ns = t.told != nullptr ? proto::monotonic_ns() : r.woke_ns;
     r.best = t.planner->best(&r.best_theta, &r.best_cost);
     r.best_ns = proto::monotonic_ns();
-    r.save = t.planner->save_state(&r.state);
-    r.saved_ns = proto::monotonic_ns();
     r.ask = t.planner->ask(&r.theta);
-    r.finished_ns = proto::monotonic_ns();
+    r.asked_ns = proto::monotonic_ns();
     result_ = std::move(r);
-    finished_.store(true, std::memory_order_release);
-    answered_.signal();
+    answered_.store(true, std::memory_order_release);
+    signal_.signal();
     done_.signal();  // the worker's loop takes a late answer
+    // The state after the tell: ask is pure (strategy_abi.h), so saving after it saves the same state, and a
+    // restart that loads it asks the θ̂ just answered. Off the capture → profile path.
+    Saved s;
+    s.save = t.planner->save_state(&s.state);
+    s.saved_ns = proto::monotonic_ns();
+    saved_ = std::move(s);
+    finished_.store(true, std::memory_order_release);
+    signal_.signal();
+    done_.signal();
   }
 }
 

@@ -3,15 +3,18 @@
 // supplied (the best θ̂ so far when the answer is not there by the deadline, docs/daemon.md, "The deadline").
 //
 // One *turn* per operation boundary, in this order: tell the strategy the operation that played its ask (when
-// there is one), then best, save_state and ask of the strategy that plans next (the same one, or the one a
-// strategy change selected). One turn at a time; while it runs nobody else calls into either strategy (the ABI
-// allows one thread at a time per handle), so the worker keeps what it needs of the strategy (its best θ̂,
-// its saved state) from the previous turn's result.
+// there is one), then best and ask of the strategy that plans next (the same one, or the one a strategy change
+// selected): that is the *answer*, which the worker takes at once; then save_state of the planner, off the
+// capture → profile path. The ABI makes ask a pure function of the state, so the state saved after the ask is
+// the one after the tell: loaded after a restart, its ask is bitwise the one just answered (docs/daemon.md,
+// "Persistence"). One turn at a time; while it runs nobody else calls into either strategy (the ABI allows one
+// thread at a time per handle), so the worker keeps what it needs of the strategy (its best θ̂, its saved
+// state) from the previous turn's result.
 //
 // The worker never waits for a lock this thread may hold: under real time the worker runs SCHED_FIFO and this
-// thread does not, and a preempted holder would hold the worker up (priority inversion). A turn's end is an
-// atomic flag (release: the result is written first) and an eventfd the worker polls until its deadline; the
-// mutex only hands a new turn to this thread, which holds it just to take the turn.
+// thread does not, and a preempted holder would hold the worker up (priority inversion). The answer and the
+// save are atomic flags (release: the result is written first) and an eventfd the worker polls until its
+// deadline; the mutex only hands a new turn to this thread, which holds it just to take the turn.
 #pragma once
 
 #include <atomic>
@@ -34,19 +37,24 @@ class StrategyRunner {
     std::int64_t operation = 0;            // the operation told (0: none)
     StrategyInstance* planner = nullptr;   // best, save_state and ask of this one
   };
+  // The answer: what tell, best and ask said.
   struct Result {
     std::int64_t operation = 0;            // the operation told (0: none)
     StrategyStatus tell;                   // ok when nothing was told
     StrategyStatus best;
     Theta best_theta;
     double best_cost = 0;
-    StrategyStatus save;
-    std::string state;                     // save_state's bytes (when save is ok)
     StrategyStatus ask;
     Theta theta;                           // the ask's θ̂ (when ask is ok)
-    // CLOCK_MONOTONIC: start() was called, this thread took the turn, then each call ended (told_ns =
-    // woke_ns when nothing was told); finished_ns = the last of them. What the records' turn_us splits.
-    std::int64_t started_ns = 0, woke_ns = 0, told_ns = 0, best_ns = 0, saved_ns = 0, finished_ns = 0;
+    // CLOCK_MONOTONIC: start() was called, this thread took the turn, then each call ended (told_ns = woke_ns
+    // when nothing was told); asked_ns is the answer's. What the records' turn_us splits.
+    std::int64_t started_ns = 0, woke_ns = 0, told_ns = 0, best_ns = 0, asked_ns = 0;
+  };
+  // The planner's state, saved after the answer.
+  struct Saved {
+    StrategyStatus save;
+    std::string state;                     // save_state's bytes (when save is ok)
+    std::int64_t saved_ns = 0;             // CLOCK_MONOTONIC
   };
 
   // `done` is signalled when a turn finishes (the worker's wake-up); `samples` sizes the observation buffers.
@@ -62,29 +70,42 @@ class StrategyRunner {
   void set_observation(const Observation& observation);
   // Starts a turn. Only when !busy(); the strategies must outlive it and not be used until take().
   void start(const Turn& turn);
-  // Started and not taken yet (running, or finished and waiting for take()).
+  // Started and its save not taken yet (running, saving, or finished and waiting for take_saved()).
   bool busy() const { return started_; }
+  // The answer is there and not taken yet.
+  bool answered() const { return started_ && !answer_taken_ && answered_.load(std::memory_order_acquire); }
+  // The answer was taken; the save is running or waiting for take_saved().
+  bool saving() const { return started_ && answer_taken_; }
+  // The whole turn, the save included, has ended.
   bool finished() const { return started_ && finished_.load(std::memory_order_acquire); }
-  // Waits until the turn has finished or CLOCK_MONOTONIC reaches `deadline_ns`; true when it has finished.
+  // Wait until the answer is there (or was taken) / the whole turn has ended, or CLOCK_MONOTONIC reaches
+  // `deadline_ns`; true when it is.
+  bool wait_answer_until(std::int64_t deadline_ns);
   bool wait_until(std::int64_t deadline_ns);
   // Seconds since the running turn started (0 when idle).
   double running_s() const;
-  // The finished turn's result (only when finished()); the runner is idle again.
-  Result take();
+  // The answer (only when answered()); the runner is saving() then.
+  Result take_answer();
+  // The save (only when finished(), the answer taken); the runner is idle again.
+  Saved take_saved();
 
  private:
   void loop();
+  bool wait_for(const std::atomic<bool>& flag, std::int64_t deadline_ns);
 
   const WakeUp& done_;
-  WakeUp answered_;                 // signalled with finished_: what wait_until() polls
+  WakeUp signal_;                   // signalled with answered_ and finished_: what the waits poll
   // The worker's alone.
-  bool started_ = false;            // a turn to run or running (until take())
+  bool started_ = false;            // a turn to run or running (until take_saved())
+  bool answer_taken_ = false;
   std::int64_t started_ns_ = 0;
   Turn turn_;                       // written before start(), read by this thread after it
   Observation observation_;
   std::vector<double> i_, y2_hat_, u_;  // what observation_'s spans show
-  // Written by this thread before finished_ is set; read by the worker once it is.
+  // Written by this thread before answered_ / finished_ is set; read by the worker once it is.
   Result result_;
+  Saved saved_;
+  std::atomic<bool> answered_{false};
   std::atomic<bool> finished_{false};
   // Hands a turn over (and the destructor's quit).
   std::mutex mutex_;

@@ -76,17 +76,20 @@ TEST(Deadline, AFastStrategysRecordsAreThoseOfTheSynchronousLaw) {
         << "operation " << k;
     if (std::isfinite(capture.R_hat) && capture.R_hat > 0.0) R_hat = capture.R_hat;
   }
-  // Every turn ended in time, so its pieces are in the record and add up to capture → its plan (compute_us:
-  // with this budget the plan always comes before the best θ̂'s fallback).
+  // Every turn answered in time, so its pieces are in the record and add up to capture → its plan (compute_us:
+  // with this budget the plan always comes before the best θ̂'s fallback); its save_state came after the
+  // answer, and the record waited for it (it carries the state saved after that tell).
   for (const json& r : h) {
     ASSERT_TRUE(r["turn_us"].is_object()) << r.dump();
     double sum = 0.0;
-    for (const char* piece : {"begin", "wake", "tell", "best", "save", "ask", "seen", "plan"}) {
+    for (const char* piece : {"begin", "wake", "tell", "best", "ask", "seen", "plan"}) {
       ASSERT_TRUE(r["turn_us"][piece].is_number()) << piece << ": " << r.dump();
       EXPECT_GE(r["turn_us"][piece].get<double>(), 0.0) << piece << ": " << r.dump();
       sum += r["turn_us"][piece].get<double>();
     }
     EXPECT_NEAR(sum, r["compute_us"].get<double>(), 0.01) << r.dump();  // µs; the pieces are whole ns
+    ASSERT_TRUE(r["turn_us"]["save"].is_number()) << r.dump();
+    EXPECT_GE(r["turn_us"]["save"].get<double>(), 0.0) << r.dump();
   }
   // Nelder–Mead did move (a law that played θ_nom throughout would pass the comparison trivially).
   EXPECT_NE(theta_of(h.back()), theta_of(h.front()));

@@ -311,6 +311,128 @@ TEST(PluginFaultDeadlineCrash, AKillDuringASlowTellLosesOnlyThatTellAndTheStrate
   EXPECT_TRUE(h[6]["told"].get<bool>());
 }
 
+namespace {
+
+json state_on_disk(const fs::path& state_dir) {
+  const std::string state = read_text(state_dir / "state");
+  return json::parse(state.substr(state.find('\n') + 1));
+}
+
+// hold_save at 4: operations 1..4 are told; the turn after operation 4 answers cycle 5 (its plan is published
+// at once) and then holds in its save_state. Operation 5 plays cycle 5 while the save is still held: it cannot
+// be told (only an idle runner takes a turn). Returns the daemon's state file then.
+json play_past_a_held_save(Daemon& daemon, const fs::path& gate) {
+  daemon.start();
+  EXPECT_TRUE(daemon.ready()) << daemon.process.err();
+  Control c;
+  EXPECT_TRUE(c.connect(daemon.control()));
+  json done = c.result("operate", {{"n", 4}}, 60);
+  EXPECT_EQ(done["count"], 4) << done.dump();
+  EXPECT_TRUE(wait_until([&] { return fs::exists(gate.string() + ".held"); }, 30));
+  EXPECT_EQ(cycle_held(gate), 4);
+  done = c.result("operate", {{"n", 1}}, 60);
+  EXPECT_EQ(done["count"], 1) << done.dump();
+  return state_on_disk(daemon.state());
+}
+
+}  // namespace
+
+TEST(PluginFaultSave, ASlowSaveDoesNotHoldTheAnswerAndTheOperationPlayedMeanwhileIsAskedAgain) {
+  // The answer goes before the save (docs/daemon.md, "The pairing rule", "Persistence"): a held save_state does
+  // not hold the plan it follows; the records saved meanwhile carry the state from before the tell, and once
+  // the save ends the strategy asks again, the θ̂ it asked before (ask is pure), which the next operation plays
+  // and tells. Counted in operations: the gate decides when the save ends.
+  TempDir d;
+  const fs::path gate = d / "gate";
+  Daemon daemon{d, faulty_config(d, "{mode: hold_save, at: 4, gate: '" + gate.string() + "'}", "manual", kHeldBudget)};
+  const json held = play_past_a_held_save(daemon, gate);
+  EXPECT_EQ(held["operations"], 5) << held.dump();
+  EXPECT_EQ(held["strategy_untold"], 4) << held.dump();  // the state saved after the tell of operation 3
+  write_text(gate, "open\n");
+  Control c;
+  ASSERT_TRUE(c.connect(daemon.control()));
+  ASSERT_TRUE(wait_until([&] { return c.result("status")["adaptation"]["answer_with_plant"].get<bool>(); }, 30));
+  const json done = c.result("operate", {{"n", 2}}, 60);
+  ASSERT_EQ(done["count"], 2) << done.dump();
+  const json st = c.result("status");
+  EXPECT_EQ(st["counters"]["late"], 0) << st["counters"].dump();
+  EXPECT_EQ(st["counters"]["strategy_errors"], 0) << st["counters"].dump();
+  daemon.process.signal(SIGTERM);
+  ASSERT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
+  EXPECT_EQ(state_on_disk(daemon.state())["strategy_untold"], 0);
+
+  const std::vector<json> h = history_on_disk(daemon.state());
+  ASSERT_EQ(h.size(), 7u);
+  EXPECT_TRUE(contiguous(h));
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_DOUBLE_EQ(x1(h[static_cast<std::size_t>(k)]), x1_of_cycle(k + 1));
+    EXPECT_TRUE(h[static_cast<std::size_t>(k)]["told"].get<bool>());
+  }
+  // Operation 4's answer was in time; its save was not there when its record went.
+  EXPECT_FALSE(h[3]["answer_late"].get<bool>()) << h[3].dump();
+  EXPECT_TRUE(h[3]["turn_us"]["save"].is_null()) << h[3].dump();
+  // Operation 5 played that answer (cycle 5) and was not told; operation 6 plays cycle 5 again and tells it.
+  EXPECT_EQ(h[4]["kind"], "planned");
+  EXPECT_DOUBLE_EQ(x1(h[4]), x1_of_cycle(5));
+  EXPECT_FALSE(h[4]["told"].get<bool>()) << h[4].dump();
+  EXPECT_DOUBLE_EQ(x1(h[5]), x1_of_cycle(5)) << "asked again";
+  EXPECT_TRUE(h[5]["told"].get<bool>());
+  EXPECT_DOUBLE_EQ(x1(h[6]), x1_of_cycle(6));
+  EXPECT_TRUE(h[6]["told"].get<bool>());
+}
+
+TEST(PluginFaultSave, AKillDuringAHeldSaveResumesFromTheLastStateSaved) {
+  // The profile of the held turn's answer was used (operation 5) before its state was saved. Killed then, the
+  // restart loads the state saved after the tell of operation 3: it asks cycle 4 again, the two measurements
+  // whose state was not saved are lost to the strategy, and the ask/tell pairing goes on exactly.
+  TempDir d;
+  const fs::path gate = d / "gate";
+  Daemon daemon{d, faulty_config(d, "{mode: hold_save, at: 4, gate: '" + gate.string() + "'}", "manual", kHeldBudget)};
+  const json held = play_past_a_held_save(daemon, gate);
+  EXPECT_EQ(held["strategy_untold"], 4) << held.dump();
+  daemon.process.signal(SIGKILL);
+  daemon.process.wait(10);
+
+  write_text(gate, "open\n");  // the restarted strategy's saves pass
+  daemon.start();
+  ASSERT_TRUE(daemon.ready()) << daemon.process.err();
+  {
+    Control c;
+    ASSERT_TRUE(c.connect(daemon.control()));
+    const json done = c.result("operate", {{"n", 2}}, 60);
+    ASSERT_EQ(done["count"], 2) << done.dump();
+  }
+  daemon.process.signal(SIGTERM);
+  ASSERT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
+  EXPECT_NE(daemon.process.err().find("still taking operation 4's measurement"), std::string::npos)
+      << daemon.process.err();
+  const std::vector<json> h = history_on_disk(daemon.state());
+  ASSERT_EQ(h.size(), 7u);
+  EXPECT_TRUE(contiguous(h));
+  EXPECT_DOUBLE_EQ(x1(h[4]), x1_of_cycle(5));
+  EXPECT_DOUBLE_EQ(x1(h[5]), x1_of_cycle(4)) << "asked again after the lost save";
+  EXPECT_DOUBLE_EQ(x1(h[6]), x1_of_cycle(5));
+  EXPECT_TRUE(h[5]["told"].get<bool>());
+  EXPECT_TRUE(h[6]["told"].get<bool>());
+}
+
+TEST(PluginFaultSave, TheSplitOfATurnShowsWhereItsTimeWent) {
+  // An ask that sleeps 2 ms every cycle: the records' turn_us put those 2 ms in the ask, before the answer,
+  // and the save after it (its piece is there: the record waited for it).
+  TempDir d;
+  Daemon daemon{d, faulty_config(d, "{mode: slow_ask, at: 1, count: 0, seconds: 0.002}", "continuous")};
+  daemon.start({"--operations", "12"});
+  ASSERT_EQ(daemon.process.wait(60), 0) << daemon.process.err();
+  const std::vector<json> h = history_on_disk(daemon.state());
+  ASSERT_EQ(h.size(), 12u);
+  for (const json& r : h) {
+    ASSERT_TRUE(r["turn_us"].is_object()) << r.dump();
+    EXPECT_GE(r["turn_us"]["ask"].get<double>(), 2000.0) << r.dump();  // µs: the sleep
+    EXPECT_GE(r["strategy_us"].get<double>(), 2000.0) << r.dump();     // start → answer
+    EXPECT_TRUE(r["turn_us"]["save"].is_number()) << r.dump();
+  }
+}
+
 TEST(PluginFaultCrash, RestartedDaemonResumesFromThePersistedState) {
   TempDir d;
   // The crash happens once (a transient fault): the restarted process runs the same config on the same state.
