@@ -8,8 +8,8 @@
 // FastIntegrator::rk4 and rk4_held, so each lane gets the scalar bits). A lane whose interval is anything else
 // (an impact, a bounce, a take-off, t_near, leaving a stop, a refined step) finishes that interval in its own
 // integrator from where it stands, which is exactly what the scalar loop does; the pull-in after the window runs
-// in the lanes the same way. Only the plain plant of §2 on the fast integrator at one step per sample (the Monte Carlo's) joins
-// the lanes: any other relay runs its own execute().
+// in the lanes the same way. Only the plain plant of §2 on the fast integrator at one step per sample (the Monte
+// Carlo's) joins the lanes: any other relay runs its own execute().
 //
 // The lock-step step comes in two vector widths with the same bits: 2 doubles (SSE2, every x86-64 CPU) and 4
 // doubles (AVX2), chosen at run time by what the CPU has; R2R_SIMD=sse2 in the environment forces the first.

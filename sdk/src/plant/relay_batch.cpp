@@ -145,7 +145,8 @@ void RelayBatch::execute(std::span<SimulatedRelay* const> relays, std::span<cons
       const double h = std::min(fi[l]->step(), t_end - t);
       one_step[l] = t_end - t > 1e-15 && !(t_end - (t + h) > 1e-15);
       const Mode mode = hi.mode();
-      y.z.x[l] = x[0], y.v.x[l] = x[1], y.lambda.x[l] = x[2], y.h.x[l] = h, y.u.x[l] = u_of(std::min(l, n_lanes - 1));
+      y.z.x[l] = x[0], y.v.x[l] = x[1], y.lambda.x[l] = x[2], y.h.x[l] = h;
+      y.u.x[l] = u_of(std::min(l, n_lanes - 1));
       y.free.x[l] = mode == Mode::free ? -1 : 0;
       y.closed.x[l] = mode == Mode::held_closed ? -1 : 0;
       y.stop.x[l] = (mode == Mode::held_closed ? hi.dynamics().p.z_min : hi.dynamics().p.z_max);

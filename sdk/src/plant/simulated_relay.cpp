@@ -125,9 +125,6 @@ void SimulatedRelay::pull_in_and_finish(double u_end) {
   hi.finish(t_f, &trace_);
 }
 
-// RelayBatch plays the window of the plain path itself and hands each lane to this.
-template void SimulatedRelay::pull_in_and_finish<true>(double u_end);
-
 void SimulatedRelay::begin_play(std::size_t samples, const FluxReference* flux, Capture* out) {
   integrator_->start(&trace_, samples);
   out->i.resize(samples);
