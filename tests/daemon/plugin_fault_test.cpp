@@ -175,6 +175,31 @@ std::int64_t cycle_held(const fs::path& gate) {
   return t.empty() ? 0 : std::stoll(t);
 }
 
+// A kill -9 while a strategy call is held behind `gate`, then the gate opened, a restart, two operations and a
+// stop: the history on disk (7 operations from the tests' 5 before the kill), checked contiguous, and the stop
+// said that operation `held_operation`'s measurement was still being taken when it came.
+std::vector<json> kill_resume_and_play_two(Daemon& daemon, const fs::path& gate, int held_operation) {
+  daemon.process.signal(SIGKILL);
+  daemon.process.wait(10);
+  write_text(gate, "open\n");  // the restarted strategy's calls pass
+  daemon.start();
+  EXPECT_TRUE(daemon.ready()) << daemon.process.err();
+  {
+    Control c;
+    EXPECT_TRUE(c.connect(daemon.control()));
+    const json done = c.result("operate", {{"n", 2}}, 60);
+    EXPECT_EQ(done["count"], 2) << done.dump();
+  }
+  daemon.process.signal(SIGTERM);
+  EXPECT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
+  const std::string said = "still taking operation " + std::to_string(held_operation) + "'s measurement";
+  EXPECT_NE(daemon.process.err().find(said), std::string::npos) << daemon.process.err();
+  const std::vector<json> h = history_on_disk(daemon.state());
+  EXPECT_EQ(h.size(), 7u);
+  EXPECT_TRUE(contiguous(h));
+  return h;
+}
+
 class PluginFaultDeadline : public ::testing::TestWithParam<const char*> {};
 
 }  // namespace
@@ -285,25 +310,9 @@ TEST(PluginFaultDeadlineCrash, AKillDuringASlowTellLosesOnlyThatTellAndTheStrate
   const json payload = json::parse(state.substr(state.find('\n') + 1));
   EXPECT_EQ(payload["operations"], 5);
   EXPECT_EQ(payload["strategy_untold"], 5) << payload.dump();
-  daemon.process.signal(SIGKILL);
-  daemon.process.wait(10);
-
-  write_text(gate, "open\n");  // the restarted strategy's tell of operation 5 (its cycle 5 again) passes
-  daemon.start();
-  ASSERT_TRUE(daemon.ready()) << daemon.process.err();
-  {
-    Control c;
-    ASSERT_TRUE(c.connect(daemon.control()));
-    const json done = c.result("operate", {{"n", 2}}, 60);
-    ASSERT_EQ(done["count"], 2) << done.dump();
-  }
-  daemon.process.signal(SIGTERM);
-  ASSERT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
-  EXPECT_NE(daemon.process.err().find("still taking operation 5's measurement"), std::string::npos)
-      << daemon.process.err();
-  const std::vector<json> h = history_on_disk(daemon.state());
+  // The restarted strategy's tell of operation 5 (its cycle 5 again) passes.
+  const std::vector<json> h = kill_resume_and_play_two(daemon, gate, 5);
   ASSERT_EQ(h.size(), 7u);
-  EXPECT_TRUE(contiguous(h));
   EXPECT_DOUBLE_EQ(x1(h[4]), x1_of_cycle(5));
   EXPECT_DOUBLE_EQ(x1(h[5]), x1_of_cycle(5)) << "asked again after the lost tell";
   EXPECT_DOUBLE_EQ(x1(h[6]), x1_of_cycle(6));
@@ -390,25 +399,8 @@ TEST(PluginFaultSave, AKillDuringAHeldSaveResumesFromTheLastStateSaved) {
   Daemon daemon{d, faulty_config(d, "{mode: hold_save, at: 4, gate: '" + gate.string() + "'}", "manual", kHeldBudget)};
   const json held = play_past_a_held_save(daemon, gate);
   EXPECT_EQ(held["strategy_untold"], 4) << held.dump();
-  daemon.process.signal(SIGKILL);
-  daemon.process.wait(10);
-
-  write_text(gate, "open\n");  // the restarted strategy's saves pass
-  daemon.start();
-  ASSERT_TRUE(daemon.ready()) << daemon.process.err();
-  {
-    Control c;
-    ASSERT_TRUE(c.connect(daemon.control()));
-    const json done = c.result("operate", {{"n", 2}}, 60);
-    ASSERT_EQ(done["count"], 2) << done.dump();
-  }
-  daemon.process.signal(SIGTERM);
-  ASSERT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
-  EXPECT_NE(daemon.process.err().find("still taking operation 4's measurement"), std::string::npos)
-      << daemon.process.err();
-  const std::vector<json> h = history_on_disk(daemon.state());
+  const std::vector<json> h = kill_resume_and_play_two(daemon, gate, 4);  // the restarted strategy's saves pass
   ASSERT_EQ(h.size(), 7u);
-  EXPECT_TRUE(contiguous(h));
   EXPECT_DOUBLE_EQ(x1(h[4]), x1_of_cycle(5));
   EXPECT_DOUBLE_EQ(x1(h[5]), x1_of_cycle(4)) << "asked again after the lost save";
   EXPECT_DOUBLE_EQ(x1(h[6]), x1_of_cycle(5));

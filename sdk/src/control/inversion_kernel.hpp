@@ -4,6 +4,7 @@
 // function is shared between instruction sets.
 #pragma once
 
+#include "../vector_types.hpp"
 #include "inversion_phase.hpp"
 
 #if defined(__SSE2__)
@@ -17,18 +18,9 @@ namespace {
 // FlatInversion::at and held_point written in their order give their bits in every lane (the kernel files are
 // compiled with -ffp-contract=off; sqrtpd is correctly rounded like sqrtsd). The instants of a phase are
 // independent, so W of them are evaluated at once, and the phase's last instants (fewer than W) by the same
-// template on a double. (The vector types are spelled per width: GCC drops a vector_size that depends on a
-// template parameter.)
+// template on a double (the vector types: ../vector_types.hpp).
 template <int W>
-struct Vectors;
-template <>
-struct Vectors<2> {
-  using V = double __attribute__((vector_size(16)));
-};
-template <>
-struct Vectors<4> {
-  using V = double __attribute__((vector_size(32)));
-};
+using Vectors = simd::Vectors<W>;
 
 // Square root (std::sqrt) of a double and of each lane (sqrtpd, correctly rounded like sqrtsd).
 inline double root(double x) { return __builtin_sqrt(x); }

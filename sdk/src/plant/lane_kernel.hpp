@@ -1,9 +1,10 @@
 // The body of the lane step, for a vector of W doubles. Included only by the kernel files (lane_step_*.cpp), each
 // compiled for its own instruction set: everything here has internal linkage (an unnamed namespace), so each
-// kernel file gets its own copy and no function is shared between instruction sets. Nothing else may be included
-// here (a library's inline function would be compiled for AVX2 in one file and for the baseline in others).
+// kernel file gets its own copy and no function is shared between instruction sets. Nothing but types may be
+// included here (a library's inline function would be compiled for AVX2 in one file and for the baseline in others).
 #pragma once
 
+#include "../vector_types.hpp"
 #include "lane_step.hpp"
 
 namespace r2r::lanes {
@@ -14,19 +15,8 @@ namespace {
 // kLanes lanes are G vectors, and each stage runs over all G before the next, so that the core overlaps G
 // independent dependency chains. No FMA: the kernel files are compiled with -ffp-contract=off, and the x86
 // targets here (SSE2, AVX2 without -mfma) have no fused multiply-add to contract into.
-// (The vector types are spelled per width: GCC drops a vector_size whose size depends on a template parameter.)
 template <int W>
-struct Vectors;
-template <>
-struct Vectors<2> {
-  using V = double __attribute__((vector_size(16)));
-  using M = decltype(V{} < V{});  // the lane masks (GCC: long, Clang: long long)
-};
-template <>
-struct Vectors<4> {
-  using V = double __attribute__((vector_size(32)));
-  using M = decltype(V{} < V{});
-};
+using Vectors = simd::Vectors<W>;
 
 template <int W>
 struct Kernel {
