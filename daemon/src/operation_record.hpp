@@ -23,7 +23,8 @@ struct RecordInput {
   bool told = false;
   std::string strategy_error;       // "" when ask/tell went fine
   double compute_us = std::nan("");  // capture received → the next operation's profile ready, µs
-  double adapt_us = std::nan("");    // of which the worker's own computing, µs
+  double adapt_us = std::nan("");    // the worker's own computing for the operation (waits excluded; its
+                                     // metrics come after the next profile, so it can exceed compute_us), µs
   bool alarm = false;
   int consecutive_failures = 0;
   bool R_hat_rejected = false;      // the capture's R̂ was implausible: the next operation keeps the previous

@@ -451,7 +451,8 @@ int Supervisor::run() {
     std::sort(compute_us_.begin(), compute_us_.end());
     std::sort(adapt_us_.begin(), adapt_us_.end());
     spdlog::info("capture -> next profile over {} planned operations: p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us "
-                 "(of which the worker's computing: p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us)",
+                 "(the worker's own computing per operation, some of it after the profile: p50 {:.0f} us, "
+                 "p99 {:.0f} us, max {:.0f} us)",
                  compute_us_.size(), q(compute_us_, 0.5), q(compute_us_, 0.99), compute_us_.back(), q(adapt_us_, 0.5),
                  q(adapt_us_, 0.99), adapt_us_.back());
   }
