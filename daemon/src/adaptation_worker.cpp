@@ -694,6 +694,10 @@ void AdaptationWorker::process(OpSlot* slot) {
     o.body["compute_us"] = static_cast<double>(std::max<std::int64_t>(0, ready_ns - slot->captured_ns)) / 1e3;
   o.body["adapt_us"] = static_cast<double>(proto::monotonic_ns() - t0 - waited_ns) / 1e3;
   o.body["received_us"] = static_cast<double>(t0 - slot->captured_ns) / 1e3;
+  // Capture → the worker's poll returned, when the capture came while it slept; null when it was still on
+  // earlier work (then all of received_us is that work).
+  const bool asleep = slept_ns_ <= slot->captured_ns && slot->captured_ns <= woke_ns_;
+  o.body["woke_us"] = asleep ? json(static_cast<double>(woke_ns_ - slot->captured_ns) / 1e3) : json(nullptr);
   o.state = snapshot();
 
   shared_.returned_ops.push(slot);
@@ -780,7 +784,10 @@ void AdaptationWorker::run() {
     if (did) refresh_status();
     if (shared_.executor_done.load() && shared_.to_worker.empty()) break;
     pollfd p{shared_.wake_worker.fd(), POLLIN, 0};
-    if (::poll(&p, 1, 250) > 0) shared_.wake_worker.drain();
+    slept_ns_ = proto::monotonic_ns();
+    const int ready = ::poll(&p, 1, 250);
+    woke_ns_ = proto::monotonic_ns();
+    if (ready > 0) shared_.wake_worker.drain();
   }
   // A turn still running at the stop is waited for daemon.safety.stop_timeout, then abandoned: the plugin's
   // thread cannot be interrupted, so it is left running (and the strategy with it) until the process exits.

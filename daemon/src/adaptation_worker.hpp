@@ -132,6 +132,9 @@ class AdaptationWorker {
   bool abandoned_ = false;
   std::int64_t next_ready_ns_ = 0;    // when the last next plan was published
   std::int64_t busy_since_ns_ = 0;    // the running turn's start (0: none)
+  // The worker's last sleep for work (poll on wake_worker), CLOCK_MONOTONIC: a record tells from them whether its
+  // capture found the worker asleep (then received_us is mostly the kernel waking it: woke_us) or still busy.
+  std::int64_t slept_ns_ = 0, woke_ns_ = 0;
   std::int64_t turns_ = 0;
   double max_turn_s_ = 0, last_turn_s_ = 0;
   PersistedState state_;

@@ -65,6 +65,7 @@ json make_record(const RecordInput& in) {
   r["compute_us"] = number(in.compute_us);
   r["adapt_us"] = number(in.adapt_us);
   r["received_us"] = nullptr;  // the worker sets it: capture → the worker started on it
+  r["woke_us"] = nullptr;      // the worker sets it: capture → its wake-up (null: it was busy, not asleep)
   r["alarm"] = in.alarm;
   r["consecutive_failures"] = in.consecutive_failures;
   return r;

@@ -90,6 +90,13 @@ TEST(Deadline, AFastStrategysRecordsAreThoseOfTheSynchronousLaw) {
     EXPECT_NEAR(sum, r["compute_us"].get<double>(), 0.01) << r.dump();  // µs; the pieces are whole ns
     ASSERT_TRUE(r["turn_us"]["save"].is_number()) << r.dump();
     EXPECT_GE(r["turn_us"]["save"].get<double>(), 0.0) << r.dump();
+    // The hand-over: when the capture found the worker asleep, its wake-up is a part of it (same clock).
+    ASSERT_TRUE(r["received_us"].is_number()) << r.dump();
+    EXPECT_GE(r["received_us"].get<double>(), 0.0) << r.dump();
+    if (!r["woke_us"].is_null()) {
+      EXPECT_GE(r["woke_us"].get<double>(), 0.0) << r.dump();
+      EXPECT_LE(r["woke_us"].get<double>(), r["received_us"].get<double>()) << r.dump();
+    }
   }
   // Nelder–Mead did move (a law that played θ_nom throughout would pass the comparison trivially).
   EXPECT_NE(theta_of(h.back()), theta_of(h.front()));
