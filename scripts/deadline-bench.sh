@@ -3,8 +3,8 @@
 # optionally under a CPU hog (one busy loop per core, at the same niceness as r2rd). Prints one Markdown row:
 # p50 / p99 / max of the records' compute_us (capture → the profile the next operation plays, docs/daemon.md
 # "Deadline") and of strategy_us (the strategy's turn), and the counters late / late_answers / deadline_missed;
-# then a line that splits capture → the strategy's plan into the records' received_us and turn_us pieces (save
-# is off that path: it runs after the answer).
+# then a line that splits capture → the strategy's plan into the records' received_us, woke_us and turn_us pieces
+# (save is off that path: it runs after the answer), and one that sorts the operations over 1 ms by cause.
 # Measured, never asserted: docs/performance.md#daemon quotes its rows.
 #
 #   scripts/deadline-bench.sh STRATEGY sim|driver RATE_HZ OPERATIONS idle|hog [rt]
@@ -88,10 +88,25 @@ print(f"| {name} | {len(recs)} | {q(c,.5):.0f} | {q(c,.99):.0f} | {max(c):.0f} |
       f"{sum(x > 1000 for x in c)} | {float(t1)-float(t0):.0f} s | {lb} → {la} |")
 # Where capture → the strategy's plan went (the records' received_us and turn_us, p50 / p99 µs; turn_us only
 # for the turns that ended within the budget).
-pieces = [("received", [r["received_us"] for r in recs if r.get("received_us") is not None])]
+pieces = [("received", [r["received_us"] for r in recs if r.get("received_us") is not None]),
+          ("woke", [r["woke_us"] for r in recs if r.get("woke_us") is not None])]
 turns = [r["turn_us"] for r in recs if r.get("turn_us")]
 for k in ("begin", "wake", "tell", "best", "save", "ask", "seen", "plan"):
     pieces.append((k, [t[k] for t in turns if t.get(k) is not None]))
 print("  split p50 / p99 µs: " + ", ".join(f"{k} {q(v,.5):.1f} / {q(v,.99):.1f}" for k, v in pieces if v))
+# The operations over 1 ms by the piece that took most of them: a thread woken late (the worker at the capture,
+# woke_us; the strategy's thread at its turn, turn_us.wake; the worker at the answer, turn_us.seen: the
+# kernel's wake-up latency, scripts/latency-floor.sh), the worker still on earlier work at the capture
+# (received_us without woke_us), or the rest (the strategy's calls, the plan).
+over = [r for r in recs if r.get("compute_us") is not None and r["compute_us"] > 1000]
+causes = {"worker woken": 0, "strategy thread woken": 0, "worker woken by the answer": 0, "worker busy": 0, "other": 0}
+for r in over:
+    half, t = 0.5 * r["compute_us"], r.get("turn_us") or {}
+    if (r.get("woke_us") or 0) > half: causes["worker woken"] += 1
+    elif (t.get("wake") or 0) > half: causes["strategy thread woken"] += 1
+    elif (t.get("seen") or 0) > half: causes["worker woken by the answer"] += 1
+    elif r.get("woke_us") is None and (r.get("received_us") or 0) > half: causes["worker busy"] += 1
+    else: causes["other"] += 1
+print(f"  over 1 ms: {len(over)}: " + ", ".join(f"{k} {v}" for k, v in causes.items()))
 PY
 grep -h "strategy turns:\|real time" "$work/r2rd.log" | sed 's/^[^]]*] */  r2rd: /' || true

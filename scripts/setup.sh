@@ -13,6 +13,8 @@ packages=(
   # r2r-sim export (HDF5 C API) and its read-back test (h5py, pandas from Debian's python3); the Debian package
   # build and smoke test (cpack: dpkg-shlibdeps; scripts/deb-test.sh).
   libhdf5-dev python3-h5py python3-pandas dpkg-dev
+  # the machine's wake-up latency beside r2rd's deadline bench (cyclictest: scripts/latency-floor.sh).
+  rt-tests
 )
 
 missing=()
