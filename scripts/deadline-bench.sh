@@ -15,7 +15,8 @@
 # with strategy.id, daemon.sim.rate (and realtime) set. r2rd, the driver and the hog run at the niceness
 # R2R_BENCH_NICE (default 0); R2R_BUILD is the build directory (default build); R2R_BENCH_HOG_RUNNING=1 when the
 # caller runs the hog itself; R2R_BENCH_SED one more sed expression for the config, R2R_BENCH_TAG a suffix of
-# the run's name. Each run's files stay in
+# the run's name; R2R_BENCH_CPUS a CPU list (taskset -c) for r2rd and the driver, e.g. 0 to keep every hand-over on
+# one processor (the hog stays one loop per core). Each run's files stay in
 # /tmp/r2r-deadline-bench/<name>/ until the next run of that name.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -51,16 +52,19 @@ if [ "$load" = hog ] && [ -z "${R2R_BENCH_HOG_RUNNING:-}" ]; then
   done
 fi
 
+pin=()
+[ -z "${R2R_BENCH_CPUS:-}" ] || pin=(taskset -c "$R2R_BENCH_CPUS")
+
 load_before=$(cut -d' ' -f1-3 /proc/loadavg)
 t0=$(date +%s.%N)
 args=(-c "$work/r2rd.yaml" --state-dir "$state" --socket "$work/c.sock" -n "$ops")
 if [ "$plant" = sim ]; then
-  nice -n "$nice" "$build/bin/r2rd" "${args[@]}" 2>"$work/r2rd.log"
+  "${pin[@]}" nice -n "$nice" "$build/bin/r2rd" "${args[@]}" 2>"$work/r2rd.log"
 else
-  nice -n "$nice" "$build/bin/r2rd" "${args[@]}" --plant socket --driver-socket "$work/d.sock" 2>"$work/r2rd.log" &
+  "${pin[@]}" nice -n "$nice" "$build/bin/r2rd" "${args[@]}" --plant socket --driver-socket "$work/d.sock" 2>"$work/r2rd.log" &
   daemon=$!
   period=$(python3 -c "print(1.0 / $rate)")
-  nice -n "$nice" "$build/bin/r2r-fake-driver" -s "$work/d.sock" -c "$work/r2rd.yaml" -n "$ops" --period "$period" \
+  "${pin[@]}" nice -n "$nice" "$build/bin/r2r-fake-driver" -s "$work/d.sock" -c "$work/r2rd.yaml" -n "$ops" --period "$period" \
     2>"$work/driver.log"
   wait "$daemon"
 fi
@@ -94,19 +98,27 @@ turns = [r["turn_us"] for r in recs if r.get("turn_us")]
 for k in ("begin", "wake", "tell", "best", "save", "ask", "seen", "plan"):
     pieces.append((k, [t[k] for t in turns if t.get(k) is not None]))
 print("  split p50 / p99 µs: " + ", ".join(f"{k} {q(v,.5):.1f} / {q(v,.99):.1f}" for k, v in pieces if v))
-# The operations over 1 ms by the piece that took most of them: a thread woken late (the worker at the capture,
-# woke_us; the strategy's thread at its turn, turn_us.wake; the worker at the answer, turn_us.seen: the
-# kernel's wake-up latency, scripts/latency-floor.sh), the worker still on earlier work at the capture
-# (received_us without woke_us), or the rest (the strategy's calls, the plan).
+# The operations over 1 ms by the piece that took more than half of each: a thread woken late (the worker at the
+# capture, woke_us; the strategy's thread at its turn, turn_us.wake; the worker at the answer, turn_us.seen; the
+# worker's timed wait for an answer that did not come, which ends at half the budget: the kernel's wake-up
+# latency, scripts/latency-floor.sh), the worker's own computing (adapt_us), the strategy's calls (tell, best,
+# ask), the worker still on earlier work at the capture (received_us without woke_us), or none of these.
 over = [r for r in recs if r.get("compute_us") is not None and r["compute_us"] > 1000]
-causes = {"worker woken": 0, "strategy thread woken": 0, "worker woken by the answer": 0, "worker busy": 0, "other": 0}
+causes = {"worker woken": 0, "strategy thread woken": 0, "worker woken by the answer": 0,
+          "worker's timed wait overran": 0, "worker computing": 0, "strategy's calls": 0, "worker busy": 0,
+          "other": 0}
 for r in over:
     half, t = 0.5 * r["compute_us"], r.get("turn_us") or {}
+    waited = r["compute_us"] - (r.get("received_us") or 0) - (r.get("adapt_us") or 0)
+    calls = sum(t.get(k) or 0 for k in ("tell", "best", "ask"))
     if (r.get("woke_us") or 0) > half: causes["worker woken"] += 1
     elif (t.get("wake") or 0) > half: causes["strategy thread woken"] += 1
     elif (t.get("seen") or 0) > half: causes["worker woken by the answer"] += 1
+    elif r.get("answer_late") and waited > half: causes["worker's timed wait overran"] += 1
+    elif (r.get("adapt_us") or 0) > half: causes["worker computing"] += 1
+    elif calls > half: causes["strategy's calls"] += 1
     elif r.get("woke_us") is None and (r.get("received_us") or 0) > half: causes["worker busy"] += 1
     else: causes["other"] += 1
-print(f"  over 1 ms: {len(over)}: " + ", ".join(f"{k} {v}" for k, v in causes.items()))
+print(f"  over 1 ms: {len(over)}: " + ", ".join(f"{k} {v}" for k, v in causes.items() if v))
 PY
 grep -h "strategy turns:\|real time" "$work/r2rd.log" | sed 's/^[^]]*] */  r2rd: /' || true
