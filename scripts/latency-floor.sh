@@ -3,8 +3,8 @@
 # SCHED_FIFO thread per CPU at the adaptation worker's priority (49, docs/daemon.md "Real time"), memory
 # locked, each woken by a timer every millisecond, and this prints one Markdown row per CPU: wake-ups, the
 # latency's p50 / p99 / p99.9 / max (µs, nearest rank over the histogram's 1 µs bins) and how many were
-# later than 1 ms (daemon.adaptation.budget's default). A capture that finds r2rd's worker asleep waits at
-# least this long (the record's woke_us); a deployment that must keep the budget every time needs a machine
+# later than 1 ms (daemon.adaptation.budget's default). A capture that finds r2rd's worker asleep waits for
+# such a wake-up (the record's woke_us); a deployment that must keep the budget every time needs a machine
 # whose max is well under it. Measured, never asserted: docs/performance.md#daemon quotes its rows.
 #
 #   scripts/latency-floor.sh [SECONDS] [idle|hog]
@@ -13,6 +13,7 @@
 # `hog`: one busy loop per core at niceness 0 beside it, as scripts/deadline-bench.sh's. Needs root (or
 # CAP_SYS_NICE and a memlock limit) for SCHED_FIFO and mlockall.
 set -euo pipefail
+case ${1:-} in -h | --help) sed -n '2,13p' "$0"; exit 0 ;; esac
 seconds=${1:-60} load=${2:-idle}
 case $seconds in '' | *[!0-9]*) echo "latency-floor: SECONDS must be a whole number, got '$seconds'" >&2; exit 2 ;; esac
 case $load in idle | hog) ;; *) echo "latency-floor: load is idle or hog, got '$load'" >&2; exit 2 ;; esac
