@@ -13,7 +13,7 @@
 # `hog`: one busy loop per core at niceness 0 beside it, as scripts/deadline-bench.sh's. Needs root (or
 # CAP_SYS_NICE and a memlock limit) for SCHED_FIFO and mlockall.
 set -euo pipefail
-case ${1:-} in -h | --help) sed -n '2,13p' "$0"; exit 0 ;; esac
+case ${1:-} in -h | --help) sed -n '2,14p' "$0"; exit 0 ;; esac
 seconds=${1:-60} load=${2:-idle}
 case $seconds in '' | *[!0-9]*) echo "latency-floor: SECONDS must be a whole number, got '$seconds'" >&2; exit 2 ;; esac
 case $load in idle | hog) ;; *) echo "latency-floor: load is idle or hog, got '$load'" >&2; exit 2 ;; esac
