@@ -26,6 +26,8 @@ add_library(r2rd_core STATIC
   src/history_store.cpp
   src/operation_record.cpp
   src/adaptation_worker.cpp
+  src/worker_turn.cpp
+  src/worker_plans.cpp
   src/strategy_runner.cpp
   src/executor.cpp
   src/sim_executor.cpp

@@ -11,7 +11,6 @@
 #include "driver_protocol.hpp"
 #include "frame_io.hpp"
 #include "operation_record.hpp"
-#include "r2r/adapt/cost.hpp"
 #include "r2r/plant/simulated_relay.hpp"
 
 namespace r2r::daemon {
@@ -24,10 +23,6 @@ constexpr std::size_t kPlanSlots = 16;  // next (1) + best and safe (ring 4 + he
 // The first turn of a run has no capture to count the budget from: the worker waits this long (or the budget,
 // if longer) for it before the plant starts, so that a restart does not begin with late operations.
 constexpr double kStartPatience = 1.0;  // s
-// The share of the budget that the worker waits for the strategy's answer before it makes the fallback, the
-// best θ̂'s profile (≈ 20 µs): a fast answer's profile is made first, a late one finds the fallback ready.
-constexpr double kFallbackAfter = 0.5;
-
 double unix_now() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
@@ -71,6 +66,7 @@ AdaptationWorker::AdaptationWorker(Shared& shared, OutputQueue& out, CommandQueu
       config_(std::move(setup.config)),
       options_(std::move(setup.options)),
       strategy_(std::move(setup.strategy.instance)),
+      pipeline_(pipeline_options(), std::nan(""), std::nan("")),
       runner_(shared.wake_worker, config_->timeline.samples()),
       spec_(std::move(setup.spec)),
       config_spec_(std::move(setup.config_spec)),
@@ -78,9 +74,7 @@ AdaptationWorker::AdaptationWorker(Shared& shared, OutputQueue& out, CommandQueu
       version_(std::move(setup.strategy.version)),
       cycle_(std::make_unique<OperationCycle>(config_->timeline, config_->supply)),
       samples_(config_->timeline.samples()),
-      R_hat_(setup.state.R_hat),
       planned_R_hat_(setup.state.planned_R_hat),
-      power_up_R_hat_(setup.state.power_up_R_hat),
       have_R_hat_(std::isfinite(setup.state.R_hat) && setup.state.R_hat > 0.0),
       plan_R_hat_(0),
       state_(std::move(setup.state)) {
@@ -88,12 +82,16 @@ AdaptationWorker::AdaptationWorker(Shared& shared, OutputQueue& out, CommandQueu
     plans_.push_back(std::make_unique<PlanSlot>(samples_));
     free_plans_.push_back(plans_.back().get());
   }
-  if (!(std::isfinite(planned_R_hat_) && planned_R_hat_ > 0.0)) planned_R_hat_ = R_hat_;
+  // The restored R̂ (NaN until the power-up measurement) and the centre of its plausible range.
+  const double R_hat = state_.R_hat;
+  double power_up = state_.power_up_R_hat;
+  if (!(std::isfinite(planned_R_hat_) && planned_R_hat_ > 0.0)) planned_R_hat_ = R_hat;
   plan_R_hat_ = planned_R_hat_;
-  if (!(std::isfinite(power_up_R_hat_) && power_up_R_hat_ > 0.0)) power_up_R_hat_ = have_R_hat_ ? R_hat_ : std::nan("");
+  if (!(std::isfinite(power_up) && power_up > 0.0)) power_up = have_R_hat_ ? R_hat : std::nan("");
+  pipeline_.set_R_hat(R_hat);
+  pipeline_.set_power_up_R_hat(power_up);
   if (state_.last_used) cycle_->set_last_used(*state_.last_used);
   shared_.safe_mode.store(state_.alarm);
-  reset_adequacy();
   // Before any turn: the best θ̂ for the plans made before the first answer (the runner's thread is idle).
   Theta best;
   double cost = 0.0;
@@ -104,23 +102,26 @@ AdaptationWorker::AdaptationWorker(Shared& shared, OutputQueue& out, CommandQueu
     plugin_error("best", st.message, st.code, state_.operations);
 }
 
-void AdaptationWorker::reset_adequacy() {
+PipelineOptions AdaptationWorker::pipeline_options() const {
+  const Config& c = *config_;
+  PipelineOptions o;
+  o.timeline = c.timeline;
+  o.contact = c.plant.contact;
   // The simulator's sensor is configured; a driver's noise is estimated from the pre-flux unless adequacy.sigma
   // says what it is.
-  const Config& c = *config_;
-  const AdequacyOptions o = options_.plant == PlantKind::sim ? c.adequacy_for_simulator() : c.adequacy;
-  adequacy_.emplace(o, c.timeline.f_s, static_cast<int>(std::lround(c.timeline.t_p * c.timeline.f_s)));
+  o.adequacy = options_.plant == PlantKind::sim ? c.adequacy_for_simulator() : c.adequacy;
+  o.R_hat_factor = options_.R_hat_factor;
+  return o;
 }
 
-void AdaptationWorker::observe_adequacy(std::int64_t operation, double J, const Capture& c, const Profile& profile,
-                                        const Theta& used) {
-  // Under flux actuation the voltage the coil saw is the driver loop's (Capture::u), as in the Monte Carlo.
-  const std::vector<double>& u = c.u.empty() ? profile.u : c.u;
-  const AdequacyState& a = adequacy_->observe(operation, J, c.i, profile.y2_hat, u, used(7), used(Theta::kEddy));
-  if (!a.raised && !a.cleared) return;
+void AdaptationWorker::reset_adequacy() { pipeline_.reset_adequacy(pipeline_options().adequacy); }
+
+void AdaptationWorker::adequacy_event(const OperationOutcome& outcome) {
+  const AdequacyState& a = pipeline_.adequacy().state();
+  if (!outcome.judged || (!a.raised && !a.cleared)) return;
   // Once per transition: the event stream and the journal (the supervisor logs every event once).
   event("model_inadequate", {{"active", a.inadequate},
-                             {"operation", operation},
+                             {"operation", outcome.operation},
                              {"ratio", number(a.ratio)},
                              {"J", number(a.J_low)},
                              {"J_noise", number(a.J_noise)},
@@ -148,24 +149,6 @@ Theta AdaptationWorker::normalised(Theta theta, double R_hat) const {
   return theta;
 }
 
-PlanSlot* AdaptationWorker::free_plan() {
-  reclaim();
-  if (free_plans_.empty()) return nullptr;
-  PlanSlot* p = free_plans_.back();
-  free_plans_.pop_back();
-  return p;
-}
-
-void AdaptationWorker::reclaim() {
-  PlanSlot* p = nullptr;
-  while (shared_.returned_plans.pop(&p)) free_plans_.push_back(p);
-  ExecutorReconfig* r = nullptr;
-  while (shared_.returned_reconfigs.pop(&r)) {
-    delete r->plant;  // the simulated relay the plant thread swapped out
-    delete r;
-  }
-}
-
 void AdaptationWorker::event(const char* name, json data) {
   WorkerOutput o;
   o.kind = WorkerOutput::Kind::event;
@@ -176,23 +159,6 @@ void AdaptationWorker::event(const char* name, json data) {
 void AdaptationWorker::plant_error(std::int64_t operation, const std::string& message) {
   shared_.plant_errors.fetch_add(1, std::memory_order_relaxed);
   event("plant", {{"kind", "error"}, {"operation", operation}, {"message", message}});
-}
-
-bool AdaptationWorker::plausible_R_hat(double R_hat, std::string* why) const {
-  const double f = options_.R_hat_factor;
-  char m[240];
-  if (!(std::isfinite(R_hat) && R_hat > 0.0)) {
-    std::snprintf(m, sizeof m, "R_hat %g ohm is not a resistance", R_hat);
-    return *why = m, false;
-  }
-  if (!std::isfinite(power_up_R_hat_)) return true;  // nothing to compare with yet
-  const double lo = power_up_R_hat_ / f, hi = power_up_R_hat_ * f;
-  if (R_hat >= lo && R_hat <= hi) return true;
-  std::snprintf(m, sizeof m,
-                "R_hat %.6g ohm is outside the plausible %.6g .. %.6g ohm (daemon.safety.R_hat_factor %g around the "
-                "power-up %.6g ohm): the previous %.6g ohm is kept",
-                R_hat, lo, hi, f, power_up_R_hat_, R_hat_);
-  return *why = m, false;
 }
 
 void AdaptationWorker::raise_alarm(const std::string& reason) {
@@ -211,93 +177,11 @@ void AdaptationWorker::plugin_error(const char* call, const std::string& message
                  {"message", message},    {"operation", operation}, {"time", unix_now()}};
   event("strategy_error", last_error_);
 }
-
-void AdaptationWorker::publish_next(const StrategyRunner::Result& r, double R_hat) {
-  PlanSlot* p = free_plan();
-  if (p == nullptr) return;  // cannot happen with kPlanSlots; the executor would serve best θ̂ (late)
-  p->kind = PlanKind::next;
-  PlannedOperation& planned = p->planned;
-  const StrategyProblem& problem = strategy_->problem();
-  cycle_->begin(shared_.next_operation.load(), &planned);
-  bool accepted = false;
-  if (r.ask.ok()) {
-    accepted = cycle_->accept(problem, r.theta, R_hat, &planned);
-  } else {
-    plugin_error("ask", r.ask.message, r.ask.code, planned.operation);
-    cycle_->reject(problem, "ask failed: " + r.ask.message, R_hat, &planned);
-  }
-  if (!accepted) cycle_->fall_back(problem, best_ ? &*best_ : nullptr, R_hat, &planned);
-  p->reason.set(planned.fallback_reason);
-  p->crc = proto::profile_crc(planned.profile.u);
-  p->planned_ns = proto::monotonic_ns();
-  planned_R_hat_ = R_hat;
-  next_published_ = true;
-  next_ready_ns_ = p->planned_ns;
-  shared_.next_plans.push(p);
-  shared_.wake_executor.signal();
-}
-
-std::int64_t AdaptationWorker::publish_best() {
-  PlanSlot* p = free_plan();
-  if (p == nullptr) return 0;
-  const StrategyProblem& problem = strategy_->problem();
-  const Theta nominal = normalised(problem.theta_nominal, R_hat_);
-  std::vector<Theta> candidates;
-  if (best_) candidates.push_back(normalised(*best_, R_hat_));
-  if (cycle_->last_used().all_finite() && cycle_->last_used()(1) != 0.0)
-    candidates.push_back(normalised(cycle_->last_used(), R_hat_));
-  candidates.push_back(nominal);
-  for (const Theta& c : candidates) {
-    if (problem.in_bounds(c) && cycle_->controller().compute(c, &p->planned.profile).ok()) {
-      p->kind = PlanKind::best;
-      p->planned.asked = p->planned.used = c;
-      p->planned.fallback = false;
-      p->planned.asked_in_bounds = p->planned.asked_feasible = true;
-      p->reason.set("best theta so far (not told to the strategy)");
-      p->crc = proto::profile_crc(p->planned.profile.u);
-      p->planned_ns = proto::monotonic_ns();
-      if (!shared_.best_plans.push(p)) {  // as in publish_safe
-        free_plans_.push_back(p);
-        return 0;
-      }
-      shared_.wake_executor.signal();
-      return p->planned_ns;
-    }
-  }
-  free_plans_.push_back(p);  // nothing feasible: the executor keeps its previous best
-  return 0;
-}
-
-void AdaptationWorker::publish_safe() {
-  PlanSlot* p = free_plan();
-  if (p == nullptr) return;
-  // The uncontrolled activation (§2, §5.4): constant rated voltage, no prediction (J is not defined).
-  const double u = std::clamp(config_->pull_in.rated_voltage, config_->supply.u_min, config_->supply.u_max);
-  Profile& pr = p->planned.profile;
-  std::fill(pr.u.begin(), pr.u.end(), u);
-  std::fill(pr.u_ff.begin(), pr.u_ff.end(), u);
-  std::fill(pr.y1_hat.begin(), pr.y1_hat.end(), std::nan(""));
-  std::fill(pr.y2_hat.begin(), pr.y2_hat.end(), std::nan(""));
-  std::fill(pr.x3_ref.begin(), pr.x3_ref.end(), std::nan(""));  // no flux reference: a voltage in either actuation
-  pr.clipped = 0;
-  const Theta nominal = normalised(strategy_->problem().theta_nominal, R_hat_);
-  p->kind = PlanKind::safe;
-  p->planned.asked = p->planned.used = nominal;
-  p->planned.fallback = false;
-  p->planned.asked_in_bounds = p->planned.asked_feasible = true;
-  p->reason.set("safe profile: constant rated voltage (alarm raised)");
-  p->crc = proto::profile_crc(pr.u);
-  // The plant thread takes the newest and gives the older ones back; while it has not collected them (no
-  // driver attached) the ring may be full, and the slot goes back to the pool instead of being lost.
-  if (!shared_.safe_plans.push(p)) return free_plans_.push_back(p);
-  shared_.wake_executor.signal();
-}
-
 PersistedState AdaptationWorker::snapshot() const {
   PersistedState s = state_;
-  s.R_hat = R_hat_;
+  s.R_hat = pipeline_.R_hat();
   s.planned_R_hat = planned_R_hat_;
-  s.power_up_R_hat = power_up_R_hat_;
+  s.power_up_R_hat = pipeline_.power_up_R_hat();
   s.strategy = spec_;
   s.config_strategy = config_spec_;
   s.problem_fingerprint = fingerprint_;
@@ -316,14 +200,14 @@ void AdaptationWorker::refresh_status() {
   st.problem = strategy_->problem();
   if (cycle_->last_used().all_finite() && cycle_->last_used()(1) != 0.0) st.last_used = cycle_->last_used();
   if (best_) {
-    st.best = normalised(*best_, R_hat_);
+    st.best = normalised(*best_, pipeline_.R_hat());
     st.best_cost = best_cost_;
   }
   st.last_error = last_error_;
-  st.R_hat = R_hat_;
+  st.R_hat = pipeline_.R_hat();
   st.alarm = state_.alarm;
   st.alarm_reason = state_.alarm_reason;
-  if (adequacy_) st.adequacy = adequacy_->state(), st.adequacy_factor = adequacy_->options().factor;
+  st.adequacy = pipeline_.adequacy().state(), st.adequacy_factor = pipeline_.adequacy().options().factor;
   st.consecutive_failures = state_.consecutive_failures;
   st.counters = state_.counters;
   st.processed = state_.operations;
@@ -371,7 +255,8 @@ void AdaptationWorker::apply_reload(const WorkerCommand& c, std::optional<Strate
   shared_.wake_executor.signal();
   config_ = c.config;
   options_ = c.options;
-  reset_adequacy();
+  // The new timeline, contact rules, adequacy options and R̂ factor; R̂ itself carries over.
+  pipeline_ = OperationPipeline(pipeline_options(), pipeline_.R_hat(), pipeline_.power_up_R_hat());
   publish_safe();
   event("config", {{"reloaded", true}, {"strategy", spec_.id}});
 }
@@ -415,92 +300,12 @@ std::optional<StrategyInstance> AdaptationWorker::apply_pending() {
   pending_.clear();
   return replacement;
 }
-
-void AdaptationWorker::begin_turn(const OpSlot* slot) {
-  if (runner_.busy()) return;  // cannot happen: a turn starts only after the plant played the previous answer
-  StrategyInstance* told = nullptr;
-  if (slot != nullptr) {
-    runner_.set_observation(cycle_->observation(slot->planned, slot->capture, slot->closed));
-    told = &*strategy_;
-    state_.strategy_untold = slot->operation;  // until this turn's save_state
-  }
-  // A boundary: strategy.select, reset --strategy and a reload take effect now. The strategy that planned the
-  // operation just played is told it (its last tell), the new one plans the next.
-  if (!pending_.empty()) {
-    if (std::optional<StrategyInstance> next = apply_pending()) {
-      retired_ = std::move(strategy_);
-      strategy_ = std::move(next);
-      if (told != nullptr) told = &*retired_;
-      best_.reset();  // the old strategy's best is not the new one's (fallbacks: the last θ̂ played)
-      state_.strategy_untold = 0;  // the new strategy's state does not depend on that tell
-    }
-  }
-  busy_since_ns_ = proto::monotonic_ns();
-  runner_.start({told, slot != nullptr ? slot->operation : 0, &*strategy_});
-}
-
-bool AdaptationWorker::wait_for_turn(std::int64_t deadline_ns, bool answer) {
-  // In slices, so that a stop is not held up by a long budget (a stop waits for the turn anyway, bounded by
-  // daemon.safety.stop_timeout).
-  for (;;) {
-    const std::int64_t until = std::min(deadline_ns, proto::monotonic_ns() + 250'000'000);
-    if (answer ? runner_.wait_answer_until(until) : runner_.wait_until(until)) return true;
-    if (proto::monotonic_ns() >= deadline_ns || shared_.stop.load(std::memory_order_acquire)) return false;
-  }
-}
-
-AdaptationWorker::TurnEnd AdaptationWorker::take_answer() {
-  StrategyRunner::Result r = runner_.take_answer();
-  busy_since_ns_ = 0;
-  retired_.reset();  // its last tell is done
-  TurnEnd end;
-  end.strategy_us = static_cast<double>(r.asked_ns - r.started_ns) / 1e3;
-  end.started_ns = r.started_ns, end.woke_ns = r.woke_ns, end.told_ns = r.told_ns, end.best_ns = r.best_ns;
-  end.asked_ns = r.asked_ns;
-  last_turn_s_ = end.strategy_us / 1e6;
-  max_turn_s_ = std::max(max_turn_s_, last_turn_s_);
-  ++turns_;
-  if (r.operation != 0 && !r.tell.ok()) {
-    plugin_error("tell", r.tell.message, r.tell.code, r.operation);
-    end.told = false;
-    end.tell_error = r.tell.message;
-  }
-  if (r.best.ok()) {
-    best_ = r.best_theta;
-    best_cost_ = r.best_cost;
-  } else {
-    best_.reset();
-    plugin_error("best", r.best.message, r.best.code, state_.operations);
-  }
-  // Only the strategy's plan: the plant's fallback, the best θ̂'s profile, is the caller's.
-  publish_next(r, plan_R_hat_);
-  return end;
-}
-
-std::int64_t AdaptationWorker::take_saved() {
-  StrategyRunner::Saved s = runner_.take_saved();
-  if (s.save.ok()) {
-    state_.strategy_state = std::move(s.state);
-    state_.strategy_untold = 0;
-  } else {
-    plugin_error("save_state", s.save.message, s.save.code, state_.operations);
-  }
-  return s.saved_ns;
-}
-
-AdaptationWorker::TurnEnd AdaptationWorker::finish_turn() {
-  TurnEnd end;
-  if (!runner_.saving()) end = take_answer();
-  end.saved_ns = take_saved();
-  return end;
-}
-
 void AdaptationWorker::start() {
   publish_safe();
   if (have_R_hat_) {
     // The first plan after a restart is the one the previous run had outstanding: same state, same R̂.
     plan_R_hat_ = planned_R_hat_;
-    begin_turn(nullptr);
+    begin_turn(nullptr, nullptr);
     const double patience = std::max(kStartPatience, options_.budget);
     if (wait_for_turn(proto::monotonic_ns() + static_cast<std::int64_t>(patience * 1e9))) finish_turn();
     publish_best();
@@ -509,92 +314,99 @@ void AdaptationWorker::start() {
   refresh_status();
 }
 
-// What r2rd knows of the armature at t_f (§11 "What a real driver can know"): a driver's own measurement when it
-// reports one (an end switch, an auxiliary contact), else the closed detector on the voltage and current. Never
-// the simulator's state: that stays in the record as the ground truth.
-namespace {
-ClosedDetection read_armature(const OpSlot& slot, double f_s) {
-  if (!slot.has_truth && slot.capture.closed_known) {
-    ClosedDetection reported;
-    reported.known = true;
-    reported.closed = slot.capture.closed;
-    return reported;
+// The daemon's part of the pipeline's sequence for one operation.
+struct AdaptationWorker::OperationHost final : PipelineHost {
+  AdaptationWorker& w;
+  OpSlot* slot;
+  bool turn;       // this operation starts the strategy's turn (it played the strategy's ask)
+  Waits* waits;
+  Answer answer;   // the deadline rule's decision, once plan_next has run
+  // A change at this boundary moves the strategy that planned this operation to retired_ for its last tell; the
+  // record keeps a copy of its problem (retired_ goes when the turn is taken).
+  std::optional<StrategyProblem> retired_problem;
+  OperationHost(AdaptationWorker& worker, OpSlot* s, bool t, Waits* wt) : w(worker), slot(s), turn(t), waits(wt) {}
+
+  // First the strategy's turn, so that it runs while the rest is computed here.
+  void tell(const OperationOutcome& outcome) override {
+    slot->closed = outcome.closed;
+    if (!turn) return;
+    w.begin_turn(slot, &outcome.observation);
+    if (w.retired_) retired_problem = w.retired_->problem();
   }
-  // A replayed capture whose profile was not identified: neither the voltage nor the θ̂ is known.
-  if (slot.kind == PlayedKind::unknown) return {};
-  return read_closed(slot.planned, slot.capture, f_s);
-}
-}  // namespace
+  // With the next R̂ known: the counters and the safety alarm, then the next profile within the budget.
+  void plan_next(const OperationOutcome& outcome) override {
+    w.count_operation(*slot, outcome);
+    answer = w.await_answer(*slot, turn, waits);
+  }
+};
 
 void AdaptationWorker::process(OpSlot* slot) {
   take_commands();
   const std::int64_t t0 = proto::monotonic_ns();
-  const Config& cfg = *config_;
-  const Capture& c = slot->capture;
-  slot->closed = read_armature(*slot, cfg.timeline.f_s);
-  const bool predicted = slot->kind != PlayedKind::safe && slot->kind != PlayedKind::unknown;
+  Waits waits;
+  await_save_before_turn(*slot, &waits);
+  // An operation that played the strategy's ask (or its §7 fallback) is told; the others (late, paused, safe,
+  // unknown) were not asked.
+  const bool turn = slot->kind == PlayedKind::planned && !runner_.busy();
+  if (slot->kind == PlayedKind::planned) next_published_ = false;  // its plan is used (not told: ask again)
   // The record names the strategy that planned (and is told) this operation, even when a change takes effect
   // at this boundary.
   const std::string planned_by = spec_.id;
 
-  const std::int64_t budget_ns = static_cast<std::int64_t>(options_.budget * 1e9);
-  const std::int64_t deadline_ns = slot->captured_ns + budget_ns;
-  std::int64_t waited_ns = 0, seen_ns = 0;
-  auto wait = [&](std::int64_t until_ns, bool answer) {
-    const std::int64_t from = proto::monotonic_ns();
-    const bool done = wait_for_turn(until_ns, answer);
-    seen_ns = proto::monotonic_ns();
-    waited_ns += seen_ns - from;
-    return done;
-  };
-  // This operation played the answer of a turn whose save_state has not ended (it normally ends microseconds
-  // after the answer, see below): only an idle runner takes the next turn, so it is waited for within the
-  // first part of the budget. If it still runs then, this operation is not told (its measurement is lost to
-  // the strategy) and, once the save has ended, the strategy is asked again: its ask is pure, so it asks the
-  // θ̂ just played, and the next operation plays and tells it (docs/daemon.md, "The pairing rule").
-  if (slot->kind == PlayedKind::planned && runner_.saving() &&
-      wait(slot->captured_ns + static_cast<std::int64_t>(kFallbackAfter * budget_ns), false))
-    take_saved();
-  // First the strategy's turn, so that it runs while the rest is computed here: an operation that played the
-  // strategy's ask (or its §7 fallback) is told; the others (late, paused, safe, unknown) were not asked.
-  const bool turn = slot->kind == PlayedKind::planned && !runner_.busy();
-  if (slot->kind == PlayedKind::planned) next_published_ = false;  // its plan is used (not told: ask again)
-  if (turn) begin_turn(slot);
-  // A change at this boundary moved the strategy that planned this operation to retired_, for its last tell:
-  // the record keeps a copy of its problem (retired_ goes when the turn is taken).
-  std::optional<StrategyProblem> retired_problem;
-  if (turn && retired_) retired_problem = retired_->problem();
-  const StrategyProblem& planned_problem = retired_problem ? *retired_problem : strategy_->problem();
-
-  // §5: the next operation uses this operation's R̂. A failed measurement (NaN) keeps the previous one, and
-  // so does an implausible one, which is counted and reported as a plant error: a resistance off by orders of
-  // magnitude would otherwise clip the whole next profile at the supply limit, or become θ7 as it is.
+  CapturedOperation op;
+  op.planned = &slot->planned;
+  op.capture = &slot->capture;
+  op.profile_known = slot->kind != PlayedKind::unknown;
+  op.predicted = slot->kind != PlayedKind::safe && slot->kind != PlayedKind::unknown;
+  op.judged = slot->kind == PlayedKind::planned;
+  op.truth = slot->has_truth ? &slot->truth : nullptr;
+  op.truth_rho = &slot->truth_rho;
+  OperationHost host(*this, slot, turn, &waits);
+  const OperationOutcome& out = pipeline_.process(op, host);
+  adequacy_event(out);
   Counters& n = state_.counters;
-  bool R_hat_rejected = false;
-  if (!std::isnan(c.R_hat)) {
-    std::string why;
-    if (plausible_R_hat(c.R_hat, &why)) {
-      const bool changed = c.R_hat != R_hat_;
-      R_hat_ = c.R_hat;
-      if (changed && state_.alarm) publish_safe();  // the safe records carry the R̂ in effect
-    } else {
-      R_hat_rejected = true;
-      ++n.R_hat_rejected;
-      plant_error(slot->operation, "capture of operation " + std::to_string(slot->operation) + ": " + why);
-    }
-  }
-  plan_R_hat_ = R_hat_;
+  if (out.metrics.clipped_samples > 0) ++n.clipped_operations;
+  if (out.closed.known && out.metrics.failure) ++n.failures;
 
-  switch (slot->kind) {
-    case PlayedKind::planned: n.fallbacks += slot->planned.fallback ? 1 : 0; break;
+  // The turn's save_state ran while the plan and the fallback were made: the record carries the state it saved
+  // when it has ended by then (else the state from before the turn, with strategy_untold, and the state after
+  // it is written when the save ends; "Persistence").
+  Answer& answer = host.answer;
+  const auto budget_ns = static_cast<std::int64_t>(options_.budget * 1e9);
+  if (answer.in_time && runner_.saving() && timed_wait(&waits, answer.deadline_ns + budget_ns, false))
+    answer.end.saved_ns = take_saved();
+
+  WorkerOutput o;
+  o.kind = WorkerOutput::Kind::record;
+  o.operation = slot->operation;
+  const StrategyProblem& planned_problem = host.retired_problem ? *host.retired_problem : strategy_->problem();
+  o.body = operation_record(*slot, out, answer, planned_problem, planned_by, t0, waits);
+  o.state = snapshot();
+  shared_.returned_ops.push(slot);
+  shared_.wake_executor.signal();
+  refresh_status();
+  out_.push(std::move(o));
+}
+
+void AdaptationWorker::count_operation(const OpSlot& slot, const OperationOutcome& outcome) {
+  Counters& n = state_.counters;
+  if (outcome.R_hat_rejected) {
+    ++n.R_hat_rejected;
+    plant_error(slot.operation, "capture of operation " + std::to_string(slot.operation) + ": " + outcome.R_hat_problem);
+  } else if (outcome.R_hat_changed && state_.alarm) {
+    publish_safe();  // the safe records carry the R̂ in effect
+  }
+  plan_R_hat_ = outcome.R_hat;
+  switch (slot.kind) {
+    case PlayedKind::planned: n.fallbacks += slot.planned.fallback ? 1 : 0; break;
     case PlayedKind::late: ++n.late; break;
     case PlayedKind::paused: ++n.paused; break;
     case PlayedKind::safe: ++n.safe; break;
     case PlayedKind::unknown: ++n.unknown_profile; break;
   }
   // The safety alarm counts what r2rd reads of the armature, as a strategy is told it.
-  if (slot->closed.known) {
-    if (!slot->closed.closed) {
+  if (outcome.closed.known) {
+    if (!outcome.closed.closed) {
       ++n.not_closed;
       ++state_.consecutive_failures;
     } else {
@@ -603,107 +415,53 @@ void AdaptationWorker::process(OpSlot* slot) {
     if (!state_.alarm && state_.consecutive_failures >= options_.max_consecutive_failures)
       raise_alarm(std::to_string(state_.consecutive_failures) +
                   " consecutive operations not closed in the window: the safe profile (constant " +
-                  std::to_string(cfg.pull_in.rated_voltage) + " V) is played until `reset`");
+                  std::to_string(config_->pull_in.rated_voltage) + " V) is played until `reset`");
   }
-  state_.operations = slot->operation;
+  state_.operations = slot.operation;
+}
 
-  // The next operation's profile: the strategy's answer if its turn ends within the budget after this capture.
-  // The fallback, the best θ̂'s profile with this capture's R̂, is what the plant plays if it needs a profile
-  // before the answer comes: made at once when the turn has not answered within the first part of the budget,
-  // else after the strategy's plan (off the capture → profile path; paused and later late operations use it).
-  const bool early = turn && wait(slot->captured_ns + static_cast<std::int64_t>(kFallbackAfter * budget_ns), true);
-  const std::int64_t best_ns = early ? 0 : publish_best();
-  const bool in_time = early || (turn && wait(deadline_ns, true));
-  const std::int64_t answer_seen_ns = seen_ns;
-  TurnEnd end;
-  if (in_time) end = take_answer();
-  if (early) publish_best();
-  // When the first profile the plant may play for the next operation was ready: the strategy's plan when it
-  // came first (or by the deadline), else the best θ̂'s.
-  std::int64_t ready_ns = best_ns;
-  if (in_time && (early || next_ready_ns_ <= deadline_ns))
-    ready_ns = next_ready_ns_;
-  else if (!turn && next_published_)
-    ready_ns = slot->captured_ns;  // a late answer's plan was with the plant before this capture
-  if (turn && !in_time) ++n.late_answers;
-  if (ready_ns > deadline_ns) ++n.deadline_missed;  // 0: nothing feasible, the plant keeps its previous best
-
-  // The operation's metrics, for its record and the adequacy monitor: after the next profile, which does not
-  // need them (its θ7 is this capture's R̂, the strategy computes its own cost from the observation).
-  OperationMetrics m;
-  if (slot->has_truth) {
-    m = compute_metrics(cfg.timeline, slot->truth_rho, cfg.plant.contact, slot->planned.profile, c, slot->truth);
-  } else {
-    // A driver: only what the capture carries.
-    const Profile& pr = slot->planned.profile;
-    m.J = cost_im(c.i.data(), pr.y2_hat.data(), c.i.size(), cfg.timeline.f_s);
-    m.v_c = c.impact_measured ? c.v_c : OperationMetrics::kNaN;
-    m.v_c_first = c.impact_measured ? c.v_c_first : OperationMetrics::kNaN;
-    m.closed_in_window = c.closed_known && c.closed;
-    m.failure = c.failure;
-    m.clipped_samples = c.u.empty() ? pr.clipped : c.clipped;  // flux actuation: the driver loop's rails
-    m.R_hat = c.R_hat;
-  }
-  if (!predicted) m.J = OperationMetrics::kNaN;
-  if (m.clipped_samples > 0) ++n.clipped_operations;
-  if (slot->closed.known && m.failure) ++n.failures;
-
-  // Only operations the strategy planned say anything about its model: late, paused and safe profiles are not
-  // judged (a NaN J never counts anyway). After the next profile: it does not change it.
-  if (slot->kind == PlayedKind::planned && predicted)
-    observe_adequacy(slot->operation, m.J, c, slot->planned.profile, slot->planned.used);
-
-  // The turn's save_state ran while the plan and the fallback were made: the record carries the state it saved
-  // when it has ended by then (else the state from before the turn, with strategy_untold, and the state after
-  // it is written when the save ends; "Persistence").
-  if (in_time && runner_.saving() && wait(deadline_ns + budget_ns, false)) end.saved_ns = take_saved();
-
+json AdaptationWorker::operation_record(const OpSlot& slot, const OperationOutcome& outcome, const Answer& answer,
+                                        const StrategyProblem& problem, const std::string& planned_by,
+                                        std::int64_t t0, const Waits& waits) const {
   RecordInput in;
-  in.slot = slot;
-  in.metrics = &m;
-  in.ground_truth = slot->has_truth;
-  in.problem = &planned_problem;
+  in.slot = &slot;
+  in.metrics = &outcome.metrics;
+  in.ground_truth = slot.has_truth;
+  in.problem = &problem;
   in.strategy = planned_by;
   // Handed to the strategy: a late turn's tell that fails afterwards is a PluginError, this record being gone.
-  in.told = turn && end.told;
-  in.strategy_error = end.tell_error;
+  in.told = answer.turn && answer.end.told;
+  in.strategy_error = answer.end.tell_error;
   in.alarm = state_.alarm;
   in.consecutive_failures = state_.consecutive_failures;
-  in.R_hat_rejected = R_hat_rejected;
+  in.R_hat_rejected = outcome.R_hat_rejected;
   in.time = unix_now();
-  WorkerOutput o;
-  o.kind = WorkerOutput::Kind::record;
-  o.operation = slot->operation;
-  o.body = make_record(in);
-  o.body["answer_late"] = turn && !in_time;
-  if (in_time) {
-    o.body["strategy_us"] = end.strategy_us;
+  json r = make_record(in);
+  r["answer_late"] = answer.turn && !answer.in_time;
+  if (answer.in_time) {
+    const TurnEnd& end = answer.end;
+    r["strategy_us"] = end.strategy_us;
     // Where capture → the strategy's plan went, piece by piece (docs/performance.md#daemon).
     auto us = [](std::int64_t from, std::int64_t to) { return static_cast<double>(to - from) / 1e3; };
     // begin .. plan add up to capture → the strategy's plan; save ran after the answer, off that path.
-    o.body["turn_us"] = {{"begin", us(slot->captured_ns, end.started_ns)},
-                         {"wake", us(end.started_ns, end.woke_ns)},
-                         {"tell", us(end.woke_ns, end.told_ns)},
-                         {"best", us(end.told_ns, end.best_ns)},
-                         {"ask", us(end.best_ns, end.asked_ns)},
-                         {"seen", us(end.asked_ns, answer_seen_ns)},
-                         {"plan", us(answer_seen_ns, next_ready_ns_)},
-                         {"save", end.saved_ns > 0 ? json(us(end.asked_ns, end.saved_ns)) : json(nullptr)}};
+    r["turn_us"] = {{"begin", us(slot.captured_ns, end.started_ns)},
+                    {"wake", us(end.started_ns, end.woke_ns)},
+                    {"tell", us(end.woke_ns, end.told_ns)},
+                    {"best", us(end.told_ns, end.best_ns)},
+                    {"ask", us(end.best_ns, end.asked_ns)},
+                    {"seen", us(end.asked_ns, answer.seen_ns)},
+                    {"plan", us(answer.seen_ns, next_ready_ns_)},
+                    {"save", end.saved_ns > 0 ? json(us(end.asked_ns, end.saved_ns)) : json(nullptr)}};
   }
-  if (ready_ns > 0)
-    o.body["compute_us"] = static_cast<double>(std::max<std::int64_t>(0, ready_ns - slot->captured_ns)) / 1e3;
-  o.body["adapt_us"] = static_cast<double>(proto::monotonic_ns() - t0 - waited_ns) / 1e3;
-  o.body["received_us"] = static_cast<double>(t0 - slot->captured_ns) / 1e3;
+  if (answer.ready_ns > 0)
+    r["compute_us"] = static_cast<double>(std::max<std::int64_t>(0, answer.ready_ns - slot.captured_ns)) / 1e3;
+  r["adapt_us"] = static_cast<double>(proto::monotonic_ns() - t0 - waits.waited_ns) / 1e3;
+  r["received_us"] = static_cast<double>(t0 - slot.captured_ns) / 1e3;
   // Capture → the worker's poll returned, when the capture came while it slept; null when it was still on
   // earlier work (then all of received_us is that work).
-  const bool asleep = slept_ns_ <= slot->captured_ns && slot->captured_ns <= woke_ns_;
-  o.body["woke_us"] = asleep ? json(static_cast<double>(woke_ns_ - slot->captured_ns) / 1e3) : json(nullptr);
-  o.state = snapshot();
-
-  shared_.returned_ops.push(slot);
-  shared_.wake_executor.signal();
-  refresh_status();
-  out_.push(std::move(o));
+  const bool asleep = slept_ns_ <= slot.captured_ns && slot.captured_ns <= woke_ns_;
+  r["woke_us"] = asleep ? json(static_cast<double>(woke_ns_ - slot.captured_ns) / 1e3) : json(nullptr);
+  return r;
 }
 
 bool AdaptationWorker::take_commands() {
@@ -719,11 +477,7 @@ bool AdaptationWorker::take_commands() {
       state_.consecutive_failures = 0;
       shared_.safe_mode.store(false, std::memory_order_release);
       shared_.wake_executor.signal();
-      WorkerOutput o;
-      o.kind = WorkerOutput::Kind::state;
-      o.operation = state_.operations;
-      o.state = snapshot();
-      out_.push(std::move(o));
+      push_state();
       if (!c.reset_strategy) continue;
     }
     pending_.push_back(std::move(c));
@@ -733,6 +487,35 @@ bool AdaptationWorker::take_commands() {
     shared_.wake_supervisor.signal();  // it may be waiting to confirm a command (reset)
   }
   return any;
+}
+
+void AdaptationWorker::push_state() {
+  WorkerOutput o;
+  o.kind = WorkerOutput::Kind::state;
+  o.operation = state_.operations;
+  o.state = snapshot();
+  out_.push(std::move(o));
+}
+
+void AdaptationWorker::finish_at_stop() {
+  // A turn still running at the stop is waited for daemon.safety.stop_timeout, then abandoned: the plugin's
+  // thread cannot be interrupted, so it is left running (and the strategy with it) until the process exits.
+  // Nothing is lost: the state file holds the strategy from before that turn, which a restart asks again.
+  if (!runner_.busy()) return;
+  const auto stop_ns = static_cast<std::int64_t>(options_.stop_timeout * 1e9);
+  if (runner_.wait_until(proto::monotonic_ns() + stop_ns)) {
+    finish_turn();
+    push_state();
+  } else {
+    abandoned_ = true;
+    char text[200];
+    const bool saving = runner_.saving() || runner_.answered();  // else its tell, best or ask
+    std::snprintf(text, sizeof text,
+                  "%s at the stop after %.2f s (daemon.safety.stop_timeout %.3g s): the call is abandoned; "
+                  "the state file keeps the strategy from before it",
+                  saving ? "save_state has not returned" : "no answer", runner_.running_s(), options_.stop_timeout);
+    plugin_error(saving ? "save_state" : "ask", text, nullptr, shared_.next_operation.load());
+  }
 }
 
 void AdaptationWorker::run() {
@@ -746,9 +529,10 @@ void AdaptationWorker::run() {
       did = true;
       if (m.kind == ExecutorMessage::Kind::power_up_resistance) {
         if (!have_R_hat_) {
-          R_hat_ = planned_R_hat_ = plan_R_hat_ = m.R_hat;
+          planned_R_hat_ = plan_R_hat_ = m.R_hat;
+          pipeline_.set_R_hat(m.R_hat);
           have_R_hat_ = true;
-          if (!std::isfinite(power_up_R_hat_)) power_up_R_hat_ = m.R_hat;
+          if (!std::isfinite(pipeline_.power_up_R_hat())) pipeline_.set_power_up_R_hat(m.R_hat);
           publish_safe();  // the one of start() had no R̂ for θ7
         }
       } else {
@@ -765,21 +549,17 @@ void AdaptationWorker::run() {
       // A late turn's save (or one that ended after its record): the state it saved is persisted (the records
       // went before it, with the state from before this turn).
       take_saved();
-      WorkerOutput o;
-      o.kind = WorkerOutput::Kind::state;
-      o.operation = state_.operations;
-      o.state = snapshot();
-      out_.push(std::move(o));
+      push_state();
       did = true;
     }
     if (!started_ && have_R_hat_) {
-      begin_turn(nullptr);  // applies what is pending
+      begin_turn(nullptr, nullptr);  // applies what is pending
       const double patience = std::max(kStartPatience, options_.budget);
       if (wait_for_turn(proto::monotonic_ns() + static_cast<std::int64_t>(patience * 1e9))) finish_turn();
       publish_best();
       started_ = true;
     } else if (started_ && !runner_.busy() && !next_published_) {
-      begin_turn(nullptr);  // no plan is out (a plan slot was missing): ask again
+      begin_turn(nullptr, nullptr);  // no plan is out (a plan slot was missing): ask again
     }
     if (did) refresh_status();
     if (shared_.executor_done.load() && shared_.to_worker.empty()) break;
@@ -789,29 +569,7 @@ void AdaptationWorker::run() {
     woke_ns_ = proto::monotonic_ns();
     if (ready > 0) shared_.wake_worker.drain();
   }
-  // A turn still running at the stop is waited for daemon.safety.stop_timeout, then abandoned: the plugin's
-  // thread cannot be interrupted, so it is left running (and the strategy with it) until the process exits.
-  // Nothing is lost: the state file holds the strategy from before that turn, which a restart asks again.
-  if (runner_.busy()) {
-    const auto stop_ns = static_cast<std::int64_t>(options_.stop_timeout * 1e9);
-    if (runner_.wait_until(proto::monotonic_ns() + stop_ns)) {
-      finish_turn();
-      WorkerOutput o;
-      o.kind = WorkerOutput::Kind::state;
-      o.operation = state_.operations;
-      o.state = snapshot();
-      out_.push(std::move(o));
-    } else {
-      abandoned_ = true;
-      char text[200];
-      const bool saving = runner_.saving() || runner_.answered();  // else its tell, best or ask
-      std::snprintf(text, sizeof text,
-                    "%s at the stop after %.2f s (daemon.safety.stop_timeout %.3g s): the call is abandoned; "
-                    "the state file keeps the strategy from before it",
-                    saving ? "save_state has not returned" : "no answer", runner_.running_s(), options_.stop_timeout);
-      plugin_error(saving ? "save_state" : "ask", text, nullptr, shared_.next_operation.load());
-    }
-  }
+  finish_at_stop();
   shared_.worker_done.store(true);
   shared_.wake_supervisor.signal();
 }

@@ -20,9 +20,8 @@
 #include <vector>
 
 #include "daemon_options.hpp"
-#include "r2r/adapt/adequacy.hpp"
-#include "r2r/experiment/metrics.hpp"
 #include "r2r/experiment/operation_cycle.hpp"
+#include "r2r/experiment/operation_pipeline.hpp"
 #include "shared.hpp"
 #include "strategy_runner.hpp"
 #include "strategy_factory.hpp"
@@ -60,10 +59,22 @@ class AdaptationWorker {
 
  private:
   bool take_commands();
+  // At the stop: a turn still running is waited for daemon.safety.stop_timeout, then abandoned.
+  void finish_at_stop();
+  // The state changed between operations (a reset, a save that ended after its record): commit it.
+  void push_state();
+  // One operation the plant thread handed over: the pipeline's stages (operation_pipeline.hpp) with the daemon's
+  // part in between (OperationHost: the turn, the counters and the safety alarm, the deadline rule), then its
+  // record for the supervisor.
   void process(OpSlot* slot);
-  // The strategy's turn after `slot` (which played its ask; null: the first turn of a run): pending changes are
-  // applied here, the old strategy gets its last tell and the new one plans.
-  void begin_turn(const OpSlot* slot);
+  struct OperationHost;
+  // What the pipeline's reading and R̂ mean to the daemon: the plant errors, the counters, the safety alarm.
+  void count_operation(const OpSlot& slot, const OperationOutcome& outcome);
+
+  // The strategy's turn (worker_turn.cpp). A turn starts after `slot` (which played its ask; null: the first turn
+  // of a run) with the observation of it: pending changes are applied here, the old strategy gets its last tell
+  // and the new one plans.
+  void begin_turn(const OpSlot* slot, const Observation* observation);
   // What a finished turn says about the operation it told.
   struct TurnEnd {
     bool told = true;        // false: its tell failed
@@ -72,6 +83,27 @@ class AdaptationWorker {
     // Its pieces (CLOCK_MONOTONIC ns, StrategyRunner::Result; saved_ns 0 while the save runs): turn_us.
     std::int64_t started_ns = 0, woke_ns = 0, told_ns = 0, best_ns = 0, asked_ns = 0, saved_ns = 0;
   };
+  // Time the worker spent waiting for the runner during one operation (excluded from adapt_us), and when it
+  // last saw what it waited for.
+  struct Waits {
+    std::int64_t waited_ns = 0, seen_ns = 0;
+  };
+  // What the deadline rule decided about the next operation's profile (docs/daemon.md, "The deadline").
+  struct Answer {
+    bool turn = false;              // the operation started a turn (it played the strategy's ask)
+    bool in_time = false;           // that turn answered within the budget: its plan is the next profile
+    TurnEnd end;                    // the turn's answer, when in time
+    std::int64_t seen_ns = 0;       // when the worker saw the answer
+    std::int64_t ready_ns = 0;      // when the first profile the plant may play next was ready (0: none)
+    std::int64_t deadline_ns = 0;   // capture + budget
+  };
+  // Waits up to the budget after `slot`'s capture for the turn it started (`turn`), publishing the best θ̂'s
+  // profile as the fallback, and counts late answers and missed deadlines.
+  Answer await_answer(const OpSlot& slot, bool turn, Waits* waits);
+  // Before a turn after `slot`: the save of the turn it played the answer of, if that still runs.
+  void await_save_before_turn(const OpSlot& slot, Waits* waits);
+  // wait_for_turn, with the wait counted in `waits`.
+  bool timed_wait(Waits* waits, std::int64_t until_ns, bool answer);
   // Takes the turn's answer: its errors, best θ̂, and its ask as the next plan (the runner is saving then).
   TurnEnd take_answer();
   // Takes the turn's saved state (the runner has finished); when it was saved (CLOCK_MONOTONIC ns).
@@ -81,6 +113,10 @@ class AdaptationWorker {
   // Waits for the running turn's answer (`answer`) or its end until `deadline_ns` (or a stop); true when it is
   // there.
   bool wait_for_turn(std::int64_t deadline_ns, bool answer = false);
+  // The record of `slot` for the supervisor: the pipeline's outcome, the turn and the times.
+  nlohmann::json operation_record(const OpSlot& slot, const OperationOutcome& outcome, const Answer& answer,
+                                  const StrategyProblem& problem, const std::string& planned_by,
+                                  std::int64_t t0, const Waits& waits) const;
   std::optional<StrategyInstance> apply_pending();
   void apply_reload(const WorkerCommand& c, std::optional<StrategyInstance>* replacement);
   void publish_next(const StrategyRunner::Result& r, double R_hat);
@@ -91,9 +127,6 @@ class AdaptationWorker {
   void reclaim();
   void event(const char* name, nlohmann::json data);
   void raise_alarm(const std::string& reason);
-  // Whether a capture's R̂ may be used (§5: θ7 of the next operation): within daemon.safety.R_hat_factor of
-  // the power-up measurement. *why says what was wrong when not.
-  bool plausible_R_hat(double R_hat, std::string* why) const;
   void plant_error(std::int64_t operation, const std::string& message);
   void refresh_status();
   PersistedState snapshot() const;
@@ -107,11 +140,14 @@ class AdaptationWorker {
   DaemonOptions options_;
   std::optional<StrategyInstance> strategy_;  // plans the next operations
   std::optional<StrategyInstance> retired_;   // replaced at a boundary: kept until its last tell is done
-  // The model-adequacy alarm (§11), restarted with every strategy and config change (the strategy converges
-  // anew); not persisted: after a restart it warms up again.
-  std::optional<AdequacyMonitor> adequacy_;
+  // The post-capture stages: the armature reading, R̂ (θ7 of the next plans: pipeline_.R_hat()) and its
+  // plausibility, the metrics and the model-adequacy alarm (§11), restarted with every strategy and config change
+  // (the strategy converges anew; not persisted: after a restart it warms up again).
+  OperationPipeline pipeline_;
+  PipelineOptions pipeline_options() const;
   void reset_adequacy();
-  void observe_adequacy(std::int64_t operation, double J, const Capture& c, const Profile& profile, const Theta& used);
+  // Journals a transition of the adequacy condition after `outcome` (once per transition).
+  void adequacy_event(const OperationOutcome& outcome);
   StrategyRunner runner_;  // after the strategies: destroyed first, it waits for a turn still running in them
   std::optional<Theta> best_;  // the strategy's best θ̂ (and cost) from its last turn: read while one runs
   double best_cost_ = 0;
@@ -122,9 +158,7 @@ class AdaptationWorker {
   int samples_;
   std::vector<std::unique_ptr<PlanSlot>> plans_;
   std::vector<PlanSlot*> free_plans_;
-  double R_hat_;
   double planned_R_hat_;
-  double power_up_R_hat_;  // the centre of the plausible range of a capture's R̂ (NaN: not known yet)
   bool have_R_hat_;
   double plan_R_hat_;            // θ7 of the next plan: the latest usable R̂ (at start, the saved planned_R_hat)
   bool next_published_ = false;  // the strategy's ask is with the plant, not played yet (no turn runs meanwhile)

@@ -13,10 +13,10 @@ target_compile_definitions(r2rd_unit_test PRIVATE ${_r2rd_test_defs})
 r2r_add_test(r2rd_process_test
   SOURCES end_to_end_test.cpp fault_injection_test.cpp crash_test.cpp control_protocol_test.cpp deadline_test.cpp
           lifecycle_test.cpp signal_test.cpp systemd_test.cpp security_test.cpp flux_actuation_test.cpp
-          closed_reading_test.cpp
+          closed_reading_test.cpp front_ends_test.cpp
   LIBS r2rd_core nlohmann_json::nlohmann_json LABELS daemon)
 target_compile_definitions(r2rd_process_test PRIVATE ${_r2rd_test_defs})
-# flux_actuation_test compares r2rd's records with r2r-sim run's.
+# flux_actuation_test and front_ends_test compare r2rd's records with r2r-sim run's.
 add_dependencies(r2rd_process_test r2rd r2rctl r2r-fake-driver r2r-sim r2r_strategy_nelder_mead r2r_strategy_r2r_dm)
 
 # A full or read-only state directory: its own executable, because it enters a private mount namespace first

@@ -8,6 +8,7 @@
 #include "r2r/config/config.hpp"
 #include "r2r/experiment/metrics.hpp"
 #include "r2r/experiment/operation_cycle.hpp"
+#include "r2r/experiment/operation_pipeline.hpp"
 #include "r2r/plant/simulated_relay.hpp"
 
 namespace r2r {
@@ -37,8 +38,8 @@ class DeviceRun {
 
   // step() in pieces, for a host that plays several devices' plants at once (simulate_devices): begin_step() plans
   // the next operation (its ask status is end_step's `ask`); the host plays last_planned().profile on plant()
-  // as operation operation() into capture(), or calls play() to do it alone; end_step() computes the record from
-  // the capture and tells the strategy.
+  // as operation operation() into capture(), or calls play() to do it alone; end_step() runs the capture
+  // through the operation pipeline (read, tell, R̂, metrics, adequacy, verdicts) and fills the record.
   StrategyStatus begin_step();
   PlantFault play();
   StrategyStatus end_step(const StrategyStatus& ask, const PlantFault& fault, OperationRecord* record);
@@ -51,22 +52,22 @@ class DeviceRun {
   const SimTrace& last_trace() const { return plant_.trace(); }
   const PlannedOperation& last_planned() const { return planned_; }
   const Capture& last_capture() const { return capture_; }
-  // read_closed() of the last operation: what its strategy was told about the armature (computed once).
-  const ClosedDetection& last_closed() const { return closed_; }
+  // What the pipeline found of the last operation: its armature reading (what its strategy was told), metrics,
+  // adequacy verdict and record flags.
+  const OperationOutcome& last_outcome() const { return pipeline_.last(); }
+  const ClosedDetection& last_closed() const { return pipeline_.last().closed; }
   StrategyInstance& strategy() { return strategy_; }
   const Rho& rho() const { return plant_.rho(); }
-  double R_hat() const { return R_hat_; }
+  double R_hat() const { return pipeline_.R_hat(); }
 
  private:
   Config config_;
   SimulatedRelay plant_;
   StrategyInstance strategy_;
   OperationCycle cycle_;
-  MetricsReference metrics_ref_;  // z_ref and t_near,ref of this device's geometry, computed once
+  OperationPipeline pipeline_;
   PlannedOperation planned_;
   Capture capture_;
-  ClosedDetection closed_;
-  double R_hat_;
   std::int64_t k_ = 0;
 };
 

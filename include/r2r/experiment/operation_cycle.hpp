@@ -39,6 +39,11 @@ PlantFault actuate(Plant& plant, Actuation actuation, const Profile& profile, do
 // profile was computed from. Not known when the capture has no R̂ or no current.
 ClosedDetection read_closed(const PlannedOperation& planned, const Capture& capture, double f_s);
 
+// What a strategy is told of a played operation (its spans show `planned` and `capture`); `closed` is what the
+// host reads of the armature (read_closed(), or a driver's own measurement), never the simulator's truth.
+Observation observation_of(const PlannedOperation& planned, const Capture& capture, const ClosedDetection& closed,
+                           double f_s);
+
 class OperationCycle {
  public:
   OperationCycle(const Timeline& timeline, const SupplyLimits& supply);

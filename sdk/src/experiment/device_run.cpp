@@ -13,6 +13,22 @@ SimOptions keyed(SimOptions so, const Config& config, std::uint64_t seed, std::u
   return so;
 }
 
+PipelineOptions pipeline_options(const Config& config) {
+  PipelineOptions o;
+  o.timeline = config.timeline;
+  o.contact = config.plant.contact;
+  // The model-adequacy alarm on this plant's configured sensor noise (§11), as r2rd runs it.
+  o.adequacy = config.adequacy_for_simulator();
+  return o;
+}
+
+// The strategy is told at once; its status is end_step's.
+struct TellNow final : PipelineHost {
+  StrategyInstance* strategy = nullptr;
+  StrategyStatus status;
+  void tell(const OperationOutcome& outcome) override { status = strategy->tell(outcome.observation); }
+};
+
 }  // namespace
 
 DeviceRun::DeviceRun(const Config& config, const Rho& rho, std::uint64_t noise_seed, std::uint64_t device_index,
@@ -21,8 +37,10 @@ DeviceRun::DeviceRun(const Config& config, const Rho& rho, std::uint64_t noise_s
       plant_(rho, config.timeline, config.pull_in, keyed(config.plant, config, noise_seed, device_index)),
       strategy_(std::move(strategy)),
       cycle_(config.timeline, config.supply),
-      metrics_ref_(config.timeline, rho.z_min, rho.z_max, config.plant.contact.near_gap),
-      R_hat_(plant_.power_up_resistance()) {
+      pipeline_(pipeline_options(config), std::nan(""), std::nan("")) {
+  const double R_hat = plant_.power_up_resistance();
+  pipeline_.set_R_hat(R_hat);
+  pipeline_.set_power_up_R_hat(R_hat);
   planned_.profile.resize(config.timeline.samples());
   capture_.i.resize(static_cast<std::size_t>(config.timeline.samples()));
 }
@@ -34,7 +52,7 @@ StrategyStatus DeviceRun::step(OperationRecord* record) {
 
 StrategyStatus DeviceRun::begin_step() {
   ++k_;
-  return cycle_.plan(strategy_, R_hat_, k_, &planned_);
+  return cycle_.plan(strategy_, pipeline_.R_hat(), k_, &planned_);
 }
 
 PlantFault DeviceRun::play() {
@@ -43,18 +61,22 @@ PlantFault DeviceRun::play() {
 
 StrategyStatus DeviceRun::end_step(const StrategyStatus& ask, const PlantFault& fault, OperationRecord* record) {
   if (!fault.ok) return {R2R_ERR_INTERNAL, "plant: " + fault.reason};
+  CapturedOperation op;
+  op.planned = &planned_;
+  op.capture = &capture_;
+  op.truth = &plant_.trace();
+  op.truth_rho = &plant_.rho();
+  TellNow host;
+  host.strategy = &strategy_;
+  const OperationOutcome& out = pipeline_.process(op, host);
   record->k = k_;
-  record->metrics = compute_metrics(metrics_ref_, planned_.profile, capture_, plant_.trace());
+  record->metrics = out.metrics;
   record->theta_used = planned_.used;
   record->theta_asked = planned_.asked;
   record->fallback = planned_.fallback;
   record->asked_feasible = planned_.asked_feasible;
   record->asked_in_bounds = planned_.asked_in_bounds;
-  // §5: operation k uses the R̂ of operation k − 1 (a failed measurement keeps the previous one).
-  if (std::isfinite(capture_.R_hat) && capture_.R_hat > 0.0) R_hat_ = capture_.R_hat;
-  closed_ = read_closed(planned_, capture_, config_.timeline.f_s);
-  const StrategyStatus tell = cycle_.observe(strategy_, planned_, capture_, closed_);
-  return ask.ok() ? tell : ask;
+  return ask.ok() ? host.status : ask;
 }
 
 StrategyProblem strategy_problem(const Config& config, const StrategySpec& spec, std::uint64_t seed) {

@@ -57,20 +57,10 @@ RecordLayout record_layout(const Config& config, const StrategySpec& spec, int o
 
 namespace {
 
-// The armature's gap as a fraction of its stroke, averaged over the closed detector's tail samples.
-double tail_gap(const std::vector<double>& z, const Rho& rho) {
-  const auto tail = std::min<std::size_t>(z.size(), static_cast<std::size_t>(ClosedDetectorOptions{}.tail));
-  double sum = 0.0;
-  for (std::size_t k = z.size() - tail; k < z.size(); ++k) sum += (z[k] - rho.z_min) / (rho.z_max - rho.z_min);
-  return tail > 0 ? sum / static_cast<double>(tail) : std::nan("");
-}
-
-// One device of a Monte Carlo unit: its run, the model-adequacy alarm, its record.
+// One device of a Monte Carlo unit: its run (with its operation pipeline) and its record.
 struct DeviceUnit {
   std::uint64_t index = 0;
-  Rho rho;
   std::unique_ptr<DeviceRun> run;
-  std::unique_ptr<AdequacyMonitor> adequacy;
   DeviceRecord* out = nullptr;
   std::string where;
 };
@@ -81,7 +71,6 @@ std::string start_device(const DeviceJob& job, std::uint64_t index, DeviceRecord
   unit->out = out;
   unit->where = "device " + std::to_string(index);
   const Rho rho = montecarlo_device(config, job.seed, index);
-  unit->rho = rho;
   StrategyCreate made = StrategyInstance::create(
       *job.plugin, strategy_problem(config, *job.spec, montecarlo_strategy_seed(job.seed, index)));
   if (!made.ok()) return unit->where + ": " + made.error.message;
@@ -91,10 +80,6 @@ std::string start_device(const DeviceJob& job, std::uint64_t index, DeviceRecord
   out->resize(job.layout);
   // Noise streams keyed by (S, i, operation) as §8 asks, whatever plant.noise_seed says.
   unit->run = std::make_unique<DeviceRun>(config, rho, job.seed, index, std::move(*made.instance));
-  // The model-adequacy alarm on this plant's configured sensor noise (§11), as r2rd runs it.
-  unit->adequacy = std::make_unique<AdequacyMonitor>(
-      config.adequacy_for_simulator(), config.timeline.f_s,
-      static_cast<int>(std::lround(config.timeline.t_p * config.timeline.f_s)));
   return {};
 }
 
@@ -114,25 +99,8 @@ void record_operation(const DeviceJob& job, int k, const OperationRecord& op, De
     const int j = layout.adapted[a];
     row[layout.theta_field(a)] = static_cast<float>(theta_ratio(config, op.theta_used, out->theta_true, j));
   }
-  std::uint8_t flags = 0;
-  if (m.closed_in_window) flags |= record_flag::kClosedInWindow;
-  if (m.failure) flags |= record_flag::kFailure;
-  if (op.fallback) flags |= record_flag::kFallback;
-  if (m.clipped_samples > 0) flags |= record_flag::kClipped;
-  const PlannedOperation& planned = unit->run->last_planned();
-  const Capture& capture = unit->run->last_capture();
-  // Under flux actuation the voltage the coil saw is the driver loop's.
-  const std::vector<double>& u = capture.u.empty() ? planned.profile.u : capture.u;
-  // The closed detector against the simulator's gap over the same tail samples (a fraction of the stroke).
-  const ClosedDetection& read = unit->run->last_closed();
-  const bool closed = tail_gap(unit->run->last_trace().z, unit->rho) < ClosedDetectorOptions{}.closed_fraction;
-  if (!read.known) flags |= record_flag::kClosedUnread;
-  if (read.known && read.closed && !closed) flags |= record_flag::kFalseClosed;
-  if (read.known && !read.closed && closed) flags |= record_flag::kMissedClosed;
-  const AdequacyState& adequacy = unit->adequacy->observe(k + 1, m.J, capture.i, planned.profile.y2_hat, u,
-                                                          planned.used(7), planned.used(Theta::kEddy));
-  if (adequacy.inadequate) flags |= record_flag::kModelInadequate;
-  out->flags[static_cast<std::size_t>(k)] = flags;
+  // The pipeline's verdicts: the outcome flags, the reading against the gap, the adequacy alarm.
+  out->flags[static_cast<std::size_t>(k)] = unit->run->last_outcome().flags;
 }
 
 // z(t) of the last operation.

@@ -109,8 +109,8 @@ ClosedDetection read_closed(const PlannedOperation& planned, const Capture& capt
   return detect_closed(u, capture.i, capture.R_hat, f_s, planned.used);
 }
 
-Observation OperationCycle::observation(const PlannedOperation& planned, const Capture& capture,
-                                        const ClosedDetection& closed) const {
+Observation observation_of(const PlannedOperation& planned, const Capture& capture, const ClosedDetection& closed,
+                           double f_s) {
   Observation obs;
   obs.operation = planned.operation;
   obs.theta_asked = planned.asked;
@@ -124,12 +124,17 @@ Observation OperationCycle::observation(const PlannedOperation& planned, const C
   obs.y2_hat = planned.profile.y2_hat;
   // Under flux actuation the driver's loop formed the voltage: the strategy is told what was applied.
   obs.u = capture.u.empty() ? std::span<const double>(planned.profile.u) : std::span<const double>(capture.u);
-  obs.f_s = controller_.timeline().f_s;
+  obs.f_s = f_s;
   obs.impact_measured = capture.impact_measured;
   obs.v_c = capture.v_c;
   obs.v_c_first = capture.v_c_first;
   obs.R_hat = capture.R_hat;
   return obs;
+}
+
+Observation OperationCycle::observation(const PlannedOperation& planned, const Capture& capture,
+                                        const ClosedDetection& closed) const {
+  return observation_of(planned, capture, closed, controller_.timeline().f_s);
 }
 
 StrategyStatus OperationCycle::observe(StrategyInstance& strategy, const PlannedOperation& planned,

@@ -1,0 +1,158 @@
+#include "r2r/experiment/operation_pipeline.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "r2r/adapt/cost.hpp"
+#include "r2r/experiment/device_record.hpp"
+
+namespace r2r {
+
+namespace {
+
+int preflux_samples(const Timeline& tl) { return static_cast<int>(std::lround(tl.t_p * tl.f_s)); }
+
+// The voltage the coil was given: the flux loop's (Capture::u) under flux actuation, else the profile.
+std::span<const double> applied_voltage(const PlannedOperation& planned, const Capture& capture) {
+  return capture.u.empty() ? std::span<const double>(planned.profile.u) : std::span<const double>(capture.u);
+}
+
+// The armature's gap as a fraction of its stroke, averaged over the closed detector's tail samples.
+double tail_gap(const std::vector<double>& z, const Rho& rho) {
+  const auto tail = std::min<std::size_t>(z.size(), static_cast<std::size_t>(ClosedDetectorOptions{}.tail));
+  double sum = 0.0;
+  for (std::size_t k = z.size() - tail; k < z.size(); ++k) sum += (z[k] - rho.z_min) / (rho.z_max - rho.z_min);
+  return tail > 0 ? sum / static_cast<double>(tail) : std::nan("");
+}
+
+// A driver's operation: only what the capture carries.
+OperationMetrics capture_metrics(const Profile& profile, const Capture& c, double f_s) {
+  OperationMetrics m;
+  m.J = cost_im(c.i.data(), profile.y2_hat.data(), c.i.size(), f_s);
+  m.v_c = c.impact_measured ? c.v_c : OperationMetrics::kNaN;
+  m.v_c_first = c.impact_measured ? c.v_c_first : OperationMetrics::kNaN;
+  m.closed_in_window = c.closed_known && c.closed;
+  m.failure = c.failure;
+  m.clipped_samples = c.u.empty() ? profile.clipped : c.clipped;  // flux actuation: the driver loop's rails
+  m.R_hat = c.R_hat;
+  return m;
+}
+
+}  // namespace
+
+OperationPipeline::OperationPipeline(const PipelineOptions& options, double R_hat, double power_up_R_hat)
+    : options_(options),
+      R_hat_(R_hat),
+      power_up_R_hat_(power_up_R_hat),
+      adequacy_(options.adequacy, options.timeline.f_s, preflux_samples(options.timeline)) {}
+
+void OperationPipeline::reset_adequacy(const AdequacyOptions& options) {
+  options_.adequacy = options;
+  adequacy_ = AdequacyMonitor(options, options_.timeline.f_s, preflux_samples(options_.timeline));
+}
+
+const OperationOutcome& OperationPipeline::process(const CapturedOperation& op, PipelineHost& host) {
+  const PlannedOperation& planned = *op.planned;
+  const Capture& capture = *op.capture;
+  out_.operation = planned.operation;
+  out_.closed = read_armature(op);
+  out_.observation = observation_of(planned, capture, out_.closed, options_.timeline.f_s);
+  host.tell(out_);
+  check_R_hat(capture);
+  host.plan_next(out_);
+  measure(op);
+  judge(op);
+  verdicts(op);
+  return out_;
+}
+
+// What r2rd knows of the armature at t_f (§11 "What a real driver can know"): a driver's own measurement when it
+// reports one (an end switch, an auxiliary contact), else the closed detector on the voltage and current. Never
+// the simulator's state: that stays in the record as the ground truth.
+ClosedDetection OperationPipeline::read_armature(const CapturedOperation& op) const {
+  if (op.truth == nullptr && op.capture->closed_known) {
+    ClosedDetection reported;
+    reported.known = true;
+    reported.closed = op.capture->closed;
+    return reported;
+  }
+  // A replayed capture whose profile was not identified: neither the voltage nor the θ̂ is known.
+  if (!op.profile_known) return {};
+  return read_closed(*op.planned, *op.capture, options_.timeline.f_s);
+}
+
+// §5: the next operation uses this operation's R̂. A failed measurement (NaN) keeps the previous one, and so does
+// an implausible one, which the host reports as a plant error: a resistance off by orders of magnitude would
+// otherwise clip the whole next profile at the supply limit, or become θ7 as it is.
+void OperationPipeline::check_R_hat(const Capture& capture) {
+  out_.R_hat_changed = out_.R_hat_rejected = false;
+  out_.R_hat_problem.clear();
+  const double R = capture.R_hat;
+  if (!std::isnan(R)) {
+    const double f = options_.R_hat_factor;
+    char m[240];
+    if (!(std::isfinite(R) && R > 0.0)) {
+      std::snprintf(m, sizeof m, "R_hat %g ohm is not a resistance", R);
+      out_.R_hat_rejected = true;
+    } else if (std::isfinite(power_up_R_hat_) && !(R >= power_up_R_hat_ / f && R <= power_up_R_hat_ * f)) {
+      std::snprintf(m, sizeof m,
+                    "R_hat %.6g ohm is outside the plausible %.6g .. %.6g ohm (daemon.safety.R_hat_factor %g around "
+                    "the power-up %.6g ohm): the previous %.6g ohm is kept",
+                    R, power_up_R_hat_ / f, power_up_R_hat_ * f, f, power_up_R_hat_, R_hat_);
+      out_.R_hat_rejected = true;
+    } else {
+      out_.R_hat_changed = R != R_hat_;
+      R_hat_ = R;
+    }
+    if (out_.R_hat_rejected) out_.R_hat_problem = m;
+  }
+  out_.R_hat = R_hat_;
+}
+
+void OperationPipeline::measure(const CapturedOperation& op) {
+  const PlannedOperation& planned = *op.planned;
+  if (op.truth != nullptr) {
+    const Rho& rho = *op.truth_rho;
+    if (!reference_ || reference_z_min_ != rho.z_min || reference_z_max_ != rho.z_max) {
+      reference_.emplace(options_.timeline, rho.z_min, rho.z_max, options_.contact.near_gap);
+      reference_z_min_ = rho.z_min, reference_z_max_ = rho.z_max;
+    }
+    out_.metrics = compute_metrics(*reference_, planned.profile, *op.capture, *op.truth);
+  } else {
+    out_.metrics = capture_metrics(planned.profile, *op.capture, options_.timeline.f_s);
+  }
+  if (!op.predicted) out_.metrics.J = OperationMetrics::kNaN;
+}
+
+// Only operations the strategy planned say anything about its model: late, paused and safe profiles are not
+// judged (a NaN J never counts anyway).
+void OperationPipeline::judge(const CapturedOperation& op) {
+  out_.judged = op.judged && op.predicted;
+  if (!out_.judged) return;
+  const PlannedOperation& planned = *op.planned;
+  adequacy_.observe(planned.operation, out_.metrics.J, op.capture->i, planned.profile.y2_hat,
+                    applied_voltage(planned, *op.capture), planned.used(7), planned.used(Theta::kEddy));
+}
+
+void OperationPipeline::verdicts(const CapturedOperation& op) {
+  const OperationMetrics& m = out_.metrics;
+  std::uint8_t flags = 0;
+  if (m.closed_in_window) flags |= record_flag::kClosedInWindow;
+  if (m.failure) flags |= record_flag::kFailure;
+  if (op.planned->fallback) flags |= record_flag::kFallback;
+  if (m.clipped_samples > 0) flags |= record_flag::kClipped;
+  // The reading against the simulator's gap over the same tail samples (a fraction of the stroke).
+  out_.truth_closed = op.truth != nullptr &&
+                      tail_gap(op.truth->z, *op.truth_rho) < ClosedDetectorOptions{}.closed_fraction;
+  const ClosedDetection& read = out_.closed;
+  if (op.truth != nullptr) {
+    if (!read.known) flags |= record_flag::kClosedUnread;
+    if (read.known && read.closed && !out_.truth_closed) flags |= record_flag::kFalseClosed;
+    if (read.known && !read.closed && out_.truth_closed) flags |= record_flag::kMissedClosed;
+  }
+  if (adequacy_.state().inadequate) flags |= record_flag::kModelInadequate;
+  out_.flags = flags;
+}
+
+}  // namespace r2r
