@@ -17,6 +17,7 @@ add_subdirectory(src/plant)
 add_subdirectory(src/config)
 add_subdirectory(src/experiment)
 add_subdirectory(src/adapt)
+add_subdirectory(src/identify)
 
 # r2r::sdk: the header-only strategy plugin SDK (r2r/sdk: C ABI, C++ adapter, options reader), what
 # r2r_add_strategy_plugin links. Plugins do not link libr2r: only C types cross the plugin boundary.

@@ -1,0 +1,66 @@
+// The magnetic model the armature reading uses (docs/strategies.md, "The armature reading"). It is never the
+// running strategy's θ̂: a safety function must not depend on the thing whose failure it watches, and a strategy
+// may choose a θ̂ that is no model of the current at all (R2R-DM's is chosen for v_c).
+//
+// θ9 is the nominal model's (a device within ±5 % of nominal moves the reading of a closed armature by up to
+// ~2.5 % of the stroke, against a decision threshold of 10 %). θ8 (the open stop's reluctance), θ5 and θ6 (the
+// core's saturation), θ10 (the extended model's eddy conductance) and the driver's drop V_d are identified at
+// every operation from the samples where the armature is held open whatever was played: from rest until the flux
+// estimate λ̂ = ∫ (u − R̂ i) dt reaches `max_flux_share` of the nominal open balance flux x3_bal,open(θ_nom), the
+// magnetic force is below max_flux_share² of the spring's preload (0.49 at 0.7; devices vary by ±10 %), so the
+// armature cannot have moved. There i = λ (θ8 + θ5/(1 − λ/θ6)) + θ10 λ̇ with λ = λ̂ − V_d t: least squares,
+// linear in (θ8, θ5, θ10) for given (θ6, V_d), which nested golden sections choose. The model is the median of
+// the last `history` operations' estimates; until one operation has been identified it is not known.
+//
+// Measured (tests/identify/reading_model_test.cpp, docs/strategies.md): on the plant of §2, with eddy currents,
+// gap curvature, a sensor gain or filter and a 0.3 V drop, θ5, θ6, θ8 within 1–5 % and the gap read within 0.026
+// of the stroke. Under 1 mA of current noise one pre-flux does not determine θ5 and θ6 (errors of tens of %):
+// the reading does not use this model yet, and one refit costs about a millisecond (the nested searches; ~140
+// refits with their simulations take 0.15–0.4 s in the test), too much for r2rd's operation path as it stands.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <deque>
+#include <span>
+
+#include "r2r/model/theta.hpp"
+
+namespace r2r {
+
+struct ReadingModelOptions {
+  double max_flux_share = 0.7;  // held-open samples: λ̂ below this share of x3_bal,open(θ_nom), 1
+  double min_flux_share = 0.2;  // and above this one (below it i/λ̂ is dominated by noise and offset), 1
+  int min_samples = 8;          // an operation with fewer such samples identifies nothing
+  int history = 9;              // the model is the median of this many last operations' estimates
+  double max_drop = 1.0;        // |V_d| searched, V
+};
+
+class ReadingModel {
+ public:
+  // `nominal`: the nominal model's θ (θ1, θ3, θ4 give the open balance flux; θ5, θ6, θ9 are read as they are).
+  explicit ReadingModel(const Theta& nominal, const ReadingModelOptions& options = {});
+
+  // Identifies θ8 from one operation's applied voltage u_k (held over [t_k, t_k+1)), sampled current i_k (A) and
+  // R̂ (Ω). Returns whether this operation gave an estimate; non-finite data never does.
+  bool identify(std::span<const double> u, std::span<const double> i, double R_hat, double f_s);
+
+  // An identified θ8 exists: the reading can be made.
+  bool known() const { return !estimates_.empty(); }
+  // θ with θ8 identified (θ_nom's θ8 until known()).
+  const Theta& theta() const { return theta_; }
+  double last_estimate() const { return last_; }
+  // The driver's drop V_d (V): the voltage the coil received is the command less this (the current is positive).
+  double drop() const { return drop_; }
+
+ private:
+  ReadingModelOptions options_;
+  Theta theta_;
+  double x3_bal_open_;  // nominal open balance flux, Wb
+  double nominal6_;
+  std::deque<std::array<double, 4>> estimates_;  // θ8, θ5, θ6, V_d of the last operations
+  double drop_ = 0.0;
+  double last_ = 0.0;
+};
+
+}  // namespace r2r

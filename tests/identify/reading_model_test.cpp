@@ -1,0 +1,139 @@
+// The reading model (identify/reading_model.hpp): the open stop's reluctance θ8 identified from the held-open
+// samples of whatever profile was played, and the armature reading made through it against the simulated relay's
+// truth, over random devices and profiles that leave the armature anywhere in its stroke.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "r2r/control/closed_detector.hpp"
+#include "r2r/control/flat_controller.hpp"
+#include "r2r/identify/reading_model.hpp"
+#include "r2r/model/device.hpp"
+#include "r2r/plant/simulated_relay.hpp"
+
+namespace r2r {
+namespace {
+
+PullIn no_pull_in() {
+  PullIn p;
+  p.max_duration = 0.0;  // the window only: the truth is the state at t_f
+  return p;
+}
+
+struct Played {
+  std::vector<double> u;
+  Capture capture;
+  double truth_gap = 0.0;  // over the detector's tail samples, a fraction of the stroke
+};
+
+// θ_true's flat profile scaled by `gain` (< 1: late, half-way or never; ≥ 1: lands) on `rho`.
+Played play(const Rho& rho, double gain, const SimOptions& options = {}) {
+  const Timeline tl;
+  FlatController fc(tl, SupplyLimits{});
+  Profile profile;
+  EXPECT_TRUE(fc.compute(theta_of(rho), &profile).ok());
+  Played p;
+  p.u = profile.u;
+  for (double& x : p.u) x *= gain;
+  SimulatedRelay plant(rho, tl, no_pull_in(), options);
+  EXPECT_TRUE(plant.execute(p.u, 1, &p.capture).ok);
+  const std::vector<double>& z = plant.trace().z;
+  const int tail = ClosedDetectorOptions{}.tail;
+  for (std::size_t k = z.size() - static_cast<std::size_t>(tail); k < z.size(); ++k)
+    p.truth_gap += (z[k] - rho.z_min) / (rho.z_max - rho.z_min) / tail;
+  return p;
+}
+
+constexpr double kGains[] = {0.5, 0.75, 0.85, 0.9, 0.95, 1.0, 1.05};
+
+TEST(ReadingModel, IdentifiesTheOpenStopWhereverTheArmatureEndedUp) {
+  // 20 random devices of ±5 %: θ8 = R_g0 + k_g z_max, θ5 and θ6 within 1 % of the device's own after one
+  // operation, for profiles that leave the armature at the open stop, mid-stroke or closed (the identification
+  // uses only the samples before the armature can move).
+  const Theta nominal = theta_of(Rho::nominal());
+  double worst = 0.0;
+  for (std::uint64_t dev = 0; dev < 20; ++dev) {
+    const Rho rho = device_rho(7, dev);
+    for (double gain : kGains) {
+      ReadingModel m(nominal);
+      EXPECT_FALSE(m.known());
+      const Played p = play(rho, gain);
+      ASSERT_TRUE(m.identify(p.u, p.capture.i, p.capture.R_hat, Timeline{}.f_s)) << dev << " " << gain;
+      ASSERT_TRUE(m.known());
+      const double error = m.theta()(8) / theta_of(rho)(8) - 1.0;
+      worst = std::max(worst, std::abs(error));
+      EXPECT_NEAR(error, 0.0, 0.01) << "device " << dev << " gain " << gain;
+      EXPECT_NEAR(m.theta()(5) / theta_of(rho)(5), 1.0, 0.01) << "device " << dev << " gain " << gain;
+      EXPECT_NEAR(m.theta()(6) / theta_of(rho)(6), 1.0, 0.01) << "device " << dev << " gain " << gain;
+      EXPECT_EQ(m.theta()(9), nominal(9));  // the closed stop stays nominal
+    }
+  }
+  RecordProperty("worst_theta8_error", std::to_string(worst));
+}
+
+TEST(ReadingModel, ReadsTheArmatureOfRandomDevicesThroughTheIdentifiedModel) {
+  // The closed/not-closed verdict through the reading model against the simulator's gap: the gap within 0.03 of
+  // the stroke (the nominal θ9 of a ±5 % device moves it by up to ~2.5 %), and the verdict right wherever the
+  // truth is not within that of the threshold.
+  const Theta nominal = theta_of(Rho::nominal());
+  const double threshold = ClosedDetectorOptions{}.closed_fraction;
+  int open = 0, closed = 0;
+  double worst = 0.0;
+  for (std::uint64_t dev = 0; dev < 20; ++dev) {
+    const Rho rho = device_rho(11, dev);
+    for (double gain : kGains) {
+      const Played p = play(rho, gain);
+      ReadingModel m(nominal);
+      ASSERT_TRUE(m.identify(p.u, p.capture.i, p.capture.R_hat, Timeline{}.f_s));
+      const ClosedDetection d = detect_closed(p.u, p.capture.i, p.capture.R_hat, Timeline{}.f_s, m.theta());
+      ASSERT_TRUE(d.known);
+      worst = std::max(worst, std::abs(d.gap - p.truth_gap));
+      EXPECT_NEAR(d.gap, p.truth_gap, 0.03) << "device " << dev << " gain " << gain;
+      if (std::abs(p.truth_gap - threshold) < 0.03) continue;
+      EXPECT_EQ(d.closed, p.truth_gap < threshold) << "device " << dev << " gain " << gain << " gap " << p.truth_gap;
+      (p.truth_gap < threshold ? closed : open)++;
+    }
+  }
+  EXPECT_GT(open, 20);  // both verdicts are tested
+  EXPECT_GT(closed, 10);
+  RecordProperty("worst_gap_error", std::to_string(worst));
+  std::printf("worst |gap error| %.3g of the stroke\n", worst);
+}
+
+TEST(ReadingModel, NothingIsIdentifiedFromNoFluxOrFromNaN) {
+  const Theta nominal = theta_of(Rho::nominal());
+  ReadingModel m(nominal);
+  const std::vector<double> zero(800, 0.0);
+  EXPECT_FALSE(m.identify(zero, zero, 50.0, 1e5));
+  Played p = play(Rho::nominal(), 1.0);
+  p.capture.i[40] = std::nan("");
+  EXPECT_FALSE(m.identify(p.u, p.capture.i, p.capture.R_hat, 1e5));
+  EXPECT_FALSE(m.identify(p.u, p.capture.i, std::nan(""), 1e5));
+  EXPECT_FALSE(m.known());
+  EXPECT_EQ(m.theta()(8), nominal(8));
+}
+
+TEST(ReadingModel, ItsReadingDoesNotDependOnAStrategysTheta) {
+  // The same capture read through the reading model and through a θ̂ that is no model of the current (θ5
+  // doubled, θ6 and θ9 halved, θ8 + 50 %: what a strategy adapting on v_c may hold): the identified model reads
+  // the landed armature closed, the strategy's θ̂ does not.
+  const Rho rho = device_rho(1, 3);
+  const Played p = play(rho, 1.0);
+  ASSERT_LT(p.truth_gap, 0.01);
+  const Theta nominal = theta_of(Rho::nominal());
+  ReadingModel m(nominal);
+  ASSERT_TRUE(m.identify(p.u, p.capture.i, p.capture.R_hat, 1e5));
+  const ClosedDetection read = detect_closed(p.u, p.capture.i, p.capture.R_hat, 1e5, m.theta());
+  ASSERT_TRUE(read.known);
+  EXPECT_TRUE(read.closed);
+  Theta absurd = nominal;
+  absurd(5) *= 2.0, absurd(6) *= 0.5, absurd(8) *= 1.5, absurd(9) *= 0.5;
+  const ClosedDetection through_absurd = detect_closed(p.u, p.capture.i, p.capture.R_hat, 1e5, absurd);
+  EXPECT_TRUE(!through_absurd.known || !through_absurd.closed);
+}
+
+}  // namespace
+}  // namespace r2r
+
