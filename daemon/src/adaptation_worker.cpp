@@ -222,6 +222,8 @@ void AdaptationWorker::refresh_status() {
   st.busy_since_ns = busy_since_ns_;
   st.answer_with_plant = next_published_;
   st.turns = turns_;
+  st.first_answer_pending = first_answer_pending_;
+  st.before_first_answer = before_first_answer_;
   st.last_turn_s = last_turn_s_;
   st.max_turn_s = max_turn_s_;
   board_.set(std::move(st));
@@ -404,7 +406,15 @@ void AdaptationWorker::count_operation(const OpSlot& slot, const OperationOutcom
     case PlayedKind::safe: ++n.safe; break;
     case PlayedKind::unknown: ++n.unknown_profile; break;
   }
-  // The safety alarm counts what r2rd reads of the armature, as a strategy is told it.
+  if (first_answer_pending_ && slot.kind != PlayedKind::safe && ++before_first_answer_ == 1)
+    event("strategy_waiting", {{"active", true},
+                               {"strategy", spec_.id},
+                               {"operation", slot.operation},
+                               {"message", "operation " + std::to_string(slot.operation) +
+                                               " played the best theta so far: the strategy " + spec_.id +
+                                               " has not answered yet"}});
+  // The safety alarm counts what r2rd reads of the armature, as a strategy is told it; also before the strategy's
+  // first answer (the relay's protection does not wait for it), and then its reason says so.
   if (outcome.closed.known) {
     if (!outcome.closed.closed) {
       ++n.not_closed;
@@ -415,7 +425,11 @@ void AdaptationWorker::count_operation(const OpSlot& slot, const OperationOutcom
     if (!state_.alarm && state_.consecutive_failures >= options_.max_consecutive_failures)
       raise_alarm(std::to_string(state_.consecutive_failures) +
                   " consecutive operations not closed in the window: the safe profile (constant " +
-                  std::to_string(config_->pull_in.rated_voltage) + " V) is played until `reset`");
+                  std::to_string(config_->pull_in.rated_voltage) + " V) is played until `reset`" +
+                  (first_answer_pending_ ? "; the strategy " + spec_.id + " has not answered yet: these " +
+                                               std::to_string(before_first_answer_) +
+                                               " operations played the best theta so far, which it never shaped"
+                                         : std::string()));
   }
   state_.operations = slot.operation;
 }

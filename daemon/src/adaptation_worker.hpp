@@ -170,6 +170,11 @@ class AdaptationWorker {
   // capture found the worker asleep (then received_us is mostly the kernel waking it: woke_us) or still busy.
   std::int64_t slept_ns_ = 0, woke_ns_ = 0;
   std::int64_t turns_ = 0;
+  // The running strategy (since the start, a selection or a reset) has not answered yet: the operations played
+  // meanwhile played the best θ̂ so far (θ_nom at first), which it never shaped. Counted, journaled once, said in
+  // the status and in an alarm's reason (docs/daemon.md, "A strategy that has not answered yet").
+  bool first_answer_pending_ = true;
+  std::int64_t before_first_answer_ = 0;  // operations played so
   double max_turn_s_ = 0, last_turn_s_ = 0;
   PersistedState state_;
   std::deque<WorkerCommand> pending_;

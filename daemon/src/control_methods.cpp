@@ -169,6 +169,8 @@ json Supervisor::status() const {
       {"busy_s", w.busy_since_ns > 0 ? json(static_cast<double>(now - w.busy_since_ns) / 1e9) : json(nullptr)},
       {"answer_with_plant", w.answer_with_plant},
       {"turns", w.turns},
+      {"answered", !w.first_answer_pending},
+      {"before_first_answer", w.before_first_answer},
       {"last_turn_s", w.last_turn_s},
       {"max_turn_s", w.max_turn_s},
       {"late", w.counters.late},

@@ -77,6 +77,9 @@ void SimExecutor::run() {
     apply_reconfig();
     if (shared_.stop.load(std::memory_order_acquire)) break;
 
+    // The worker's newest best and safe plans first: due() asks whether there is one to play (before the
+    // strategy's first answer the best θ̂'s plan is all there is).
+    collect();
     const std::int64_t now = proto::monotonic_ns();
     const auto trigger = static_cast<Trigger>(settings_.trigger);
     bool starved = false;  // due, but nothing to play yet (the worker's first plan): wait for its wake-up

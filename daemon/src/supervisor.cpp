@@ -198,6 +198,8 @@ void Supervisor::persist(WorkerOutput& o) {
                    data["operation"].dump(), data["ratio"].is_number() ? data["ratio"].get<double>() : NAN,
                    data.value("structure", std::string("?")),
                    data["correlation"].is_number() ? data["correlation"].get<double>() : NAN);
+    else if (name == "strategy_waiting")
+      spdlog::warn("{}", data.value("message", std::string()));
     else if (name == "strategy_error")
       spdlog::error("strategy error in {}: {}", data.value("call", std::string()), data.value("message", std::string()));
     else

@@ -137,6 +137,8 @@ struct WorkerStatus {
   bool answer_with_plant = false;    // the strategy's latest answer is planned and waits to be played
   std::int64_t turns = 0;
   double last_turn_s = 0, max_turn_s = 0;
+  bool first_answer_pending = false;  // the running strategy has not answered yet
+  std::int64_t before_first_answer = 0;  // operations it did not shape (played before its first answer)
 };
 
 // The lock guards a pointer swap only: the worker (real time when configured) sets the status after every

@@ -33,6 +33,7 @@ void AdaptationWorker::begin_turn(const OpSlot* slot, const Observation* observa
       strategy_ = std::move(next);
       if (told != nullptr) told = &*retired_;
       best_.reset();  // the old strategy's best is not the new one's (fallbacks: the last θ̂ played)
+      first_answer_pending_ = true, before_first_answer_ = 0;
       state_.strategy_untold = 0;  // the new strategy's state does not depend on that tell
     }
   }
@@ -61,6 +62,13 @@ AdaptationWorker::TurnEnd AdaptationWorker::take_answer() {
   last_turn_s_ = end.strategy_us / 1e6;
   max_turn_s_ = std::max(max_turn_s_, last_turn_s_);
   ++turns_;
+  if (first_answer_pending_ && before_first_answer_ > 0)
+    event("strategy_waiting", {{"active", false},
+                               {"strategy", spec_.id},
+                               {"operations", before_first_answer_},
+                               {"message", "the strategy answered after " + std::to_string(before_first_answer_) +
+                                               " operations played without its answer"}});
+  first_answer_pending_ = false;
   if (r.operation != 0 && !r.tell.ok()) {
     plugin_error("tell", r.tell.message, r.tell.code, r.operation);
     end.told = false;

@@ -496,3 +496,51 @@ TEST(PluginFaultHang, AStopIsBoundedWhenTheAskNeverAnswers) {
   const auto payload = json::parse(state.substr(state.find('\n') + 1));
   EXPECT_EQ(payload["operations"].get<std::size_t>(), h.size());
 }
+
+TEST(PluginFaultFirstAnswer, OperationsBeforeTheFirstAnswerAreCountedAndSaidToBeSo) {
+  // The strategy's first ask is held: every operation plays the best θ̂ so far (θ_nom), which the strategy never
+  // shaped and which lands configs/r2rd.yaml's device late (not closed at t_f). The safety alarm still comes
+  // after 3 of them (the relay's protection does not wait for the strategy), but its reason, the status and the
+  // journal say that the strategy has not answered yet. Once it answers, the status says so and the journal
+  // says after how many operations.
+  TempDir d;
+  const fs::path gate = d / "gate";
+  ::setenv("R2R_PLUGIN_PATH", R2R_FAULTY_PLUGIN_DIR, 1);
+  const std::string config = config_from(
+      source("configs/r2rd.yaml"), d / "r2rd.yaml",
+      {{"  id: nelder_mead", "  id: fixture_faulty\n  options: {mode: hold_ask, at: 1, gate: '" + gate.string() +
+                                 "'}\n  #"},
+       {"trigger: periodic", "trigger: manual"},
+       {"fsync: true ", "fsync: false"},
+       {"max_consecutive_failures: 50", "max_consecutive_failures: 3 "}});
+  Daemon daemon{d, config};
+  daemon.start();
+  ASSERT_TRUE(daemon.ready()) << daemon.process.err();
+  Control c;
+  ASSERT_TRUE(c.connect(daemon.control()));
+  ASSERT_TRUE(wait_until([&] { return fs::exists(gate.string() + ".held"); }, 30));
+  json st = c.result("status");
+  EXPECT_FALSE(st["adaptation"]["answered"].get<bool>()) << st["adaptation"].dump();
+  json done = c.result("operate", {{"n", 4}}, 60);
+  ASSERT_EQ(done["count"], 4) << done.dump();
+  st = c.result("status");
+  EXPECT_FALSE(st["adaptation"]["answered"].get<bool>()) << st["adaptation"].dump();
+  EXPECT_EQ(st["adaptation"]["before_first_answer"], 3) << st["adaptation"].dump();  // the 4th played safe
+  ASSERT_TRUE(st["alarm"]["active"].get<bool>()) << st["alarm"].dump();
+  EXPECT_NE(st["alarm"]["reason"].get<std::string>().find("has not answered yet"), std::string::npos)
+      << st["alarm"].dump();
+  write_text(gate, "open\n");
+  ASSERT_TRUE(wait_until([&] { return c.result("status")["adaptation"]["answered"].get<bool>(); }, 30));
+  daemon.process.signal(SIGTERM);
+  ASSERT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
+  const std::string log = daemon.process.err();
+  EXPECT_NE(log.find("has not answered yet"), std::string::npos) << log;
+  EXPECT_NE(log.find("the strategy answered after 3 operations"), std::string::npos) << log;
+  const std::vector<json> h = history_on_disk(daemon.state());
+  ASSERT_EQ(h.size(), 4u);
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(h[k]["kind"], "late") << h[k].dump();
+    EXPECT_EQ(h[k]["closed_read"], false) << h[k].dump();
+  }
+  EXPECT_EQ(h[3]["kind"], "safe") << h[3].dump();
+}
