@@ -117,7 +117,10 @@ void StrategyRunner::loop() {
     // The state after the tell: ask is pure (strategy_abi.h), so saving after it saves the same state, and a
     // restart that loads it asks the θ̂ just answered. Off the capture → profile path.
     Saved s;
-    s.save = t.planner->save_state(&s.state);
+    if (t.save)
+      s.save = t.planner->save_state(&s.state);
+    else
+      s.skipped = true;
     s.saved_ns = proto::monotonic_ns();
     saved_ = std::move(s);
     finished_.store(true, std::memory_order_release);

@@ -36,6 +36,10 @@ class StrategyRunner {
     StrategyInstance* told = nullptr;      // tell this strategy the observation (null: nothing to tell)
     std::int64_t operation = 0;            // the operation told (0: none)
     StrategyInstance* planner = nullptr;   // best, save_state and ask of this one
+    // save_state after the answer. A turn that told nothing and kept the strategy leaves its state as the last
+    // save left it (ask is pure), so it skips the save: a save slower than the operations then cannot keep every
+    // turn from telling.
+    bool save = true;
   };
   // The answer: what tell, best and ask said.
   struct Result {
@@ -55,6 +59,7 @@ class StrategyRunner {
     StrategyStatus save;
     std::string state;                     // save_state's bytes (when save is ok)
     std::int64_t saved_ns = 0;             // CLOCK_MONOTONIC
+    bool skipped = false;                  // the turn did not save (Turn::save): the last saved state holds
   };
 
   // `done` is signalled when a turn finishes (the worker's wake-up); `samples` sizes the observation buffers.

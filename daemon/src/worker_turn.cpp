@@ -27,8 +27,10 @@ void AdaptationWorker::begin_turn(const OpSlot* slot, const Observation* observa
   }
   // A boundary: strategy.select, reset --strategy and a reload take effect now. The strategy that planned the
   // operation just played is told it (its last tell), the new one plans the next.
+  bool replaced = false;
   if (!pending_.empty()) {
     if (std::optional<StrategyInstance> next = apply_pending()) {
+      replaced = true;
       retired_ = std::move(strategy_);
       strategy_ = std::move(next);
       if (told != nullptr) told = &*retired_;
@@ -38,7 +40,10 @@ void AdaptationWorker::begin_turn(const OpSlot* slot, const Observation* observa
     }
   }
   busy_since_ns_ = proto::monotonic_ns();
-  runner_.start({told, slot != nullptr ? slot->operation : 0, &*strategy_});
+  // A turn that tells nothing to a strategy that was not replaced does not change its state: no save (unless
+  // none was ever made), so that a slow save_state cannot starve the tells (docs/daemon.md, "The pairing rule").
+  const bool save = told != nullptr || replaced || state_.strategy_state.empty();
+  runner_.start({told, slot != nullptr ? slot->operation : 0, &*strategy_, save});
 }
 
 bool AdaptationWorker::wait_for_turn(std::int64_t deadline_ns, bool answer) {
@@ -88,6 +93,7 @@ AdaptationWorker::TurnEnd AdaptationWorker::take_answer() {
 
 std::int64_t AdaptationWorker::take_saved() {
   StrategyRunner::Saved s = runner_.take_saved();
+  if (s.skipped) return s.saved_ns;  // nothing told, nothing changed: the state file holds
   if (s.save.ok()) {
     state_.strategy_state = std::move(s.state);
     state_.strategy_untold = 0;

@@ -544,3 +544,40 @@ TEST(PluginFaultFirstAnswer, OperationsBeforeTheFirstAnswerAreCountedAndSaidToBe
   }
   EXPECT_EQ(h[3]["kind"], "safe") << h[3].dump();
 }
+
+TEST(PluginFaultSlowSave, ATurnThatToldNothingDoesNotSaveSoASlowSaveCannotStarveTheTells) {
+  // The save after the tell of operation 2 is held. Operation 3 plays that turn's answer while the save runs:
+  // it is not told, and once the save ends the strategy is asked again (its ask is pure). That turn told
+  // nothing and changed nothing, so it does not save: operation 4 plays its answer and is told at once. Were it
+  // to save, a save slower than the operations would make every turn a re-ask (docs/daemon.md, "The pairing
+  // rule"). Counted: one save at the start and one per told operation, never one more.
+  TempDir d;
+  const fs::path gate = d / "gate", saves = d / "saves";
+  Daemon daemon{d, faulty_config(d,
+                                 "{mode: hold_save, at: 2, count: 1, gate: '" + gate.string() + "', saves_file: '" +
+                                     saves.string() + "'}",
+                                 "manual", kHeldBudget)};
+  daemon.start();
+  ASSERT_TRUE(daemon.ready()) << daemon.process.err();
+  Control c;
+  ASSERT_TRUE(c.connect(daemon.control()));
+  json done = c.result("operate", {{"n", 2}}, 60);
+  ASSERT_EQ(done["count"], 2) << done.dump();
+  ASSERT_TRUE(wait_until([&] { return fs::exists(gate.string() + ".held"); }, 30));
+  done = c.result("operate", {{"n", 1}}, 60);  // while the save is held
+  ASSERT_EQ(done["count"], 1) << done.dump();
+  write_text(gate, "open\n");
+  ASSERT_TRUE(wait_until([&] { return c.result("status")["adaptation"]["answer_with_plant"].get<bool>(); }, 30));
+  done = c.result("operate", {{"n", 3}}, 60);
+  ASSERT_EQ(done["count"], 3) << done.dump();
+  daemon.process.signal(SIGTERM);
+  ASSERT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
+  const std::vector<json> h = history_on_disk(daemon.state());
+  ASSERT_EQ(h.size(), 6u);
+  int told = 0;
+  for (const json& r : h) told += r["told"].get<bool>() ? 1 : 0;
+  EXPECT_FALSE(h[2]["told"].get<bool>()) << h[2].dump();  // played while the save was held
+  for (std::size_t k : {3u, 4u, 5u}) EXPECT_TRUE(h[k]["told"].get<bool>()) << h[k].dump();
+  EXPECT_EQ(told, 5);
+  EXPECT_EQ(std::stoi(read_text(saves)), 1 + told) << "a save per told operation and the start's";
+}
