@@ -111,6 +111,9 @@ PipelineOptions AdaptationWorker::pipeline_options() const {
   // says what it is.
   o.adequacy = options_.plant == PlantKind::sim ? c.adequacy_for_simulator() : c.adequacy;
   o.R_hat_factor = options_.R_hat_factor;
+  // The safety alarm counts the readings: through the identified model, not the strategy's θ̂, once trusted.
+  o.identified_reading = true;
+  o.nominal = strategy_->problem().theta_nominal;
   return o;
 }
 

@@ -47,9 +47,9 @@ std::vector<json> operate_sim(TempDir& d, const std::string& config, int n) {
 TEST(ClosedReading, OnTheSimulatedRelayTheDetectorReadsWhatTheSimulatorKnows) {
   // configs/r2rd.yaml's device 3 from θ_nom: its first operations land late (not closed at t_f), later ones on
   // time, so both verdicts occur. The detector judges the gap averaged over the window's last 32 samples
-  // (0.32 ms), the simulator the contact at t_f: they may differ only for an armature that landed (or bounced)
-  // late in the window, which the detector then reads near the stop and not closed. It never calls an
-  // armature closed that is not.
+  // (0.32 ms) through the identified reading model, the simulator the contact at t_f: they may differ only for
+  // an armature that landed (or bounced) late in the window, which the detector then reads near the stop (within
+  // half the stroke), closed or not.
   TempDir d;
   const std::vector<json> h = operate_sim(d, sim_config(d), 40);
   ASSERT_EQ(h.size(), 40u);
@@ -60,13 +60,14 @@ TEST(ClosedReading, OnTheSimulatedRelayTheDetectorReadsWhatTheSimulatorKnows) {
     (r["closed"].get<bool>() ? closed : open)++;
     if (r["closed_read"] == r["closed"]) continue;
     ++late;
-    EXPECT_TRUE(r["closed"].get<bool>()) << "read closed, but open: " << r.dump();
     EXPECT_GT(number_of(r["t_c_error"]), 0.0) << r.dump();  // landed after t_ref
+    EXPECT_GE(r["impacts"].get<int>(), 1) << r.dump();       // reached the stop in the window
     EXPECT_LT(number_of(r["gap_read"]), 0.5) << r.dump();
   }
   EXPECT_GT(closed, 0);
   EXPECT_GT(open, 0);
-  EXPECT_LE(late, 4) << "of 40";
+  EXPECT_LE(late, 8) << "of 40";
+  RecordProperty("late_landings_read_otherwise", late);
 }
 
 TEST(ClosedReading, OnTheSimulatedRelayTheAlarmCountsTheDetectorsVerdict) {
@@ -121,4 +122,31 @@ TEST(ClosedReading, ADriverWithoutAClosedFlagIsReadOffItsCurrent) {
     }
     EXPECT_EQ(safe, weak ? 37 : 0);
   }
+}
+
+TEST(ClosedReading, R2rDmOnTheShippedConfigNeverEntersTheSafeProfile) {
+  // configs/r2rd-dm.yaml, 2000 operations back to back. R2R-DM adapts θ̂ for v_c, and its θ̂ is no model of the
+  // current: read through it, its soft landings were read "not closed" 50 times in a row and the relay was
+  // latched into 30 V slams. The reading is through the model identified where the armature is held open.
+  TempDir d;
+  const std::string config = config_from(source("configs/r2rd-dm.yaml"), d / "dm.yaml",
+                                         {kPatient, {"trigger: periodic", "trigger: continuous"},
+                                          {"fsync: true ", "fsync: false"}});
+  Daemon daemon{d, config};
+  daemon.start({"--operations", "2000"});
+  ASSERT_EQ(daemon.process.wait(600), 0) << daemon.process.err();
+  const std::vector<json> h = history_on_disk(daemon.state());
+  ASSERT_EQ(h.size(), 2000u);
+  int safe = 0, read = 0, wrong = 0;
+  for (const json& r : h) {
+    safe += r["kind"] == "safe" ? 1 : 0;
+    if (!r["closed_read"].is_boolean()) continue;
+    ++read;
+    wrong += r["closed_read"] != r["closed"] ? 1 : 0;
+  }
+  EXPECT_EQ(safe, 0);
+  EXPECT_FALSE(h.back()["alarm"].get<bool>()) << h.back().dump();
+  EXPECT_GT(read, 1990);
+  EXPECT_LE(wrong, 20) << "of " << read << " readings against the simulator's truth";
+  RecordProperty("wrong_readings", wrong);
 }

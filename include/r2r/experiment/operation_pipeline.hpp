@@ -1,8 +1,10 @@
 // What one operation does after its capture, in one place for both front ends (docs/architecture.md): r2rd
 // (threads, deadlines, persistence around it) and r2r-sim (lanes, chunks, outputs around it). OperationCycle
 // plans an operation before the plant plays it; this pipeline takes over when the capture is back:
-//   1. read the armature at t_f, as a driver without a position sensor can (the driver's own report, else the
-//      closed detector);
+//   1. read the armature at t_f, as a driver without a position sensor can: the driver's own report, else the
+//      closed detector, through the reading model identified from the held-open samples of the earlier
+//      operations when it is trusted (PipelineOptions::identified_reading), else through the θ̂ the profile was
+//      computed from;
 //   2. build the observation the strategy is told and hand it to the host, which tells it at once (r2r-sim) or
 //      starts the strategy's turn on another thread (r2rd);
 //   3. check the capture's R̂ against the power-up measurement: the R̂ (θ7) the next operation is planned with
@@ -10,7 +12,9 @@
 //   4. the operation's costs and metrics (§6): from the simulator's ground truth when there is one, else from
 //      what the capture carries;
 //   5. the model-adequacy monitor's update (§11), for operations whose profile the strategy planned;
-//   6. the record's verdicts: the reading against the ground truth (false closed, missed), the adequacy flag.
+//   6. the record's verdicts: the reading against the ground truth (false closed, missed), the adequacy flag;
+//   7. (identified_reading) the reading model's refit with this operation's held-open samples, for the next
+//      reading: off the capture → profile path (it costs about a millisecond).
 // The stages run in this order because each front end needs the observation as early as possible (the
 // strategy's turn runs while the rest is computed) and the next plan before the metrics (which it does not use).
 #pragma once
@@ -24,6 +28,7 @@
 #include "r2r/control/closed_detector.hpp"
 #include "r2r/experiment/metrics.hpp"
 #include "r2r/experiment/operation_cycle.hpp"
+#include "r2r/identify/reading_model.hpp"
 #include "r2r/plant/relay_state.hpp"
 
 namespace r2r {
@@ -33,6 +38,11 @@ struct PipelineOptions {
   ContactOptions contact;       // the simulator's contact rules (its metrics)
   AdequacyOptions adequacy;     // the model-adequacy monitor
   double R_hat_factor = 2.0;    // a capture's R̂ outside [R̂₀/f, R̂₀·f] (R̂₀: power-up) is implausible, > 1
+  // Read the armature through the identified reading model (never the strategy's θ̂) once it is trusted: r2rd,
+  // whose safety alarm counts the readings. Off, every reading is through the profile's θ̂ (the Monte Carlo's
+  // records as they were).
+  bool identified_reading = false;
+  Theta nominal;                // θ_nom of the device geometry: where the reading model starts
 };
 
 // One captured operation as a front end hands it over. The spans of the observation point into `planned` and
@@ -51,6 +61,7 @@ struct CapturedOperation {
 struct OperationOutcome {
   std::int64_t operation = 0;
   ClosedDetection closed;       // 1: what was read of the armature (never the simulator's state)
+  bool read_identified = false; //    through the identified reading model (else the profile's θ̂, or a report)
   Observation observation;      // 2: what the strategy is told
   double R_hat = 0.0;           // 3: the R̂ the next operation uses, Ω
   bool R_hat_changed = false;   //    the capture's R̂ replaced the previous one (and differs from it)
@@ -96,9 +107,10 @@ class OperationPipeline {
   // The plausibility factor (daemon.safety.R_hat_factor), which a reload may change.
   void set_R_hat_factor(double f) { options_.R_hat_factor = f; }
   const OperationOutcome& last() const { return out_; }
+  const ReadingModel& reading_model() const { return reading_; }
 
  private:
-  ClosedDetection read_armature(const CapturedOperation& op) const;
+  ClosedDetection read_armature(const CapturedOperation& op);
   void check_R_hat(const Capture& capture);
   void measure(const CapturedOperation& op);
   void judge(const CapturedOperation& op);
@@ -108,6 +120,7 @@ class OperationPipeline {
   double R_hat_;
   double power_up_R_hat_;
   AdequacyMonitor adequacy_;
+  ReadingModel reading_;
   std::optional<MetricsReference> reference_;  // of the last truth's stops (recomputed when they change)
   double reference_z_min_ = 0.0, reference_z_max_ = 0.0;
   OperationOutcome out_;

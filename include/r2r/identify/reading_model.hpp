@@ -22,6 +22,7 @@
 #include <array>
 #include <cstddef>
 #include <deque>
+#include <limits>
 #include <span>
 
 #include "r2r/model/theta.hpp"
@@ -34,6 +35,10 @@ struct ReadingModelOptions {
   int min_samples = 8;          // an operation with fewer such samples identifies nothing
   int history = 9;              // the model is the median of this many last operations' estimates
   double max_drop = 1.0;        // |V_d| searched, V
+  // The model is trusted for the reading when its last fit explains the held-open current to this rms, A: on
+  // a sensor without noise the fit's residual is the integrator's (~1e-9 A); 1 mA of white noise leaves θ5 and
+  // θ6 undetermined by one pre-flux (docs/strategies.md, "The armature reading").
+  double max_residual = 2e-4;
 };
 
 class ReadingModel {
@@ -45,8 +50,11 @@ class ReadingModel {
   // R̂ (Ω). Returns whether this operation gave an estimate; non-finite data never does.
   bool identify(std::span<const double> u, std::span<const double> i, double R_hat, double f_s);
 
-  // An identified θ8 exists: the reading can be made.
+  // An identified model exists: the reading can be made.
   bool known() const { return !estimates_.empty(); }
+  // Known, and the last fit explained the held-open current within options.max_residual.
+  bool trusted() const { return known() && residual_rms_ <= options_.max_residual; }
+  double residual_rms() const { return residual_rms_; }  // of the last fit, A
   // θ with θ8 identified (θ_nom's θ8 until known()).
   const Theta& theta() const { return theta_; }
   double last_estimate() const { return last_; }
@@ -61,6 +69,7 @@ class ReadingModel {
   std::deque<std::array<double, 4>> estimates_;  // θ8, θ5, θ6, V_d of the last operations
   double drop_ = 0.0;
   double last_ = 0.0;
+  double residual_rms_ = std::numeric_limits<double>::infinity();
 };
 
 }  // namespace r2r

@@ -45,7 +45,8 @@ OperationPipeline::OperationPipeline(const PipelineOptions& options, double R_ha
     : options_(options),
       R_hat_(R_hat),
       power_up_R_hat_(power_up_R_hat),
-      adequacy_(options.adequacy, options.timeline.f_s, preflux_samples(options.timeline)) {}
+      adequacy_(options.adequacy, options.timeline.f_s, preflux_samples(options.timeline)),
+      reading_(options.nominal) {}
 
 void OperationPipeline::reset_adequacy(const AdequacyOptions& options) {
   options_.adequacy = options;
@@ -64,13 +65,17 @@ const OperationOutcome& OperationPipeline::process(const CapturedOperation& op, 
   measure(op);
   judge(op);
   verdicts(op);
+  // The next reading's model, from this operation's held-open samples (the voltage the coil was given).
+  if (options_.identified_reading && op.profile_known)
+    reading_.identify(applied_voltage(planned, capture), capture.i, capture.R_hat, options_.timeline.f_s);
   return out_;
 }
 
 // What r2rd knows of the armature at t_f (§11 "What a real driver can know"): a driver's own measurement when it
 // reports one (an end switch, an auxiliary contact), else the closed detector on the voltage and current. Never
 // the simulator's state: that stays in the record as the ground truth.
-ClosedDetection OperationPipeline::read_armature(const CapturedOperation& op) const {
+ClosedDetection OperationPipeline::read_armature(const CapturedOperation& op) {
+  out_.read_identified = false;
   if (op.truth == nullptr && op.capture->closed_known) {
     ClosedDetection reported;
     reported.known = true;
@@ -79,7 +84,14 @@ ClosedDetection OperationPipeline::read_armature(const CapturedOperation& op) co
   }
   // A replayed capture whose profile was not identified: neither the voltage nor the θ̂ is known.
   if (!op.profile_known) return {};
-  return read_closed(*op.planned, *op.capture, options_.timeline.f_s);
+  const Capture& c = *op.capture;
+  // The identified model, never the strategy's θ̂, where it is trusted: a strategy may hold a θ̂ that is no model
+  // of the current (R2R-DM's is chosen for v_c), and the safety alarm counts these readings.
+  if (options_.identified_reading && reading_.trusted() && std::isfinite(c.R_hat) && c.R_hat > 0.0) {
+    out_.read_identified = true;
+    return detect_closed(applied_voltage(*op.planned, c), c.i, c.R_hat, options_.timeline.f_s, reading_.theta());
+  }
+  return read_closed(*op.planned, c, options_.timeline.f_s);
 }
 
 // §5: the next operation uses this operation's R̂. A failed measurement (NaN) keeps the previous one, and so does

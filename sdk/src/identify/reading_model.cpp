@@ -110,6 +110,7 @@ bool ReadingModel::identify(std::span<const double> u, std::span<const double> i
   // Noise can leave the drop undecided within one operation: the fit without it then.
   if (!usable(best)) best = best_theta6(0.0);
   last_ = best.theta8;
+  residual_rms_ = std::sqrt(best.sse / static_cast<double>(t.size()));
   if (!usable(best)) return false;
   const double theta6 = best.theta6;
   estimates_.push_back({best.theta8, best.theta5, theta6, best.drop});
