@@ -60,5 +60,5 @@ daemon:
   watchdog:
     heartbeat_timeout: 5.0 # s: WATCHDOG=1 only while the plant thread's heartbeat is this fresh
   log:
-    operations: true       # one log line per operation (r2rd --foreground prints a table instead)
+    operations: auto       # one log line per operation: true | false | auto (not when stderr is the journal)
     level: info

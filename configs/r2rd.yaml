@@ -60,5 +60,10 @@ daemon:
   watchdog:
     heartbeat_timeout: 5.0 # s: WATCHDOG=1 only while the plant thread's heartbeat is this fresh
   log:
-    operations: true       # one log line per operation (r2rd --foreground prints a table instead)
+    operations: auto       # one log line per operation: true | false | auto (not when stderr is the journal);
+                           # r2rd --foreground prints a table instead
+    summary_interval: 60   # s: while operations are not logged one by one, one summary line this often (0: none)
     level: info
+  metrics:
+    # listen: 127.0.0.1:9464   # the Prometheus endpoint http://HOST:PORT/metrics (default: none)
+    interval: 0.5          # s: the served metrics are at most this old

@@ -4,6 +4,8 @@ find_package(spdlog REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+# The metrics endpoint (daemon.metrics.listen): Debian's libmicrohttpd-dev.
+pkg_check_modules(MICROHTTPD REQUIRED IMPORTED_TARGET libmicrohttpd)
 
 # The driver protocol (docs/driver-protocol.md): framing, CRC, message codecs. Shared by r2rd, the fake driver
 # and the tests; no threads, no logging, no allocation after the buffers are sized.
@@ -11,14 +13,17 @@ add_library(r2rd_protocol STATIC src/crc32.cpp src/driver_protocol.cpp src/frame
 target_include_directories(r2rd_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(r2rd_protocol PUBLIC r2r::r2r PRIVATE r2r_warnings ZLIB::ZLIB)
 
-# One operation record as a table row: r2rd --foreground and r2rctl watch/history print the same columns.
-add_library(r2r_record_table STATIC r2rctl/record_table.cpp)
+# One operation record as a table row: r2rd --foreground and r2rctl watch/history print the same columns; and
+# the sanitiser of outside text that both apply before printing or logging it.
+add_library(r2r_record_table STATIC r2rctl/record_table.cpp r2rctl/safe_text.cpp)
 target_include_directories(r2r_record_table PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/r2rctl)
 target_link_libraries(r2r_record_table PUBLIC nlohmann_json::nlohmann_json PRIVATE r2r_warnings)
 
 # Everything of r2rd but main(), so that tests can drive pieces of it in-process.
 add_library(r2rd_core STATIC
   src/daemon_options.cpp
+  src/logging.cpp
+  src/metrics.cpp
   src/config_diff.cpp
   src/strategy_factory.cpp
   src/unix_socket.cpp
@@ -40,14 +45,21 @@ add_library(r2rd_core STATIC
   src/daemon.cpp)
 target_link_libraries(r2rd_core
   PUBLIC r2rd_protocol r2r::r2r nlohmann_json::nlohmann_json spdlog::spdlog Threads::Threads
-  PRIVATE r2r_warnings PkgConfig::SYSTEMD r2r_record_table)
+  PRIVATE r2r_warnings PkgConfig::SYSTEMD PkgConfig::MICROHTTPD r2r_record_table)
 target_compile_definitions(r2rd_core PUBLIC R2R_VERSION_STRING="${PROJECT_VERSION}")
 
 add_executable(r2rd src/r2rd_main.cpp)
 target_link_libraries(r2rd PRIVATE r2rd_core r2r_warnings CLI11::CLI11)
 
-add_executable(r2rctl r2rctl/main.cpp r2rctl/control_client.cpp r2rctl/tables.cpp r2rctl/instances.cpp)
-target_link_libraries(r2rctl PRIVATE r2r_warnings CLI11::CLI11 nlohmann_json::nlohmann_json r2r_record_table)
+# r2rctl but main(): the client, the checks of r2rd's replies and the tables (the tests and the fuzz target of
+# the reply checks link it).
+add_library(r2rctl_core STATIC r2rctl/control_client.cpp r2rctl/tables.cpp r2rctl/instances.cpp
+  r2rctl/reply_check.cpp)
+target_include_directories(r2rctl_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/r2rctl)
+target_link_libraries(r2rctl_core PUBLIC nlohmann_json::nlohmann_json r2r_record_table PRIVATE r2r_warnings)
+
+add_executable(r2rctl r2rctl/main.cpp)
+target_link_libraries(r2rctl PRIVATE r2rctl_core r2r_warnings CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(r2rctl PRIVATE R2R_VERSION_STRING="${PROJECT_VERSION}")
 
 add_executable(r2r-fake-driver fake_driver/main.cpp fake_driver/fake_driver.cpp)
@@ -72,7 +84,7 @@ set(_r2rd_install_code [==[
   r2r_install_full_dir(_doc "@CMAKE_INSTALL_DOCDIR@")
   r2r_install_full_dir(_units "@R2R_SYSTEMD_UNIT_DIR@")
   r2r_install_files("${_etc}/r2r" "@PROJECT_SOURCE_DIR@/configs/r2rd.yaml" "@PROJECT_SOURCE_DIR@/configs/r2rd-dm.yaml")
-  foreach(_unit r2rd.service r2rd@.service)
+  foreach(_unit r2rd.service r2rd@.service r2rd.target)
     r2r_install_rendered("@PROJECT_SOURCE_DIR@/systemd/${_unit}" "${_units}" "${_unit}" "@PROJECT_BINARY_DIR@/install-time"
                          "/usr/sbin/r2rd=>${_sbin}/r2rd" "/etc/r2r/=>${_etc}/r2r/"
                          "file:///usr/share/doc/r2r/=>file://${_doc}/")

@@ -15,6 +15,9 @@ packages=(
   libhdf5-dev python3-h5py python3-pandas dpkg-dev
   # the machine's wake-up latency beside r2rd's deadline bench (cyclictest: scripts/latency-floor.sh).
   rt-tests
+  # r2rd's Prometheus endpoint (daemon.metrics.listen) and the client of its test (scripts/prometheus-test.sh
+  # installs the prometheus package itself, with its service kept from starting).
+  libmicrohttpd-dev curl
 )
 
 missing=()

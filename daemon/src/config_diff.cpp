@@ -54,6 +54,8 @@ std::vector<std::string> restart_only_changes(const Config& a, const DaemonOptio
         ao.resolved_driver_socket(), bo.resolved_driver_socket());
   check(ao.driver_user == bo.driver_user, "daemon.driver.user", ao.driver_user, bo.driver_user);
   check(ao.driver_group == bo.driver_group, "daemon.driver.group", ao.driver_group, bo.driver_group);
+  check(ao.metrics_listen == bo.metrics_listen, "daemon.metrics.listen", ao.metrics_listen.empty() ? "off" : ao.metrics_listen,
+        bo.metrics_listen.empty() ? "off" : bo.metrics_listen);
   check(ao.realtime == bo.realtime && ao.realtime_priority == bo.realtime_priority, "daemon.realtime",
         ao.realtime ? "on" : "off", bo.realtime ? "on" : "off");
   check(ao.history_memory == bo.history_memory && ao.history_segment_operations == bo.history_segment_operations &&

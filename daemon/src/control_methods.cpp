@@ -158,6 +158,8 @@ json Supervisor::status() const {
                             {"J", number(a.J_low)},
                             {"J_noise", number(a.J_noise)},
                             {"factor", w.adequacy_factor},
+                            // operations after a start (or a strategy change) before it may be raised
+                            {"warmup", s_.config->adequacy.warmup},
                             {"sigma", number(a.sigma)},
                             {"sigma_estimated", a.sigma_estimated},
                             {"structure", a.inadequate ? json(a.structure.regressor) : json(nullptr)},

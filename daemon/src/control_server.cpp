@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "logging.hpp"
 #include "frame_io.hpp"
 #include "unix_socket.hpp"
 
@@ -66,7 +67,7 @@ void ControlServer::log_refusal(const Client& c, const std::string& method) {
     ++refusals_unlogged_;
     return;
   }
-  spdlog::warn("control: refused {} to uid {} (pid {}): not in group {}{}", method, c.uid, c.pid,
+  spdlog::error("control: refused {} to uid {} (pid {}): not in group {}{}", log_safe(method), c.uid, c.pid,
                access_.group_name,
                refusals_unlogged_ > 0 ? " (and " + std::to_string(refusals_unlogged_) + " refusals not logged)" : "");
   refusal_logged_ns_ = now;

@@ -14,13 +14,14 @@
 #include <memory>
 #include <thread>
 
-#include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include "adaptation_worker.hpp"
 #include "control_server.hpp"
 #include "driver_executor.hpp"
 #include "history_store.hpp"
+#include "logging.hpp"
+#include "metrics.hpp"
 #include "r2r/plant/simulated_relay.hpp"
 #include "realtime.hpp"
 #include "sim_executor.hpp"
@@ -34,18 +35,6 @@ namespace r2r::daemon {
 namespace fs = std::filesystem;
 
 namespace {
-
-void setup_logging(const std::string& level) {
-  auto logger = spdlog::stderr_logger_mt("r2rd");
-  // Under systemd the journal stamps every line itself.
-  if (std::getenv("JOURNAL_STREAM") != nullptr || std::getenv("INVOCATION_ID") != nullptr)
-    logger->set_pattern("%l: %v");
-  else
-    logger->set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%l] %v");
-  logger->set_level(spdlog::level::from_str(level));
-  logger->flush_on(spdlog::level::trace);
-  spdlog::set_default_logger(logger);
-}
 
 void apply(const DaemonArgs& a, DaemonOptions* o) {
   if (a.state_dir) o->state_dir = *a.state_dir;
@@ -297,6 +286,23 @@ int run_daemon(const DaemonArgs& args) {
     }
   }
 
+  // The Prometheus endpoint: bound now, so that a taken or forbidden address stops the start with its key.
+  std::unique_ptr<MetricsServer> metrics;
+  if (!options.metrics_listen.empty()) {
+    metrics = MetricsServer::start(options.metrics_listen, &why, &in_use);
+    if (!metrics) {
+      spdlog::critical("daemon.metrics.listen: {}", why);
+      ::close(control_fd);
+      ::unlink(control_path.c_str());
+      if (driver_fd >= 0) {
+        ::close(driver_fd);
+        ::unlink(driver_path.c_str());
+      }
+      return in_use ? kExitInUse : kExitFailure;
+    }
+    spdlog::info("metrics: http://{}/metrics (Prometheus text format)", options.metrics_listen);
+  }
+
   const int signal_fd = ::signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC);
 
   // ---- real time ----------------------------------------------------------------------------------------
@@ -401,6 +407,7 @@ int run_daemon(const DaemonArgs& args) {
     ss.driver_socket = driver_path;
     ss.state_dir = state_dir;
     ss.apply_overrides = [args](DaemonOptions* o) { apply(args, o); };
+    ss.metrics = std::move(metrics);
     Supervisor supervisor(*shared, out, commands, board, std::move(ss));
     code = supervisor.run();
   }

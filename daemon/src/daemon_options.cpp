@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "r2r/config/yaml_reader.hpp"
+#include "metrics.hpp"
 #include "unix_socket.hpp"
 
 namespace r2r::daemon {
@@ -19,11 +20,15 @@ const char* to_string(Trigger t) {
   return "?";
 }
 const char* to_string(PullInRequest p) { return p == PullInRequest::always ? "always" : "never"; }
+const char* to_string(LogOperations l) {
+  return l == LogOperations::automatic ? "auto" : l == LogOperations::always ? "true" : "false";
+}
 
 namespace {
 
 const std::vector<std::string> kTop{"plant",   "state_dir", "control",  "sim",      "driver", "adaptation",
-                                    "safety",  "history",   "persist",  "realtime", "watchdog", "log"};
+                                    "safety",  "history",   "persist",  "realtime", "watchdog", "log",
+                                    "metrics"};
 const std::vector<std::string> kControl{"socket",          "group",       "mode",        "max_line",    "max_clients",
                                         "max_subscribers", "max_pending", "event_queue", "idle_timeout"};
 const std::vector<std::string> kSim{"trigger", "rate"};
@@ -35,7 +40,8 @@ const std::vector<std::string> kHistory{"segment_operations", "keep_segments", "
 const std::vector<std::string> kPersist{"fsync"};
 const std::vector<std::string> kRealtime{"enabled", "priority", "required"};
 const std::vector<std::string> kWatchdog{"heartbeat_timeout"};
-const std::vector<std::string> kLog{"operations", "level"};
+const std::vector<std::string> kMetrics{"listen", "interval"};
+const std::vector<std::string> kLog{"operations", "level", "summary_interval"};
 
 std::string env_or(const char* name, const std::string& fallback) {
   const char* v = std::getenv(name);
@@ -63,6 +69,7 @@ const std::vector<std::string>& daemon_keys() {
     add("realtime", kRealtime);
     add("watchdog", kWatchdog);
     add("log", kLog);
+    add("metrics", kMetrics);
     return k;
   }();
   return keys;
@@ -101,6 +108,15 @@ std::string DaemonOptions::validate() const {
   need(realtime_priority >= 1 && realtime_priority <= 99, "realtime.priority", "must be in 1 .. 99 (SCHED_FIFO)");
   need(heartbeat_timeout > 0.0 && heartbeat_timeout <= 3600.0, "watchdog.heartbeat_timeout",
        "must be in (0, 3600] s");
+  need(std::isfinite(log_summary_interval) && log_summary_interval >= 0.0 && log_summary_interval <= 86400.0,
+       "log.summary_interval", "must be in [0, 86400] s (0: no summary lines)");
+  need(std::isfinite(metrics_interval) && metrics_interval >= 0.05 && metrics_interval <= 60.0, "metrics.interval",
+       "must be in [0.05, 60] s");
+  if (!metrics_listen.empty()) {
+    ListenAddress a;
+    std::string why;
+    need(parse_listen_address(metrics_listen, &a, &why), "metrics.listen", why);
+  }
   need(log_level == "trace" || log_level == "debug" || log_level == "info" || log_level == "warn" ||
            log_level == "error",
        "log.level", "expected one of trace, debug, info, warn, error, got '" + log_level + "'");
@@ -191,7 +207,23 @@ DaemonOptionsLoad load_daemon_options(const Config& config) {
     d.child("watchdog", kWatchdog).read("heartbeat_timeout", &o.heartbeat_timeout);
 
     const MapReader lg = d.child("log", kLog);
-    lg.read("operations", &o.log_operations);
+    // true, false, or auto (one line per operation unless stderr is the journal).
+    if (lg.has("operations")) {
+      const YAML::Node v = lg.value("operations");
+      if (v.IsScalar() && v.Scalar() == "auto") {
+        o.log_operations = LogOperations::automatic;
+      } else if (v.IsScalar() && (v.Scalar() == "true" || v.Scalar() == "false")) {
+        o.log_operations = v.Scalar() == "true" ? LogOperations::always : LogOperations::never;
+      } else {
+        ctx.error(lg.mark("operations"), "daemon.log.operations",
+                  "expected true, false or auto, got " + describe(v));
+      }
+    }
+    lg.read("summary_interval", &o.log_summary_interval);
+
+    const MapReader mt = d.child("metrics", kMetrics);
+    mt.read("listen", &o.metrics_listen);
+    mt.read("interval", &o.metrics_interval);
     lg.read("level", &o.log_level);
 
     // Problems are reported at their key's line (or the section's when the key was not written).

@@ -18,10 +18,13 @@ enum class Trigger {
   continuous,  // sim: the next operation as soon as the previous one is durable (benchmarks, tests)
 };
 enum class PullInRequest { always, never };
+// daemon.log.operations: one log line per operation always, never, or unless stderr is the journal (auto).
+enum class LogOperations { automatic, always, never };
 
 const char* to_string(PlantKind k);
 const char* to_string(Trigger t);
 const char* to_string(PullInRequest p);
+const char* to_string(LogOperations l);
 
 struct DaemonOptions {
   PlantKind plant = PlantKind::sim;
@@ -73,8 +76,13 @@ struct DaemonOptions {
 
   // watchdog and logs
   double heartbeat_timeout = 5.0;       // s: the plant thread's heartbeat older than this stops WATCHDOG=1
-  bool log_operations = true;           // one log line per operation
+  LogOperations log_operations = LogOperations::automatic;
+  double log_summary_interval = 60.0;   // s between summary lines while operations are not logged one by one (0: none)
   std::string log_level = "info";       // trace, debug, info, warn, error
+
+  // metrics (docs/daemon.md, "Operations")
+  std::string metrics_listen;           // "" : no endpoint; else HOST:PORT of the Prometheus endpoint /metrics
+  double metrics_interval = 0.5;        // s: the served text is at most this old
 
   // Every problem, one "key: message" per line; "" when consistent.
   std::string validate() const;

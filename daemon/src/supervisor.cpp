@@ -14,6 +14,7 @@
 
 #include "config_diff.hpp"
 #include "frame_io.hpp"
+#include "logging.hpp"
 #include "record_table.hpp"
 #include "strategy_factory.hpp"
 
@@ -25,6 +26,21 @@ namespace {
 constexpr std::int64_t kStatusIntervalNs = 1'000'000'000;  // STATUS= at most once a second
 constexpr std::int64_t kPersistRetryNs = 1'000'000'000;    // a refused save is tried again after this
 constexpr std::int64_t kLateReportIntervalNs = 10'000'000'000;  // late operations: one log line per 10 s at most
+
+// An event's fields as "key value, key value" for a log line (no JSON syntax; nested values flattened).
+std::string event_words(const json& d) {
+  if (!d.is_object()) return log_safe(d.is_string() ? d.get<std::string>() : d.dump());
+  std::string out;
+  for (const auto& [k, v] : d.items()) {
+    const std::string value = v.is_string()    ? v.get<std::string>()
+                              : v.is_null()      ? std::string("-")
+                              : v.is_boolean()   ? std::string(v.get<bool>() ? "yes" : "no")
+                              : v.is_structured() ? std::string("(") + std::to_string(v.size()) + " values)"
+                                                  : v.dump();
+    out += (out.empty() ? "" : ", ") + k + " " + value;
+  }
+  return log_safe(out);
+}
 
 std::string number_text(const json& j, const char* fmt) {
   if (!j.is_number()) return "-";
@@ -40,6 +56,8 @@ Supervisor::Supervisor(Shared& shared, OutputQueue& out, CommandQueue& commands,
   started_ns_ = proto::monotonic_ns();
   if (shared_.paused.load()) paused_since_ = static_cast<std::time_t>(s_.committed.paused_since);
   if (sd_watchdog_enabled(0, &watchdog_usec_) <= 0) watchdog_usec_ = 0;
+  journal_ = stderr_is_journal();
+  summary_.since_ns = started_ns_;
 }
 
 Supervisor::~Supervisor() {
@@ -150,9 +168,10 @@ void Supervisor::reload() {
 
 void Supervisor::plant_event(json data) {
   const std::string kind = data.value("kind", std::string("info"));
-  const std::string text = data.value("message", std::string());
+  // The text may come from the driver (its name, its fault message): never raw on a log line.
+  const std::string text = log_safe(data.value("message", std::string()));
   if (kind == "error" || kind == "driver_fault") {
-    spdlog::warn("{}{}", kind == "error" ? "plant error: " : "", text);
+    spdlog::error("{}{}", kind == "error" ? "plant error: " : "driver fault: ", text);
     last_plant_error_ = data;
     (*last_plant_error_)["time"] = std::time(nullptr);
   } else if (kind == "connected" || kind == "disconnected") {
@@ -177,11 +196,66 @@ void Supervisor::progress(const json& r) {
     progress_header_ = true;
     std::fputs(ctl::render_record_row(r).c_str(), stdout);
     std::fflush(stdout);
-  } else if (s_.options.log_operations) {
+  } else if (log_each_operation()) {
     spdlog::info("operation {} {}: J={} v_c={} NRMSE_z={} R_hat={}", r["k"].get<std::int64_t>(),
                  r["kind"].get<std::string>(), number_text(r["J"], "%.4e"), number_text(r["v_c"], "%.4g"),
                  number_text(r["nrmse_z"], "%.3e"), number_text(r["R_hat"], "%.3f"));
+    return;
   }
+  Summary& m = summary_;
+  if (m.count == 0) m.first = r["k"].get<std::int64_t>();
+  m.last = r["k"].get<std::int64_t>();
+  ++m.count;
+  const json& closed = r.contains("closed_read") && !r["closed_read"].is_null() ? r["closed_read"] : r["closed"];
+  if (closed.is_boolean() && !closed.get<bool>()) ++m.not_closed;
+  if (r["J"].is_number()) {
+    const double J = r["J"].get<double>();
+    m.J_min = m.have_J ? std::min(m.J_min, J) : J;
+    m.J_max = m.have_J ? std::max(m.J_max, J) : J;
+    m.J_last = J;
+    m.have_J = true;
+  }
+}
+
+void Supervisor::publish_metrics(bool force) {
+  if (!s_.metrics) return;
+  const std::int64_t now = proto::monotonic_ns();
+  if (!force && static_cast<double>(now - last_metrics_ns_) < s_.options.metrics_interval * 1e9) return;
+  last_metrics_ns_ = now;
+  s_.metrics->publish(metrics_.render(status()));
+}
+
+bool Supervisor::log_each_operation() const {
+  return s_.options.log_operations == LogOperations::always ||
+         (s_.options.log_operations == LogOperations::automatic && !journal_);
+}
+
+void Supervisor::log_summary(bool force) {
+  const std::int64_t now = proto::monotonic_ns();
+  const double interval = s_.options.log_summary_interval;
+  if (interval <= 0.0 || log_each_operation()) return;
+  if (!force && static_cast<double>(now - summary_.since_ns) < interval * 1e9) return;
+  Summary& m = summary_;
+  const WorkerStatus w = board_.get();
+  const std::int64_t errors = shared_.plant_errors.load();
+  const double span = static_cast<double>(now - m.since_ns) / 1e9;
+  if (m.count > 0) {
+    char J[96] = "J -";
+    if (m.have_J) std::snprintf(J, sizeof J, "J last %.3e A^2 s (min %.3e, max %.3e)", m.J_last, m.J_min, m.J_max);
+    spdlog::info("operations {}..{} ({} in {:.0f} s): {}; {} not closed; {} late; {} plant errors; {} strategy "
+                 "errors; {}",
+                 m.first, m.last, m.count, span, J, m.not_closed, w.counters.late - m.late_at, errors - m.errors_at,
+                 w.counters.strategy_errors - m.strategy_errors_at,
+                 w.alarm ? "ALARM active" : !persistence_error_.empty() ? "NOT SAVING" : "no alarm");
+  } else if (force || errors != m.errors_at) {
+    spdlog::info("no operations in the last {:.0f} s ({} durable; {} plant errors)", span,
+                 shared_.last_durable.load(), errors - m.errors_at);
+  }
+  m = Summary{};
+  m.since_ns = now;
+  m.late_at = w.counters.late;
+  m.errors_at = errors;
+  m.strategy_errors_at = w.counters.strategy_errors;
 }
 
 void Supervisor::persist(WorkerOutput& o) {
@@ -190,7 +264,16 @@ void Supervisor::persist(WorkerOutput& o) {
     const json& data = o.body["data"];
     if (name == "plant") return plant_event(data);  // the worker's plant errors (an implausible R̂)
     if (name == "alarm" && data.value("active", false))
-      spdlog::error("ALARM: {}", data.value("reason", std::string()));
+      spdlog::error("ALARM: {}", log_safe(data.value("reason", std::string())));
+    else if (name == "alarm")
+      spdlog::info("alarm cleared{}", data.contains("reason") && data["reason"].is_string() &&
+                                              !data["reason"].get<std::string>().empty()
+                                          ? ": " + log_safe(data["reason"].get<std::string>())
+                                          : std::string());
+    else if (name == "model_inadequate" && !data.value("active", false))
+      spdlog::info("model adequate again after operation {}: J/J_noise = {:.3g}",
+                   data["operation"].is_number() ? data["operation"].get<std::int64_t>() : 0,
+                   data["ratio"].is_number() ? data["ratio"].get<double>() : NAN);
     else if (name == "model_inadequate" && data.value("active", false))
       spdlog::warn("model inadequate after operation {}: J/J_noise = {:.3g}; the residual correlates with {} "
                    "({:.2f}): the plant is outside the model class (or the strategy has not converged), a matching "
@@ -201,9 +284,20 @@ void Supervisor::persist(WorkerOutput& o) {
     else if (name == "strategy_waiting")
       spdlog::warn("{}", data.value("message", std::string()));
     else if (name == "strategy_error")
-      spdlog::error("strategy error in {}: {}", data.value("call", std::string()), data.value("message", std::string()));
+      spdlog::error("strategy error in {}: {}", log_safe(data.value("call", std::string())),
+                    log_safe(data.value("message", std::string())));
+    else if (name == "strategy" && data.value("reset", false))
+      spdlog::info("strategy {} restarts from theta_nom", log_safe(data.value("to", std::string())));
+    else if (name == "strategy")
+      spdlog::info("strategy {} runs now (was {}){}", log_safe(data.value("to", std::string())),
+                   log_safe(data.value("from", std::string())),
+                   data.value("options", std::string()).empty()
+                       ? std::string()
+                       : ", options " + log_safe(data.value("options", std::string())));
+    else if (name == "config")
+      spdlog::info("config applied at the operation boundary (strategy {})", log_safe(data.value("strategy", std::string())));
     else
-      spdlog::info("{}: {}", name, data.dump());
+      spdlog::info("{}: {}", name, event_words(data));
     publish(name, data);
     return;
   }
@@ -262,7 +356,10 @@ bool Supervisor::flush_unsaved() {
                       "retries every second ({} operations waiting, not acknowledged)",
                       s_.state_dir, why, s_.committed.operations,
                       persistence_status()["pending"].get<std::int64_t>());
-        if (persistence_error_.empty()) persistence_since_ = std::time(nullptr);
+        if (persistence_error_.empty()) {
+          persistence_since_ = std::time(nullptr);
+          metrics_.persistence_failure();
+        }
         persistence_error_ = why;
         publish("persistence", persistence_status());
         notify_status(true);
@@ -304,6 +401,7 @@ void Supervisor::committed_record(WorkerOutput& o) {
   s_.recent.push_back(o.body);
   while (static_cast<int>(s_.recent.size()) > s_.options.history_memory) s_.recent.pop_front();
   ++persisted_this_run_;
+  metrics_.observe_record(o.body);
   if (o.body["kind"] == "planned" && o.body["compute_us"].is_number() && compute_us_.size() < 1000000) {
     compute_us_.push_back(o.body["compute_us"].get<double>());
     adapt_us_.push_back(o.body["adapt_us"].get<double>());
@@ -403,6 +501,7 @@ void Supervisor::notify_status(bool force) {
 }
 
 int Supervisor::run() {
+  publish_metrics(true);
   sd_notify(0, "READY=1");
   notify_status(true);
   spdlog::info("r2rd {} ready: plant {}, strategy {}, {} operations durable, control socket {}", R2R_VERSION_STRING,
@@ -425,6 +524,8 @@ int Supervisor::run() {
     check_command_waits();
     watchdog();
     notify_status(false);
+    log_summary(false);
+    publish_metrics(false);
     if (stopping_ && shared_.executor_done.load() && shared_.worker_done.load()) {
       drain_plant_events();
       drain_worker();
@@ -446,6 +547,8 @@ int Supervisor::run() {
   }
   check_operate_waits();
   s_.control->close_all();
+  log_summary(true);
+  publish_metrics(true);
   if (!compute_us_.empty()) {
     auto q = [](std::vector<double>& v, double p) {
       return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];

@@ -18,6 +18,7 @@
 #include "control_server.hpp"
 #include "daemon_options.hpp"
 #include "history_store.hpp"
+#include "metrics.hpp"
 #include "realtime.hpp"
 #include "shared.hpp"
 #include "state_store.hpp"
@@ -40,6 +41,7 @@ struct SupervisorSetup {
   RealtimeReport realtime;
   std::string control_socket, driver_socket, state_dir;
   std::function<void(DaemonOptions*)> apply_overrides;  // the command line's, re-applied on reload
+  std::unique_ptr<MetricsServer> metrics;               // the /metrics endpoint (null: daemon.metrics.listen off)
 };
 
 class Supervisor final : public RequestHandler {
@@ -71,6 +73,11 @@ class Supervisor final : public RequestHandler {
   void committed_record(WorkerOutput& o);
   nlohmann::json persistence_status() const;
   void progress(const nlohmann::json& record);
+  // Per-operation log lines (daemon.log.operations; auto: not when stderr is the journal), else a summary
+  // line every daemon.log.summary_interval seconds (and at the stop).
+  bool log_each_operation() const;
+  void log_summary(bool force);
+  void publish_metrics(bool force);  // the endpoint's text, at most every daemon.metrics.interval
   void report_late(std::int64_t operation);
   void watchdog();
   void notify_status(bool force);
@@ -112,6 +119,15 @@ class Supervisor final : public RequestHandler {
   // capture → next profile of this run's planned operations (the first million), for the exit summary.
   std::vector<double> compute_us_, adapt_us_;
   bool progress_header_ = false;
+  bool journal_ = false;  // stderr is the journal
+  Metrics metrics_;
+  std::int64_t last_metrics_ns_ = 0;
+  struct Summary {
+    std::int64_t since_ns = 0, first = 0, last = 0, count = 0, not_closed = 0;
+    double J_last = 0, J_min = 0, J_max = 0;
+    bool have_J = false;
+    std::int64_t late_at = 0, errors_at = 0, strategy_errors_at = 0;
+  } summary_;
   std::int64_t late_reported_ns_ = 0;  // the last log line about late operations (0: none yet)
   std::int64_t late_unreported_ = 0;
 
