@@ -9,6 +9,9 @@
 #include <chrono>
 #include <cstring>
 
+#include "reply_check.hpp"
+#include "safe_text.hpp"
+
 namespace r2r::ctl {
 
 using nlohmann::json;
@@ -24,6 +27,7 @@ bool ControlClient::connect(const std::string& path, double timeout_s, std::stri
   std::memcpy(addr.sun_path, path.c_str(), path.size() + 1);
   fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
   if (fd_ < 0 || ::connect(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+    connect_errno_ = errno;
     *why = "cannot connect to r2rd at " + path + ": " + std::strerror(errno) +
            (errno == ENOENT ? " (is r2rd running? --socket or R2RD_SOCKET give the path)" : "") +
            (errno == EACCES ? " (the socket is mode 0660: run as a member of its group)" : "");
@@ -35,11 +39,17 @@ bool ControlClient::connect(const std::string& path, double timeout_s, std::stri
   if (greeting_.is_object() && greeting_.contains("error") && greeting_["error"].is_object()) {
     // r2rd runs, but every one of its control places is taken: it says so instead of greeting, and closes.
     busy_ = true;
-    return *why = "daemon busy: " + greeting_["error"].value("message", std::string("too many control clients")) +
+    const json& m = greeting_["error"].contains("message") ? greeting_["error"]["message"] : json();
+    return *why = "daemon busy: " + (m.is_string() ? safe_text(m.get<std::string>(), 200) : "too many control clients") +
                   "; try again later",
            false;
   }
-  if (greeting_.is_discarded() || !greeting_.contains("r2rd")) return *why = "not an r2rd greeting: " + line, false;
+  bad_peer_ = true;
+  if (greeting_.is_discarded())
+    return *why = path + " does not greet like r2rd (not JSON: '" + safe_text(line, 80) + "')", false;
+  if (const std::string p = check_greeting(greeting_); !p.empty())
+    return *why = path + " does not greet like r2rd (" + p + ")", false;
+  bad_peer_ = false;
   return true;
 }
 
@@ -82,7 +92,7 @@ json ControlClient::call(const std::string& method, const json& params, double t
     std::string line;
     if (!read_line(&line, timeout_s, why)) return json::object();
     json j = json::parse(line, nullptr, false);
-    if (j.is_discarded()) continue;
+    if (j.is_discarded() || !j.is_object()) continue;
     if (j.contains("id") && j["id"] == id) return j;
     // Events of a subscription (or replies to nothing of ours) are skipped here.
   }

@@ -21,6 +21,11 @@ class ControlClient {
   const nlohmann::json& greeting() const { return greeting_; }
   // After a failed connect(): a daemon answered, but refused the connection (all its control places taken).
   bool busy() const { return busy_; }
+  // After a failed connect(): something answered that is not r2rd (no greeting, or one of other types).
+  bool bad_peer() const { return bad_peer_; }
+  // After a failed connect(): the errno of connect(2) (EACCES: no permission; ECONNREFUSED: a stale socket;
+  // 0 when the connection was made).
+  int connect_errno() const { return connect_errno_; }
 
   // Sends {"id", "method", "params"} and waits for the reply with that id. Returns the whole reply object
   // ({"result": ...} or {"error": {...}}); an empty object when the connection failed (*why says why).
@@ -36,6 +41,8 @@ class ControlClient {
   nlohmann::json greeting_;
   int next_id_ = 1;
   bool busy_ = false;
+  bool bad_peer_ = false;
+  int connect_errno_ = 0;
 };
 
 }  // namespace r2r::ctl

@@ -1,10 +1,13 @@
 #include "instances.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <filesystem>
 #include <system_error>
 
 #include "control_client.hpp"
+#include "reply_check.hpp"
+#include "safe_text.hpp"
 
 namespace r2r::ctl {
 
@@ -52,10 +55,25 @@ std::vector<RunningInstance> running_instances(const std::string& runtime_dir, d
   for (const InstanceSocket& s : instance_sockets(runtime_dir)) {
     ControlClient client;
     std::string why;
-    if (!client.connect(s.socket, timeout_s, &why)) continue;
+    if (!client.connect(s.socket, timeout_s, &why)) {
+      if (client.connect_errno() == ECONNREFUSED || client.connect_errno() == ENOENT) continue;  // stale
+      out.push_back({s, nullptr, why, client.connect_errno() == EACCES});
+      continue;
+    }
     const nlohmann::json reply = client.call("status", nlohmann::json::object(), timeout_s, &why);
-    if (!reply.contains("result")) continue;
-    out.push_back({s, reply["result"]});
+    if (reply.empty()) {
+      out.push_back({s, nullptr, why, false});
+      continue;
+    }
+    std::string p = check_reply(reply);
+    if (p.empty() && reply.contains("error"))
+      p = "status refused: " + safe_text(reply["error"].value("message", std::string()), 200);
+    if (p.empty()) p = check_result("status", reply["result"]);
+    if (!p.empty()) {
+      out.push_back({s, nullptr, s.socket + ": " + p, false});
+      continue;
+    }
+    out.push_back({s, reply["result"], "", false});
   }
   return out;
 }

@@ -29,13 +29,16 @@ struct InstanceSocket {
 // then RUNDIR/*/control.sock by name.
 std::vector<InstanceSocket> instance_sockets(const std::string& runtime_dir);
 
-// A daemon that answered `status` on its socket.
+// A daemon that answered `status` on its socket, or one that could not be asked (problem says why).
 struct RunningInstance {
   InstanceSocket where;
-  nlohmann::json status;
+  nlohmann::json status;  // the status result (its types checked); null with a problem
+  std::string problem;    // "" when status holds the daemon's answer
+  bool denied = false;    // the socket is there but this user may not connect (EACCES)
 };
-// Connects to each socket (timeout_s each) and keeps those whose daemon answers status; stale sockets (no one
-// listening) are skipped.
+// Connects to each socket (timeout_s each): the daemons that answer status, and those that could not be asked
+// (no permission, busy, a reply that is not r2rd's) with the reason; stale sockets (no one listening) are
+// skipped.
 std::vector<RunningInstance> running_instances(const std::string& runtime_dir, double timeout_s);
 
 }  // namespace r2r::ctl

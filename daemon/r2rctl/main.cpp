@@ -14,13 +14,46 @@
 
 #include "control_client.hpp"
 #include "instances.hpp"
+#include "reply_check.hpp"
+#include "safe_text.hpp"
 #include "tables.hpp"
 
 using nlohmann::json;
 
 namespace {
 
-enum Exit { kOk = 0, kDaemonError = 1, kUsage = 2, kNoDaemon = 3 };
+enum Exit { kOk = 0, kDaemonError = 1, kUsage = 2, kNoDaemon = 3, kBadReply = 4 };
+// `health`: 0 running (or paused), 3 not running (no daemon, or stopping), 4 not r2rd, and when it runs but is
+// not well, the first that applies of: 5 alarm (safe profile), 6 not saving, 7 model inadequate.
+enum HealthExit { kHealthAlarm = 5, kHealthNotSaving = 6, kHealthInadequate = 7 };
+
+struct Health {
+  int code;
+  std::string word;  // running, paused, alarm, not_saving, model_inadequate, stopping
+  std::string detail;
+};
+
+Health health_of(const json& st) {
+  const std::string state = st["state"].get<std::string>();
+  const std::string ops = "operation " + std::to_string(st["operations"]["durable"].get<std::int64_t>()) +
+                          ", strategy " + r2r::ctl::safe_text(st["strategy"]["id"].get<std::string>(), 80);
+  if (state == "stopping") return {kNoDaemon, "stopping", ops};
+  if (st["alarm"]["active"].get<bool>())
+    return {kHealthAlarm, "alarm", r2r::ctl::safe_text(st["alarm"]["reason"].get<std::string>(), 300) + "; " + ops};
+  if (state == "not_saving" || (st.contains("persistence") && !st["persistence"]["ok"].get<bool>())) {
+    const json& e = st["persistence"]["error"];
+    return {kHealthNotSaving, "not_saving",
+            (e.is_string() ? r2r::ctl::safe_text(e.get<std::string>(), 300) : std::string("not saving")) + "; " + ops};
+  }
+  if (st.contains("model_inadequate") && st["model_inadequate"]["active"].get<bool>()) {
+    const json& mi = st["model_inadequate"];
+    char b[64] = "";
+    if (mi["ratio"].is_number()) std::snprintf(b, sizeof b, "J/J_noise %.3g; ", mi["ratio"].get<double>());
+    return {kHealthInadequate, "model_inadequate", b + ops};
+  }
+  if (state == "paused") return {kOk, "paused", ops};
+  return {kOk, state == "running" ? "running" : r2r::ctl::safe_text(state, 40), ops};
+}
 
 // The most records one `history` reply carries (r2rd refuses more).
 constexpr int kMaxHistory = 5000;
@@ -46,7 +79,8 @@ bool options_from_pairs(const std::vector<std::string>& pairs, json* out, std::s
 
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace {
+int run(int argc, char** argv) {
   CLI::App app{"r2rctl: control and watch r2rd, the run-to-run soft-landing relay controller, through its control "
                "socket. Prints readable tables, or r2rd's JSON replies with --json.",
                "r2rctl"};
@@ -60,7 +94,7 @@ int main(int argc, char** argv) {
   auto* socket_opt = app.add_option("-s,--socket", socket,
                                     "r2rd's control socket (default: --instance's, else $R2RD_SOCKET, else "
                                     "RUNDIR/control.sock)");
-  app.add_option("-i,--instance", instance,
+  auto* instance_opt = app.add_option("-i,--instance", instance,
                  "The r2rd of instance NAME (systemd unit r2rd@NAME.service): socket RUNDIR/NAME/control.sock")
       ->type_name("NAME")
       ->excludes(socket_opt);
@@ -105,13 +139,18 @@ int main(int argc, char** argv) {
   watch->add_option("-e,--events", events, "Event kinds: operation, plant, alarm, strategy, strategy_error, config")
       ->delimiter(',');
   watch->add_option("-c,--count", watch_count, "Exit after this many operation events");
-  auto* list = app.add_subcommand("list", "The running r2rd instances in RUNDIR: name, pid, state, strategy, operations");
+  auto* list = app.add_subcommand("list", "The r2rd instances in RUNDIR: name, pid, state, alarm, last J, late operations, "
+                                          "plant errors, strategy, operations (and those this user may not ask)");
+  auto* health = app.add_subcommand(
+      "health", "Exit status says how r2rd is: 0 running (or paused), 3 not running, 4 not r2rd, 5 alarm, 6 not "
+                "saving, 7 model inadequate (the first that applies); one line says it in words");
   auto* call = app.add_subcommand("call", "Send any method with JSON params (scripting, debugging)");
   std::string call_method, call_params = "{}";
   call->add_option("method", call_method, "Method name")->required();
   call->add_option("params", call_params, "JSON object");
-  app.footer("Exit codes: 0 ok; 1 the daemon answered with an error (its name and message are printed); 2 usage; "
-             "3 no daemon at the socket.");
+  app.footer("Exit codes: 0 ok; 1 the daemon answered with an error (its name and message on stderr), or is busy; "
+             "2 usage; 3 no daemon at the socket (or it stopped during watch); 4 what answered is not r2rd (no "
+             "greeting, or a reply whose fields have other types: the field is named). health: see above.");
 
   try {
     app.parse(argc, argv);
@@ -119,7 +158,12 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? kOk : kUsage;
   }
 
-  if (const std::string why = instance.empty() ? "" : r2r::ctl::instance_name_problem(instance); !why.empty()) {
+  if (socket_opt->count() > 0 && socket.empty()) {
+    std::fprintf(stderr, "r2rctl: --socket: the path is empty\n");
+    return kUsage;
+  }
+  if (const std::string why = instance_opt->count() == 0 ? "" : r2r::ctl::instance_name_problem(instance);
+      !why.empty()) {
     std::fprintf(stderr, "r2rctl: --instance: %s\n", why.c_str());
     return kUsage;
   }
@@ -131,22 +175,37 @@ int main(int argc, char** argv) {
       return kNoDaemon;
     }
     json rows = json::array();
+    int unanswered = 0;
     for (const r2r::ctl::RunningInstance& i : r2r::ctl::running_instances(runtime_dir, std::min(timeout, 2.0))) {
+      const std::string name = i.where.name.empty() ? "-" : i.where.name;
+      if (!i.problem.empty()) {
+        ++unanswered;
+        std::fprintf(stderr, "r2rctl: %s: %s\n", r2r::ctl::safe_text(name, 100).c_str(), i.problem.c_str());
+        rows.push_back({{"instance", name}, {"socket", i.where.socket},
+                        {"state", i.denied ? "no_access" : "unknown"}, {"problem", i.problem}});
+        continue;
+      }
       const json& st = i.status;
-      rows.push_back({{"instance", i.where.name.empty() ? "-" : i.where.name},
+      const json& last = st["last"];
+      rows.push_back({{"instance", name},
                       {"socket", i.where.socket},
-                      {"pid", st.value("pid", json())},
-                      {"state", st.value("state", json())},
-                      {"strategy", st.contains("strategy") ? st["strategy"].value("id", json()) : json()},
-                      {"operations", st.contains("operations") ? st["operations"].value("durable", json()) : json()},
-                      {"config", st.value("config", json())},
-                      {"state_dir", st.value("state_dir", json())}});
+                      {"pid", st["pid"]},
+                      {"state", st["state"]},
+                      {"alarm", st["alarm"]["active"]},
+                      {"J", last.is_object() && last.contains("J") ? last["J"] : json()},
+                      {"late", st.contains("adaptation") ? st["adaptation"]["late"] : json()},
+                      {"errors", st["plant"]["errors"]},
+                      {"strategy", st["strategy"]["id"]},
+                      {"operations", st["operations"]["durable"]},
+                      {"config", st["config"]},
+                      {"state_dir", st["state_dir"]}});
     }
     if (as_json)
       std::printf("%s\n", rows.dump().c_str());
     else
       std::fputs(r2r::ctl::render_instances(rows.get<std::vector<json>>(), runtime_dir).c_str(), stdout);
-    return kOk;
+    // Instances there that could not be asked (no permission, not r2rd) are not "nothing running".
+    return unanswered > 0 ? kDaemonError : kOk;
   }
   socket = resolve_socket(socket, instance, runtime_dir);
 
@@ -183,6 +242,7 @@ int main(int argc, char** argv) {
     params = {{"strategy", reset_strategy}};
   }
   if (save->parsed()) method = "save";
+  if (health->parsed()) method = "status";
   if (watch->parsed()) {
     method = "subscribe";
     if (!events.empty()) params["events"] = events;
@@ -199,24 +259,53 @@ int main(int argc, char** argv) {
   r2r::ctl::ControlClient client;
   std::string why;
   if (!client.connect(socket, timeout, &why)) {
+    if (health->parsed() && !client.busy() && !client.bad_peer()) {
+      if (as_json)
+        std::printf("%s\n", json{{"health", "not_running"}, {"code", kNoDaemon}, {"detail", why}}.dump().c_str());
+      else
+        std::printf("not running: %s\n", why.c_str());
+      return kNoDaemon;
+    }
     std::fprintf(stderr, "r2rctl: %s\n", why.c_str());
-    return client.busy() ? kDaemonError : kNoDaemon;
+    return client.busy() ? kDaemonError : client.bad_peer() ? kBadReply : kNoDaemon;
   }
   const double wait = method == "operate" ? timeout + 30.0 + count : timeout;
   const json reply = client.call(method, params, wait, &why);
   if (reply.empty()) {
     std::fprintf(stderr, "r2rctl: %s\n", why.c_str());
+    if (health->parsed()) std::printf("not running: %s\n", why.c_str());
     return kNoDaemon;
   }
+  if (const std::string p = r2r::ctl::check_reply(reply); !p.empty()) {
+    std::fprintf(stderr, "r2rctl: %s is not r2rd's reply: %s\n", socket.c_str(), p.c_str());
+    return kBadReply;
+  }
   if (reply.contains("error")) {
+    // Errors go to stderr, with --json as the daemon's JSON (stdout stays empty).
     if (as_json)
-      std::printf("%s\n", reply.dump().c_str());
+      std::fprintf(stderr, "%s\n", reply.dump().c_str());
     else
-      std::fprintf(stderr, "r2rctl: %s: %s\n", reply["error"].value("name", std::string("?")).c_str(),
-                   reply["error"].value("message", std::string()).c_str());
+      std::fprintf(stderr, "r2rctl: %s: %s\n",
+                   r2r::ctl::safe_text(reply["error"].value("name", std::string("?")), 100).c_str(),
+                   r2r::ctl::safe_text(reply["error"].value("message", std::string())).c_str());
     return kDaemonError;
   }
   const json& result = reply["result"];
+  // The tables read these fields: their types are checked first (--json and call print the reply as it came).
+  if (!call->parsed() && (!as_json || health->parsed())) {
+    if (const std::string p = r2r::ctl::check_result(method, result); !p.empty()) {
+      std::fprintf(stderr, "r2rctl: %s is not r2rd's reply: %s\n", socket.c_str(), p.c_str());
+      return kBadReply;
+    }
+  }
+  if (health->parsed()) {
+    const Health h = health_of(result);
+    if (as_json)
+      std::printf("%s\n", json{{"health", h.word}, {"code", h.code}, {"detail", h.detail}}.dump().c_str());
+    else
+      std::printf("%s: %s\n", h.word.c_str(), h.detail.c_str());
+    return h.code;
+  }
   if (as_json) {
     std::printf("%s\n", result.dump().c_str());
   } else if (call->parsed()) {  // scripting: the reply as it came, indented
@@ -236,17 +325,39 @@ int main(int argc, char** argv) {
   if (method != "subscribe") return kOk;
 
   if (!as_json && !call->parsed()) std::fputs(r2r::ctl::render_history_header().c_str(), stdout);
+  std::fflush(stdout);  // the header at once, not with the first operation
   int seen = 0;
-  client.stream(
+  const bool done = client.stream(
       [&](const json& e) {
-        if (as_json || call->parsed())
+        const std::string p = r2r::ctl::check_event(e);
+        if (as_json || call->parsed()) {
           std::printf("%s\n", e.dump().c_str());
-        else
+        } else if (!p.empty()) {
+          std::fprintf(stderr, "r2rctl: skipped an event that is not r2rd's: %s\n", p.c_str());
+          return true;
+        } else {
           std::fputs(r2r::ctl::render_event(e).c_str(), stdout);
+        }
         std::fflush(stdout);
-        if (e.value("event", std::string()) == "operation") ++seen;
+        if (p.empty() && e["event"] == "operation") ++seen;
         return watch_count < 0 || seen < watch_count;
       },
       -1, &why);
-  return kOk;
+  if (done) return kOk;
+  // The daemon went away (stopped, restarted, crashed): said, and not a success for a script waiting on it.
+  std::fprintf(stderr, "r2rctl: %s after %d operations: the daemon at %s stopped or dropped this client\n",
+               why.c_str(), seen, socket.c_str());
+  return kNoDaemon;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    // Never an abort: whatever was not foreseen in a reply is reported, with exit 4.
+    std::fprintf(stderr, "r2rctl: unexpected reply from r2rd: %s\n", r2r::ctl::safe_text(e.what(), 300).c_str());
+    return kBadReply;
+  }
 }

@@ -1,6 +1,6 @@
 // One operation record as a table row: what `r2rctl watch`, `r2rctl history` and `r2rd --foreground` print,
-// so that the daemon's terminal and its client show the same columns (k, kind, J, v_c, NRMSE_z, R_hat, closed,
-// flags).
+// so that the daemon's terminal and its client show the same columns (k, kind, J, v_c, NRMSE_z, R_hat, closed:
+// what r2rd read, truth: the simulator's, flags).
 #pragma once
 
 #include <string>

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "record_table.hpp"
+#include "safe_text.hpp"
 
 namespace r2r::ctl {
 
@@ -15,20 +16,14 @@ namespace {
 std::string num(const json& j, const char* fmt = "%.6g") {
   if (j.is_null()) return "-";
   if (j.is_boolean()) return j.get<bool>() ? "yes" : "no";
-  if (!j.is_number()) return j.is_string() ? j.get<std::string>() : j.dump();
+  if (!j.is_number()) return safe_text(j.is_string() ? j.get<std::string>() : j.dump());
   char b[48];
   std::snprintf(b, sizeof b, fmt, j.get<double>());
   return b;
 }
 
-std::string text(const json& j, const char* key) {
-  if (!j.contains(key) || j[key].is_null()) return "-";
-  return j[key].is_string() ? j[key].get<std::string>() : num(j[key]);
-}
-
-// One "  key   value" line. A multi-line value (YAML options, a driver's message) stays on its line, "; " between
-// its lines, so that the table has neither blank nor unindented lines.
-void row(std::ostringstream& o, const std::string& key, const std::string& value) {
+// A string of the reply on one line of the terminal: newlines as "; ", escapes and other controls as \xNN.
+std::string one_line(const std::string& value) {
   std::string v;
   for (char c : value) {
     if (c == '\r') continue;
@@ -38,6 +33,19 @@ void row(std::ostringstream& o, const std::string& key, const std::string& value
     }
     v += c;
   }
+  return safe_text(v);
+}
+
+std::string text(const json& j, const char* key) {
+  if (!j.is_object() || !j.contains(key) || j[key].is_null()) return "-";
+  return j[key].is_string() ? one_line(j[key].get<std::string>()) : num(j[key]);
+}
+
+// One "  key   value" line. A multi-line value (YAML options, a driver's message) stays on its line, "; " between
+// its lines, so that the table has neither blank nor unindented lines.
+void row(std::ostringstream& o, const std::string& key_text, const std::string& value) {
+  std::string v = one_line(value);
+  const std::string key = safe_text(key_text, 64);
   while (!v.empty() && (v.back() == ' ' || v.back() == ';')) v.pop_back();
   char b[64];
   std::snprintf(b, sizeof b, "  %-24s ", key.c_str());
@@ -46,17 +54,17 @@ void row(std::ostringstream& o, const std::string& key, const std::string& value
 
 }  // namespace
 
-std::string render_status(const json& s) {
+std::string render_status(json s) {
   std::ostringstream o;
   o << "r2rd " << text(s, "version") << " (pid " << text(s, "pid") << ", up " << num(s["uptime_s"], "%.0f")
     << " s): " << text(s, "state") << "\n";
   if (s.contains("paused") && s["paused"].value("active", false))
     o << "  paused: stays paused across restarts of r2rd until `r2rctl resume`\n";
-  const json& ops = s["operations"];
+  json& ops = s["operations"];
   o << "operations\n";
   row(o, "durable", text(ops, "durable"));
   row(o, "this run", text(ops, "this_run") + (ops["limit"].is_null() ? "" : " of " + text(ops, "limit")));
-  const json& pl = s["plant"];
+  json& pl = s["plant"];
   o << "plant\n";
   row(o, "kind", text(pl, "kind"));
   if (pl.contains("actuation")) row(o, "actuation", text(pl, "actuation"));
@@ -68,7 +76,7 @@ std::string render_status(const json& s) {
   row(o, "in flight", pl["in_flight"].get<std::int64_t>() == 0 ? "-" : text(pl, "in_flight"));
   row(o, "errors", text(pl, "errors"));
   if (!pl["last_error"].is_null()) row(o, "last error", text(pl["last_error"], "message"));
-  const json& st = s["strategy"];
+  json& st = s["strategy"];
   o << "strategy\n";
   row(o, "id", text(st, "id") + " " + text(st, "version") + " (mapping " + text(st, "mapping") + ")");
   if (!st["options"].get<std::string>().empty()) row(o, "options", text(st, "options"));
@@ -79,22 +87,30 @@ std::string render_status(const json& s) {
   }
   row(o, "R_hat", num(s["R_hat"], "%.4f") + " ohm");
   if (s.contains("model_inadequate") && s["model_inadequate"].is_object()) {
-    const json& mi = s["model_inadequate"];
+    json& mi = s["model_inadequate"];
     const bool on = mi.value("active", false);
     o << "model adequacy\n";
     row(o, "J / J_noise", num(mi["ratio"], "%.3g") + " (inadequate above " + num(mi["factor"], "%.3g") + ")");
-    row(o, "model_inadequate", on ? "YES since operation " + text(mi, "since") + ", residual correlates with " +
-                                        text(mi, "structure") + " (" + num(mi["correlation"], "%.2f") + ")"
-                                  : std::string("no"));
+    // Above the factor yet not raised: the monitor is still warming up (it judges only after its first
+    // operations, while the adaptation converges).
+    const bool above = mi["ratio"].is_number() && mi["factor"].is_number() &&
+                       mi["ratio"].get<double>() > mi["factor"].get<double>();
+    row(o, "model_inadequate",
+        on      ? "YES since operation " + text(mi, "since") + ", residual correlates with " + text(mi, "structure") +
+                      " (" + num(mi["correlation"], "%.2f") + ")"
+        : above ? "no: warming up (judged only after the first " +
+                      (mi["warmup"].is_number() ? text(mi, "warmup") + " " : std::string()) +
+                      "operations of a start or a strategy change, while the adaptation converges)"
+                : std::string("no"));
   }
-  const json& al = s["alarm"];
+  json& al = s["alarm"];
   o << "alarm\n";
   row(o, "active", al["active"].get<bool>() ? "YES: " + text(al, "reason") : "no");
   row(o, "not closed in a row", text(al, "consecutive_failures") + " (alarm at " + text(al, "max_consecutive_failures") + ")");
   o << "counters\n";
   for (const auto& [k, v] : s["counters"].items()) row(o, k, num(v));
   if (!s["last"].is_null()) {
-    const json& l = s["last"];
+    json& l = s["last"];
     o << "last operation\n";
     row(o, "k", text(l, "k") + " (" + text(l, "kind") + ")");
     row(o, "J", num(l["J"], "%.4e") + " A^2 s");
@@ -102,13 +118,13 @@ std::string render_status(const json& s) {
     row(o, "NRMSE_z", num(l["nrmse_z"], "%.4e"));
   }
   if (!s["compute_us"].is_null()) {
-    const json& c = s["compute_us"];
+    json& c = s["compute_us"];
     o << "capture -> next profile\n";
     row(o, "p50 / p99 / max", num(c["p50"], "%.0f") + " / " + num(c["p99"], "%.0f") + " / " + num(c["max"], "%.0f") +
                                   " us over " + text(c, "n"));
   }
   if (s.contains("adaptation")) {
-    const json& a = s["adaptation"];
+    json& a = s["adaptation"];
     o << "adaptation\n";
     row(o, "budget", num(a["budget_s"].get<double>() * 1e3, "%.3f") + " ms after each capture");
     row(o, "strategy", a["busy_s"].is_null() ? std::string(a.value("answer_with_plant", false)
@@ -121,18 +137,18 @@ std::string render_status(const json& s) {
     row(o, "longest turn", num(a["max_turn_s"].get<double>() * 1e3, "%.3f") + " ms of " + text(a, "turns") +
                                " this run");
   }
-  const json& rt = s["realtime"];
+  json& rt = s["realtime"];
   o << "real time\n";
   row(o, "requested", rt["requested"].get<bool>() ? "yes" : "no");
   if (rt["requested"].get<bool>())
     row(o, "granted", rt["sched_fifo"].get<bool>() && rt["memory_locked"].get<bool>() ? "yes" : "NO: " + text(rt, "message"));
-  const json& wd = s["watchdog"];
+  json& wd = s["watchdog"];
   row(o, "watchdog", wd["enabled"].get<bool>() ? "every " + num(wd["interval_s"]) + " s" : "off");
   o << "state dir " << text(s, "state_dir") << ", config " << text(s, "config") << "\n";
   return o.str();
 }
 
-std::string render_params(const json& p) {
+std::string render_params(json p) {
   std::ostringstream o;
   o << "strategy " << text(p, "strategy") << ", mapping " << text(p, "mapping") << ", R_hat " << num(p["R_hat"], "%.4f")
     << " ohm\n";
@@ -170,15 +186,15 @@ std::string render_params(const json& p) {
   return o.str();
 }
 
-std::string render_history(const json& h) {
+std::string render_history(json h) {
   std::string out = render_history_header();
   for (const auto& r : h["operations"]) out += render_record_row(r);
   return out;
 }
 
-std::string render_event(const json& e) {
+std::string render_event(json e) {
   const std::string kind = e.value("event", std::string("?"));
-  const json& d = e["data"];
+  json& d = e["data"];
   if (kind == "operation") return render_record_row(d);
   if (kind == "plant") return "plant " + text(d, "kind") + ": " + text(d, "message") + "\n";
   if (kind == "alarm") return std::string("ALARM ") + (d.value("active", false) ? "raised: " : "cleared: ") + text(d, "reason") + "\n";
@@ -188,10 +204,10 @@ std::string render_event(const json& e) {
                                           " (" + num(d["correlation"], "%.2f") + ")\n"
                                     : "model adequate again at operation " + text(d, "operation") + "\n";
   if (kind == "dropped") return "(" + text(d, "count") + " events dropped: this client was too slow)\n";
-  return kind + ": " + d.dump() + "\n";
+  return safe_text(kind, 64) + ": " + safe_text(d.dump()) + "\n";
 }
 
-std::string render_reply(const std::string& method, const json& r) {
+std::string render_reply(const std::string& method, json r) {
   std::ostringstream o;
   if (method == "pause") {
     o << "paused: the best theta so far is served and nothing is told (the simulator stops operating)\n";
@@ -212,7 +228,7 @@ std::string render_reply(const std::string& method, const json& r) {
       } else {
         shown = text;
       }
-      o << " (options " << shown << ")";
+      o << " (options " << one_line(shown) << ")";
     }
     o << " selected: it runs from the " << text(r, "effective") << ", with a fresh state\n";
   } else if (method == "reset") {
@@ -225,22 +241,28 @@ std::string render_reply(const std::string& method, const json& r) {
     // Any other reply: one key per line (the whole reply with --json).
     for (const auto& [k, v] : r.items()) row(o, k, v.is_string() ? v.get<std::string>() : v.dump());
   } else {
-    o << r.dump() << "\n";
+    o << safe_text(r.dump()) << "\n";
   }
   return o.str();
 }
 
 std::string render_instances(const std::vector<json>& instances, const std::string& runtime_dir) {
   if (instances.empty())
-    return "no r2rd running (no control socket answering in " + runtime_dir + " or " + runtime_dir + "/*/)\n";
+    return "no r2rd running (no control socket answering in " + safe_text(runtime_dir) + " or " +
+           safe_text(runtime_dir) + "/*/)\n";
   std::ostringstream o;
-  char b[400];
-  const char* format = "%-16s %8s %-8s %-14s %10s  %s\n";
-  std::snprintf(b, sizeof b, format, "instance", "pid", "state", "strategy", "operations", "socket");
+  char b[600];
+  const char* format = "%-16s %8s %-10s %-5s %-11s %6s %6s %-14s %10s  %s\n";
+  std::snprintf(b, sizeof b, format, "instance", "pid", "state", "alarm", "J (A^2 s)", "late", "errors", "strategy",
+                "operations", "socket");
   o << b;
   for (const json& i : instances) {
-    std::snprintf(b, sizeof b, format, text(i, "instance").c_str(), text(i, "pid").c_str(), text(i, "state").c_str(),
-                  text(i, "strategy").c_str(), text(i, "operations").c_str(), text(i, "socket").c_str());
+    const json J = i.contains("J") ? i["J"] : json();
+    std::snprintf(b, sizeof b, format, safe_text(text(i, "instance"), 16).c_str(), text(i, "pid").c_str(),
+                  safe_text(text(i, "state"), 10).c_str(),
+                  !i.contains("alarm") || i["alarm"].is_null() ? "-" : i["alarm"].get<bool>() ? "YES" : "no",
+                  num(J, "%.3e").c_str(), text(i, "late").c_str(), text(i, "errors").c_str(),
+                  safe_text(text(i, "strategy"), 14).c_str(), text(i, "operations").c_str(), text(i, "socket").c_str());
     o << b;
   }
   return o.str();
