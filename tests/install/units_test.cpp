@@ -1,6 +1,7 @@
 // systemd/r2rd@.service, one r2rd per relay: the same service as r2rd.service line for line except for what makes
-// it an instance (its config /etc/r2r/%i.yaml, StateDirectory=r2rd/%i, RuntimeDirectory=r2rd/%i, and the
-// conflict with the single-relay unit that owns /run/r2rd); `systemd-analyze verify` accepts an instance of it;
+// it an instance (its config /etc/r2r/%i.yaml, StateDirectory=r2rd/%i, RuntimeDirectory=r2rd/%i, the
+// conflict with the single-relay unit that owns /run/r2rd, and r2rd.target: PartOf=, WantedBy=, and
+// ConditionPathExists= of its config); `systemd-analyze verify` accepts an instance of it;
 // `systemd-analyze security` rates it as it rates r2rd.service; and its ExecStart, run the way systemd runs an
 // instance (STATE_DIRECTORY, RUNTIME_DIRECTORY), keeps two relays apart.
 #include <cstdlib>
@@ -37,7 +38,7 @@ std::string replaced(std::string text, const std::vector<std::pair<std::string, 
 void render_units(const TempDir& d) {
   const std::vector<std::pair<std::string, std::string>> paths{{"/usr/sbin/r2rd", exe("r2rd")},
                                                                {"/etc/r2r/", (d / "etc").string() + "/"}};
-  for (const char* name : {"r2rd.service", "r2rd@.service"})
+  for (const char* name : {"r2rd.service", "r2rd@.service", "r2rd.target"})
     write_text(d / name, replaced(read_text(source(std::string("systemd/") + name)), paths));
 }
 
@@ -62,10 +63,16 @@ TEST(TemplateUnit, IsTheSingleUnitWithPerInstancePaths) {
       expected.push_back("ExecStart=/usr/sbin/r2rd --config /etc/r2r/%i.yaml");
     } else if (line == "StateDirectory=r2rd" || line == "RuntimeDirectory=r2rd") {
       expected.push_back(line + "/%i");
+    } else if (line == "WantedBy=multi-user.target") {
+      expected.push_back(line + " r2rd.target");  // systemctl start r2rd.target starts the enabled instances
     } else {
       expected.push_back(line);
     }
-    if (line == "After=local-fs.target") expected.push_back("Conflicts=r2rd.service");
+    if (line == "After=local-fs.target") {
+      expected.push_back("Conflicts=r2rd.service");
+      expected.push_back("PartOf=r2rd.target");  // stop/restart of the target reach every instance
+      expected.push_back("ConditionPathExists=/etc/r2r/%i.yaml");
+    }
   }
   ASSERT_EQ(instance.size(), expected.size()) << "r2rd@.service has lines r2rd.service lacks (or the reverse)";
   for (std::size_t k = 0; k < expected.size(); ++k) EXPECT_EQ(instance[k], expected[k]) << "directive " << k;
@@ -78,7 +85,7 @@ TEST(TemplateUnit, AnInstanceVerifies) {
   // An instance is verified through a file named as the instance (systemd-analyze does not take a template).
   fs::copy_file(d / "r2rd@.service", d / "r2rd@relay1.service");
   const std::string command =
-      "cd '" + d.path().string() + "' && systemd-analyze verify ./r2rd@relay1.service ./r2rd.service 2>&1";
+      "cd '" + d.path().string() + "' && systemd-analyze verify ./r2rd@relay1.service ./r2rd.service ./r2rd.target 2>&1";
   const Finished r = run({"/bin/sh", "-c", command}, d.path());
   EXPECT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_EQ(r.out, "") << "systemd-analyze warns:\n" << r.out;
