@@ -31,6 +31,8 @@ summary = json.load(open(os.path.join(run_dir, "summary.json")))
 f = h5py.File(h5_path, "r")
 check(f.attrs["format"] == "r2r-montecarlo-export/1", "format attribute")
 check(int(f.attrs["seed"]) == summary["seed"], "seed attribute = summary.json's")
+for a in ("seed", "devices_in_run", "operations", "devices_exported"):
+    check(np.ndim(f.attrs[a]) == 0, a + " attribute is a scalar (%s)" % (f.attrs[a],))
 check(int(f.attrs["operations"]) == summary["operations"], "operations attribute = K")
 check("timeline:" in f.attrs["config"], "config attribute holds the config text")
 check(f.attrs["plant"].startswith("plant:"), "plant attribute holds the config's plant section")
@@ -48,6 +50,13 @@ for strategy in summary["strategies"]:
     check(g["v_c"].attrs["unit"] == "m/s" and g["J"].attrs["unit"] == "A^2*s", label + ": units")
     check(g["theta_true"].shape == (devices, 9), label + ": theta_true is devices x 9")
     check(g["z_last"].shape == (devices, len(t)), label + ": z_last is devices x samples")
+    # Dimension scales: rows are devices, columns operations 1..K (z_last's columns the times /t).
+    check(g["v_c"].dims[0][0].name == g["device"].name, label + ": v_c's rows are scaled by device")
+    check(g["J"].dims[1][0].name == g["operation"].name, label + ": J's columns are scaled by operation")
+    check(np.array_equal(g["operation"][:], np.arange(1, K + 1)), label + ": operation is 1..K")
+    check(g["z_last"].dims[1][0].name == "/t", label + ": z_last's columns are scaled by /t")
+    units = [u.decode() if isinstance(u, bytes) else u for u in g["theta_true"].attrs["units"]]
+    check(len(units) == 9 and units[6] == "Ohm" and units[5] == "Wb", label + ": theta_true's units %s" % units)
 
     # The CSV export holds the same numbers.
     ops = pd.read_csv(os.path.join(csv_dir, label + ".csv"), float_precision="round_trip")

@@ -41,7 +41,10 @@ add_executable(r2r-sim
 # HDF5's C API from Debian's libhdf5-dev, the serial build (its pkg-config name, whatever MPI builds are installed).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-serial)
-target_link_libraries(r2r-sim PRIVATE r2r::r2r r2r_warnings CLI11::CLI11 nlohmann_json::nlohmann_json PkgConfig::HDF5)
+# Its high-level library for the dimension scales (H5DS), which the pkg-config file does not name.
+find_library(R2R_HDF5_HL NAMES hdf5_serial_hl hdf5_hl HINTS ${HDF5_LIBRARY_DIRS} REQUIRED)
+target_link_libraries(r2r-sim PRIVATE r2r::r2r r2r_warnings CLI11::CLI11 nlohmann_json::nlohmann_json PkgConfig::HDF5
+  ${R2R_HDF5_HL})
 target_compile_definitions(r2r-sim PRIVATE
   R2R_VERSION_STRING="${PROJECT_VERSION}"
   # Build-tree fallback for the gnuplot scripts; an installed binary finds them in ../share/r2r/plot.

@@ -1,6 +1,7 @@
 #include "export_hdf5.hpp"
 
 #include <hdf5.h>
+#include <hdf5_hl.h>
 
 #include <algorithm>
 #include <cstring>
@@ -66,8 +67,47 @@ void attribute(hid_t object, const char* name, const std::vector<T>& values, hid
   if (n > 0) check(H5Awrite(a.get(), type, values.data()), std::string("attribute ") + name);
 }
 
+// A number as a scalar attribute (h5py reads it as a number, not as a one-element array).
 void attribute(hid_t object, const char* name, std::uint64_t value) {
-  attribute(object, name, std::vector<std::uint64_t>{value}, H5T_NATIVE_UINT64);
+  Handle space(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate");
+  Handle a(H5Acreate2(object, name, H5T_STD_U64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+           std::string("attribute ") + name);
+  check(H5Awrite(a.get(), H5T_NATIVE_UINT64, &value), std::string("attribute ") + name);
+}
+
+// A list of strings (variable-length UTF-8) as an attribute.
+void attribute(hid_t object, const char* name, const std::vector<std::string>& values) {
+  Handle type(H5Tcopy(H5T_C_S1), H5Tclose, "H5Tcopy");
+  check(H5Tset_size(type.get(), H5T_VARIABLE), "H5Tset_size");
+  check(H5Tset_cset(type.get(), H5T_CSET_UTF8), "H5Tset_cset");
+  const auto n = static_cast<hsize_t>(values.size());
+  Handle space(H5Screate_simple(1, &n, nullptr), H5Sclose, "H5Screate");
+  Handle a(H5Acreate2(object, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+           std::string("attribute ") + name);
+  std::vector<const char*> text;
+  for (const auto& v : values) text.push_back(v.c_str());
+  check(H5Awrite(a.get(), type.get(), text.data()), std::string("attribute ") + name);
+}
+
+// Makes dataset `scale` (in `where`) a dimension scale named `label` and attaches it to dimension `dim` of
+// each of `datasets` (h5py: ds.dims[dim][0] is the scale).
+void attach_scale(hid_t where, const char* scale, const char* label, const std::vector<std::string>& datasets,
+                  unsigned dim) {
+  Handle s(H5Dopen2(where, scale, H5P_DEFAULT), H5Dclose, std::string("open ") + scale);
+  if (H5DSis_scale(s.get()) <= 0) check(H5DSset_scale(s.get(), label), std::string("H5DSset_scale ") + scale);
+  for (const std::string& name : datasets) {
+    Handle d(H5Dopen2(where, name.c_str(), H5P_DEFAULT), H5Dclose, "open " + name);
+    check(H5DSattach_scale(d.get(), s.get(), dim), "H5DSattach_scale " + std::string(scale) + " to " + name);
+  }
+}
+
+// The units of theta_1..theta_9 in the state coordinates of case-study §3 (x1 = R_g0 + k_g z in 1/H,
+// x2 = k_g v in 1/(H s), x3 = lambda in Wb): theta1 = k_s/m, theta2 = c/m, theta3, theta4 = k_g^2/m, theta5 = R_c0,
+// theta6 = lambda_sat, theta7 = R, theta8 and theta9 the stops in x1.
+const std::vector<std::string>& theta_units() {
+  static const std::vector<std::string> u{"1/s^2", "1/s", "1/(H*s^2)", "1/(H*s^2*Wb^2)", "1/H",
+                                          "Wb",    "Ohm", "1/H",       "1/H"};
+  return u;
 }
 
 // A dataset of `dims` (rows × columns, or rows) written from `data` (row-major, memory type `mem`), stored as
@@ -112,6 +152,11 @@ void write_strategy(hid_t file, const RunRecords& run, std::size_t s, const nloh
   std::vector<std::uint64_t> device(r.devices.size());
   for (std::size_t i = 0; i < r.devices.size(); ++i) device[i] = r.devices[i].device;
   dataset(g.get(), path, "device", {D}, H5T_STD_U64LE, H5T_NATIVE_UINT64, device.data(), "", "device index i of S");
+  std::vector<std::uint64_t> operation(static_cast<std::size_t>(K));
+  for (std::size_t k = 0; k < operation.size(); ++k) operation[k] = k + 1;
+  dataset(g.get(), path, "operation", {K}, H5T_STD_U64LE, H5T_NATIVE_UINT64, operation.data(), "",
+          "operation k of each column (1-based)");
+  std::vector<std::string> rows{"v_c_uncontrolled", "theta_true", "z_last"}, grid;
 
   std::vector<float> values(n);
   for (const ExportMetric& m : export_metrics(layout)) {
@@ -119,12 +164,14 @@ void write_strategy(hid_t file, const RunRecords& run, std::size_t s, const nloh
       for (int k = 0; k < layout.operations; ++k)
         values[i * K + static_cast<std::size_t>(k)] = r.devices[i].value(layout, k, m.field);
     dataset(g.get(), path, m.name, {D, K}, H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, values.data(), m.unit, m.description);
+    grid.push_back(m.name);
   }
   std::vector<std::uint8_t> flags(n);
   for (const ExportFlag& f : export_flags()) {
     for (std::size_t i = 0; i < r.devices.size(); ++i)
       for (std::size_t k = 0; k < K; ++k) flags[i * K + k] = (r.devices[i].flags[k] & f.bit) != 0 ? 1 : 0;
     dataset(g.get(), path, f.name, {D, K}, H5T_STD_U8LE, H5T_NATIVE_UINT8, flags.data(), "0/1", f.description);
+    grid.push_back(f.name);
   }
   std::vector<double> unc(r.devices.size()), truth(r.devices.size() * 9);
   for (std::size_t i = 0; i < r.devices.size(); ++i) {
@@ -133,14 +180,24 @@ void write_strategy(hid_t file, const RunRecords& run, std::size_t s, const nloh
   }
   dataset(g.get(), path, "v_c_uncontrolled", {D}, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, unc.data(), "m/s",
           "v_c of the device's own constant rated-voltage activation");
-  dataset(g.get(), path, "theta_true", {D, 9}, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, truth.data(), "SI",
-          "theta_1..theta_9 = phi(rho) of the device (column j-1 is theta_j)");
+  dataset(g.get(), path, "theta_true", {D, 9}, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, truth.data(), "per column: units",
+          "theta_1..theta_9 = phi(rho) of the device (column j-1 is theta_j, its unit units[j-1])");
+  {
+    Handle d(H5Dopen2(g.get(), "theta_true", H5P_DEFAULT), H5Dclose, path + "/theta_true");
+    attribute(d.get(), "units", theta_units());
+  }
   const auto S = static_cast<hsize_t>(layout.samples);
   std::vector<float> z(static_cast<std::size_t>(D * S));
   for (std::size_t i = 0; i < r.devices.size(); ++i)
     std::copy(r.devices[i].z_last.begin(), r.devices[i].z_last.end(), z.begin() + static_cast<std::ptrdiff_t>(i * S));
   dataset(g.get(), path, "z_last", {D, S}, H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, z.data(), "m",
           "z(t) of operation K at the times /t");
+  // Dimension scales: rows are devices, columns operations (z_last's columns are the times /t).
+  std::vector<std::string> by_device = grid;
+  by_device.insert(by_device.end(), rows.begin(), rows.end());
+  attach_scale(g.get(), "device", "device", by_device, 0);
+  attach_scale(g.get(), "operation", "operation", grid, 1);
+  attach_scale(file, "t", "t", {path + "/z_last"}, 1);
 }
 
 }  // namespace
