@@ -50,7 +50,8 @@ int main(int argc, char** argv) {
                "refused as corrupt, truncated or foreign.");
   app.add_flag("-f,--foreground", a.foreground,
                "Print one line per operation on stdout instead of logging it, with the columns of `r2rctl watch`: "
-               "k, kind, J, v_c, NRMSE_z, R_hat, closed, flags. r2rd never forks either way; logs go to stderr.");
+               "k, kind, J, v_c, NRMSE_z, R_hat, closed (as r2rd read it), truth (the simulator's), flags. r2rd "
+               "never forks either way; logs go to stderr.");
   app.add_flag("--check", a.check_only, "Validate the config and exit (0: usable, 2: errors, listed with file:line)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error (overrides daemon.log.level)")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
