@@ -66,6 +66,7 @@ endif()
 
 # Install rules of headers, libr2r, the CMake package (find_package(r2r)); plugins install themselves.
 include(R2RInstall)
+include(R2RInstallManPages)
 
 # Debian packages (cpack -G DEB): r2r and r2r-dev.
 include(R2RPackage)

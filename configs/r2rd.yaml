@@ -1,7 +1,8 @@
 # r2rd's shipped config: the built-in simulated relay playing Monte Carlo device 3 of seed 1 (a non-nominal
 # device, §8) under the `stops` mapping (§4). configs/r2rd.yaml runs R2R-IM (nelder_mead), configs/r2rd-dm.yaml
 # R2R-DM (r2r_dm); the two files differ only in strategy.id. Installed as /etc/r2r/r2rd.yaml.
-# Core sections: docs/config.md. The daemon section: docs/daemon.md. Unknown keys are errors (file:line).
+# Core sections: docs/config.md. The daemon section: docs/daemon.md (installed: /usr/share/doc/r2r/config.md
+# and daemon.md; the example configs in /usr/share/doc/r2r/examples). Unknown keys are errors (file:line).
 
 device:
   seed: 1                  # S of §8

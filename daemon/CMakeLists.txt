@@ -94,5 +94,12 @@ string(CONFIGURE "${_r2rd_install_code}" _r2rd_install_code @ONLY)
 install(CODE "${_r2rd_install_code}" COMPONENT daemon)
 install(FILES ${PROJECT_SOURCE_DIR}/systemd/r2rd.sysusers DESTINATION ${R2R_SYSUSERS_DIR} RENAME r2rd.conf
   COMPONENT daemon)
-install(FILES ${PROJECT_SOURCE_DIR}/docs/daemon.md ${PROJECT_SOURCE_DIR}/docs/driver-protocol.md
+# The documentation an operator and a plugin author need, and every config of configs/ as an example (the ones
+# README's commands use; /etc/r2r/r2rd.yaml names these paths).
+install(FILES ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/docs/daemon.md
+  ${PROJECT_SOURCE_DIR}/docs/driver-protocol.md ${PROJECT_SOURCE_DIR}/docs/config.md
+  ${PROJECT_SOURCE_DIR}/docs/plugin-guide.md ${PROJECT_SOURCE_DIR}/docs/strategies.md
+  ${PROJECT_SOURCE_DIR}/docs/case-study.md ${PROJECT_SOURCE_DIR}/docs/model.md
   DESTINATION ${CMAKE_INSTALL_DOCDIR} COMPONENT daemon)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/configs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples COMPONENT daemon
+  FILES_MATCHING PATTERN "*.yaml")

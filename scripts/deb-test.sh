@@ -11,6 +11,8 @@
 #   4. the out-of-tree example plugin built against the installed r2r-dev (find_package(r2r) with no hint) and
 #      `cmake --install`ed lands where the installed r2r-sim finds it;
 #   5. `apt-get purge`: the files are gone. Purged as well when a check fails.
+# Step 1 also runs lintian on both packages: an error or a warning fails, but for the tags of the packaging
+# change still open (listed below with their reason).
 # Usage: scripts/deb-test.sh [build-dir (default: build)]. Needs root (apt-get, the r2r user); skips otherwise.
 set -euo pipefail
 
@@ -70,6 +72,43 @@ dpkg-deb -f "$dev" Depends | grep -q "^r2r (= " && pass "r2r-dev depends on its 
 dpkg-deb -f "$deb" Depends | grep -q "libyaml-cpp" && pass "r2r's shared-library dependencies are computed" ||
   fail "r2r's Depends lack libyaml-cpp: $(dpkg-deb -f "$deb" Depends)"
 
+for f in /usr/share/doc/r2r/copyright /usr/share/doc/r2r/changelog.Debian.gz /usr/share/doc/r2r/config.md \
+         /usr/share/doc/r2r/examples/paper.yaml /usr/share/doc/r2r/examples/nominal.yaml \
+         /usr/lib/systemd/system/r2rd.target; do
+  grep -qx "$f" "$work/r2r.files" && pass "r2r ships $f" || fail "r2r does not ship $f"
+done
+if command -v help2man >/dev/null 2>&1; then
+  for f in /usr/share/man/man8/r2rd.8.gz /usr/share/man/man1/r2rctl.1.gz /usr/share/man/man1/r2r-sim.1.gz \
+           /usr/share/man/man1/r2r-fake-driver.1.gz; do
+    grep -qx "$f" "$work/r2r.files" && pass "r2r ships $f" || fail "r2r does not ship $f"
+  done
+fi
+for f in /usr/share/doc/r2r-dev/copyright /usr/share/doc/r2r-dev/changelog.Debian.gz; do
+  grep -qx "$f" "$work/r2r-dev.files" && pass "r2r-dev ships $f" || fail "r2r-dev does not ship $f"
+done
+dpkg-deb -f "$deb" Maintainer | grep -q '@localhost' && fail "the maintainer's address is @localhost" ||
+  pass "maintainer: $(dpkg-deb -f "$deb" Maintainer) (-DR2R_PACKAGE_MAINTAINER)"
+
+# lintian (when installed): no error and no warning, except the tags of the one packaging change still open,
+# each named here with its reason, so that anything new fails.
+#   libr2r.so.0 sits in /usr/lib inside the r2r package (with its shlibs and the ldconfig trigger), not in the
+#   multiarch directory as a package libr2r0 of its own; r2r.pc is therefore not in the multiarch pkgconfig
+#   directory either: package-name-doesnt-match-sonames, pkg-config-unavailable-for-cross-compilation.
+# (The packages' own overrides, /usr/share/lintian/overrides/r2r*, say why each of them is there.)
+if command -v lintian >/dev/null 2>&1; then
+  open_tags='package-name-doesnt-match-sonames|pkg-config-unavailable-for-cross-compilation'
+  lintian --no-tag-display-limit "$deb" "$dev" >"$work/lintian.txt" 2>&1 || true
+  grep -E '^[EW]: ' "$work/lintian.txt" | grep -Ev ": ($open_tags)( |$)" >"$work/lintian-new.txt" || true
+  if [ -s "$work/lintian-new.txt" ]; then
+    fail "lintian: $(wc -l <"$work/lintian-new.txt") errors or warnings:"
+    sed 's/^/    /' "$work/lintian-new.txt" >&2
+  else
+    pass "lintian: no error or warning but the open multiarch tags ($(grep -cE '^[EW]: ' "$work/lintian.txt") of those)"
+  fi
+else
+  echo "deb-test: lintian is not installed: the packages are not linted (scripts/setup.sh installs it)"
+fi
+
 # 2. Install.
 check "apt-get install ./$(basename "$deb") ./$(basename "$dev")" \
   env DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends "$deb" "$dev"
@@ -83,7 +122,7 @@ grep -qx "ExecStart=/usr/sbin/r2rd --config /etc/r2r/r2rd.yaml" /usr/lib/systemd
 if command -v systemd-analyze >/dev/null 2>&1; then
   cp /usr/lib/systemd/system/r2rd@.service "$work/r2rd@relay1.service"
   check "systemd-analyze verify of the installed units" sh -c \
-    "out=\$(cd '$work' && systemd-analyze verify /usr/lib/systemd/system/r2rd.service ./r2rd@relay1.service 2>&1) && [ -z \"\$out\" ] || { echo \"\$out\"; false; }"
+    "out=\$(cd '$work' && systemd-analyze verify /usr/lib/systemd/system/r2rd.service ./r2rd@relay1.service /usr/lib/systemd/system/r2rd.target 2>&1) && [ -z \"\$out\" ] || { echo \"\$out\"; false; }"
 fi
 
 # 3. The units' ExecStart as systemd would start them: user r2r, UMask=0027, its StateDirectory and

@@ -18,6 +18,8 @@ packages=(
   # r2rd's Prometheus endpoint (daemon.metrics.listen) and the client of its test (scripts/prometheus-test.sh
   # installs the prometheus package itself, with its service kept from starting).
   libmicrohttpd-dev curl
+  # the manual pages, made from each program's --help (cmake/R2RInstallManPages.cmake); the packages' check.
+  help2man lintian
 )
 
 missing=()
