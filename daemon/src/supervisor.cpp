@@ -58,6 +58,10 @@ Supervisor::Supervisor(Shared& shared, OutputQueue& out, CommandQueue& commands,
   if (sd_watchdog_enabled(0, &watchdog_usec_) <= 0) watchdog_usec_ = 0;
   journal_ = stderr_is_journal();
   summary_.since_ns = started_ns_;
+  // The summaries count from this start (the counters of the state file are over the directory's life).
+  const WorkerStatus w = board_.get();
+  summary_.late_at = w.counters.late;
+  summary_.strategy_errors_at = w.counters.strategy_errors;
 }
 
 Supervisor::~Supervisor() {
