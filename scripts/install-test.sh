@@ -7,7 +7,8 @@
 #   - `r2rd --check` accepts the installed config; `r2r-sim operate` writes its files and figure (the installed
 #     gnuplot scripts);
 #   - r2r.pc: a program built with `pkg-config --cflags --libs r2r` links and runs, and finds the plugins in
-#     pkg-config's plugindir;
+#     pkg-config's plugindir; the example plugin built with `pkg-config --cflags r2r` and its plugin_flags
+#     alone loads;
 #   - the out-of-tree plugin, installed with a plain `cmake --install`, sits in the installed plugin directory
 #     and the installed r2rd and r2r-sim run it by id, with no R2R_PLUGIN_PATH;
 #   - the installed units name the prefix's paths and pass `systemd-analyze verify` (when systemd-analyze is
@@ -88,6 +89,18 @@ if "${cxx:-c++}" -std=c++20 -O1 "${sanitize_flags[@]}" -o "$scratch/consumer" "$
 else
   fail "pkg-config build of tests/install/pkgconfig_consumer.cpp:"
   sed 's/^/    /' "$scratch/consumer.log" >&2
+fi
+# The example plugin built with nothing but pkg-config (its Cflags and plugin_flags; no -lr2r), then loaded.
+mkdir -p "$scratch/pc-plugin"
+# shellcheck disable=SC2046
+if "${cxx:-c++}" $(pkg-config --cflags r2r) $(pkg-config --variable=plugin_flags r2r) "${sanitize_flags[@]}" \
+     -o "$scratch/pc-plugin/r2r_strategy_coordinate_search.so" "$source_dir/sdk/examples/strategy_example/coordinate_search.cpp" \
+     2>"$scratch/pc-plugin.log"; then
+  pass "the example plugin builds with pkg-config alone"
+  check "and loads (id coordinate_search)" "$scratch/consumer" "$scratch/pc-plugin" coordinate_search
+else
+  fail "pkg-config build of the example plugin:"
+  sed 's/^/    /' "$scratch/pc-plugin.log" >&2
 fi
 
 # The out-of-tree plugin, deployed by `cmake --install` of its project into the installed plugin directory.

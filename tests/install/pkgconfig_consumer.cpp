@@ -1,6 +1,7 @@
 // A program built against an installed r2r with nothing but `pkg-config --cflags --libs r2r` (scripts/
 // install-test.sh): it links libr2r, round-trips a device through θ = φ(ρ) and back, and loads a first-party
-// plugin from the plugin directory pkg-config names (argv[1]). Exit 0 when all of that works.
+// plugin from the plugin directory pkg-config names (argv[1]); or (argv[2]) the plugin of that id, e.g. one
+// built with pkg-config alone. Exit 0 when all of that works.
 #include <cmath>
 #include <cstdio>
 
@@ -9,8 +10,8 @@
 #include "r2r/model/theta.hpp"
 
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::fprintf(stderr, "usage: %s PLUGIN_DIR\n", argv[0]);
+  if (argc != 2 && argc != 3) {
+    std::fprintf(stderr, "usage: %s PLUGIN_DIR [ID]\n", argv[0]);
     return 2;
   }
   const r2r::Rho rho = r2r::device_rho(1, 3);
@@ -20,7 +21,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "rho -> theta -> rho changed R by %g (relative)\n", rel);
     return 1;
   }
-  const r2r::PluginLoad found = r2r::find_strategy("nelder_mead", {argv[1]});
+  const r2r::PluginLoad found = r2r::find_strategy(argc == 3 ? argv[2] : "nelder_mead", {argv[1]});
   if (!found.ok()) {
     std::fprintf(stderr, "%s\n", found.error.message.c_str());
     return 1;
