@@ -1,7 +1,8 @@
 # r2rd's shipped config: the built-in simulated relay playing Monte Carlo device 3 of seed 1 (a non-nominal
 # device, §8) under the `stops` mapping (§4). configs/r2rd.yaml runs R2R-IM (nelder_mead), configs/r2rd-dm.yaml
 # R2R-DM (r2r_dm); the two files differ only in strategy.id. Installed as /etc/r2r/r2rd.yaml.
-# Core sections: docs/config.md. The daemon section: docs/daemon.md. Unknown keys are errors (file:line).
+# Core sections: docs/config.md. The daemon section: docs/daemon.md (installed: /usr/share/doc/r2r/config.md
+# and daemon.md; the example configs in /usr/share/doc/r2r/examples). Unknown keys are errors (file:line).
 
 device:
   seed: 1                  # S of §8
@@ -60,5 +61,10 @@ daemon:
   watchdog:
     heartbeat_timeout: 5.0 # s: WATCHDOG=1 only while the plant thread's heartbeat is this fresh
   log:
-    operations: true       # one log line per operation (r2rd --foreground prints a table instead)
+    operations: auto       # one log line per operation: true | false | auto (not when stderr is the journal);
+                           # r2rd --foreground prints a table instead
+    summary_interval: 60   # s: while operations are not logged one by one, one summary line this often (0: none)
     level: info
+  metrics:
+    # listen: 127.0.0.1:9464   # the Prometheus endpoint http://HOST:PORT/metrics (default: none)
+    interval: 0.5          # s: the served metrics are at most this old
