@@ -124,12 +124,15 @@ TEST(ClosedReading, ADriverWithoutAClosedFlagIsReadOffItsCurrent) {
   }
 }
 
-TEST(ClosedReading, R2rDmOnTheShippedConfigNeverEntersTheSafeProfile) {
-  // configs/r2rd-dm.yaml, 2000 operations back to back. R2R-DM adapts θ̂ for v_c, and its θ̂ is no model of the
-  // current: read through it, its soft landings were read "not closed" 50 times in a row and the relay was
-  // latched into 30 V slams. The reading is through the model identified where the armature is held open.
+// The shipped configs, 2000 operations back to back each: never the safe profile. R2R-DM adapts θ̂ for v_c and its
+// θ̂ is no model of the current: read through it, its soft landings were read "not closed" 50 times in a row and
+// the relay was latched into 30 V slams (1821 of 2000 operations). The reading is through the model identified
+// where the armature is held open, whatever strategy runs.
+class ClosedReadingShipped : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(ClosedReadingShipped, TwoThousandOperationsNeverEnterTheSafeProfile) {
   TempDir d;
-  const std::string config = config_from(source("configs/r2rd-dm.yaml"), d / "dm.yaml",
+  const std::string config = config_from(source(GetParam()), d / "shipped.yaml",
                                          {kPatient, {"trigger: periodic", "trigger: continuous"},
                                           {"fsync: true ", "fsync: false"}});
   Daemon daemon{d, config};
@@ -150,3 +153,8 @@ TEST(ClosedReading, R2rDmOnTheShippedConfigNeverEntersTheSafeProfile) {
   EXPECT_LE(wrong, 20) << "of " << read << " readings against the simulator's truth";
   RecordProperty("wrong_readings", wrong);
 }
+
+INSTANTIATE_TEST_SUITE_P(Configs, ClosedReadingShipped, ::testing::Values("configs/r2rd-dm.yaml", "configs/r2rd.yaml"),
+                         [](const ::testing::TestParamInfo<const char*>& i) {
+                           return std::string(i.index == 0 ? "R2rDm" : "R2rIm");
+                         });
