@@ -10,3 +10,8 @@ if(TARGET r2r_strategy_ceres)
   target_compile_definitions(r2r_ceres_bench PRIVATE R2R_BENCH_PLUGIN_DIR="${R2R_PLUGIN_OUTPUT_DIRECTORY}")
   add_dependencies(r2r_ceres_bench r2r_strategy_ceres)
 endif()
+if(TARGET r2r_ceres_fit)
+  add_executable(r2r_ceres_model_bench ceres_model_bench.cpp)
+  target_link_libraries(r2r_ceres_model_bench PRIVATE r2r_ceres_fit r2r_warnings benchmark::benchmark
+                                                      benchmark::benchmark_main)
+endif()

@@ -25,6 +25,12 @@ struct CeresOptions {
   double restart_factor = 100.0;   // > 1
   double restart_shift = 0.02;     // displacement of x9 (θ9/θ9,nom) on each side of the last fit, (0, 0.5]
   OnlineNelderMead::Options nelder_mead;
+  // A fresh start whose relative residual is at most refit_above × the last converged fit's is kept without a
+  // solve (it explains the new data as well as the fit explained its own: under noise, the noise floor).
+  // 0: refit unless the start reproduces the data to rounding (kExactResidual).
+  double refit_above = 1.1;
+  // Seconds one tell may spend fitting (0: no limit); past it the strategy keeps its best θ̂ (fit_status).
+  double time_limit = 0.0;
 
   Fnv1a fingerprint() const {
     Fnv1a h;
@@ -35,6 +41,9 @@ struct CeresOptions {
     // restarts existed (format 1) belongs to the same problem as one saved with the default restarts.
     if (!restart || restart_factor != 100.0 || restart_shift != 0.02)
       h.integer(restart ? 1 : 0).number(restart_factor).number(restart_shift);
+    // Likewise the options of the fast refit (a time limit changes what a turn can do, not the problem).
+    if (fit.jacobian != FitJacobian::tangent || refit_above != 1.1)
+      h.integer(static_cast<int>(fit.jacobian)).number(refit_above);
     return h;
   }
 };
@@ -46,6 +55,8 @@ inline CeresOptions read_ceres_options(const std::string& yaml) {
   o.fit.loss = loss == "huber" ? FitLoss::huber : loss == "cauchy" ? FitLoss::cauchy : FitLoss::none;
   o.fit.loss_scale = opts.number("loss_scale", o.fit.loss_scale);
   opts.check(std::isfinite(o.fit.loss_scale) && o.fit.loss_scale > 0.0, "loss_scale", "must be a current > 0 A");
+  o.fit.jacobian = opts.choice("jacobian", "tangent", {"tangent", "central"}) == "central" ? FitJacobian::central
+                                                                                          : FitJacobian::tangent;
   o.fit.relative_step = opts.number("relative_step", o.fit.relative_step);
   opts.check(std::isfinite(o.fit.relative_step) && o.fit.relative_step >= 1e-10 && o.fit.relative_step <= 1e-2,
              "relative_step", "must be a number in [1e-10, 1e-2]");
@@ -71,6 +82,12 @@ inline CeresOptions read_ceres_options(const std::string& yaml) {
   o.restart_shift = opts.number("restart_shift", o.restart_shift);
   opts.check(std::isfinite(o.restart_shift) && o.restart_shift > 0.0 && o.restart_shift <= 0.5, "restart_shift",
              "must be a number in (0, 0.5]");
+  o.refit_above = opts.number("refit_above", o.refit_above);
+  opts.check(std::isfinite(o.refit_above) && (o.refit_above == 0.0 || o.refit_above >= 1.0), "refit_above",
+             "must be 0 (refit every operation) or a factor >= 1");
+  o.time_limit = opts.number("time_limit", o.time_limit);
+  opts.check(std::isfinite(o.time_limit) && o.time_limit >= 0.0, "time_limit",
+             "must be a duration >= 0 s (0: no limit)");
   o.nelder_mead = read_nelder_mead_options(opts);
   opts.finish();
   return o;

@@ -21,6 +21,7 @@
 // `propose: twin` asks instead the minimiser of J_IM on the fitted model (twin_proposal.hpp): under `paper`, where
 // the fit itself (θ̂ = θ with nominal stops) tracks poorly (§4), that is the compromise R2R-IM converges to.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -52,8 +53,9 @@ using r2r::plugins::StateReader;
 using r2r::plugins::StateWriter;
 
 constexpr const char* kId = "ceres";
-// Format 2 adds the restart state (fit_floor, restart_backoff, restart_wait, restarts); format 1 still loads.
-constexpr int kFormat = 2;
+// Format 2 adds the restart state (fit_floor, restart_backoff, restart_wait, restarts); format 3 the refit's
+// status (fit_converged, fit_status, time_limited, failed_fits). Formats 1 and 2 still load.
+constexpr int kFormat = 3;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 // A fitted point within this distance (max-norm in x) of a point the host refused is that point again.
 constexpr double kRefusedRadius = 1e-6;
@@ -70,6 +72,15 @@ constexpr int kTwinSearch = 600;
 constexpr std::int64_t kMaxRestartBackoff = 64;
 
 enum class Mode : int { fit = 0, search = 1 };  // values are part of the saved state
+
+// What the last tell's fit did (saved as `fit_status`: the strategy's word on its last turn).
+enum class FitStatus : int {
+  none = 0,        // no fit yet, or no new data, or waiting (the model did not explain the data)
+  fitted = 1,      // refitted
+  kept = 2,        // the start explained the new data as well as the last fit: kept without a solve
+  time_limit = 3,  // the time limit ended the fit: the better of the start and the fit so far is kept
+  failed = 4,      // the fit failed (diverged, left the model's domain, non-finite): the last fit is kept
+};
 
 // The model the fits simulate: the problem's geometry, θ_nom, the adapted components plus θ8, θ9.
 FitModel fit_model(const r2r::sdk::Problem& p, const AdaptedSpace& space) {
@@ -111,6 +122,10 @@ FitModel fit_model(const r2r::sdk::Problem& p, const AdaptedSpace& space) {
 // Whether the geometry allows simulating the model at all (a host may pass none, e.g. through the raw ABI).
 bool geometry_usable(const FitModel& m) {
   return m.timeline.validate().empty() && std::isfinite(m.z_min) && std::isfinite(m.z_max) && m.z_max > m.z_min;
+}
+
+bool all_finite(const std::vector<double>& v) {
+  return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
 }
 
 double max_abs_difference(const std::vector<double>& a, const std::vector<double>& b) {
@@ -160,25 +175,51 @@ class CeresStrategy final : public r2r::sdk::Strategy {
     // The data are about the device whatever θ̂ produced them. Without new data (no usable samples) nothing
     // changes what the model explains: fit mode stays, unless its point was refused.
     const bool fresh = absorb(obs);
+    fit_status_ = FitStatus::none;
     bool trusted = !fresh && mode_ == Mode::fit;
     if (fresh && fit_wait_ > 0) {
       --fit_wait_;  // the model did not explain the last data: retry later, not after every operation
     } else if (fresh) {
       // Under sensor noise the residual never falls below the noise: a start within twice the last fit's residual
-      // is as near as a start can be, and needs no continuation.
-      FitResult fit = r2r::plugins::fit_current(model_, options_.fit, window_, x_fit_, 2.0 * fit_residual_);
-      if (wants_restart(fit, fit_refused)) fit = restart(std::move(fit));
+      // is as near as a start can be, and needs no continuation; one within refit_above × the last converged
+      // fit's explains the new data as well as that fit explained its own, and is kept without a solve.
+      r2r::plugins::FitLimits limits;
+      if (options_.refit_above > 0.0 && fit_converged_) limits.keep_residual = options_.refit_above * fit_residual_;
+      if (options_.time_limit > 0.0)
+        limits.deadline = r2r::plugins::FitLimits::Clock::now() +
+                          std::chrono::duration_cast<r2r::plugins::FitLimits::Clock::duration>(
+                              std::chrono::duration<double>(options_.time_limit));
+      FitResult fit = r2r::plugins::fit_current(model_, options_.fit, window_, x_fit_, 2.0 * fit_residual_, limits);
+      if (!fit.timed_out && wants_restart(fit, fit_refused)) fit = restart(std::move(fit), limits);
       if (fit.ok) {
         x_fit_ = fit.x;
         fit_residual_ = fit.relative_residual;
         fit_floor_ = std::min(fit_floor_, fit.relative_residual);
+        fit_converged_ = fit.converged;
       }
-      trusted = fit.ok && fit.relative_residual <= options_.model_tolerance;
-      fit_backoff_ = trusted ? 1 : std::min<std::int64_t>(2 * fit_backoff_, kMaxFitBackoff);
-      fit_wait_ = trusted ? 0 : fit_backoff_ - 1;
+      fit_status_ = !fit.ok ? FitStatus::failed
+                    : fit.timed_out ? FitStatus::time_limit
+                    : fit.refitted ? FitStatus::fitted : FitStatus::kept;
+      if (fit_status_ == FitStatus::failed) ++failed_fits_;
+      if (fit_status_ == FitStatus::time_limit) ++time_limited_;
+      if (fit_status_ == FitStatus::time_limit) {
+        // Cut short, the fit says nothing about whether the model explains the data: the mode stays, and the
+        // ask is the best θ̂ the fit knows (the better of its start and its point so far).
+        trusted = mode_ == Mode::fit;
+      } else {
+        trusted = fit.ok && fit.relative_residual <= options_.model_tolerance;
+        fit_backoff_ = trusted ? 1 : std::min<std::int64_t>(2 * fit_backoff_, kMaxFitBackoff);
+        fit_wait_ = trusted ? 0 : fit_backoff_ - 1;
+      }
     }
     std::vector<double> candidate = proposal_of(x_fit_);
     if (options_.twin && trusted) candidate = twin_proposal(candidate);
+    if (!all_finite(candidate)) {  // no NaN ever leaves ask(): the best point told stands in
+      candidate = best_;
+      trusted = false;
+      fit_status_ = FitStatus::failed;
+      ++failed_fits_;
+    }
     const bool repeats_refused = has_refused_ && max_abs_difference(candidate, refused_) <= kRefusedRadius;
 
     if ((trusted || !options_.safeguard) && !repeats_refused) {
@@ -216,6 +257,10 @@ class CeresStrategy final : public r2r::sdk::Strategy {
     w.integer("restart_backoff", restart_backoff_);
     w.integer("restart_wait", restart_wait_);
     w.integer("restarts", restarts_);
+    w.integer("fit_converged", fit_converged_ ? 1 : 0);
+    w.integer("fit_status", static_cast<int>(fit_status_));
+    w.integer("time_limited", time_limited_);
+    w.integer("failed_fits", failed_fits_);
     w.integer("has_twin", has_twin_ ? 1 : 0);
     w.number("twin_R", twin_R_);
     w.numbers("twin_fit", twin_fit_);
@@ -230,9 +275,12 @@ class CeresStrategy final : public r2r::sdk::Strategy {
   }
 
   void load_state(std::string_view bytes) override {
-    // Format 1 (before restarts) has the same fields but the restart state: it loads as a fresh restart state.
-    const std::string_view format1 = "r2r-strategy-state ceres 1\n";
-    const int format = bytes.substr(0, format1.size()) == format1 ? 1 : kFormat;
+    // Format 1 (before restarts) has the same fields but the restart state: it loads as a fresh restart state;
+    // format 2 (before the refit's status) loads with no status and a last fit taken as not converged.
+    const std::string_view format1 = "r2r-strategy-state ceres 1\n", format2 = "r2r-strategy-state ceres 2\n";
+    const int format = bytes.substr(0, format1.size()) == format1   ? 1
+                       : bytes.substr(0, format2.size()) == format2 ? 2
+                                                                    : kFormat;
     StateReader r(bytes, kId, format, fingerprint_);
     const std::size_t n = space_.dimension();
     const std::int64_t mode = r.integer("mode");
@@ -261,6 +309,16 @@ class CeresStrategy final : public r2r::sdk::Strategy {
     if (restart_backoff < 1 || restart_backoff > kMaxRestartBackoff || restart_wait < 0 ||
         restart_wait >= restart_backoff || restarts < 0)
       r.fail("inconsistent restart backoff");
+    std::int64_t fit_converged = 0, fit_status = 0, time_limited = 0, failed_fits = 0;
+    if (format >= 3) {
+      fit_converged = r.integer("fit_converged");
+      fit_status = r.integer("fit_status");
+      time_limited = r.integer("time_limited");
+      failed_fits = r.integer("failed_fits");
+    }
+    if (fit_converged != 0 && fit_converged != 1) r.fail("fit_converged is not 0 or 1");
+    if (fit_status < 0 || fit_status > static_cast<int>(FitStatus::failed)) r.fail("unknown fit_status");
+    if (time_limited < 0 || failed_fits < 0) r.fail("negative fit counts");
     const std::int64_t has_twin = r.integer("has_twin");
     const double twin_R = r.number("twin_R");
     std::vector<double> twin_fit = r.numbers("twin_fit", has_twin == 1 ? model_.free.size() : 0);
@@ -303,6 +361,10 @@ class CeresStrategy final : public r2r::sdk::Strategy {
     restart_backoff_ = restart_backoff;
     restart_wait_ = restart_wait;
     restarts_ = restarts;
+    fit_converged_ = fit_converged == 1;
+    fit_status_ = static_cast<FitStatus>(fit_status);
+    time_limited_ = time_limited;
+    failed_fits_ = failed_fits;
   }
 
  private:
@@ -338,7 +400,7 @@ class CeresStrategy final : public r2r::sdk::Strategy {
   // The fit repeated from x9 displaced by ±restart_shift from the last fit (the start the fit began on), then from
   // θ_nom with `stages` and with twice as many horizons, in that order, until one is restart_factor below the fit
   // (resolved); the lowest residual found is kept.
-  FitResult restart(FitResult fit) {
+  FitResult restart(FitResult fit, const r2r::plugins::FitLimits& turn) {
     ++restarts_;
     const double goal = fit.ok ? fit.relative_residual / options_.restart_factor : kInf;
     const std::size_t k9 =
@@ -353,10 +415,16 @@ class CeresStrategy final : public r2r::sdk::Strategy {
     starts.emplace_back(nominal, options_.fit.stages);
     starts.emplace_back(nominal, 2 * options_.fit.stages);
     bool resolved = false;
+    r2r::plugins::FitLimits limits;  // every start is fitted (none is kept), within the turn's time
+    limits.deadline = turn.deadline;
     for (const auto& [start, stages] : starts) {
+      if (r2r::plugins::FitLimits::Clock::now() >= limits.deadline) {
+        fit.timed_out = true;
+        break;
+      }
       r2r::plugins::FitSettings settings = options_.fit;
       settings.stages = stages;
-      FitResult again = r2r::plugins::fit_current(model_, settings, window_, start);
+      FitResult again = r2r::plugins::fit_current(model_, settings, window_, start, 0.0, limits);
       if (again.ok && (!fit.ok || again.relative_residual < fit.relative_residual)) fit = std::move(again);
       if (fit.ok && fit.relative_residual <= goal) {
         resolved = true;
@@ -452,6 +520,10 @@ class CeresStrategy final : public r2r::sdk::Strategy {
   std::int64_t restart_backoff_ = 1;  // fits between restarts while restarts do not resolve their trigger
   std::int64_t restart_wait_ = 0;     // triggering fits to let pass before the next restart
   std::int64_t restarts_ = 0;         // restarts so far (reported in the saved state)
+  bool fit_converged_ = false;        // the last fit ended on a tolerance: a start as good as it may be kept
+  FitStatus fit_status_ = FitStatus::none;  // what the last tell's fit did (saved: fit_status)
+  std::int64_t time_limited_ = 0;     // fits the time limit ended (saved)
+  std::int64_t failed_fits_ = 0;      // fits that failed or returned a non-finite point (saved)
   r2r::SupplyLimits supply_;      // propose: twin computes profiles
   bool has_twin_ = false;         // propose: twin — the last twin solve: for which fit and R̂, and its answer
   double twin_R_ = 0.0;

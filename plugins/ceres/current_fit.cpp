@@ -1,11 +1,16 @@
 #include "current_fit.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <memory>
+#include <string>
 
 #include <ceres/ceres.h>
 
+#include "model_jacobian.hpp"
 #include "r2r/plant/simulated_relay.hpp"
 
 namespace r2r::plugins {
@@ -49,6 +54,34 @@ class OperationResidual {
   mutable std::vector<double> current_;  // scratch; Ceres evaluates one block at a time (num_threads = 1)
 };
 
+// The same residual block with the Jacobian of one dual-number integration (model_jacobian.hpp): the residuals
+// are the simulator's (model_current), the derivatives those of the same model integrated in ceres::Jet.
+class TangentOperationResidual final : public ceres::CostFunction {
+ public:
+  TangentOperationResidual(const FitModel* model, const FitData* data, int substeps, int samples)
+      : model_(model), data_(data), substeps_(substeps), samples_(samples) {
+    set_num_residuals(samples);
+    mutable_parameter_block_sizes()->push_back(static_cast<std::int32_t>(model->free.size()));
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const std::vector<double> x(parameters[0], parameters[0] + model_->free.size());
+    if (!model_current(*model_, x, *data_, substeps_, &current_)) return false;
+    if (static_cast<int>(current_.size()) != samples_) return false;
+    for (std::size_t k = 0; k < current_.size(); ++k) residuals[k] = current_[k] - data_->i[k];
+    if (jacobians != nullptr && jacobians[0] != nullptr)
+      return model_jacobian(*model_, x, *data_, samples_, substeps_, jacobians[0]);
+    return true;
+  }
+
+ private:
+  const FitModel* model_;
+  const FitData* data_;
+  int substeps_;
+  int samples_;
+  mutable std::vector<double> current_;  // scratch; Ceres evaluates one block at a time (num_threads = 1)
+};
+
 // Ends a solve once the model reproduces the data to rounding: at that floor the relative cost change is noise,
 // so Ceres' relative tolerances would keep polishing 1e-29 into 1e-30 for several iterations.
 class StopWhenExact : public ceres::IterationCallback {
@@ -71,6 +104,8 @@ ceres::LossFunction* make_loss(const FitSettings& s) {
   return nullptr;
 }
 
+}  // namespace
+
 double relative_residual(const FitModel& model, const std::vector<FitData>& window, const std::vector<double>& x,
                          int substeps) {
   double e2 = 0.0, i2 = 0.0;
@@ -85,8 +120,6 @@ double relative_residual(const FitModel& model, const std::vector<FitData>& wind
   const double r = i2 > 0.0 ? std::sqrt(e2 / i2) : std::numeric_limits<double>::infinity();
   return std::isfinite(r) ? r : std::numeric_limits<double>::infinity();
 }
-
-}  // namespace
 
 Theta theta_of_fit(const FitModel& model, const std::vector<double>& x, double R) {
   Theta th = model.theta_nominal;
@@ -122,8 +155,10 @@ bool model_current(const FitModel& model, const std::vector<double>& x, const Fi
 namespace {
 
 // One Levenberg–Marquardt solve over the first `horizon` samples of every operation of the window, from *x.
+// `seconds`: the time left for this solve (Ceres stops at its next iteration past it).
 ceres::Solver::Summary solve_stage(const FitModel& model, const FitSettings& settings,
-                                   const std::vector<FitData>& window, int horizon, std::vector<double>* x) {
+                                   const std::vector<FitData>& window, int horizon, double seconds,
+                                   std::vector<double>* x) {
   const std::size_t n = model.free.size();
   FitModel staged = model;
   staged.timeline.t_f = horizon / model.timeline.f_s;  // the model plant simulates `horizon` samples
@@ -138,6 +173,11 @@ ceres::Solver::Summary solve_stage(const FitModel& model, const FitSettings& set
   diff.relative_step_size = settings.relative_step;
   ceres::Problem problem;  // owns the cost and loss functions
   for (const FitData& d : data) {
+    if (settings.jacobian == FitJacobian::tangent) {
+      problem.AddResidualBlock(new TangentOperationResidual(&staged, &d, settings.substeps, horizon),
+                               make_loss(settings), x->data());
+      continue;
+    }
     auto* cost = new ceres::DynamicNumericDiffCostFunction<OperationResidual, ceres::CENTRAL>(
         new OperationResidual(&staged, &d, settings.substeps), ceres::TAKE_OWNERSHIP, diff);
     cost->AddParameterBlock(static_cast<int>(n));
@@ -160,6 +200,7 @@ ceres::Solver::Summary solve_stage(const FitModel& model, const FitSettings& set
   options.function_tolerance = 1e-10;
   options.gradient_tolerance = 1e-16;
   options.parameter_tolerance = 1e-12;
+  options.max_solver_time_in_seconds = std::max(seconds, 0.0);
   double i2 = 0.0;
   for (const FitData& d : data)
     for (double v : d.i) i2 += v * v;
@@ -173,7 +214,8 @@ ceres::Solver::Summary solve_stage(const FitModel& model, const FitSettings& set
 }  // namespace
 
 FitResult fit_current(const FitModel& model, const FitSettings& settings, const std::vector<FitData>& window,
-                      const std::vector<double>& start, double near_residual) {
+                      const std::vector<double>& start, double near_residual, const FitLimits& limits) {
+  using Clock = FitLimits::Clock;
   const std::size_t n = model.free.size();
   FitResult result;
   result.x = start;
@@ -189,28 +231,63 @@ FitResult fit_current(const FitModel& model, const FitSettings& settings, const 
   // A start that already explains the data (the previous fit, once identified) is in the right basin: the
   // continuation would only repeat the last stage's answer at four times the cost.
   const double start_residual = relative_residual(model, window, result.x, settings.substeps);
-  if (start_residual <= kExactResidual) {  // nothing left to fit
+  if (start_residual <= std::max(kExactResidual, limits.keep_residual)) {  // nothing left to fit
     result.ok = true;
+    result.converged = true;
     result.relative_residual = start_residual;
-    result.message = "the start reproduces the data";
+    result.message = start_residual <= kExactResidual ? "the start reproduces the data"
+                                                      : "the start explains the data as well as the last fit";
     return result;
   }
   const bool near = start_residual <= std::max(settings.near_residual, near_residual);
+  const bool limited = limits.deadline != Clock::time_point::max();
+  bool solved = false;
   for (int s = near ? settings.stages : 1; s <= settings.stages; ++s) {
+    const double seconds = limited ? std::chrono::duration<double>(limits.deadline - Clock::now()).count() : 1e9;
+    if (seconds <= 0.0) {
+      result.timed_out = true;
+      result.message = "time limit before stage " + std::to_string(s) + " of " + std::to_string(settings.stages);
+      break;
+    }
     const double t_h = tl.t_p + (tl.t_f - tl.t_p) * s / settings.stages;
     const int horizon = s == settings.stages ? samples : std::clamp(static_cast<int>(std::lround(t_h * tl.f_s)), 2, samples);
-    const ceres::Solver::Summary summary = solve_stage(model, settings, window, horizon, &result.x);
+    const ceres::Solver::Summary summary = solve_stage(model, settings, window, horizon, seconds, &result.x);
+    solved = true;
     result.iterations += static_cast<int>(summary.iterations.size());
     result.message = summary.BriefReport();
-    // NO_CONVERGENCE (iteration budget spent) still returns the best point found; FAILURE means the start was
-    // outside the model's domain or the evaluation failed there.
+    // NO_CONVERGENCE (iteration budget spent, or the time) still returns the best point found; FAILURE means the
+    // start was outside the model's domain or the evaluation failed there.
     if (summary.termination_type == ceres::FAILURE || summary.termination_type == ceres::USER_FAILURE) {
       result.x = clamped_start;
       result.message = "stage " + std::to_string(s) + ": " + result.message;
       return result;
     }
+    if (limited && Clock::now() >= limits.deadline) {
+      result.timed_out = s < settings.stages || summary.termination_type == ceres::NO_CONVERGENCE;
+      if (result.timed_out) {
+        result.message = "time limit in stage " + std::to_string(s) + " of " + std::to_string(settings.stages) +
+                         ": " + result.message;
+        break;
+      }
+    }
+    result.converged = summary.termination_type == ceres::CONVERGENCE ||
+                       summary.termination_type == ceres::USER_SUCCESS;
   }
+  if (result.timed_out) result.converged = false;
+  for (double v : result.x)
+    if (!std::isfinite(v)) {  // never hand back a non-finite point: the start is the best one known
+      result.x = clamped_start;
+      result.message = "the solver returned a non-finite point";
+      return result;
+    }
+  result.refitted = solved;
   result.relative_residual = relative_residual(model, window, result.x, settings.substeps);
+  // A fit cut short (the time, or a partial horizon) may be worse on the whole window than where it began: the
+  // better of the two is the fit.
+  if (!(result.relative_residual <= start_residual)) {
+    result.x = clamped_start;
+    result.relative_residual = start_residual;
+  }
   result.ok = std::isfinite(result.relative_residual);
   return result;
 }

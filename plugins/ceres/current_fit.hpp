@@ -4,7 +4,8 @@
 // current the model predicts for an applied voltage u is the current of SimulatedRelay(rho_of(θ)) under u. The
 // fit chooses the free components x_k = θ_{F_k}/θ_nom,{F_k} (F: the adapted components and the stop
 // coordinates θ8, θ9) to minimise Σ_ops Σ_k ρ((i_sim,k(θ; u_op, R_op) − i_op,k)²) with Ceres: one residual
-// block of N samples per operation in the window, numeric central differences, box bounds.
+// block of N samples per operation in the window, derivatives from one dual-number integration of
+// the model (model_jacobian.hpp; central differences on request), box bounds.
 //
 // Continuation in the horizon: the hybrid model's output error has spurious minima where the model lands at
 // another time than the device (a long free flight lets mechanical errors compensate each other). Fitting first
@@ -14,6 +15,7 @@
 // θ1 off by 20 %.
 #pragma once
 
+#include <chrono>
 #include <cstddef>
 #include <string>
 #include <vector>
@@ -36,9 +38,14 @@ inline constexpr double kExactResidual = 1e-10;
 
 enum class FitLoss { none, huber, cauchy };
 
+// How the fit differentiates the model's current: one integration in dual numbers (model_jacobian.hpp), or
+// central differences (2p simulations per Jacobian: the reference the tangent one is checked against).
+enum class FitJacobian { tangent, central };
+
 struct FitSettings {
   FitLoss loss = FitLoss::none;
   double loss_scale = 1e-3;         // A: residuals beyond it are down-weighted (huber, cauchy)
+  FitJacobian jacobian = FitJacobian::tangent;
   double relative_step = 1e-6;      // central differences: step max(|x|·relative_step, sqrt(ε)) in x
   int max_iterations = 50;          // Levenberg–Marquardt iterations per stage
   int stages = 4;                   // horizons t_p + (t_f − t_p)·s/stages, s = 1..stages (1: all samples at once)
@@ -61,7 +68,20 @@ struct FitResult {
   std::vector<double> x;              // the fitted x (the start when !ok)
   double relative_residual = 0.0;     // sqrt(Σ e² / Σ i²) over the window at x, 1
   int iterations = 0;
+  bool converged = false;             // the last stage ended on a tolerance (not on its iteration budget or time)
+  bool refitted = false;              // false: the start was kept without a solve (it explained the data)
+  bool timed_out = false;             // the deadline ended the fit: x is the better of the start and the fit so far
   std::string message;                // Ceres' summary line, or why no fit was possible
+};
+
+// What bounds one fit besides its settings.
+struct FitLimits {
+  using Clock = std::chrono::steady_clock;
+  // A start whose relative residual is at most this (or kExactResidual) is kept without a solve: it already
+  // explains the data (the caller's converged last fit at its floor).
+  double keep_residual = 0.0;
+  // The solve stops here and keeps the better of its start and its best point so far.
+  Clock::time_point deadline = Clock::time_point::max();
 };
 
 // θ of a point x: nominal everywhere, θ_nom·x on the free components, θ7 = R.
@@ -76,6 +96,10 @@ bool model_current(const FitModel& model, const std::vector<double>& x, const Fi
 // `near_residual` overrides settings.near_residual when larger (the caller's noise floor: the residual its last fit
 // reached).
 FitResult fit_current(const FitModel& model, const FitSettings& settings, const std::vector<FitData>& window,
-                      const std::vector<double>& start, double near_residual = 0.0);
+                      const std::vector<double>& start, double near_residual = 0.0, const FitLimits& limits = {});
+
+// The relative residual sqrt(Σ e²/Σ i²) of x over the window (+∞ when x is not a device).
+double relative_residual(const FitModel& model, const std::vector<FitData>& window, const std::vector<double>& x,
+                         int substeps);
 
 }  // namespace r2r::plugins

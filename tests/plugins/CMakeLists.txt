@@ -42,3 +42,13 @@ set_tests_properties(example_plugin_test PROPERTIES LABELS "slow" FIXTURES_REQUI
 r2r_add_test(recovery_test SOURCES recovery_test.cpp)
 target_compile_definitions(recovery_test PRIVATE R2R_TEST_PLUGIN_DIR="${R2R_PLUGIN_OUTPUT_DIRECTORY}")
 add_dependencies(recovery_test ${_r2r_real_plugins})
+
+# The ceres strategy's fit, called directly (plugins/ceres: the tangent Jacobian, the kept start, the time limit).
+if(TARGET r2r_ceres_fit)
+  r2r_add_test(ceres_fit_test SOURCES ceres_fit_test.cpp LIBS r2r_ceres_fit)
+endif()
+
+# The ceres strategy's refit in closed loop on simulated devices (kept starts, the time limit, its options).
+r2r_add_test(ceres_refit_test SOURCES ceres_refit_test.cpp)
+target_compile_definitions(ceres_refit_test PRIVATE R2R_TEST_PLUGIN_DIR="${R2R_PLUGIN_OUTPUT_DIRECTORY}")
+add_dependencies(ceres_refit_test r2r_strategy_ceres)

@@ -161,10 +161,12 @@ TEST(Ceres, StateOfTheFormatBeforeRestartsStillLoads) {
   for (int k = 0; k < 3; ++k) ASSERT_TRUE(run->step(&rec).ok());
   std::string state;
   ASSERT_TRUE(run->strategy().save_state(&state).ok());
-  const std::string header2 = "r2r-strategy-state ceres 2\n";
-  ASSERT_EQ(state.substr(0, header2.size()), header2);
-  std::string old = "r2r-strategy-state ceres 1\n" + state.substr(header2.size(), state.rfind("checksum ") - header2.size());
-  for (const char* key : {"fit_floor ", "restart_backoff ", "restart_wait ", "restarts "}) {
+  const std::string header3 = "r2r-strategy-state ceres 3\n";
+  ASSERT_EQ(state.substr(0, header3.size()), header3);
+  std::string old = "r2r-strategy-state ceres 1\n" + state.substr(header3.size(), state.rfind("checksum ") - header3.size());
+  // Format 3 added the refit's status to format 2, which added the restart state to format 1.
+  for (const char* key : {"fit_converged ", "fit_status ", "time_limited ", "failed_fits ", "fit_floor ",
+                          "restart_backoff ", "restart_wait ", "restarts "}) {
     const std::size_t at = old.find(std::string("\n") + key);
     ASSERT_NE(at, std::string::npos) << key;
     old.erase(at + 1, old.find('\n', at + 1) - at);
