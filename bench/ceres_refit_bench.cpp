@@ -141,6 +141,7 @@ void BM_CeresRefit(benchmark::State& state) {
 }
 BENCHMARK(BM_CeresRefit)
     ->Args({0, 20, 30})
+    ->Args({0, 20, 1})  // operation 1 alone: the fit from θ_nom (four stages)
     ->Args({2, 5, 30})
     ->Args({1, 5, 30})
     ->Iterations(1)

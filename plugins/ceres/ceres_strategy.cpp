@@ -70,6 +70,8 @@ constexpr int kTwinSearch = 600;
 // A restart that did not resolve its trigger waits 1, 2, 4, ... fits before the next one, at most this many: a
 // plant whose residual jumps for other reasons should not cost four extra fits per operation.
 constexpr std::int64_t kMaxRestartBackoff = 64;
+// How far below θ10's lower bound the fit may go, in ε = θ10 R_nom (fit_model).
+constexpr double kTheta10Margin = 0.05;
 
 enum class Mode : int { fit = 0, search = 1 };  // values are part of the saved state
 
@@ -104,6 +106,14 @@ FitModel fit_model(const r2r::sdk::Problem& p, const AdaptedSpace& space) {
     // Nuisance stops get the default bounds of an adapted component.
     m.lower.push_back(adapted ? space.lower(k) : r2r::defaults::kBoundLower);
     m.upper.push_back(adapted ? space.upper(k) : r2r::defaults::kBoundUpper);
+  }
+  // θ10's box reaches ε = −0.05 below its lower bound (at R_nom): θ10 = 0, the plant without an eddy loop, is the
+  // usual lower bound and the truth of such a plant, and a fit whose optimum lies on a bound converges linearly
+  // (Ceres projects its steps onto the box: ~50 iterations a stage, against ~5 inside it). The model continues
+  // smoothly through ε = 0 (docs/model.md), and the ask is clamped into the problem's box.
+  if (const auto it = std::find(m.free.begin(), m.free.end(), r2r::Theta::kEddy); it != m.free.end()) {
+    const std::size_t k = static_cast<std::size_t>(it - m.free.begin());
+    m.lower[k] -= kTheta10Margin / (m.scale(r2r::Theta::kEddy) * m.theta_nominal(7));
   }
   // Every point of the fit's box must be a device: θ8 > θ9 (a positive k_g). Where the boxes of θ8 and θ9 overlap
   // they are split at the geometric mean of the nominal stop coordinates (x = 1 stays inside both), so that no

@@ -66,7 +66,13 @@ class TangentOperationResidual final : public ceres::CostFunction {
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
     const std::vector<double> x(parameters[0], parameters[0] + model_->free.size());
-    if (!model_current(*model_, x, *data_, substeps_, &current_)) return false;
+    // Levenberg–Marquardt asks for the residual of a trial point, and once the step is accepted for the residual
+    // and Jacobian of the same point: the simulation is not repeated.
+    if (x != current_x_ || current_.empty()) {
+      current_x_.clear();
+      if (!model_current(*model_, x, *data_, substeps_, &current_)) return false;
+      current_x_ = x;
+    }
     if (static_cast<int>(current_.size()) != samples_) return false;
     for (std::size_t k = 0; k < current_.size(); ++k) residuals[k] = current_[k] - data_->i[k];
     if (jacobians != nullptr && jacobians[0] != nullptr)
@@ -79,7 +85,8 @@ class TangentOperationResidual final : public ceres::CostFunction {
   const FitData* data_;
   int substeps_;
   int samples_;
-  mutable std::vector<double> current_;  // scratch; Ceres evaluates one block at a time (num_threads = 1)
+  // The last simulated point and its current (Ceres evaluates one block at a time: num_threads = 1).
+  mutable std::vector<double> current_x_, current_;
 };
 
 // Ends a solve once the model reproduces the data to rounding: at that floor the relative cost change is noise,
@@ -253,7 +260,7 @@ FitResult fit_current(const FitModel& model, const FitSettings& settings, const 
     const int horizon = s == settings.stages ? samples : std::clamp(static_cast<int>(std::lround(t_h * tl.f_s)), 2, samples);
     const ceres::Solver::Summary summary = solve_stage(model, settings, window, horizon, seconds, &result.x);
     solved = true;
-    result.iterations += static_cast<int>(summary.iterations.size());
+      result.iterations += static_cast<int>(summary.iterations.size());
     result.message = summary.BriefReport();
     // NO_CONVERGENCE (iteration budget spent, or the time) still returns the best point found; FAILURE means the
     // start was outside the model's domain or the evaluation failed there.
