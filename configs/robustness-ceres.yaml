@@ -1,7 +1,8 @@
 # The robustness sweep of case study §11 for `ceres` (R2R-IM identifying θ from the whole current residual):
 # the plants of configs/robustness.yaml but the drift (keep the lists the same), on fewer devices and for fewer
-# operations, because on a plant outside the model class ceres refits at every operation (0.1-0.8 s each, one
-# thread) where nelder_mead costs ~0.15 ms.
+# operations, because on a plant outside the model class ceres refits wherever its start does not explain the
+# data as well as its last fit (tens to hundreds of ms each, one thread: docs/performance.md, "The ceres refit")
+# where nelder_mead costs ~0.15 ms.
 #   build/bin/r2r-sim robustness --config configs/robustness-ceres.yaml --out OUT
 # Keys: docs/config.md ("robustness"); the design: docs/robustness.md.
 
