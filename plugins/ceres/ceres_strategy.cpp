@@ -54,7 +54,7 @@ using r2r::plugins::StateWriter;
 
 constexpr const char* kId = "ceres";
 // Format 2 adds the restart state (fit_floor, restart_backoff, restart_wait, restarts); format 3 the refit's
-// status (fit_converged, fit_status, time_limited, failed_fits). Formats 1 and 2 still load.
+// status (keep_reference, fit_status, time_limited, failed_fits). Formats 1 and 2 still load.
 constexpr int kFormat = 3;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 // A fitted point within this distance (max-norm in x) of a point the host refused is that point again.
@@ -192,9 +192,10 @@ class CeresStrategy final : public r2r::sdk::Strategy {
     } else if (fresh) {
       // Under sensor noise the residual never falls below the noise: a start within twice the last fit's residual
       // is as near as a start can be, and needs no continuation; one within refit_above × the last converged
-      // fit's explains the new data as well as that fit explained its own, and is kept without a solve.
+      // solve's explains the new data as well as that solve explained its own, and is kept without a solve. The
+      // reference is the solve's residual, not a kept start's: a slow drift cannot ratchet it up unrefitted.
       r2r::plugins::FitLimits limits;
-      if (options_.refit_above > 0.0 && fit_converged_) limits.keep_residual = options_.refit_above * fit_residual_;
+      if (options_.refit_above > 0.0) limits.keep_residual = options_.refit_above * keep_reference_;
       if (options_.time_limit > 0.0)
         limits.deadline = r2r::plugins::FitLimits::Clock::now() +
                           std::chrono::duration_cast<r2r::plugins::FitLimits::Clock::duration>(
@@ -205,7 +206,7 @@ class CeresStrategy final : public r2r::sdk::Strategy {
         x_fit_ = fit.x;
         fit_residual_ = fit.relative_residual;
         fit_floor_ = std::min(fit_floor_, fit.relative_residual);
-        fit_converged_ = fit.converged;
+        if (fit.refitted || fit.timed_out) keep_reference_ = fit.converged ? fit.relative_residual : 0.0;
       }
       fit_status_ = !fit.ok ? FitStatus::failed
                     : fit.timed_out ? FitStatus::time_limit
@@ -267,7 +268,7 @@ class CeresStrategy final : public r2r::sdk::Strategy {
     w.integer("restart_backoff", restart_backoff_);
     w.integer("restart_wait", restart_wait_);
     w.integer("restarts", restarts_);
-    w.integer("fit_converged", fit_converged_ ? 1 : 0);
+    w.number("keep_reference", keep_reference_);
     w.integer("fit_status", static_cast<int>(fit_status_));
     w.integer("time_limited", time_limited_);
     w.integer("failed_fits", failed_fits_);
@@ -286,7 +287,8 @@ class CeresStrategy final : public r2r::sdk::Strategy {
 
   void load_state(std::string_view bytes) override {
     // Format 1 (before restarts) has the same fields but the restart state: it loads as a fresh restart state;
-    // format 2 (before the refit's status) loads with no status and a last fit taken as not converged.
+    // format 2 (before the refit's status) loads with no status and no reference for a kept start (the next tell
+    // refits).
     const std::string_view format1 = "r2r-strategy-state ceres 1\n", format2 = "r2r-strategy-state ceres 2\n";
     const int format = bytes.substr(0, format1.size()) == format1   ? 1
                        : bytes.substr(0, format2.size()) == format2 ? 2
@@ -319,14 +321,15 @@ class CeresStrategy final : public r2r::sdk::Strategy {
     if (restart_backoff < 1 || restart_backoff > kMaxRestartBackoff || restart_wait < 0 ||
         restart_wait >= restart_backoff || restarts < 0)
       r.fail("inconsistent restart backoff");
-    std::int64_t fit_converged = 0, fit_status = 0, time_limited = 0, failed_fits = 0;
+    double keep_reference = 0.0;
+    std::int64_t fit_status = 0, time_limited = 0, failed_fits = 0;
     if (format >= 3) {
-      fit_converged = r.integer("fit_converged");
+      keep_reference = r.number("keep_reference");
       fit_status = r.integer("fit_status");
       time_limited = r.integer("time_limited");
       failed_fits = r.integer("failed_fits");
     }
-    if (fit_converged != 0 && fit_converged != 1) r.fail("fit_converged is not 0 or 1");
+    if (!(keep_reference >= 0.0 && std::isfinite(keep_reference))) r.fail("keep_reference is not a residual >= 0");
     if (fit_status < 0 || fit_status > static_cast<int>(FitStatus::failed)) r.fail("unknown fit_status");
     if (time_limited < 0 || failed_fits < 0) r.fail("negative fit counts");
     const std::int64_t has_twin = r.integer("has_twin");
@@ -371,7 +374,7 @@ class CeresStrategy final : public r2r::sdk::Strategy {
     restart_backoff_ = restart_backoff;
     restart_wait_ = restart_wait;
     restarts_ = restarts;
-    fit_converged_ = fit_converged == 1;
+    keep_reference_ = keep_reference;
     fit_status_ = static_cast<FitStatus>(fit_status);
     time_limited_ = time_limited;
     failed_fits_ = failed_fits;
@@ -530,7 +533,7 @@ class CeresStrategy final : public r2r::sdk::Strategy {
   std::int64_t restart_backoff_ = 1;  // fits between restarts while restarts do not resolve their trigger
   std::int64_t restart_wait_ = 0;     // triggering fits to let pass before the next restart
   std::int64_t restarts_ = 0;         // restarts so far (reported in the saved state)
-  bool fit_converged_ = false;        // the last fit ended on a tolerance: a start as good as it may be kept
+  double keep_reference_ = 0.0;       // residual of the last converged solve (0: none): refit_above's reference
   FitStatus fit_status_ = FitStatus::none;  // what the last tell's fit did (saved: fit_status)
   std::int64_t time_limited_ = 0;     // fits the time limit ended (saved)
   std::int64_t failed_fits_ = 0;      // fits that failed or returned a non-finite point (saved)

@@ -165,7 +165,7 @@ TEST(Ceres, StateOfTheFormatBeforeRestartsStillLoads) {
   ASSERT_EQ(state.substr(0, header3.size()), header3);
   std::string old = "r2r-strategy-state ceres 1\n" + state.substr(header3.size(), state.rfind("checksum ") - header3.size());
   // Format 3 added the refit's status to format 2, which added the restart state to format 1.
-  for (const char* key : {"fit_converged ", "fit_status ", "time_limited ", "failed_fits ", "fit_floor ",
+  for (const char* key : {"keep_reference ", "fit_status ", "time_limited ", "failed_fits ", "fit_floor ",
                           "restart_backoff ", "restart_wait ", "restarts "}) {
     const std::size_t at = old.find(std::string("\n") + key);
     ASSERT_NE(at, std::string::npos) << key;
