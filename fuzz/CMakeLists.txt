@@ -67,6 +67,7 @@ r2r_add_fuzz_target(control SOURCES control_fuzz.cpp LIBS r2rd_core
 r2r_add_fuzz_target(driver_protocol SOURCES driver_protocol_fuzz.cpp LIBS r2rd_protocol)
 r2r_add_fuzz_target(state_file SOURCES state_file_fuzz.cpp LIBS r2rd_core)
 r2r_add_fuzz_target(r2rctl_reply SOURCES r2rctl_reply_fuzz.cpp LIBS r2rctl_core)
+r2r_add_fuzz_target(history SOURCES history_fuzz.cpp LIBS r2rd_core)
 foreach(id IN LISTS R2R_FUZZ_STRATEGIES)
   r2r_add_fuzz_target(strategy_state_${id} SOURCES strategy_state_fuzz.cpp LIBS r2rd_core
     DEFINITIONS R2R_FUZZ_STRATEGY_ID="${id}" DEPENDS r2r_strategy_${id})

@@ -10,7 +10,9 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
+#include "crc32.hpp"
 #include "state_store.hpp"
 
 namespace r2r::daemon {
@@ -19,6 +21,9 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
+
+constexpr std::string_view kCrcMember = ",\"crc\":\"";
+constexpr std::size_t kCrcTail = kCrcMember.size() + 8 + 2;  // ,"crc":" + 8 hex digits + "}
 
 std::string segment_name(std::int64_t first_k) {
   char b[32];
@@ -37,89 +42,158 @@ bool is_segment(const std::string& name, std::int64_t* first_k) {
   return true;
 }
 
-struct Line {
+std::int64_t first_of(const std::string& name) {
   std::int64_t k = 0;
-  json record;
-  std::uint64_t end_offset = 0;  // byte offset just after the line's newline
-};
-
-// The valid lines of a segment, in order; stops at the first line that is torn or out of sequence.
-std::vector<Line> read_segment(const fs::path& p, std::int64_t first_k, std::string* stopped) {
-  std::vector<Line> lines;
-  std::ifstream in(p, std::ios::binary);
-  std::string text;
-  std::uint64_t offset = 0;
-  std::int64_t expect = first_k;
-  while (std::getline(in, text)) {
-    const bool complete = !in.eof();  // getline at EOF without '\n': a torn last line
-    offset += text.size() + 1;
-    if (!complete) {
-      *stopped = "a torn last line";
-      break;
-    }
-    json j = json::parse(text, nullptr, false);
-    if (j.is_discarded() || !j.is_object() || !j.contains("k") || !j["k"].is_number_integer()) {
-      *stopped = "an unreadable line after operation " + std::to_string(expect - 1);
-      break;
-    }
-    const std::int64_t k = j["k"].get<std::int64_t>();
-    if (k != expect) {
-      *stopped = "operation " + std::to_string(k) + " where " + std::to_string(expect) + " was expected";
-      break;
-    }
-    lines.push_back({k, std::move(j), offset});
-    ++expect;
-  }
-  return lines;
+  is_segment(name, &k);
+  return k;
 }
 
-// A segment line by line: the records that parse, with a k that follows the previous one's (a gap is allowed,
-// going back is not), and the complete lines that do not (unreadable, foreign, or out of order). A last line
-// without its newline is a torn append, not an unreadable line.
-struct Scan {
-  std::vector<Line> good;
-  int bad = 0;
-  int first_bad_line = 0;         // 1-based line number in the file
-  std::int64_t bad_after = 0;     // the last good operation before the first bad line
-  bool torn_tail = false;
+std::string hex8(std::uint32_t v) {
+  char b[9];
+  std::snprintf(b, sizeof b, "%08x", v);
+  return b;
+}
+
+bool read_whole(const fs::path& p, std::string* text, std::string* why) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) return *why = "cannot read " + p.string() + ": " + std::strerror(errno), false;
+  std::stringstream ss;
+  ss << in.rdbuf();
+  *text = ss.str();
+  return true;
+}
+
+bool record_id(const json& j, std::int64_t* k) {
+  if (!j.is_object() || !j.contains("k") || !j["k"].is_number_integer()) return false;
+  *k = j["k"].get<std::int64_t>();
+  return true;
+}
+
+// The operations the good records of a scan cover, as runs of consecutive ids.
+struct Run {
+  std::int64_t first = 0, last = 0;
+};
+void add_runs(const SegmentScan& s, std::vector<Run>* runs) {
+  for (const auto& g : s.good) {
+    if (!runs->empty() && runs->back().last + 1 == g.k)
+      runs->back().last = g.k;
+    else
+      runs->push_back({g.k, g.k});
+  }
+}
+
+// What a segment holds, from a read-only pass over the history.
+struct Survey {
+  std::string name;
+  std::int64_t floor = 0;  // the last operation before this segment
+  bool damaged = false;    // lines to quarantine, or a gap inside
 };
 
-Scan scan_segment(const fs::path& p, std::int64_t first_k) {
-  Scan s;
-  std::ifstream in(p, std::ios::binary);
+bool survey(const std::string& dir, const std::vector<std::string>& names, std::vector<Survey>* out,
+            std::vector<Run>* runs, std::int64_t* last, std::string* why) {
+  std::int64_t floor = 0;
+  *last = 0;
+  for (const std::string& name : names) {
+    std::string text;
+    if (!read_whole(fs::path(dir) / name, &text, why)) return false;
+    const SegmentScan s = scan_history_segment(text, first_of(name), floor);
+    out->push_back({name, floor, s.bad > 0 || s.gaps > 0});
+    if (runs != nullptr) add_runs(s, runs);
+    if (!s.good.empty()) floor = s.good.back().k;
+  }
+  *last = floor;
+  return true;
+}
+
+}  // namespace
+
+std::string encode_history_line(const json& record) {
   std::string text;
-  std::uint64_t offset = 0;
-  std::int64_t last = first_k - 1;
+  if (record.is_object() && record.contains("crc")) {
+    json copy = record;
+    copy.erase("crc");
+    text = copy.dump();
+  } else {
+    text = record.dump();
+  }
+  if (text.size() < 3 || text.front() != '{' || text.back() != '}') return text + "\n";  // not a record
+  const std::string crc = hex8(crc32_of(text.data(), text.size()));
+  text.pop_back();
+  text += kCrcMember;
+  text += crc;
+  text += "\"}\n";
+  return text;
+}
+
+bool decode_history_line(std::string_view line, json* record, std::string* why) {
+  const auto hex = [](std::string_view h) {
+    return h.size() == 8 && h.find_first_not_of("0123456789abcdef") == std::string_view::npos;
+  };
+  if (line.size() > kCrcTail && line.substr(line.size() - kCrcTail, kCrcMember.size()) == kCrcMember &&
+      line.substr(line.size() - 2) == "\"}" && hex(line.substr(line.size() - 10, 8))) {
+    std::string text(line.substr(0, line.size() - kCrcTail));
+    text += '}';
+    const std::string stored(line.substr(line.size() - 10, 8));
+    const std::string computed = hex8(crc32_of(text.data(), text.size()));
+    if (stored != computed)
+      return *why = "checksum mismatch (stored " + stored + ", computed " + computed + ")", false;
+    json j = json::parse(text, nullptr, false);
+    std::int64_t k = 0;
+    if (j.is_discarded() || !record_id(j, &k) || j.contains("crc"))
+      return *why = "the checksum is right but the line is not an operation record", false;
+    *record = std::move(j);
+    return true;
+  }
+  // Ending like a checksum member without being one: the member itself is damaged.
+  if (line.size() >= 12 && line.substr(line.size() - 2) == "\"}" && hex(line.substr(line.size() - 10, 8)) &&
+      line.substr(line.size() - 12, 2) == ":\"")
+    return *why = "its checksum member is damaged", false;
+  json j = json::parse(line, nullptr, false);
+  if (j.is_discarded()) return *why = "not JSON", false;
+  if (j.is_object() && j.contains("crc")) return *why = "its checksum is not where r2rd writes it", false;
+  std::int64_t k = 0;
+  if (!record_id(j, &k)) return *why = "not an operation record (no integer k)", false;
+  *record = std::move(j);  // a line of r2rd before checksums
+  return true;
+}
+
+SegmentScan scan_history_segment(std::string_view text, std::int64_t first_k, std::int64_t floor) {
+  SegmentScan s;
+  std::int64_t last = std::max(first_k - 1, floor);
+  std::size_t at = 0;
   int number = 0;
-  while (std::getline(in, text)) {
-    ++number;
-    offset += text.size() + 1;
-    if (in.eof()) {
+  while (at < text.size()) {
+    const std::size_t nl = text.find('\n', at);
+    if (nl == std::string_view::npos) {
       s.torn_tail = true;
       break;
     }
-    json j = json::parse(text, nullptr, false);
-    const bool readable = !j.is_discarded() && j.is_object() && j.contains("k") && j["k"].is_number_integer();
-    const std::int64_t k = readable ? j["k"].get<std::int64_t>() : 0;
-    if (!readable || k <= last) {
-      if (s.bad++ == 0) s.first_bad_line = number, s.bad_after = last;
+    ++number;
+    const std::string_view line = text.substr(at, nl - at);
+    at = nl + 1;
+    json record;
+    std::string why;
+    std::int64_t k = 0;
+    if (decode_history_line(line, &record, &why)) {
+      record_id(record, &k);
+      if (k <= last) why = "operation " + std::to_string(k) + " after operation " + std::to_string(last);
+    }
+    if (!why.empty()) {
+      if (s.bad++ == 0) s.first_bad_line = number, s.bad_after = last, s.first_bad_reason = why;
       continue;
     }
-    s.good.push_back({k, std::move(j), offset});
+    if (s.good.empty() ? k != first_k : k != s.good.back().k + 1) ++s.gaps;
+    s.good.push_back({k, std::move(record), static_cast<std::uint64_t>(at)});
     last = k;
   }
   return s;
 }
 
-}  // namespace
-
-bool HistoryStore::quarantine(const std::string& name, std::int64_t first_k, std::vector<std::string>* notes,
-                              std::string* why) {
+bool HistoryStore::quarantine(const std::string& name, std::int64_t first_k, const SegmentScan& scan,
+                              std::vector<std::string>* notes, std::string* why) {
   const fs::path p = fs::path(dir_) / name;
-  const Scan scan = scan_segment(p, first_k);
-  if (scan.bad == 0) return true;
   // The file is kept as it was, beside the history, for a person to look at; the history itself keeps every
-  // readable record, in segments that are each contiguous (one per run of consecutive operations).
+  // intact record, in segments that are each contiguous (one per run of consecutive operations).
   std::error_code ec;
   const fs::path aside_dir = fs::path(dir_) / "quarantine";
   fs::create_directories(aside_dir, ec);
@@ -130,18 +204,18 @@ bool HistoryStore::quarantine(const std::string& name, std::int64_t first_k, std
   fs::copy_file(p, aside, fs::copy_options::overwrite_existing, ec);
   if (ec) return *why = "cannot keep " + p.string() + " aside as " + aside.string() + ": " + ec.message(), false;
   if (fsync_ && !sync_directory(aside_dir.string(), why)) return false;
-  struct Run {
+  struct Piece {
     std::int64_t first = 0, next = 0;
     std::string text;
   };
-  std::vector<Run> runs;
-  for (const Line& l : scan.good) {
-    if (runs.empty() || l.k != runs.back().next) runs.push_back({l.k, l.k, ""});
-    runs.back().text += l.record.dump() + "\n";
-    runs.back().next = l.k + 1;
+  std::vector<Piece> pieces;
+  for (const auto& l : scan.good) {
+    if (pieces.empty() || l.k != pieces.back().next) pieces.push_back({l.k, l.k, ""});
+    pieces.back().text += encode_history_line(l.record);
+    pieces.back().next = l.k + 1;
   }
   bool kept_name = false;
-  for (const Run& r : runs) {
+  for (const Piece& r : pieces) {
     if (r.first == first_k) kept_name = true;
     if (!write_file_atomically(dir_, segment_name(r.first), r.text, fsync_, why)) return false;
   }
@@ -149,10 +223,16 @@ bool HistoryStore::quarantine(const std::string& name, std::int64_t first_k, std
     fs::remove(p, ec);
     if (fsync_ && !sync_directory(dir_, why)) return false;
   }
-  notes->push_back("history: " + name + " had " + std::to_string(scan.bad) + " unreadable line" +
-                   (scan.bad == 1 ? "" : "s") + " (the first is line " + std::to_string(scan.first_bad_line) +
-                   ", after operation " + std::to_string(scan.bad_after) + "); the file as it was is kept as " +
-                   aside.string() + ", and its " + std::to_string(scan.good.size()) + " readable records stay in the history" +
+  std::string what;
+  if (scan.bad > 0)
+    what = std::to_string(scan.bad) + " unreadable line" + (scan.bad == 1 ? "" : "s") + " (the first is line " +
+           std::to_string(scan.first_bad_line) + ", after operation " + std::to_string(scan.bad_after) +
+           ") [line " + std::to_string(scan.first_bad_line) + ": " + scan.first_bad_reason + "]";
+  else if (scan.gaps > 0)
+    what = "operations missing inside it (" +
+            std::to_string(scan.gaps) + " gap" + (scan.gaps == 1 ? "" : "s") + ")";
+  notes->push_back("history: " + name + " had " + what + "; the file as it was is kept as " + aside.string() +
+                   ", and its " + std::to_string(scan.good.size()) + " intact records stay in the history" +
                    (scan.torn_tail ? " (its torn last line is cut as after a crash)" : ""));
   return true;
 }
@@ -174,6 +254,11 @@ std::vector<std::string> HistoryStore::segments() const {
   return names;
 }
 
+bool HistoryStore::stored_last(std::int64_t* last, std::string* why) const {
+  std::vector<Survey> s;
+  return survey(dir_, segments(), &s, nullptr, last, why);
+}
+
 bool HistoryStore::open(std::int64_t committed, int memory, std::deque<json>* recent,
                         std::vector<std::string>* notes, std::string* why) {
   std::error_code ec;
@@ -181,57 +266,76 @@ bool HistoryStore::open(std::int64_t committed, int memory, std::deque<json>* re
     fs::permissions(dir_, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec, ec);
   if (ec) return *why = "cannot create " + dir_ + ": " + ec.message(), false;
 
-  // Only a torn last line is what a crash leaves; an unreadable line anywhere else is damage, and cutting the
-  // file there would delete every committed record after it: such a file is quarantined instead.
-  for (const std::string& name : segments()) {
-    std::int64_t first = 0;
-    is_segment(name, &first);
-    if (!quarantine(name, first, notes, why)) return false;
+  // First a pass that changes nothing: a history with more than one record after the committed count is not
+  // what a crash leaves (the state file was lost or an older one put back), and reconciling it would delete
+  // committed records.
+  std::vector<Survey> surveyed;
+  std::vector<Run> runs;
+  std::int64_t stored = 0;
+  if (!survey(dir_, segments(), &surveyed, &runs, &stored, why)) return false;
+  if (stored > committed + 1)
+    return *why = "the history in " + dir_ + " holds operations up to " + std::to_string(stored) +
+                  " but the state commits " + std::to_string(committed) +
+                  ": reconciling them would delete committed records",
+           false;
+
+  // Only a torn last line or one uncommitted record is what a crash leaves; a damaged line (unreadable, its
+  // checksum wrong, out of order) anywhere is damage, and cutting the file there would delete every committed
+  // record after it: such a file is quarantined instead.
+  for (const Survey& s : surveyed) {
+    if (!s.damaged) continue;
+    std::string text;
+    if (!read_whole(fs::path(dir_) / s.name, &text, why)) return false;
+    if (!quarantine(s.name, first_of(s.name), scan_history_segment(text, first_of(s.name), s.floor), notes, why))
+      return false;
   }
-  // Segments that start after the committed count hold only uncommitted operations.
+  // Operations the history should hold and does not: a segment lost, or records quarantined.
+  for (std::size_t k = 1; k < runs.size(); ++k)
+    if (runs[k - 1].last + 1 <= std::min(committed, runs[k].first - 1))
+      notes->push_back("history: operations " + std::to_string(runs[k - 1].last + 1) + ".." +
+                       std::to_string(runs[k].first - 1) + " are missing (between operations " +
+                       std::to_string(runs[k - 1].last) + " and " + std::to_string(runs[k].first) +
+                       "): a segment file was removed, or their lines were damaged and quarantined");
+
+  // A segment that starts after the committed count holds only the one uncommitted record (or nothing).
   std::vector<std::string> names = segments();
-  while (!names.empty()) {
-    std::int64_t first = 0;
-    is_segment(names.back(), &first);
-    if (first <= committed) break;
+  while (!names.empty() && first_of(names.back()) > committed) {
     fs::remove(fs::path(dir_) / names.back(), ec);
-    notes->push_back("history: removed " + names.back() + " (operations after the committed " +
-                     std::to_string(committed) + ")");
+    notes->push_back("history: removed " + names.back() + " (holding only the uncommitted operation " +
+                     std::to_string(committed + 1) + ", which a crash left before the state committed it)");
     names.pop_back();
   }
 
-
   last_ = 0;
   lines_in_segment_ = 0;
-  std::vector<std::vector<Line>> loaded;  // newest segment first
+  std::vector<std::vector<SegmentScan::Good>> loaded;  // newest segment first
+  std::size_t have = 0;
   for (auto it = names.rbegin(); it != names.rend(); ++it) {
-    std::int64_t first = 0;
-    is_segment(*it, &first);
-    std::string stopped;
-    const fs::path p = fs::path(dir_) / *it;
-    std::vector<Line> lines = read_segment(p, first, &stopped);
     const bool newest = it == names.rbegin();
+    if (!newest && static_cast<int>(have) >= memory) break;
+    const std::int64_t first = first_of(*it);
+    const fs::path p = fs::path(dir_) / *it;
+    std::string text;
+    if (!read_whole(p, &text, why)) return false;
+    SegmentScan scan = scan_history_segment(text, first);
+    std::vector<SegmentScan::Good> lines = std::move(scan.good);
     if (newest) {
-      // Cut what the state does not commit (one line at most after a crash) and any torn tail.
+      // Cut what the state does not commit (one record at most, checked above) and a torn tail.
       std::size_t keep = lines.size();
       while (keep > 0 && lines[keep - 1].k > committed) --keep;
       const std::uint64_t size = keep == 0 ? 0 : lines[keep - 1].end_offset;
-      const auto actual = fs::file_size(p, ec);
-      if (!ec && actual != size) {
+      if (text.size() != size) {
         if (::truncate(p.c_str(), static_cast<off_t>(size)) != 0)
           return *why = "cannot truncate " + p.string() + ": " + std::strerror(errno), false;
-        notes->push_back("history: cut " + std::to_string(actual - size) + " bytes of uncommitted or torn records at the end of " +
-                         it->c_str() + (stopped.empty() ? "" : " (" + stopped + ")"));
+        notes->push_back("history: cut " + std::to_string(text.size() - size) +
+                         " bytes of an uncommitted or torn record at the end of " + *it);
       }
       lines.resize(keep);
       last_ = lines.empty() ? first - 1 : lines.back().k;
       lines_in_segment_ = static_cast<int>(lines.size());
-    } else if (!stopped.empty()) {
-      notes->push_back("history: " + *it + " ends early: " + stopped);
     }
-    std::size_t have = 0;
-    for (const auto& l : loaded) have += l.size();
-    if (static_cast<int>(have) < memory) loaded.push_back(std::move(lines));
+    have += lines.size();
+    loaded.push_back(std::move(lines));
   }
   if (last_ != committed && !names.empty())
     notes->push_back("history: the last stored operation is " + std::to_string(last_) + ", the state commits " +
@@ -249,10 +353,8 @@ bool HistoryStore::open(std::int64_t committed, int memory, std::deque<json>* re
   segment_.clear();
   segment_bytes_ = 0;
   if (!names.empty()) {
-    std::int64_t first = 0;
-    is_segment(names.back(), &first);
     // A gap (records lost from the segment) starts a new segment so that every file stays contiguous.
-    if (first + lines_in_segment_ - 1 == committed) {
+    if (first_of(names.back()) + lines_in_segment_ - 1 == committed) {
       segment_ = (fs::path(dir_) / names.back()).string();
       segment_bytes_ = fs::file_size(segment_, ec);
       if (ec) return *why = "cannot stat " + segment_ + ": " + ec.message(), false;
@@ -270,21 +372,23 @@ bool HistoryStore::start_segment(std::int64_t first_k, std::string* why) {
   segment_bytes_ = 0;
   lines_in_segment_ = 0;
   if (fsync_ && !sync_directory(dir_, why)) return false;
-  rotate();
+  rotate(first_k);
   return true;
 }
 
-void HistoryStore::rotate() {
-  std::vector<std::string> names = segments();
+void HistoryStore::rotate(std::int64_t newest_first) {
+  const std::int64_t horizon =
+      newest_first - static_cast<std::int64_t>(keep_segments_ - 1) * static_cast<std::int64_t>(segment_operations_);
+  const std::vector<std::string> names = segments();
   std::error_code ec;
-  while (static_cast<int>(names.size()) > keep_segments_) {
-    fs::remove(fs::path(dir_) / names.front(), ec);
-    names.erase(names.begin());
-  }
+  // A segment goes when the one after it starts at or before the horizon: all its records are older.
+  for (std::size_t k = 0; k + 1 < names.size() && first_of(names[k + 1]) <= horizon; ++k)
+    fs::remove(fs::path(dir_) / names[k], ec);
 }
 
 bool HistoryStore::append(std::int64_t k, const json& record, std::string* why) {
   if (k != last_ + 1) return *why = "history: operation " + std::to_string(k) + " after " + std::to_string(last_), false;
+  if (lock_ != nullptr && !lock_->still_ours(why)) return false;
   if (segment_.empty() || lines_in_segment_ >= segment_operations_)
     if (!start_segment(k, why)) return false;
   const int fd = ::open(segment_.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
@@ -302,7 +406,7 @@ bool HistoryStore::append(std::int64_t k, const json& record, std::string* why) 
   if (static_cast<std::uint64_t>(st.st_size) != segment_bytes_ &&
       ::ftruncate(fd, static_cast<off_t>(segment_bytes_)) != 0)
     return fail("cut back of a torn line in");
-  const std::string line = record.dump() + "\n";
+  const std::string line = encode_history_line(record);
   std::size_t done = 0;
   while (done < line.size()) {
     const ssize_t n = ::write(fd, line.data() + done, line.size() - done);
@@ -326,14 +430,13 @@ bool HistoryStore::append(std::int64_t k, const json& record, std::string* why) 
 bool HistoryStore::read_range(std::int64_t first, std::int64_t last, std::vector<json>* out, std::string* why) const {
   out->clear();
   for (const std::string& name : segments()) {
-    std::int64_t seg_first = 0;
-    is_segment(name, &seg_first);
+    const std::int64_t seg_first = first_of(name);
     if (seg_first > last) break;
-    std::string stopped;
-    for (auto& l : read_segment(fs::path(dir_) / name, seg_first, &stopped))
+    std::string text;
+    if (!read_whole(fs::path(dir_) / name, &text, why)) continue;  // rotated away meanwhile
+    for (auto& l : scan_history_segment(text, seg_first).good)
       if (l.k >= first && l.k <= last) out->push_back(std::move(l.record));
   }
-  (void)why;
   return true;
 }
 

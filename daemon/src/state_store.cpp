@@ -1,6 +1,7 @@
 #include "state_store.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -270,40 +271,86 @@ bool sync_directory(const std::string& dir, std::string* why) {
 }
 
 bool write_file_atomically(const std::string& dir, const std::string& name, const std::string& bytes, bool fsync,
-                           std::string* why) {
+                           std::string* why, int* error) {
   const std::string tmp = dir + "/." + name + ".tmp";
   const std::string dst = dir + "/" + name;
+  const auto fail = [&](const std::string& what, int fd) {
+    const int e = errno;
+    *why = what + ": " + std::strerror(e);
+    if (error != nullptr) *error = e;
+    if (fd >= 0) ::close(fd);
+    ::unlink(tmp.c_str());
+    return false;
+  };
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0640);
-  if (fd < 0) return *why = "cannot create " + tmp + ": " + errno_text(), false;
+  if (fd < 0) return fail("cannot create " + tmp, -1);
   std::size_t done = 0;
   while (done < bytes.size()) {
     const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      *why = "write " + tmp + ": " + errno_text();
-      ::close(fd);
-      ::unlink(tmp.c_str());
-      return false;
-    }
+    if (n == 0) errno = ENOSPC;  // a regular file writes nothing only when there is no room
+    if (n <= 0) return fail("write " + tmp, fd);
     done += static_cast<std::size_t>(n);
   }
-  if (fsync && ::fsync(fd) != 0) {
-    *why = "fsync " + tmp + ": " + errno_text();
-    ::close(fd);
-    ::unlink(tmp.c_str());
-    return false;
-  }
+  if (fsync && ::fsync(fd) != 0) return fail("fsync " + tmp, fd);
   ::close(fd);
-  if (::rename(tmp.c_str(), dst.c_str()) != 0) {
-    *why = "rename " + tmp + " -> " + dst + ": " + errno_text();
-    ::unlink(tmp.c_str());
-    return false;
-  }
-  return !fsync || sync_directory(dir, why);
+  if (::rename(tmp.c_str(), dst.c_str()) != 0) return fail("rename " + tmp + " -> " + dst, -1);
+  if (!fsync || sync_directory(dir, why)) return true;
+  if (error != nullptr) *error = EIO;
+  return false;
 }
 
-bool StateStore::save(const PersistedState& s, std::string* why) const {
-  return write_file_atomically(dir_, "state", encode_state(s), fsync_, why);
+bool StateStore::save(const PersistedState& s, std::string* why, int* error) const {
+  if (error != nullptr) *error = 0;
+  if (lock_ != nullptr && !lock_->still_ours(why)) return false;
+  return write_file_atomically(dir_, "state", encode_state(s), fsync_, why, error);
+}
+
+DirectoryLock::~DirectoryLock() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+DirectoryLock::Acquire DirectoryLock::acquire(const std::string& dir, std::string* why) {
+  // Read-only: flock needs no write access, and nothing open for writing stops an operator from remounting the
+  // state directory read-only.
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return *why = "cannot open the state directory " + dir + ": " + errno_text(), Acquire::failed;
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    *why = "cannot stat the state directory " + dir + ": " + errno_text();
+    ::close(fd);
+    return Acquire::failed;
+  }
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const bool busy = errno == EWOULDBLOCK;
+    *why = busy ? "another r2rd is using the state directory " + dir + " (it holds the directory's lock)"
+                : "cannot lock the state directory " + dir + ": " + errno_text();
+    ::close(fd);
+    return busy ? Acquire::in_use : Acquire::failed;
+  }
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = fd;
+  dir_ = dir;
+  dev_ = st.st_dev;
+  ino_ = st.st_ino;
+  return Acquire::held;
+}
+
+bool DirectoryLock::still_ours(std::string* why) const {
+  struct stat st {};
+  if (::stat(dir_.c_str(), &st) != 0) {
+    const std::string e = errno_text();
+    *why = "the state directory " + dir_ + " is gone (" + e +
+           "): it was removed or renamed while r2rd ran; nothing is saved until r2rd is restarted on it";
+    return false;
+  }
+  if (st.st_dev != dev_ || st.st_ino != ino_) {
+    *why = "the state directory " + dir_ +
+           " is no longer the directory this r2rd locked (it was removed or renamed and the path re-created; "
+           "another r2rd may be using it): nothing is saved, to keep two daemons from writing one history";
+    return false;
+  }
+  return true;
 }
 
 }  // namespace r2r::daemon

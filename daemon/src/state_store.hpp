@@ -8,6 +8,8 @@
 // with a message; the daemon never overwrites it unless told (--reset-state).
 #pragma once
 
+#include <sys/types.h>
+
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -73,10 +75,38 @@ bool same_strategy(const StrategySpec& a, const StrategySpec& b);
 std::string encode_state(const PersistedState& s);
 bool decode_state(const std::string& bytes, PersistedState* out, std::string* why);
 
+// One r2rd per state directory: an flock on the directory itself (the inode this process opened, not a file in
+// it that a re-created directory would not have), and a check that the path still names that inode. A state
+// directory removed or renamed while r2rd runs (and perhaps re-created, and locked by a second r2rd) fails
+// the check: the stores then refuse every write, so two daemons never write one history.
+class DirectoryLock {
+ public:
+  DirectoryLock() = default;
+  DirectoryLock(const DirectoryLock&) = delete;
+  DirectoryLock& operator=(const DirectoryLock&) = delete;
+  ~DirectoryLock();
+
+  enum class Acquire { held, in_use, failed };
+  // `dir` must exist. in_use: another process holds it; failed: *why.
+  Acquire acquire(const std::string& dir, std::string* why);
+  // The path still names the locked directory; false with *why (a sentence for status and the log).
+  bool still_ours(std::string* why) const;
+  const std::string& dir() const { return dir_; }
+
+ private:
+  std::string dir_;
+  int fd_ = -1;
+  dev_t dev_ = 0;
+  ino_t ino_ = 0;
+};
+
 class StateStore {
  public:
   // `dir` must exist. fsync false skips the syncs (tests on throw-away directories only).
   StateStore(std::string dir, bool fsync);
+
+  // Writes only while the lock still holds this state directory (nullptr: not checked; unit tests).
+  void guard(const DirectoryLock* lock) { lock_ = lock; }
 
   std::string path() const;  // dir/state
 
@@ -84,17 +114,19 @@ class StateStore {
   // refused: *why says what is wrong with the file and what to do.
   Load load(PersistedState* out, std::string* why) const;
 
-  // Atomic replacement; false with *why (and errno's text) on an I/O error.
-  bool save(const PersistedState& s, std::string* why) const;
+  // Atomic replacement; false with *why (and errno's text) on an I/O error, *error (when given) its errno
+  // (0 when the directory is no longer ours).
+  bool save(const PersistedState& s, std::string* why, int* error = nullptr) const;
 
  private:
   std::string dir_;
   bool fsync_;
+  const DirectoryLock* lock_ = nullptr;
 };
 
 // Writes `bytes` to dir/name atomically (temp, fsync, rename, fsync dir). Shared with the history's index.
 bool write_file_atomically(const std::string& dir, const std::string& name, const std::string& bytes, bool fsync,
-                           std::string* why);
+                           std::string* why, int* error = nullptr);
 // fsync of a directory (after a rename or a new file in it).
 bool sync_directory(const std::string& dir, std::string* why);
 
