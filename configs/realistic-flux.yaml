@@ -1,7 +1,8 @@
 # The realistic bundle of case study §11 (configs/realistic.yaml) under flux actuation: the driver closes a loop
 # on the coil's flux linkage at f_s and r2r hands it the flat flux reference x3_ref with the feedforward
 # (docs/model.md, "Flux actuation"). Runs in r2r-sim (`r2r-sim run --config configs/realistic-flux.yaml --out
-# DIR`, `operate`, `montecarlo`, `sensitivity`); r2rd refuses flux actuation so far (docs/config.md).
+# DIR`, `operate`, `montecarlo`, `sensitivity`) and in r2rd: its simulated relay runs the same loop, and with
+# a driver it serves flux profiles to one whose hello says tracks_flux (docs/daemon.md, "Flux actuation").
 
 device:
   seed: 1

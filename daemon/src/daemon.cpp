@@ -67,6 +67,43 @@ bool discard_state(const std::string& dir, std::string* note, std::string* why) 
   return true;
 }
 
+// r2rd never deletes a record it once made durable: a history with more than one record after the state's
+// count (one is what a crash between the history's sync and the state's rename leaves) means the state file
+// was lost or an older one put back. The start refuses, changing nothing, unless the operator adopts the
+// history: the operation count then continues after its last record, and the history stays as it is.
+bool adopt_or_refuse_history(const HistoryStore& history, bool restored, const std::string& state_path, bool adopt,
+                             PersistedState* state) {
+  std::int64_t stored = 0;
+  std::string why;
+  if (!history.stored_last(&stored, &why)) {
+    spdlog::critical("refusing to start: {}", why);
+    return false;
+  }
+  const std::int64_t committed = state->operations;
+  if (stored <= committed + (restored ? 1 : 0)) {
+    if (adopt) spdlog::info("--adopt-history: the history (up to operation {}) agrees with the state", stored);
+    return true;
+  }
+  const std::string what = restored ? "the state file " + state_path + " commits only operation " +
+                                          std::to_string(committed) + " (an older state file put back?)"
+                                    : "there is no state file " + state_path + " (lost or removed?)";
+  if (!adopt) {
+    spdlog::critical(
+        "refusing to start: the history in {} holds operations up to {}, but {}: continuing would overwrite "
+        "operations {}..{}. Nothing was changed. To continue after operation {} with the history as it is, start "
+        "once with --adopt-history (the strategy continues from {}); or put back the state file of this history; "
+        "or start with --reset-state to move both aside (docs/daemon.md, \"Recovery\").",
+        history.dir(), stored, what, committed + 1, stored, stored,
+        restored ? "the state file's saved state" : "scratch");
+    return false;
+  }
+  spdlog::warn("--adopt-history: the history holds operations up to {}, but {}: operations continue after {} "
+               "(the strategy from {}; the counters count from the state's operation {})",
+               stored, what, stored, restored ? "the state file's saved state" : "scratch", committed);
+  state->operations = stored;
+  return true;
+}
+
 }  // namespace
 
 std::vector<ConfigError> check_config(const DaemonArgs& args, ConfigLoad* load, DaemonOptions* options,
@@ -81,6 +118,13 @@ std::vector<ConfigError> check_config(const DaemonArgs& args, ConfigLoad* load, 
     return a.line != b.line ? a.line < b.line : a.column < b.column;
   });
   if (!errors.empty()) return errors;
+  if (load->config.positions.empty()) {
+    // An empty file, only comments, or `~`: every default would run, the simulated relay among them.
+    errors.push_back({args.config_path, 0, 0, "",
+                      "the config file has no settings (it is empty, only comments, or ~); r2rd would run every "
+                      "default: write the sections you mean (docs/config.md, configs/r2rd.yaml)"});
+    return errors;
+  }
   *options = dload.options;
   apply(args, options);
   if (const std::string p = options->validate(); !p.empty()) {
@@ -92,6 +136,26 @@ std::vector<ConfigError> check_config(const DaemonArgs& args, ConfigLoad* load, 
       start = end == std::string::npos ? p.size() : end + 1;
       const auto colon = line.find(": ");
       errors.push_back({"command line", 0, 0, "daemon." + line.substr(0, colon), line.substr(colon + 2)});
+    }
+    return errors;
+  }
+  // The paths as the start would meet them (a command-line override is the command line's error, a value of
+  // the file is at its line, a default at none).
+  if (const std::string p = options->check_paths(); !p.empty()) {
+    std::size_t start = 0;
+    while (start < p.size()) {
+      const std::size_t end = p.find('\n', start);
+      const std::string line = p.substr(start, end - start);
+      start = end == std::string::npos ? p.size() : end + 1;
+      const auto colon = line.find(": ");
+      const std::string key = "daemon." + line.substr(0, colon);
+      const bool overridden = (key == "daemon.state_dir" && args.state_dir) ||
+                              (key == "daemon.control.socket" && args.control_socket) ||
+                              (key == "daemon.driver.socket" && args.driver_socket);
+      ConfigError e{overridden ? "command line" : args.config_path, 0, 0, key, line.substr(colon + 2)};
+      if (const auto at = dload.positions.find(key); !overridden && at != dload.positions.end())
+        e.line = at->second.line, e.column = at->second.column;
+      errors.push_back(e);
     }
     return errors;
   }
@@ -109,17 +173,14 @@ std::vector<ConfigError> check_config(const DaemonArgs& args, ConfigLoad* load, 
 }
 
 int run_daemon(const DaemonArgs& args) {
-  // Signals first: a SIGTERM during start-up stays pending and stops the daemon cleanly once it runs (every
-  // thread inherits the mask; the supervisor reads them from a signalfd).
-  sigset_t mask;
-  sigemptyset(&mask);
-  sigaddset(&mask, SIGTERM);
-  sigaddset(&mask, SIGINT);
-  sigaddset(&mask, SIGHUP);
-  pthread_sigmask(SIG_BLOCK, &mask, nullptr);
   std::signal(SIGPIPE, SIG_IGN);
+  // A file size limit (LimitFSIZE=, ulimit -f) makes a write fail with EFBIG, which is a full disk to r2rd
+  // (not_saving), instead of killing it on every start.
+  std::signal(SIGXFSZ, SIG_IGN);
 
   // ---- config --------------------------------------------------------------------------------------------
+  // Read with the default signal actions: a SIGTERM or ^C while reading (a config on a hung file system)
+  // ends the process, and --check never blocks them.
   ConfigLoad load;
   DaemonOptions options;
   MadeStrategy checked;
@@ -140,9 +201,18 @@ int run_daemon(const DaemonArgs& args) {
                 options.plant == PlantKind::socket ? driver_path.c_str() : "");
     return kExitOk;
   }
+  // From here a SIGTERM during start-up stays pending and stops the daemon cleanly once it runs (every thread
+  // inherits the mask; the supervisor reads them from a signalfd).
+  sigset_t mask;
+  sigemptyset(&mask);
+  sigaddset(&mask, SIGTERM);
+  sigaddset(&mask, SIGINT);
+  sigaddset(&mask, SIGHUP);
+  pthread_sigmask(SIG_BLOCK, &mask, nullptr);
   setup_logging(options.log_level);
 
   // ---- state directory ----------------------------------------------------------------------------------
+  std::string why;
   std::error_code ec;
   const bool created = fs::create_directories(state_dir, ec);
   if (created) fs::permissions(state_dir, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec, ec);
@@ -150,15 +220,14 @@ int run_daemon(const DaemonArgs& args) {
     spdlog::critical("cannot create the state directory {}: {}", state_dir, ec.message());
     return kExitFailure;
   }
-  // Read-only: flock needs no write access, and a file open for writing would stop an operator from
-  // remounting the state directory read-only.
-  const int lock_fd = ::open((fs::path(state_dir) / "lock").c_str(), O_RDONLY | O_CREAT | O_CLOEXEC, 0640);
-  if (lock_fd < 0 || ::flock(lock_fd, LOCK_EX | LOCK_NB) != 0) {
-    spdlog::critical("another r2rd is using the state directory {} (it holds {}/lock)", state_dir, state_dir);
-    return kExitInUse;
+  DirectoryLock lock;
+  switch (lock.acquire(state_dir, &why)) {
+    case DirectoryLock::Acquire::held: break;
+    case DirectoryLock::Acquire::in_use: spdlog::critical("{}", why); return kExitInUse;
+    case DirectoryLock::Acquire::failed: spdlog::critical("{}", why); return kExitFailure;
   }
   if (args.reset_state) {
-    std::string note, why;
+    std::string note;
     if (!discard_state(state_dir, &note, &why)) {
       spdlog::critical("{}", why);
       return kExitFailure;
@@ -166,8 +235,8 @@ int run_daemon(const DaemonArgs& args) {
     spdlog::warn("{}", note);
   }
   auto store = std::make_unique<StateStore>(state_dir, options.fsync);
+  store->guard(&lock);
   PersistedState state;
-  std::string why;
   const StateStore::Load loaded = store->load(&state, &why);
   if (loaded == StateStore::Load::refused) {
     spdlog::critical("refusing to start: {}. The file is left as it is; start with --reset-state to move it (and "
@@ -180,6 +249,12 @@ int run_daemon(const DaemonArgs& args) {
     state = PersistedState{};
     state.R_hat = state.planned_R_hat = state.power_up_R_hat = std::nan("");
   }
+  auto history = std::make_unique<HistoryStore>((fs::path(state_dir) / "history").string(),
+                                                options.history_segment_operations, options.history_keep_segments,
+                                                options.fsync);
+  history->guard(&lock);
+  if (!adopt_or_refuse_history(*history, restored, store->path(), args.adopt_history, &state))
+    return kExitStateRefused;
 
   // ---- strategy -----------------------------------------------------------------------------------------
   // The strategy that ran continues (even one chosen by strategy.select) unless the config's selection changed
@@ -236,9 +311,6 @@ int run_daemon(const DaemonArgs& args) {
   state.strategy_version = made.version;
 
   // ---- history ------------------------------------------------------------------------------------------
-  auto history = std::make_unique<HistoryStore>((fs::path(state_dir) / "history").string(),
-                                                options.history_segment_operations, options.history_keep_segments,
-                                                options.fsync);
   std::deque<nlohmann::json> recent;
   std::vector<std::string> notes;
   if (!history->open(state.operations, options.history_memory, &recent, &notes, &why)) {
@@ -263,9 +335,16 @@ int run_daemon(const DaemonArgs& args) {
     spdlog::info("actuation: flux (only a driver whose hello says tracks_flux is served)");
   }
   state.daemon_version = R2R_VERSION_STRING;
-  if (!store->save(state, &why)) {
-    spdlog::critical("cannot write the state file: {}", why);
-    return kExitFailure;
+  if (int error = 0; !store->save(state, &why, &error)) {
+    // A full disk (or a file size limit, a read-only remount, a failing device) is not fatal while r2rd runs,
+    // and a restart meets the same disk: r2rd starts, and nothing is saved or acknowledged until writes work.
+    if (error != ENOSPC && error != EFBIG && error != EDQUOT && error != EROFS && error != EIO) {
+      spdlog::critical("cannot write the state file: {}", why);
+      return kExitFailure;
+    }
+    spdlog::error("cannot write the state file: {}; starting anyway: no operation is saved or acknowledged until "
+                  "writes succeed (status.persistence says so from the first one)",
+                  why);
   }
 
   // ---- sockets ------------------------------------------------------------------------------------------
@@ -430,7 +509,6 @@ int run_daemon(const DaemonArgs& args) {
   }
   ::unlink(control_path.c_str());
   if (options.plant == PlantKind::socket) ::unlink(driver_path.c_str());
-  ::close(lock_fd);
   return code;
 }
 

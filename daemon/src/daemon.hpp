@@ -19,7 +19,7 @@ enum ExitCode : int {
   kExitOk = 0,
   kExitFailure = 1,       // a runtime error (persistence, threads)
   kExitBadConfig = 2,     // config or command line
-  kExitStateRefused = 3,  // the state file is corrupt, truncated or foreign
+  kExitStateRefused = 3,  // the state file is corrupt, truncated or foreign, or older than the history
   kExitRealtime = 4,      // real time required and refused
   kExitInUse = 5,         // another r2rd holds the state directory or a socket
 };
@@ -32,6 +32,7 @@ struct DaemonArgs {
   std::optional<double> rate;
   std::int64_t operations = -1;  // stop after this many operations (-1: run until stopped)
   bool reset_state = false;
+  bool adopt_history = false;  // continue after the history's last record when the state is older or missing
   bool foreground = false;
   bool check_only = false;
 };

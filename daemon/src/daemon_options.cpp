@@ -1,7 +1,12 @@
 #include "daemon_options.hpp"
 
+#include <sys/stat.h>
+#include <sys/un.h>
+
+#include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 
 #include "r2r/config/yaml_reader.hpp"
@@ -51,7 +56,64 @@ std::string env_or(const char* name, const std::string& fallback) {
   return s.substr(0, s.find(':'));
 }
 
+// What listen_unix (unix_socket.cpp) would refuse about a socket path, "" when nothing.
+std::string socket_path_problem(const std::string& path) {
+  if (path.size() >= sizeof(sockaddr_un::sun_path))
+    return "the path is " + std::to_string(path.size()) + " bytes long; a Unix socket path has at most " +
+           std::to_string(sizeof(sockaddr_un::sun_path) - 1) + " (" + path + ")";
+  const auto parent = std::filesystem::path(path).parent_path();
+  const std::string dir = parent.empty() ? "." : parent.string();
+  struct stat ds {};
+  if (::stat(dir.c_str(), &ds) == 0) {
+    if (!S_ISDIR(ds.st_mode)) return "the socket's directory " + dir + " is not a directory";
+    if ((ds.st_mode & S_IWOTH) != 0 && (ds.st_mode & S_ISVTX) == 0)
+      return "the socket's directory " + dir +
+             " is writable by everyone without the sticky bit (anyone could replace the socket): use a directory "
+             "only r2rd's user may write, such as /run/r2rd";
+  }
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) == 0 && !S_ISSOCK(st.st_mode))
+    return path + " exists and is not a socket (r2rd does not replace it)";
+  return "";
+}
+
 }  // namespace
+
+std::string DaemonOptions::check_paths() const {
+  std::string p;
+  auto need = [&p](const std::string& problem, const char* key) {
+    if (!problem.empty()) p += std::string(key) + ": " + problem + "\n";
+  };
+  const std::string control = resolved_control_socket();
+  need(socket_path_problem(control), "control.socket");
+  if (plant == PlantKind::socket) {
+    const std::string driver = resolved_driver_socket();
+    if (std::filesystem::path(driver).lexically_normal() == std::filesystem::path(control).lexically_normal())
+      need("the same path as the control socket (" + control + "): give each socket its own path", "driver.socket");
+    else
+      need(socket_path_problem(driver), "driver.socket");
+  }
+  // The state directory, or the nearest part of its path that exists, must be a directory.
+  std::filesystem::path dir = resolved_state_dir();
+  while (!dir.empty()) {
+    struct stat st {};
+    if (::stat(dir.c_str(), &st) == 0) {
+      if (!S_ISDIR(st.st_mode))
+        need(dir.string() == resolved_state_dir() ? dir.string() + " exists and is not a directory"
+                                                  : dir.string() + " (in the path of " + resolved_state_dir() +
+                                                        ") is not a directory",
+             "state_dir");
+      break;
+    }
+    if (errno != ENOENT) {
+      need("cannot examine " + dir.string() + ": " + std::strerror(errno), "state_dir");
+      break;
+    }
+    if (dir == dir.parent_path()) break;
+    dir = dir.parent_path();
+  }
+  return p;
+}
 
 const std::vector<std::string>& daemon_keys() {
   static const std::vector<std::string> keys = [] {
@@ -238,6 +300,13 @@ DaemonOptionsLoad load_daemon_options(const Config& config) {
       }
       ctx.error(mark, key, message);
     };
+    // A path written as "" would silently mean the default: say so instead.
+    const std::pair<const char*, const std::string*> paths[] = {
+        {"daemon.state_dir", &o.state_dir}, {"daemon.control.socket", &o.control_socket},
+        {"daemon.driver.socket", &o.driver_socket}};
+    for (const auto& [key, value] : paths)
+      if (value->empty() && ctx.positions().count(key) > 0)
+        error_at(key, "must not be empty (leave the key out for the default)");
     const std::string problems = o.validate();
     std::size_t start = 0;
     while (start < problems.size()) {
@@ -257,6 +326,7 @@ DaemonOptionsLoad load_daemon_options(const Config& config) {
     if (!o.driver_user.empty() && !resolve_user(o.driver_user, &uid, &why)) error_at("daemon.driver.user", why);
   }
   out.errors = ctx.errors();
+  out.positions = ctx.positions();
   return out;
 }
 

@@ -4,6 +4,7 @@
 
 #include <sys/types.h>
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -86,6 +87,10 @@ struct DaemonOptions {
 
   // Every problem, one "key: message" per line; "" when consistent.
   std::string validate() const;
+  // What the start would refuse about the resolved paths on this machine (a socket path too long for
+  // sun_path, or in a directory everyone may write without the sticky bit, or taken by a file that is not a
+  // socket; one path for both sockets; a state directory that is not a directory), in the same form.
+  std::string check_paths() const;
 
   // The paths with the environment defaults applied (systemd's STATE_DIRECTORY / RUNTIME_DIRECTORY).
   std::string resolved_state_dir() const;
@@ -102,6 +107,7 @@ const std::vector<std::string>& daemon_keys();
 struct DaemonOptionsLoad {
   DaemonOptions options;
   std::vector<ConfigError> errors;
+  std::map<std::string, ConfigPosition> positions;  // of the daemon keys written ("daemon.state_dir", ...)
   bool ok() const { return errors.empty(); }
 };
 

@@ -48,6 +48,10 @@ int main(int argc, char** argv) {
                "Start from scratch: move an existing state file and history aside (to "
                "STATE_DIR/discarded-<time>/) instead of continuing from them. Needed when the state file is "
                "refused as corrupt, truncated or foreign.");
+  app.add_flag("--adopt-history", a.adopt_history,
+               "Continue after the last record of the history when the state file is missing or older than it (a "
+               "lost state file, or a backup put back): without it r2rd refuses to start rather than overwrite "
+               "committed records (exit 3). The history stays as it is; docs/daemon.md, \"Recovery\".");
   app.add_flag("-f,--foreground", a.foreground,
                "Print one line per operation on stdout instead of logging it, with the columns of `r2rctl watch`: "
                "k, kind, J, v_c, NRMSE_z, R_hat, closed (as r2rd read it), truth (the simulator's), flags. r2rd "
@@ -59,7 +63,7 @@ int main(int argc, char** argv) {
       "Signals: SIGTERM/SIGINT finish the operation in flight, save and exit 0; SIGHUP reloads the config at the "
       "next operation boundary (a broken config is reported and the running one stays).\n"
       "Exit codes: 0 stopped as asked; 1 runtime failure; 2 bad config or command line; 3 state file refused "
-      "(see --reset-state); 4 real time required but refused; 5 another r2rd holds the state directory or "
+      "(see --reset-state) or older than the history (see --adopt-history); 4 real time required but refused; 5 another r2rd holds the state directory or "
       "socket.\n"
       "Strategy plugins (r2r_strategy_<id>.so) are searched in R2R_PLUGIN_PATH (colon-separated), then next to the "
       "binary (../lib/r2r/plugins), then in the installed plugin directory.\n"

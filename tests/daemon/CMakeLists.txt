@@ -6,14 +6,14 @@ set(_r2rd_test_defs R2R_BINARY_DIR="${PROJECT_BINARY_DIR}" R2R_SOURCE_DIR="${PRO
 
 r2r_add_test(r2rd_protocol_test SOURCES driver_protocol_test.cpp LIBS r2rd_protocol LABELS daemon)
 r2r_add_test(r2rd_unit_test
-  SOURCES state_store_test.cpp history_store_test.cpp daemon_options_test.cpp
+  SOURCES state_store_test.cpp history_store_test.cpp history_integrity_test.cpp daemon_options_test.cpp
   LIBS r2rd_core nlohmann_json::nlohmann_json LABELS daemon)
 target_compile_definitions(r2rd_unit_test PRIVATE ${_r2rd_test_defs})
 
 r2r_add_test(r2rd_process_test
   SOURCES end_to_end_test.cpp fault_injection_test.cpp crash_test.cpp control_protocol_test.cpp deadline_test.cpp
           lifecycle_test.cpp signal_test.cpp systemd_test.cpp security_test.cpp flux_actuation_test.cpp
-          closed_reading_test.cpp front_ends_test.cpp
+          closed_reading_test.cpp front_ends_test.cpp hardening_test.cpp
   LIBS r2rd_core nlohmann_json::nlohmann_json LABELS daemon)
 target_compile_definitions(r2rd_process_test PRIVATE ${_r2rd_test_defs})
 # flux_actuation_test and front_ends_test compare r2rd's records with r2r-sim run's.

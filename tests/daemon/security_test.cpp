@@ -217,7 +217,7 @@ TEST(SocketPlacement, AWorldWritableDirectoryWithoutStickyBitIsRefused) {
   const Finished r = run({exe("r2rd"), "--config", config, "--state-dir", (d / "state").string(), "--socket",
                           (open_dir / "control.sock").string(), "--operations", "1", "--foreground"},
                          d.path());
-  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_EQ(r.code, 2) << "refused as a config error, as --check does\n" << r.err;
   EXPECT_NE(r.err.find("writable by everyone without the sticky bit"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(open_dir / "control.sock"));
 

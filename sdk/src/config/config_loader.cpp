@@ -1,10 +1,21 @@
 // load_config_file / load_config_string: YAML text -> Config, every problem collected with its file position.
 // Parsing (types, unknown keys, device kinds) happens here; ranges and consistency come from Config::validate(),
 // which maps each problem back to the line recorded for its key.
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <memory>
+#include <mutex>
+#include <system_error>
+#include <thread>
 
 #include "r2r/config/config.hpp"
 #include "r2r/config/yaml_reader.hpp"
@@ -16,20 +27,91 @@ namespace {
 
 using config_detail::schema;
 
-bool read_file(const std::string& path, std::string* text, std::string* error) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (f == nullptr) {
+// A config is text a person wrote: anything much larger, or not a regular file (a FIFO, /dev/zero, a
+// directory), is a mistake, and reading it would block or exhaust memory; so would a read that never
+// returns (a hung network file system), which a running daemon reloading on SIGHUP must survive.
+constexpr std::size_t kMaxConfigBytes = 1 << 20;
+constexpr std::chrono::seconds kReadTimeout{3};  // under the half of WatchdogSec=10s that a SIGHUP may take
+
+const char* file_kind(mode_t m) {
+  if (S_ISDIR(m)) return "a directory";
+  if (S_ISFIFO(m)) return "a FIFO";
+  if (S_ISCHR(m)) return "a character device";
+  if (S_ISBLK(m)) return "a block device";
+  if (S_ISSOCK(m)) return "a socket";
+  return "not a regular file";
+}
+
+bool read_bounded(const std::string& path, std::string* text, std::string* error) {
+  // O_NONBLOCK: opening a FIFO does not wait for a writer (regular files ignore it).
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+  if (fd < 0) return *error = std::strerror(errno), false;
+  struct stat st {};
+  bool ok = ::fstat(fd, &st) == 0;
+  if (!ok) {
     *error = std::strerror(errno);
-    return false;
+  } else if (!S_ISREG(st.st_mode)) {
+    *error = std::string(S_ISDIR(st.st_mode) ? std::strerror(EISDIR) : "not a regular file") + " (" +
+             file_kind(st.st_mode) + "; a config is a regular file)";
+    ok = false;
+  } else if (static_cast<std::uint64_t>(st.st_size) > kMaxConfigBytes) {
+    *error = "the file is " + std::to_string(st.st_size) + " bytes; a config file is at most " +
+             std::to_string(kMaxConfigBytes) + " bytes";
+    ok = false;
   }
   char buf[65536];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) text->append(buf, n);
-  const bool failed = std::ferror(f) != 0;
-  const int err = errno;  // fread sets it on failure (e.g. EISDIR for a directory)
-  std::fclose(f);
-  if (failed) *error = std::strerror(err);
-  return !failed;
+  while (ok) {
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      *error = std::strerror(errno);
+      ok = false;
+    } else if (n == 0) {
+      break;
+    } else if (text->size() + static_cast<std::size_t>(n) > kMaxConfigBytes) {
+      *error = "the file grew beyond " + std::to_string(kMaxConfigBytes) + " bytes while it was read";
+      ok = false;
+    } else {
+      text->append(buf, static_cast<std::size_t>(n));
+    }
+  }
+  ::close(fd);
+  return ok;
+}
+
+// read_bounded on a thread of its own, waited for at most kReadTimeout: a read stuck in the kernel cannot be
+// interrupted, so it is left behind (it owns what it touches) and the caller gets an error.
+bool read_file(const std::string& path, std::string* text, std::string* error) {
+  struct Read {
+    std::mutex m;
+    std::condition_variable cv;
+    bool done = false, ok = false;
+    std::string text, error;
+  };
+  auto r = std::make_shared<Read>();
+  try {
+    std::thread([r, path] {
+      std::string t, e;
+      const bool ok = read_bounded(path, &t, &e);
+      const std::lock_guard<std::mutex> lock(r->m);
+      r->ok = ok;
+      r->text = std::move(t);
+      r->error = std::move(e);
+      r->done = true;
+      r->cv.notify_all();
+    }).detach();
+  } catch (const std::system_error&) {
+    return read_bounded(path, text, error);  // no thread to be had: read here
+  }
+  std::unique_lock<std::mutex> lock(r->m);
+  if (!r->cv.wait_for(lock, kReadTimeout, [&r] { return r->done; })) {
+    *error = "the read did not finish within " + std::to_string(kReadTimeout.count()) +
+             " s (a hung file system?)";
+    return false;
+  }
+  *text = std::move(r->text);
+  *error = std::move(r->error);
+  return r->ok;
 }
 
 // Device: exactly one kind; the stops apply to every kind.
