@@ -251,6 +251,46 @@ INSTANTIATE_TEST_SUITE_P(Disk, DiskFaultStop,
                                            Case{"socket_read_only", Plant::socket, Fault::read_only}),
                          [](const ::testing::TestParamInfo<Case>& i) { return std::string(i.param.name); });
 
+// Started on a disk that is already full or read-only (a restart by systemd after the disk filled up), r2rd
+// used to exit 1 at its first state save, and Restart=on-failure started it again and again. It starts, says
+// it is not saving, and saves once the disk takes writes again.
+class DiskFaultAtStart : public DiskFault {};
+
+TEST_P(DiskFaultAtStart, StartsNotSavingAndSavesOnceTheDiskIsBack) {
+  Daemon daemon{dir_, quick_config(dir_)};
+  ASSERT_EQ(run(daemon.argv({"--trigger", "continuous", "--operations", "5"}), dir_.path(), 60).code, 0);
+  inject();
+  if (HasFatalFailure()) return;
+  daemon.start({"--rate", "50"});
+  Control c;
+  ASSERT_TRUE(c.connect(daemon.control())) << daemon.process.err();
+  json st;
+  ASSERT_TRUE(wait_until(
+      [&] {
+        st = c.result("status");
+        return st["persistence"].is_object() && !st["persistence"]["ok"].get<bool>();
+      },
+      10))
+      << st.dump() << daemon.process.err();
+  EXPECT_EQ(st["state"], "not_saving");
+  EXPECT_NE(st["persistence"]["error"].get<std::string>().find(expected_error()), std::string::npos)
+      << st["persistence"].dump();
+  EXPECT_EQ(st["operations"]["durable"], 5);
+  repair();
+  if (HasFatalFailure()) return;
+  ASSERT_TRUE(wait_until([&] { return durable(c) >= 10; }, 20)) << daemon.process.err();
+  daemon.process.signal(SIGTERM);
+  EXPECT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
+  std::int64_t saved = 0;
+  expect_consistent(state_, &saved);
+  EXPECT_GE(saved, 10);
+}
+
+INSTANTIATE_TEST_SUITE_P(Disk, DiskFaultAtStart,
+                         ::testing::Values(Case{"sim_full", Plant::sim, Fault::full},
+                                           Case{"sim_read_only", Plant::sim, Fault::read_only}),
+                         [](const ::testing::TestParamInfo<Case>& i) { return std::string(i.param.name); });
+
 int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);
   // Before any thread exists (unshare(CLONE_NEWNS) needs an unshared fs_struct): a private copy of the mount
