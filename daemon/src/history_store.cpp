@@ -214,11 +214,19 @@ bool HistoryStore::quarantine(const std::string& name, std::int64_t first_k, con
     pieces.back().text += encode_history_line(l.record);
     pieces.back().next = l.k + 1;
   }
+  // The new files first, the one that replaces the damaged file last (or the damaged file's removal): a crash
+  // in between leaves the damaged file whole, and the next start finds the new files' records repeated after
+  // it, which are duplicates and go the same way. No intact record is ever only in the quarantine copy.
   bool kept_name = false;
   for (const Piece& r : pieces) {
-    if (r.first == first_k) kept_name = true;
+    if (r.first == first_k) {
+      kept_name = true;
+      continue;
+    }
     if (!write_file_atomically(dir_, segment_name(r.first), r.text, fsync_, why)) return false;
   }
+  for (const Piece& r : pieces)
+    if (r.first == first_k && !write_file_atomically(dir_, segment_name(r.first), r.text, fsync_, why)) return false;
   if (!kept_name) {
     fs::remove(p, ec);
     if (fsync_ && !sync_directory(dir_, why)) return false;
@@ -281,13 +289,21 @@ bool HistoryStore::open(std::int64_t committed, int memory, std::deque<json>* re
 
   // Only a torn last line or one uncommitted record is what a crash leaves; a damaged line (unreadable, its
   // checksum wrong, out of order) anywhere is damage, and cutting the file there would delete every committed
-  // record after it: such a file is quarantined instead.
-  for (const Survey& s : surveyed) {
-    if (!s.damaged) continue;
+  // record after it: such a file is quarantined instead. One at a time, oldest first, surveyed again after
+  // each: a rewrite changes what the files after it repeat.
+  for (std::size_t round = 0;; ++round) {
+    const auto damaged = std::find_if(surveyed.begin(), surveyed.end(), [](const Survey& s) { return s.damaged; });
+    if (damaged == surveyed.end()) break;
+    if (round > 4 * surveyed.size() + 16)
+      return *why = "history: " + damaged->name + " is still damaged after its quarantine", false;
     std::string text;
-    if (!read_whole(fs::path(dir_) / s.name, &text, why)) return false;
-    if (!quarantine(s.name, first_of(s.name), scan_history_segment(text, first_of(s.name), s.floor), notes, why))
+    const std::string name = damaged->name;
+    if (!read_whole(fs::path(dir_) / name, &text, why)) return false;
+    if (!quarantine(name, first_of(name), scan_history_segment(text, first_of(name), damaged->floor), notes, why))
       return false;
+    surveyed.clear();
+    runs.clear();
+    if (!survey(dir_, segments(), &surveyed, &runs, &stored, why)) return false;
   }
   // Operations the history should hold and does not: a segment lost, or records quarantined.
   for (std::size_t k = 1; k < runs.size(); ++k)

@@ -211,3 +211,30 @@ TEST(DirectoryLock, HoldsTheDirectoryAndNoticesARecreatedPath) {
   EXPECT_FALSE(h.append(1, rec(1), &why));
   EXPECT_TRUE(h.segments().empty());
 }
+
+TEST(HistoryIntegrity, AQuarantineInterruptedByACrashLosesNothingOnTheNextStart) {
+  // The crash came after the quarantine wrote the new segment of records 11..20 and before it replaced the
+  // damaged file: that file is still whole, and the new segment repeats its records.
+  TempDir d;
+  const fs::path dir = d / "history";
+  make_history(dir, 20);
+  const fs::path segment = dir / "000000000001.jsonl";
+  std::string text = read_text(segment);
+  text[text.find("\"k\":10") + 5] = '7';  // 10 -> 17: its checksum no longer matches
+  write_text(segment, text);
+  std::string piece;
+  for (std::int64_t k = 11; k <= 20; ++k) piece += encode_history_line(rec(k));
+  write_text(dir / "000000000011.jsonl", piece);
+
+  HistoryStore h(dir.string(), 100, 100, false);
+  std::deque<json> recent;
+  std::vector<std::string> notes;
+  std::string why;
+  ASSERT_TRUE(h.open(20, 100, &recent, &notes, &why)) << why;
+  std::vector<std::int64_t> ks;
+  for (const auto& r : recent) ks.push_back(r["k"].get<std::int64_t>());
+  std::vector<std::int64_t> expected{1, 2, 3, 4, 5, 6, 7, 8, 9};
+  for (std::int64_t k = 11; k <= 20; ++k) expected.push_back(k);
+  EXPECT_EQ(ks, expected) << joined(notes);
+  EXPECT_EQ(h.segments(), (std::vector<std::string>{"000000000001.jsonl", "000000000011.jsonl"}));
+}
