@@ -25,6 +25,16 @@ std::vector<std::int64_t> ids(const std::vector<json>& h) {
   return k;
 }
 
+// "FILE:LINE:COLUMN" of the first line of `file` that contains `what`, COLUMN that of its first non-blank.
+std::string position_of(const std::string& file, const std::string& what) {
+  std::istringstream in(read_text(file));
+  int n = 0;
+  for (std::string line; std::getline(in, line);)
+    if (++n, line.find(what) != std::string::npos)
+      return file + ":" + std::to_string(n) + ":" + std::to_string(line.find_first_not_of(' ') + 1);
+  return file + ": '" + what + "' not found";
+}
+
 std::size_t count(const std::string& text, const std::string& what) {
   std::size_t n = 0;
   for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
@@ -223,23 +233,24 @@ TEST(Hardening, CheckRefusesWhatTheStartRefusesWithFileAndLine) {
     std::vector<std::pair<std::string, std::string>> replace;
     std::vector<std::string> args;
     std::string expected;  // in stderr
+    std::string at;        // the text of the line the error is at ("": no file position)
   };
   const std::string longer(120, 'x');
   const std::vector<Case> cases{
       {"open.yaml", {{"# socket: /run/r2rd/control.sock", "socket: " + (d / "open" / "c.sock").string()}},
        {"--state-dir", (d / "state").string()},
-       "open.yaml:21:5: daemon.control.socket: the socket's directory"},
+       "daemon.control.socket: the socket's directory", "socket: " + (d / "open").string()},
       {"long.yaml", {}, {"--state-dir", (d / "state").string(), "--socket", (d / longer).string()},
-       "command line: daemon.control.socket: the path is"},
+       "command line: daemon.control.socket: the path is", ""},
       {"file.yaml", {{"# state_dir: /var/lib/r2rd", "state_dir: " + (d / "a-file").string()}},
        {"--socket", (d / "c.sock").string()},
-       "file.yaml:19:3: daemon.state_dir: " + (d / "a-file").string() + " exists and is not a directory"},
+       "daemon.state_dir: " + (d / "a-file").string() + " exists and is not a directory", "state_dir: "},
       {"empty-dir.yaml", {{"# state_dir: /var/lib/r2rd", "state_dir: \"\""}},
        {"--socket", (d / "c.sock").string()},
-       "empty-dir.yaml:19:"},
+       "daemon.state_dir: must not be empty", "state_dir: "},
       {"same.yaml", {}, {"--state-dir", (d / "state").string(), "--plant", "socket", "--socket",
                          (d / "one.sock").string(), "--driver-socket", (d / "one.sock").string()},
-       "daemon.driver.socket: the same path as the control socket"},
+       "daemon.driver.socket: the same path as the control socket", ""},
   };
   for (const Case& k : cases) {
     const std::string config = test_config(d, k.replace, k.name);
@@ -249,7 +260,8 @@ TEST(Hardening, CheckRefusesWhatTheStartRefusesWithFileAndLine) {
       if (check) argv.push_back("--check");
       const Finished r = run(argv, d.path(), 30);
       EXPECT_EQ(r.code, 2) << k.name << (check ? " --check" : "") << "\n" << r.out << r.err;
-      EXPECT_NE(r.err.find(k.expected), std::string::npos) << k.name << "\n" << r.err;
+      const std::string expected = k.at.empty() ? k.expected : position_of(config, k.at) + ": " + k.expected;
+      EXPECT_NE(r.err.find(expected), std::string::npos) << expected << "\n" << r.err;
     }
   }
 }
