@@ -137,3 +137,64 @@ TEST(ReadingModel, ItsReadingDoesNotDependOnAStrategysTheta) {
 }  // namespace
 }  // namespace r2r
 
+
+namespace r2r {
+namespace {
+
+// A coil held open whose iron saturates by a law of another form than §3's: i = λ (θ8 + θ5 h(λ/θ6)). With
+// h(x) = 1/(1 − x) it is the model's own law; with h(x) = 1/sqrt(1 − x²) (a test plant that neither the model
+// nor the simulator offers) the fit cannot explain the current. RK4 at 0.1 µs, the current sampled at 100 kHz,
+// a constant 8 V from rest.
+struct HeldOpenCoil {
+  std::vector<double> u, i;
+};
+HeldOpenCoil held_open_coil(double (*h)(double)) {
+  const Theta th = theta_of(Rho::nominal());
+  const double R = th(7);
+  auto current = [&](double lambda) { return lambda * (th(8) + th(5) * h(lambda / th(6))); };
+  HeldOpenCoil c;
+  const int samples = 800, sub = 100;
+  const double dt = 1e-5 / sub;
+  double lambda = 0.0;
+  for (int k = 0; k < samples; ++k) {
+    c.u.push_back(8.0);
+    c.i.push_back(current(lambda));
+    for (int s = 0; s < sub; ++s) {
+      auto f = [&](double l) { return 8.0 - R * current(l); };
+      const double k1 = f(lambda), k2 = f(lambda + 0.5 * dt * k1), k3 = f(lambda + 0.5 * dt * k2),
+                   k4 = f(lambda + dt * k3);
+      lambda += dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4);
+    }
+  }
+  return c;
+}
+
+TEST(ReadingModel, OnAnIronOfAnotherSaturationLawTheHeldOpenFitCannotTellAndTheClosedReadingShiftsBy) {
+  // What the held-open segment can and cannot see. On the model's own law the fit is exact (θ8 within 0.1 %).
+  // On an iron saturating as 1/sqrt(1 − x²) it fits just as well (the two laws differ little below half of
+  // saturation), so its residual cannot flag it; the reading of a closed armature at the hold flux (0.84 θ6)
+  // extrapolates the fitted law and shifts by the amount printed, which must stay below the closed threshold of
+  // 0.1 of the stroke for the verdict to hold. docs/strategies.md, "The armature reading".
+  const Theta nominal = theta_of(Rho::nominal());
+  const double R = nominal(7);
+  ReadingModel own(nominal), other(nominal);
+  const HeldOpenCoil a = held_open_coil([](double x) { return 1.0 / (1.0 - x); });
+  const HeldOpenCoil b = held_open_coil([](double x) { return 1.0 / std::sqrt(1.0 - x * x); });
+  ASSERT_TRUE(own.identify(a.u, a.i, R, 1e5));
+  EXPECT_TRUE(own.trusted()) << "residual " << own.residual_rms() << " A";
+  EXPECT_NEAR(own.theta()(8) / nominal(8), 1.0, 1e-3);
+  ASSERT_TRUE(other.identify(b.u, b.i, R, 1e5));
+  // The closed armature of that iron at the hold flux, read through the fitted model.
+  const double lambda = 0.84 * nominal(6);
+  const double i = lambda * (nominal(9) + nominal(5) / std::sqrt(1.0 - 0.84 * 0.84));
+  const Theta& m = other.theta();
+  const double x1 = i / lambda - m(5) / (1.0 - lambda / m(6));
+  const double gap = (x1 - m(9)) / (m(8) - m(9));
+  std::printf("another saturation law: held-open residual %.2e A, a closed armature read at gap %.3f of the stroke\n",
+              other.residual_rms(), gap);
+  RecordProperty("closed_gap_read_other_law", std::to_string(gap));
+  EXPECT_LT(std::abs(gap), ClosedDetectorOptions{}.closed_fraction);
+}
+
+}  // namespace
+}  // namespace r2r
