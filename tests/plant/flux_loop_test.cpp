@@ -170,7 +170,10 @@ TEST_P(FluxActuation, WithoutGainsItIsVoltageActuationBitForBit) {
     EXPECT_TRUE(same_bits(v.trace.z, f.trace.z)) << "effects " << effects;
     EXPECT_TRUE(same_bits(v.trace.i, f.trace.i)) << "effects " << effects;
     EXPECT_TRUE(same_bits(v.capture.i, f.capture.i)) << "effects " << effects;
-    EXPECT_TRUE(same_bits(v.profile.u, f.capture.u)) << "effects " << effects;
+    // The capture's voltage is what the coil received: the voltage run's applied voltage (the profile itself on
+    // the plain plant; less the 0.3 V drop in the direction of the current with effects).
+    EXPECT_TRUE(same_bits(v.trace.u, f.capture.u)) << "effects " << effects;
+    EXPECT_EQ(same_bits(v.profile.u, f.capture.u), !effects) << "effects " << effects;
     if (!effects) {
       EXPECT_EQ(v.capture.R_hat, f.capture.R_hat);
     } else {

@@ -23,8 +23,9 @@ struct Capture {
   bool closed = false;          // held closed at t_f
   bool pull_in_applied = false; // the pull-in guarantee ran
   bool failure = false;         // still not closed after the pull-in phase (a simulator knows; a driver cannot)
-  // Flux actuation: the voltage the driver's loop commanded over [t_k, t_k+1), V, and how many of those samples
-  // hit a supply rail. Empty (and 0) in voltage actuation, where the command is the profile itself.
+  // Flux actuation: the voltage the coil received over [t_k, t_k+1) (its mean: the loop's command after the
+  // driver's gain, drop, lag and rails), V, and how many of the loop's commands hit a supply rail. Empty (and 0) in
+  // voltage actuation, where the command is the profile itself.
   std::vector<double> u;
   int clipped = 0;
 };
@@ -54,7 +55,7 @@ class Plant {
   virtual double power_up_resistance() = 0;
   // Plays u (held over [t_k, t_k+1)) and fills `out`. `operation` keys the noise streams and tags the capture.
   virtual PlantFault execute(std::span<const double> u, std::int64_t operation, Capture* out) = 0;
-  // Flux actuation: the driver tracks `ref` with its loop and reports what it commanded in Capture::u. A plant
+  // Flux actuation: the driver tracks `ref` with its loop and reports the voltage it applied in Capture::u. A plant
   // whose driver cannot track flux returns a fault.
   virtual PlantFault execute(const FluxReference& ref, std::int64_t operation, Capture* out) {
     (void)ref, (void)operation, (void)out;

@@ -79,15 +79,18 @@ void SimulatedRelay::play_with(std::span<const double> u, const FluxReference* f
       double u_cmd = u[s];
       if (flux != nullptr) {
         trace_.lambda_hat[s] = flux_loop_.lambda_hat();
-        u_cmd = out->u[s] = flux_loop_.command(u[s], flux->x3_ref[s]);
+        u_cmd = flux_loop_.command(u[s], flux->x3_ref[s]);
       }
       const AppliedVoltage a = driver_.apply(u_cmd, i_before, t_k, dt);
+      // The capture carries the voltage the coil received over the interval (the driver's gain, drop, lag and
+      // rails included): what a flux driver measures at its output, and what the reading and the strategy use.
+      if (flux != nullptr) out->u[s] = interval_mean(a, t_k, dt);
       const double u_now = a.at(t_k);
       const double i_after = eddy ? mc.coil_current(y[0], y[2], u_now) : i_m;
       trace_.i[s] = i_after;
       trace_.u[s] = u_now;
       out->i[s] = sensor_.sample(i_before, i_after, noise);
-      if (flux != nullptr) flux_loop_.advance(interval_mean(a, t_k, dt), out->i[s]);
+      if (flux != nullptr) flux_loop_.advance(out->u[s], out->i[s]);
       const double t_next = timeline_.t(k + 1);
       hi.integrate_interval(t_next, a, false, &trace_);
       u_end = a.at(t_next);
