@@ -38,6 +38,7 @@ daemon:
     heartbeat_interval: 1.0  # s, announced to the driver (it sends heartbeats when idle)
     pull_in: always        # ask the driver for the rated-voltage pulse after every window | never
     max_unacked: 4         # captures a driver may hold unacknowledged
+    max_impact_speed: 10.0 # m/s: a measured impact speed beyond this (or negative) is not physics: rejected
     # user: r2r-driver                # the driver's peer must be this user (default: the daemon's own) ...
     # group: r2r                      # ... or in this group (default: the sockets' group, daemon.control.group)
   adaptation:

@@ -9,7 +9,7 @@ pkg_check_modules(MICROHTTPD REQUIRED IMPORTED_TARGET libmicrohttpd)
 
 # The driver protocol (docs/driver-protocol.md): framing, CRC, message codecs. Shared by r2rd, the fake driver
 # and the tests; no threads, no logging, no allocation after the buffers are sized.
-add_library(r2rd_protocol STATIC src/crc32.cpp src/driver_protocol.cpp src/frame_io.cpp)
+add_library(r2rd_protocol STATIC src/crc32.cpp src/driver_protocol.cpp src/frame_io.cpp src/printable.cpp)
 target_include_directories(r2rd_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(r2rd_protocol PUBLIC r2r::r2r PRIVATE r2r_warnings ZLIB::ZLIB)
 

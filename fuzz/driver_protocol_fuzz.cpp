@@ -81,7 +81,11 @@ void decode_frame(Buffers& b, const proto::Frame& f) {
       R2R_FUZZ_CHECK(r.version == m.version && r.max_unacked == m.max_unacked && same(r.f_s, m.f_s) &&
                          r.samples == m.samples && r.flags == m.flags && r.last_durable == m.last_durable &&
                          same(r.capture_timeout, m.capture_timeout) &&
-                         same(r.heartbeat_interval, m.heartbeat_interval) && r.name == m.name,
+                         same(r.heartbeat_interval, m.heartbeat_interval) && r.name == m.name &&
+                         same(r.limits.u_min, m.limits.u_min) && same(r.limits.u_max, m.limits.u_max) &&
+                         same(r.limits.pull_in_voltage, m.limits.pull_in_voltage) &&
+                         same(r.limits.pull_in_duration, m.limits.pull_in_duration) &&
+                         same(r.limits.max_impact_speed, m.limits.max_impact_speed),
                      "welcome round trip");
       return;
     }

@@ -46,6 +46,10 @@ int main(int argc, char** argv) {
   const Bytes hello = copy(w.hello({proto::kVersion, proto::kHasImpactSensor | proto::kSensesClosed, 68.5,
                                     "r2r-fake-driver 0.1.0"}));
   const Bytes welcome = copy(w.welcome({proto::kVersion, 4, 100e3, 16, 41, 1.0, 1.0, "r2rd 0.1.0"}));
+  proto::Welcome with_limits{proto::kVersion, 4, 100e3, 16, 41, 1.0, 1.0, "r2rd 0.1.0"};
+  with_limits.flags = proto::kPullInFollows | proto::kWelcomeLimits;
+  with_limits.limits = {-30.0, 30.0, 30.0, 10e-3, 10.0};
+  const Bytes welcome_limits = copy(w.welcome(with_limits));
   const Bytes request = copy(w.profile_request());
   const Bytes profile = copy(w.profile({42, 100e3, 16, crc}, u));
   const Bytes pull_in = copy(w.pull_in({42, 30.0, 10e-3}));
@@ -75,6 +79,7 @@ int main(int argc, char** argv) {
   const std::vector<Seed> seeds = {
       {"hello", with_mode(1, {hello})},
       {"welcome", with_mode(1, {welcome})},
+      {"welcome_limits", with_mode(1, {welcome_limits})},
       {"profile_request", with_mode(1, {request})},
       {"profile", with_mode(1, {profile})},
       {"pull_in", with_mode(1, {pull_in})},

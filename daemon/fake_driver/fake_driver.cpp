@@ -252,7 +252,7 @@ FakeDriver::Session FakeDriver::session() {
   proto::Hello hello;
   hello.version = o_.protocol_version;
   hello.flags = proto::kSensesClosed | (config_.plant.sensor.impact_sensor ? proto::kHasImpactSensor : 0u) |
-                (o_.voltage_only ? 0u : proto::kTracksFlux);
+                (o_.voltage_only ? 0u : proto::kTracksFlux) | proto::kReadsLimits;
   hello.power_up_R_hat = relay_.power_up_resistance();
   hello.name = kName;
   // A daemon that refuses the connection (busy) says why and closes at once: read that even if the hello
@@ -292,6 +292,9 @@ FakeDriver::Session FakeDriver::session() {
   capture_timeout_ = w.capture_timeout;
   heartbeat_interval_ = w.heartbeat_interval;
   log("welcome from '" + std::string(w.name) + "', last durable operation " + std::to_string(w.last_durable));
+  if ((w.flags & proto::kWelcomeLimits) != 0)
+    log("rails " + std::to_string(w.limits.u_min) + " .. " + std::to_string(w.limits.u_max) + " V, pull-in " +
+        ((w.flags & proto::kPullInFollows) != 0 ? "after every profile" : "never asked"));
 
   // Captures the daemon has not acknowledged are sent again, in order: it stores them once (by id).
   for (const Kept& k : std::vector<Kept>(unacked_.begin(), unacked_.end())) {

@@ -424,7 +424,8 @@ int run_daemon(const DaemonArgs& args) {
   if (options.plant == PlantKind::sim)
     executor = std::make_unique<SimExecutor>(*shared, settings, samples, std::move(sim));
   else
-    executor = std::make_unique<DriverExecutor>(*shared, settings, samples, driver_fd, args.config_path);
+    executor = std::make_unique<DriverExecutor>(*shared, settings, samples, driver_fd, args.config_path,
+                                                make_driver_limits(*config, options));
 
   std::thread worker_thread([&worker, &options] {
     if (options.realtime) prefault_stack(256 * 1024);

@@ -38,7 +38,8 @@ const std::vector<std::string> kControl{"socket",          "group",       "mode"
                                         "max_subscribers", "max_pending", "event_queue", "idle_timeout"};
 const std::vector<std::string> kSim{"trigger", "rate"};
 const std::vector<std::string> kDriver{"socket", "capture_timeout", "idle_timeout", "heartbeat_interval",
-                                       "pull_in", "max_unacked", "user",         "group"};
+                                       "pull_in", "max_unacked", "user",         "group",
+                                       "max_impact_speed"};
 const std::vector<std::string> kAdaptation{"budget"};
 const std::vector<std::string> kSafety{"max_consecutive_failures", "R_hat_factor", "stop_timeout"};
 const std::vector<std::string> kHistory{"segment_operations", "keep_segments", "memory"};
@@ -160,6 +161,8 @@ std::string DaemonOptions::validate() const {
   need(heartbeat_interval > 0.0 && heartbeat_interval < driver_idle_timeout, "driver.heartbeat_interval",
        "must be > 0 and below driver.idle_timeout");
   need(max_unacked >= 1 && max_unacked <= 64, "driver.max_unacked", "must be in 1 .. 64");
+  need(std::isfinite(max_impact_speed) && max_impact_speed > 0.0 && max_impact_speed <= 1000.0,
+       "driver.max_impact_speed", "must be in (0, 1000] m/s");
   need(std::isfinite(budget) && budget > 0.0 && budget <= 3600.0, "adaptation.budget", "must be in (0, 3600] s");
   need(max_consecutive_failures >= 1, "safety.max_consecutive_failures", "must be at least 1");
   need(R_hat_factor > 1.0 && R_hat_factor <= 1000.0, "safety.R_hat_factor", "must be in (1, 1000]");
@@ -244,6 +247,7 @@ DaemonOptionsLoad load_daemon_options(const Config& config) {
     if (drv.read_choice("pull_in", {"always", "never"}, &s))
       o.pull_in = s == "always" ? PullInRequest::always : PullInRequest::never;
     drv.read("max_unacked", &o.max_unacked);
+    drv.read("max_impact_speed", &o.max_impact_speed);
     drv.read("user", &o.driver_user);
     drv.read("group", &o.driver_group);
 

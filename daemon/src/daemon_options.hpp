@@ -53,6 +53,7 @@ struct DaemonOptions {
   double heartbeat_interval = 1.0;      // s, announced to the driver
   PullInRequest pull_in = PullInRequest::always;
   int max_unacked = 4;                  // captures a driver may hold unacknowledged
+  double max_impact_speed = 10.0;       // m/s: a measured v_c beyond this is not physics (the capture is rejected)
   std::string driver_user;              // the driver's peer may be this user ("" : the daemon's own) ...
   std::string driver_group;             // ... or a member of this group ("" : the sockets' group)
 

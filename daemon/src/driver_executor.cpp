@@ -9,6 +9,9 @@
 #include <cmath>
 #include <cstring>
 
+#include "daemon_options.hpp"
+#include "printable.hpp"
+#include "r2r/config/config.hpp"
 #include "unix_socket.hpp"
 
 namespace r2r::daemon {
@@ -24,13 +27,32 @@ constexpr const char* kName = "r2rd " R2R_VERSION_STRING;
 // Refused peers are logged at most once per this interval (with the count of those refused in between): a
 // peer that connects in a loop cannot flood the journal.
 constexpr std::int64_t kRefusalReportMs = 10'000;
+// An applied voltage is the loop's command, clipped to the rails it was told: within them up to rounding.
+constexpr double kRailSlack = 1e-9;
+// A driver's name as logged and quoted (sanitised: no terminal escapes from a peer reach the journal).
+using PeerText = Printable<160>;
 }  // namespace
 
+bool strategy_needs_impact_sensor(const std::string& id) { return id == "r2r_dm"; }
+
+DriverLimits make_driver_limits(const Config& config, const DaemonOptions& options) {
+  DriverLimits l;
+  l.u_min = config.supply.u_min;
+  l.u_max = config.supply.u_max;
+  l.max_impact_speed = options.max_impact_speed;
+  l.R_nominal = config.device.resolve().R;
+  l.R_hat_factor = options.R_hat_factor;
+  l.needs_impact_sensor = strategy_needs_impact_sensor(config.strategy.id);
+  l.strategy_id = config.strategy.id;
+  return l;
+}
+
 DriverExecutor::DriverExecutor(Shared& shared, const ExecutorSettings& settings, int samples, int listen_fd,
-                               std::string config_path)
+                               std::string config_path, DriverLimits limits)
     : Executor(shared, settings, samples),
       listen_fd_(listen_fd),
       config_path_(std::move(config_path)),
+      limits_(std::move(limits)),
       writer_(static_cast<std::size_t>(samples)) {}
 
 DriverExecutor::~DriverExecutor() {
@@ -117,6 +139,17 @@ void DriverExecutor::disconnect(const char* why) {
   shared_.driver_connected.store(false);
 }
 
+bool DriverExecutor::refuse_hello(proto::FaultCode code, const char* m) {
+  report(PlantEvent::Kind::error, 0, "%s", m);
+  send(writer_.fault({code, 0, m}));
+  if (fd_ >= 0) {
+    ::close(fd_);
+    fd_ = -1;
+    reader_.clear();
+  }
+  return false;
+}
+
 bool DriverExecutor::on_hello(const proto::Frame& f) {
   proto::Hello h;
   if (!proto::decode(f.payload, &h)) {
@@ -137,28 +170,47 @@ bool DriverExecutor::on_hello(const proto::Frame& f) {
     }
     return false;
   }
+  const PeerText name(h.name.substr(0, 120));
+  char m[900];
+  // A power-up R̂ is a measurement or NaN ("not measured"); anything else would become θ7 of the first profile.
+  const double R0 = h.power_up_R_hat, factor = limits_.R_hat_factor, Rn = limits_.R_nominal;
+  if (!std::isnan(R0) && !(std::isfinite(R0) && R0 > 0.0)) {
+    std::snprintf(m, sizeof m,
+                  "driver '%s' sent a power-up R_hat of %g ohm, which is not a resistance (send NaN when not "
+                  "measured)", name.c_str(), R0);
+    return refuse_hello(proto::FaultCode::implausible, m);
+  }
+  if (!std::isnan(R0) && Rn > 0.0 && !(R0 >= Rn / factor && R0 <= Rn * factor)) {
+    std::snprintf(m, sizeof m,
+                  "driver '%s' sent a power-up R_hat of %.6g ohm, outside the plausible %.6g .. %.6g ohm "
+                  "(daemon.safety.R_hat_factor %g around the configured device's R %.6g ohm in %.200s)",
+                  name.c_str(), R0, Rn / factor, Rn * factor, factor, Rn, config_path_.c_str());
+    return refuse_hello(proto::FaultCode::implausible, m);
+  }
   if (settings_.flux_actuation && (h.flags & proto::kTracksFlux) == 0) {
     // Refused with the reason, before anything is served: a voltage-only driver would play the feedforward
-    // alone, without the loop the profile was computed for.
-    char m[600];
-    // The config file and key first: a log line is cut at 240 characters.
+    // alone, without the loop the profile was computed for. The config file and key first: a log line is cut
+    // at 240 characters.
     std::snprintf(m, sizeof m,
-                  "%.300s: actuation: flux needs a driver that tracks a flux reference, and driver '%.*s' cannot (its "
+                  "%.300s: actuation: flux needs a driver that tracks a flux reference, and driver '%.80s' cannot (its "
                   "hello lacks the tracks_flux flag): attach a driver with a flux loop, or set actuation: voltage",
-                  config_path_.c_str(), static_cast<int>(std::min<std::size_t>(h.name.size(), 80)), h.name.data());
-    report(PlantEvent::Kind::error, 0, "%s", m);
-    send(writer_.fault({proto::FaultCode::capability, 0, m}));
-    if (fd_ >= 0) {
-      ::close(fd_);
-      fd_ = -1;
-      reader_.clear();
-    }
-    return false;
+                  config_path_.c_str(), name.c_str());
+    return refuse_hello(proto::FaultCode::capability, m);
+  }
+  if (limits_.needs_impact_sensor && (h.flags & proto::kHasImpactSensor) == 0) {
+    // Its cost is the measured impact speed: without a sensor every update would fail and θ̂ stay nominal.
+    std::snprintf(m, sizeof m,
+                  "%.300s: strategy.id: %.40s needs a measured impact speed, and driver '%.80s' has no impact sensor "
+                  "(its hello lacks the impact-sensor flag): attach a driver with one, or choose another strategy "
+                  "(nelder_mead needs only the current)",
+                  config_path_.c_str(), limits_.strategy_id.c_str(), name.c_str());
+    return refuse_hello(proto::FaultCode::capability, m);
   }
   hello_done_ = true;
+  limits_told_ = (h.flags & proto::kReadsLimits) != 0;
   shared_.driver_connected.store(true);
-  report(PlantEvent::Kind::connected, 0, "driver '%.*s' attached (power-up R_hat %.6g ohm)",
-         static_cast<int>(std::min<std::size_t>(h.name.size(), 120)), h.name.data(), h.power_up_R_hat);
+  report(PlantEvent::Kind::connected, 0, "driver '%s' attached (power-up R_hat %.6g ohm)", name.c_str(),
+         h.power_up_R_hat);
   if (std::isfinite(h.power_up_R_hat) && h.power_up_R_hat > 0.0) {
     ExecutorMessage m;
     m.kind = ExecutorMessage::Kind::power_up_resistance;
@@ -179,7 +231,17 @@ void DriverExecutor::try_welcome() {
   w.max_unacked = static_cast<std::uint32_t>(settings_.max_unacked);
   w.f_s = settings_.f_s;
   w.samples = static_cast<std::uint32_t>(samples_);
-  w.flags = settings_.flux_actuation ? proto::kFluxActuation : 0u;
+  w.flags = (settings_.flux_actuation ? proto::kFluxActuation : 0u) |
+            (settings_.pull_in_always ? proto::kPullInFollows : 0u);
+  if (limits_told_) {
+    // Only to a driver that said it reads them: an older one checks that the welcome ends after the name.
+    w.flags |= proto::kWelcomeLimits;
+    w.limits.u_min = limits_.u_min;
+    w.limits.u_max = limits_.u_max;
+    w.limits.pull_in_voltage = settings_.pull_in_voltage;
+    w.limits.pull_in_duration = settings_.pull_in_duration;
+    w.limits.max_impact_speed = limits_.max_impact_speed;
+  }
   w.last_durable = shared_.last_durable.load();
   w.capture_timeout = settings_.capture_timeout;
   w.heartbeat_interval = settings_.heartbeat_interval;
@@ -242,6 +304,28 @@ bool DriverExecutor::take_capture(const proto::CaptureHeader& h, std::span<const
     std::snprintf(m, sizeof m, "capture sampled at %.9g Hz, the profile at %.9g Hz", h.f_s, settings_.f_s);
     return why->set(m), false;
   }
+  if (h.clipped > h.samples) {
+    std::snprintf(m, sizeof m, "clipped counts %u samples of a window of %u", h.clipped, h.samples);
+    return why->set(m), false;
+  }
+  if ((h.flags & proto::kImpactMeasured) != 0) {
+    // NaN: no impact. Otherwise a speed: finite, not negative, below the configured bound; the largest is at
+    // least the first.
+    const double vmax = limits_.max_impact_speed;
+    for (const double v : {h.v_c, h.v_c_first})
+      if (!std::isnan(v) && !(v >= 0.0 && v <= vmax)) {
+        std::snprintf(m, sizeof m,
+                      "impact speed %s = %g m/s is not physics: a measured speed is NaN (no impact) or in 0 .. %g "
+                      "m/s (daemon.driver.max_impact_speed)",
+                      v == h.v_c ? "v_c" : "v_c_first", v, vmax);
+        return why->set(m), false;
+      }
+    if (!std::isnan(h.v_c_first) && !(h.v_c >= h.v_c_first)) {
+      std::snprintf(m, sizeof m, "v_c = %g m/s is the largest impact speed, below v_c_first = %g m/s", h.v_c,
+                    h.v_c_first);
+      return why->set(m), false;
+    }
+  }
   if (flux_served && applied.empty())
     return why->set("the capture of a flux profile must carry the voltage the driver applied (capture flag bit 6)"),
            false;
@@ -254,10 +338,15 @@ bool DriverExecutor::take_capture(const proto::CaptureHeader& h, std::span<const
     }
   // Flux actuation: what the loop applied (within the capacity reserved for it: no allocation here).
   c.u.resize(applied.size() / 8);
+  const double rail_scale = std::max({1.0, std::fabs(limits_.u_min), std::fabs(limits_.u_max)});
   proto::decode_samples(applied, c.u.data());
   for (std::size_t k = 0; k < c.u.size(); ++k)
     if (!std::isfinite(c.u[k])) {
       std::snprintf(m, sizeof m, "non-finite applied voltage at sample %zu", k);
+      return why->set(m), false;
+    } else if (c.u[k] < limits_.u_min - kRailSlack * rail_scale || c.u[k] > limits_.u_max + kRailSlack * rail_scale) {
+      std::snprintf(m, sizeof m, "applied voltage %g V at sample %zu is outside the supply rails %g .. %g V", c.u[k],
+                    k, limits_.u_min, limits_.u_max);
       return why->set(m), false;
     }
   c.clipped = static_cast<int>(std::min<std::uint32_t>(h.clipped, static_cast<std::uint32_t>(samples_)));
@@ -303,6 +392,15 @@ bool DriverExecutor::on_capture(const proto::Frame& f) {
   }
   const std::int64_t op = h.operation;
   const std::int64_t durable = shared_.last_durable.load();
+  if (op < 1) {
+    // No operation has such an id: it is not "already durable", whatever last_durable is.
+    char m[120];
+    std::snprintf(m, sizeof m, "operation %lld does not exist: operation ids start at 1", static_cast<long long>(op));
+    FixedText why;
+    why.set(m);
+    reject(op, why);
+    return fd_ >= 0;
+  }
   if (op <= durable) {
     report(PlantEvent::Kind::info, op, "duplicate capture of operation %lld (already durable): acknowledged again",
            static_cast<long long>(op));
@@ -465,9 +563,9 @@ bool DriverExecutor::handle(const proto::Frame& f) {
     case proto::Type::fault: {
       proto::Fault fa;
       if (!proto::decode(f.payload, &fa)) fa.message = "(malformed fault)";
-      report(PlantEvent::Kind::driver_fault, fa.operation, "driver fault %u (operation %lld): %.*s",
+      report(PlantEvent::Kind::driver_fault, fa.operation, "driver fault %u (operation %lld): %s",
              static_cast<unsigned>(fa.code), static_cast<long long>(fa.operation),
-             static_cast<int>(std::min<std::size_t>(fa.message.size(), 160)), fa.message.data());
+             PeerText(fa.message.substr(0, 160)).c_str());
       if (in_flight_ != nullptr && fa.operation == in_flight_->operation) {
         keep_for_retry(in_flight_);
         in_flight_ = nullptr;

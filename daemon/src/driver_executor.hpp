@@ -14,14 +14,34 @@
 #include "executor.hpp"
 #include "frame_io.hpp"
 
+namespace r2r {
+struct Config;
+}
+
 namespace r2r::daemon {
+
+struct DaemonOptions;
+
+// What the driver side checks a driver's values and capabilities against (docs/driver-protocol.md, "What r2rd
+// checks"), taken from the config at start.
+struct DriverLimits {
+  double u_min = -30.0, u_max = 30.0;  // V, `supply`: the rails told in the welcome; applied voltages within them
+  double max_impact_speed = 10.0;      // m/s, daemon.driver.max_impact_speed
+  double R_nominal = 0.0;              // Ω, the configured device's R (the power-up R̂ must be near it)
+  double R_hat_factor = 2.0;           // daemon.safety.R_hat_factor: how near
+  bool needs_impact_sensor = false;    // the strategy reads v_c (r2r_dm): a driver without a sensor is refused
+  std::string strategy_id;             // named in that refusal
+};
+DriverLimits make_driver_limits(const Config& config, const DaemonOptions& options);
+// Whether strategy `id` cannot work without a measured impact speed (it is its cost: R2R-DM).
+bool strategy_needs_impact_sensor(const std::string& id);
 
 class DriverExecutor final : public Executor {
  public:
   // `listen_fd`: a bound, listening, non-blocking AF_UNIX stream socket (owned from now on); `config_path`
   // names the config file in what a refused driver is told.
   DriverExecutor(Shared& shared, const ExecutorSettings& settings, int samples, int listen_fd,
-                 std::string config_path);
+                 std::string config_path, DriverLimits limits = {});
   ~DriverExecutor() override;
   void run() override;
 
@@ -48,9 +68,13 @@ class DriverExecutor final : public Executor {
   void reject(std::int64_t operation, const FixedText& why);
   void accepted(OpSlot* slot);
   bool stopping_done(std::int64_t now_ms) const;
+  // Refuses the hello with `code` and message `m` (logged as a plant error) and closes: false.
+  bool refuse_hello(proto::FaultCode code, const char* m);
 
   int listen_fd_;
   const std::string config_path_;
+  const DriverLimits limits_;
+  bool limits_told_ = false;  // this connection's hello asked for the welcome's limits
   int fd_ = -1;
   proto::FrameReader reader_;
   proto::FrameWriter writer_;

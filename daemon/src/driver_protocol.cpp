@@ -46,6 +46,7 @@ const char* to_string(FaultCode c) {
     case FaultCode::unexpected: return "unexpected";
     case FaultCode::refused: return "refused";
     case FaultCode::capability: return "capability";
+    case FaultCode::implausible: return "implausible";
     case FaultCode::driver: return "driver";
   }
   return "unknown";
@@ -146,6 +147,13 @@ std::span<const std::uint8_t> FrameWriter::welcome(const Welcome& m) {
   f64(m.capture_timeout);
   f64(m.heartbeat_interval);
   text(m.name);
+  if ((m.flags & kWelcomeLimits) != 0) {
+    f64(m.limits.u_min);
+    f64(m.limits.u_max);
+    f64(m.limits.pull_in_voltage);
+    f64(m.limits.pull_in_duration);
+    f64(m.limits.max_impact_speed);
+  }
   return finish();
 }
 
@@ -305,6 +313,14 @@ bool decode(std::span<const std::uint8_t> p, Welcome* out) {
   out->capture_timeout = r.f64();
   out->heartbeat_interval = r.f64();
   out->name = r.text();
+  out->limits = {};
+  if ((out->flags & kWelcomeLimits) != 0) {
+    out->limits.u_min = r.f64();
+    out->limits.u_max = r.f64();
+    out->limits.pull_in_voltage = r.f64();
+    out->limits.pull_in_duration = r.f64();
+    out->limits.max_impact_speed = r.f64();
+  }
   return r.ok() && r.at_end();
 }
 

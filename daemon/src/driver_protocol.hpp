@@ -48,9 +48,12 @@ inline constexpr std::uint32_t kAppliedVoltage = 1u << 6;  // u[n] follows i[n]:
 inline constexpr std::uint32_t kHasImpactSensor = 1u << 0;
 inline constexpr std::uint32_t kSensesClosed = 1u << 1;
 inline constexpr std::uint32_t kTracksFlux = 1u << 2;      // runs a flux loop: can play flux_profile frames
+inline constexpr std::uint32_t kReadsLimits = 1u << 3;     // reads the welcome's limits (WelcomeLimits)
 
 // Welcome flags.
 inline constexpr std::uint32_t kFluxActuation = 1u << 0;   // this r2rd sends flux_profile frames (actuation: flux)
+inline constexpr std::uint32_t kPullInFollows = 1u << 1;   // a pull_in follows every profile (daemon.driver.pull_in)
+inline constexpr std::uint32_t kWelcomeLimits = 1u << 2;   // the limits follow the name (only to kReadsLimits)
 
 enum class AckStatus : std::uint32_t {
   durable = 0,    // the operation's record is on disk: forget the capture
@@ -68,7 +71,9 @@ enum class FaultCode : std::uint32_t {
   timeout = 6,        // the capture did not come in time (closed)
   unexpected = 7,     // a frame that makes no sense now (e.g. a capture before hello; closed)
   refused = 8,        // the peer is not the configured driver user or group (closed)
-  capability = 9,     // the driver lacks what this r2rd needs (a flux loop under actuation: flux; closed)
+  capability = 9,     // the driver lacks what this r2rd needs (a flux loop under actuation: flux, an impact
+                      // sensor for r2r_dm; closed)
+  implausible = 10,   // a value of the hello that is not physics (a power-up R̂ ≤ 0, infinite, far off; closed)
   driver = 100,       // driver → daemon: a hardware or driver-side problem
 };
 const char* to_string(FaultCode c);
@@ -80,6 +85,16 @@ struct Hello {
   std::string_view name;      // e.g. "r2r-fake-driver 0.1.0"
 };
 
+// What a welcome with kWelcomeLimits carries after its name: what the driver needs for clipping, anti-windup
+// and the pull-in, and the bound r2rd checks impact speeds against.
+struct WelcomeLimits {
+  double u_min = 0;             // V, the supply rails profiles are clipped to (config `supply`): a flux loop's
+  double u_max = 0;             //    command must stay within them
+  double pull_in_voltage = 0;   // V, of the pull_in that follows every profile (with kPullInFollows)
+  double pull_in_duration = 0;  // s
+  double max_impact_speed = 0;  // m/s, daemon.driver.max_impact_speed
+};
+
 struct Welcome {
   std::uint32_t version = kVersion;
   std::uint32_t max_unacked = 1;       // captures the driver may hold unacknowledged (at least 1)
@@ -89,7 +104,9 @@ struct Welcome {
   double capture_timeout = 0;          // s from the profile to the end of its capture frame
   double heartbeat_interval = 0;       // s: send a heartbeat when idle this long
   std::string_view name;               // "r2rd 0.1.0"
-  std::uint32_t flags = 0;             // kFluxActuation (on the wire after `samples`, where version 1 had 0)
+  std::uint32_t flags = 0;             // kFluxActuation, kPullInFollows, kWelcomeLimits (on the wire after
+                                       // `samples`, where the first r2rd had 0)
+  WelcomeLimits limits = {};           // on the wire after the name, with kWelcomeLimits only
 };
 
 struct ProfileHeader {

@@ -13,7 +13,7 @@ target_compile_definitions(r2rd_unit_test PRIVATE ${_r2rd_test_defs})
 r2r_add_test(r2rd_process_test
   SOURCES end_to_end_test.cpp fault_injection_test.cpp crash_test.cpp control_protocol_test.cpp deadline_test.cpp
           lifecycle_test.cpp signal_test.cpp systemd_test.cpp security_test.cpp flux_actuation_test.cpp
-          closed_reading_test.cpp front_ends_test.cpp hardening_test.cpp
+          closed_reading_test.cpp front_ends_test.cpp hardening_test.cpp driver_checks_test.cpp
   LIBS r2rd_core nlohmann_json::nlohmann_json LABELS daemon)
 target_compile_definitions(r2rd_process_test PRIVATE ${_r2rd_test_defs})
 # flux_actuation_test and front_ends_test compare r2rd's records with r2r-sim run's.
@@ -31,3 +31,4 @@ r2r_add_test(r2rd_plugin_fault_test SOURCES plugin_fault_test.cpp LIBS nlohmann_
 target_compile_definitions(r2rd_plugin_fault_test PRIVATE ${_r2rd_test_defs}
   R2R_FAULTY_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/plugins/fixtures/faulty")
 add_dependencies(r2rd_plugin_fault_test r2rd r2r_strategy_fixture_faulty)
+

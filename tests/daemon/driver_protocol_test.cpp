@@ -257,3 +257,31 @@ TEST(DriverProtocol, FluxActuationFramesRoundTrip) {
   EXPECT_EQ(wb.flags, proto::kFluxActuation);
   EXPECT_EQ(wb.last_durable, 41);
 }
+
+TEST(DriverProtocol, TheWelcomesLimitsFollowTheNameOnlyWithTheirFlag) {
+  proto::FrameWriter w(16);
+  proto::FrameReader r;
+  proto::Welcome wl{proto::kVersion, 4, 1e5, 800, 41, 1.5, 0.5, "r2rd"};
+  wl.flags = proto::kPullInFollows;
+  wl.limits = {-48.0, 48.0, 30.0, 10e-3, 10.0};  // not sent without kWelcomeLimits
+  const std::size_t first_layout = 4 + 4 + 8 + 4 + 4 + 8 + 8 + 8 + 2 + 4;
+  EXPECT_EQ(w.welcome(wl).size(), proto::kHeaderBytes + first_layout + proto::kTrailerBytes)
+      << "the layout of the first r2rd, byte for byte";
+  wl.flags |= proto::kWelcomeLimits;
+  const auto f = w.welcome(wl);
+  EXPECT_EQ(f.size(), proto::kHeaderBytes + first_layout + 5 * 8 + proto::kTrailerBytes);
+  ASSERT_TRUE(r.feed(f));
+  const proto::Frame got = only_frame(r);
+  proto::Welcome back;
+  ASSERT_TRUE(proto::decode(got.payload, &back));
+  EXPECT_EQ(back.flags, proto::kPullInFollows | proto::kWelcomeLimits);
+  EXPECT_EQ(back.name, "r2rd");
+  EXPECT_EQ(back.limits.u_min, -48.0);
+  EXPECT_EQ(back.limits.u_max, 48.0);
+  EXPECT_EQ(back.limits.pull_in_voltage, 30.0);
+  EXPECT_EQ(back.limits.pull_in_duration, 10e-3);
+  EXPECT_EQ(back.limits.max_impact_speed, 10.0);
+  // The flag without the numbers is a payload of the wrong length.
+  std::vector<std::uint8_t> cut(got.payload.begin(), got.payload.end() - 8);
+  EXPECT_FALSE(proto::decode(cut, &back));
+}

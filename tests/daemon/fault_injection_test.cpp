@@ -362,7 +362,7 @@ class RawDriver {
   bool connected() const { return fd_ >= 0; }
   bool hello() {
     r2r::daemon::proto::Hello h;
-    h.power_up_R_hat = 4.0;
+    h.power_up_R_hat = 50.0;  // near the configured device's R (a far-off one is refused)
     h.name = "raw test driver";
     return r2r::daemon::proto::send_frame(fd_, writer_.hello(h), r2r::daemon::proto::monotonic_ms() + 2000);
   }
