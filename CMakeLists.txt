@@ -51,6 +51,8 @@ if(R2R_BUILD_TOOLS)
 endif()
 # r2rd, r2rctl, r2r-fake-driver (and the systemd unit).
 add_subdirectory(daemon)
+# libr2r-driver (the driver side of the driver protocol, C API) and its example driver.
+add_subdirectory(driver)
 
 if(R2R_BUILD_TESTS)
   enable_testing()

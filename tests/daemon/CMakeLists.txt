@@ -32,3 +32,9 @@ target_compile_definitions(r2rd_plugin_fault_test PRIVATE ${_r2rd_test_defs}
   R2R_FAULTY_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/plugins/fixtures/faulty")
 add_dependencies(r2rd_plugin_fault_test r2rd r2r_strategy_fixture_faulty)
 
+# libr2r-driver and its C example driver against r2rd.
+r2r_add_test(r2r_driver_library_test SOURCES driver_library_test.cpp LIBS r2r-driver nlohmann_json::nlohmann_json
+  LABELS daemon)
+target_compile_definitions(r2r_driver_library_test PRIVATE ${_r2rd_test_defs})
+add_dependencies(r2r_driver_library_test r2rd r2r-example-coil-driver r2r_strategy_nelder_mead r2r_strategy_r2r_dm)
+

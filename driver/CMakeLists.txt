@@ -1,0 +1,39 @@
+# libr2r-driver: the relay driver side of the driver protocol (docs/driver-protocol.md) as a C library with a C
+# header (include/r2r/driver.h), for drivers written in C, or in any language with a C FFI (python/: ctypes).
+# It compiles r2rd's own codec (daemon/src: framing, CRC, messages) into itself, so both sides of the socket
+# read and write frames with the same code. Shipped in the dev package (component sdk) with a pkg-config file
+# (r2r-driver.pc) and a CMake package (find_package(r2r-driver): r2r::r2r-driver).
+find_package(ZLIB REQUIRED)
+include(GNUInstallDirs)
+
+add_library(r2r-driver SHARED src/r2r_driver.cpp
+  ${PROJECT_SOURCE_DIR}/daemon/src/crc32.cpp
+  ${PROJECT_SOURCE_DIR}/daemon/src/driver_protocol.cpp
+  ${PROJECT_SOURCE_DIR}/daemon/src/frame_io.cpp)
+add_library(r2r::r2r-driver ALIAS r2r-driver)
+target_include_directories(r2r-driver
+  PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${PROJECT_SOURCE_DIR}/daemon/src)
+target_link_libraries(r2r-driver PRIVATE r2r_warnings ZLIB::ZLIB)
+target_compile_definitions(r2r-driver PRIVATE R2R_DRIVER_VERSION_STRING="${PROJECT_VERSION}")
+set_target_properties(r2r-driver PROPERTIES
+  VERSION ${PROJECT_VERSION}
+  SOVERSION 0
+  CXX_VISIBILITY_PRESET hidden
+  VISIBILITY_INLINES_HIDDEN ON)
+
+# The example driver of the C API on a simulated coil (docs/driver-protocol.md, "libr2r-driver").
+add_executable(r2r-example-coil-driver examples/coil_driver.c)
+target_link_libraries(r2r-example-coil-driver PRIVATE r2r-driver r2r_warnings m)
+
+# Installed: the library (its header is installed with include/r2r by R2RInstall.cmake), the pkg-config file
+# and the CMake package, all in the dev package.
+install(TARGETS r2r-driver EXPORT r2r-driver-targets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT sdk
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT r2r-driver-targets NAMESPACE r2r:: FILE r2r-driver-targets.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/r2r-driver COMPONENT sdk)
+install(FILES cmake/r2r-driver-config.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/r2r-driver COMPONENT sdk)
+configure_file(r2r-driver.pc.in ${CMAKE_CURRENT_BINARY_DIR}/r2r-driver.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/r2r-driver.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig COMPONENT sdk)
+install(FILES examples/coil_driver.c DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples COMPONENT sdk)
