@@ -37,3 +37,6 @@ install(FILES cmake/r2r-driver-config.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/
 configure_file(r2r-driver.pc.in ${CMAKE_CURRENT_BINARY_DIR}/r2r-driver.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/r2r-driver.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig COMPONENT sdk)
 install(FILES examples/coil_driver.c DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples COMPONENT sdk)
+# The Python binding (ctypes over the library) as a module of Debian's python3, and its example driver.
+install(FILES python/r2r_driver.py DESTINATION lib/python3/dist-packages COMPONENT sdk)
+install(PROGRAMS python/examples/coil_driver.py DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples/python COMPONENT sdk)

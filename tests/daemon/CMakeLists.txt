@@ -38,3 +38,9 @@ r2r_add_test(r2r_driver_library_test SOURCES driver_library_test.cpp LIBS r2r-dr
 target_compile_definitions(r2r_driver_library_test PRIVATE ${_r2rd_test_defs})
 add_dependencies(r2r_driver_library_test r2rd r2r-example-coil-driver r2r_strategy_nelder_mead r2r_strategy_r2r_dm)
 
+# r2r-driver-check on r2r-fake-driver (clean and with each seeded fault), the C and Python examples; the Python
+# binding's example against r2rd.
+r2r_add_test(r2r_driver_sdk_test SOURCES driver_sdk_test.cpp LIBS nlohmann_json::nlohmann_json LABELS daemon)
+target_compile_definitions(r2r_driver_sdk_test PRIVATE ${_r2rd_test_defs})
+add_dependencies(r2r_driver_sdk_test r2rd r2r-fake-driver r2r-driver r2r-example-coil-driver r2r-driver-check
+  r2r_strategy_nelder_mead)
