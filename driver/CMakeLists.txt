@@ -26,6 +26,10 @@ set_target_properties(r2r-driver PROPERTIES
 add_executable(r2r-example-coil-driver examples/coil_driver.c)
 target_link_libraries(r2r-example-coil-driver PRIVATE r2r-driver r2r_warnings m)
 
+# What the library costs per operation against a running r2rd (docs/performance.md); not installed.
+add_executable(r2r-driver-overhead bench/driver_overhead.c)
+target_link_libraries(r2r-driver-overhead PRIVATE r2r-driver r2r_warnings m)
+
 # Installed: the library (its header is installed with include/r2r by R2RInstall.cmake), the pkg-config file
 # and the CMake package, all in the dev package.
 install(TARGETS r2r-driver EXPORT r2r-driver-targets
