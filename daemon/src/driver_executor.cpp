@@ -363,6 +363,18 @@ bool DriverExecutor::take_capture(const proto::CaptureHeader& h, std::span<const
   return true;
 }
 
+void DriverExecutor::check_loop_acted(const OpSlot& s) {
+  // A loop with any gain moves the command off the feedforward as soon as λ̂ leaves the reference: a capture
+  // whose applied voltage is the feedforward in every sample was played without the loop the hello claimed.
+  const std::vector<double>& u = s.capture.u;
+  const std::vector<double>& u_ff = s.planned.profile.u;
+  if (u.empty() || u.size() != u_ff.size() || !std::equal(u.begin(), u.end(), u_ff.begin())) return;
+  report(PlantEvent::Kind::error, s.operation,
+         "operation %lld: the driver claims a flux loop (tracks_flux) but applied exactly the feedforward in all %zu "
+         "samples: its loop did not act (gains of 0?); the capture is stored as played",
+         static_cast<long long>(s.operation), u.size());
+}
+
 void DriverExecutor::reject(std::int64_t operation, const FixedText& why) {
   report(PlantEvent::Kind::error, operation, "capture of operation %lld rejected: %s",
          static_cast<long long>(operation), why.s.data());
@@ -433,6 +445,7 @@ bool DriverExecutor::on_capture(const proto::Frame& f) {
                     target->crc);
       why.set(m);
     } else if (take_capture(h, samples, applied, target, served_flux(*target), &why)) {
+      if (served_flux(*target)) check_loop_acted(*target);
       accepted(target);
       return true;
     }

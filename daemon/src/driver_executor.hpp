@@ -65,6 +65,8 @@ class DriverExecutor final : public Executor {
                     std::span<const std::uint8_t> applied, OpSlot* slot, bool flux_served, FixedText* why) const;
   // Whether operation `s` is served as a flux profile (flux actuation; the safe profile is always a voltage).
   bool served_flux(const OpSlot& s) const;
+  // Reports a plant error when a flux capture's applied voltage is the feedforward in every sample.
+  void check_loop_acted(const OpSlot& s);
   void reject(std::int64_t operation, const FixedText& why);
   void accepted(OpSlot* slot);
   bool stopping_done(std::int64_t now_ms) const;

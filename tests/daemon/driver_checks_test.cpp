@@ -74,7 +74,7 @@ class Wire {
     return expect(proto::Type::welcome, &welcome_, fault) && proto::decode(welcome_, w);
   }
   // Asks for a profile and returns its header (a profile or a flux profile).
-  bool profile(proto::ProfileHeader* h, bool flux = false) {
+  bool profile(proto::ProfileHeader* h, bool flux = false, std::vector<double>* u_ff = nullptr) {
     if (!send(writer.profile_request())) return false;
     std::vector<std::uint8_t> p;
     std::span<const std::uint8_t> a, b;
@@ -82,6 +82,10 @@ class Wire {
       proto::FluxProfileHeader fh;
       if (!expect(proto::Type::flux_profile, &p) || !proto::decode(p, &fh, &a, &b)) return false;
       *h = {fh.operation, fh.f_s, fh.samples, fh.profile_crc};
+      if (u_ff != nullptr) {
+        u_ff->resize(fh.samples);
+        proto::decode_samples(a, u_ff->data());
+      }
       return true;
     }
     return expect(proto::Type::profile, &p) && proto::decode(p, h, &a);
@@ -255,7 +259,7 @@ TEST(DriverChecks, ImpactSpeedsAndOperationIdsAreCheckedAgainstPhysics) {
   EXPECT_EQ(h[0]["k"], 1);
 }
 
-TEST(DriverChecks, AFluxDriversAppliedVoltageMustStayWithinTheRailsAndClippedWithinTheWindow) {
+TEST(DriverChecks, AFluxDriversAppliedVoltageMustStayWithinTheRailsAndComeFromItsLoop) {
   SocketDaemon s("configs/r2rd.yaml", {{"mapping: stops ", "actuation: flux\nmapping: stops "}});
   ASSERT_TRUE(s.ready) << s.daemon.process.err();
   Wire w(s.daemon.driver());
@@ -288,13 +292,37 @@ TEST(DriverChecks, AFluxDriversAppliedVoltageMustStayWithinTheRailsAndClippedWit
     EXPECT_NE(std::string(a.reason).find("clipped counts 4294967295 samples"), std::string::npos) << a.reason;
   }
   ASSERT_TRUE(w.profile(&p, true));
+  {
+    GoodCapture g(p, welcome.samples);
+    g.h.flags |= proto::kAppliedVoltage;
+    g.u.assign(welcome.samples, welcome.limits.u_max);  // at the rail is within it
+    g.h.clipped = welcome.samples;
+    proto::Ack a;
+    ASSERT_TRUE(w.capture(g.h, g.i, g.u, &a));
+    EXPECT_EQ(a.status, proto::AckStatus::durable) << a.reason;
+  }
+  // A driver that claims the loop and plays the feedforward alone: stored as played, reported.
+  const int errors_before = s.plant_errors();
+  std::vector<double> u_ff;
+  ASSERT_TRUE(w.profile(&p, true, &u_ff));
+  EXPECT_EQ(p.operation, 2);
   GoodCapture g(p, welcome.samples);
   g.h.flags |= proto::kAppliedVoltage;
-  g.u.assign(welcome.samples, welcome.limits.u_max);  // at the rail is within it
-  g.h.clipped = welcome.samples;
+  g.u = u_ff;
   proto::Ack a;
   ASSERT_TRUE(w.capture(g.h, g.i, g.u, &a));
   EXPECT_EQ(a.status, proto::AckStatus::durable) << a.reason;
+  Control c;
+  ASSERT_TRUE(c.connect(s.daemon.control()));
+  json st;
+  ASSERT_TRUE(wait_until(
+      [&] {
+        st = c.result("status");
+        return st["plant"]["errors"].get<int>() > errors_before;
+      },
+      10));
+  EXPECT_NE(st["plant"]["last_error"]["message"].get<std::string>().find("its loop did not act"), std::string::npos)
+      << st["plant"].dump();
 }
 
 TEST(DriverChecks, R2rDmOnADriverWithoutAnImpactSensorIsRefusedAtTheHello) {

@@ -5,7 +5,24 @@
 
 using namespace r2r::daemon_test;
 
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define R2R_SANITIZED 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define R2R_SANITIZED 1
+#endif
+
 namespace {
+
+// python3 is not instrumented: a sanitized libr2r-driver cannot be loaded into it (the runtime must come
+// first). The library's own code is covered under the sanitizers by driver_library_test and the C example.
+#ifdef R2R_SANITIZED
+#define SKIP_PYTHON_UNDER_SANITIZERS() GTEST_SKIP() << "python3 cannot load a sanitized libr2r-driver"
+#else
+#define SKIP_PYTHON_UNDER_SANITIZERS() (void)0
+#endif
 
 std::vector<std::string> python(const std::vector<std::string>& args) {
   std::vector<std::string> a{"/usr/bin/env",
@@ -47,10 +64,18 @@ TEST(DriverCheck, PassesTheFakeDriver) {
   EXPECT_NE(r.out.find("pass  flux profile"), std::string::npos) << r.out;
 }
 
-TEST(DriverCheck, PassesTheCAndPythonExamples) {
+TEST(DriverCheck, PassesTheCExample) {
   TempDir d;
-  for (const auto& driver : {std::vector<std::string>{exe("r2r-example-coil-driver"), "{socket}", "1000"},
-                             python({"{socket}", "--operations", "1000"}),
+  const Finished r = check(d, {exe("r2r-example-coil-driver"), "{socket}", "1000"});
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("r2r-driver-check: the driver passed"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("pass  flux profile (skipped: the hello lacks tracks_flux)"), std::string::npos) << r.out;
+}
+
+TEST(DriverCheck, PassesThePythonExampleInVoltageAndFluxActuation) {
+  SKIP_PYTHON_UNDER_SANITIZERS();
+  TempDir d;
+  for (const auto& driver : {python({"{socket}", "--operations", "1000"}),
                              python({"{socket}", "--operations", "1000", "--flux"})}) {
     SCOPED_TRACE(driver.back());
     const Finished r = check(d, driver);
@@ -89,6 +114,7 @@ INSTANTIATE_TEST_SUITE_P(
     [](const ::testing::TestParamInfo<Seeded>& i) { return std::string(i.param.name); });
 
 TEST(PythonDriver, PlaysItsOperationsAgainstR2rdInVoltageAndFluxActuation) {
+  SKIP_PYTHON_UNDER_SANITIZERS();
   for (const bool flux : {false, true}) {
     SCOPED_TRACE(flux ? "flux" : "voltage");
     TempDir d;
