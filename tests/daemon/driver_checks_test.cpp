@@ -121,6 +121,12 @@ struct SocketDaemon {
     replace.insert(replace.begin(), {{"fsync: true ", "fsync: false"}, kPatient});
     return config_from(source(shipped), d / "r2rd.yaml", replace);
   }
+  // r2rd serves one driver at a time: after a connection closes, the next is "busy" until r2rd has seen it go.
+  bool wait_disconnected() {
+    Control c;
+    if (!c.connect(daemon.control())) return false;
+    return wait_until([&] { return !c.result("status")["plant"]["connected"].get<bool>(); }, 10);
+  }
   int plant_errors() {
     Control c;
     if (!c.connect(daemon.control())) return -1;
@@ -166,10 +172,12 @@ TEST(DriverChecks, AHelloWhosePowerUpRHatIsNotAResistanceIsRefused) {
     EXPECT_NE(std::string(fault.message).find("power-up R_hat"), std::string::npos) << fault.message;
     ++refused;
   }
-  EXPECT_GE(s.plant_errors(), refused) << "each refusal is a plant error";
+  // The supervisor counts the plant thread's events as it drains them: wait for it.
+  EXPECT_TRUE(wait_until([&] { return s.plant_errors() >= refused; }, 10)) << "each refusal is a plant error";
   // A plausible one is welcomed; afterwards NaN ("not measured") is too.
   for (const double R0 : {51.0, std::nan("")}) {
     SCOPED_TRACE(R0);
+    ASSERT_TRUE(s.wait_disconnected());
     Wire w(s.daemon.driver());
     ASSERT_TRUE(w.hello(proto::kSensesClosed, R0));
     proto::Welcome welcome;
@@ -197,6 +205,7 @@ TEST(DriverChecks, TheWelcomeTellsRailsAndPullInToADriverThatAsksAndKeepsTheOldL
   }
   {
     // A driver of the first protocol decodes a welcome that ends after the name: it gets exactly that.
+    ASSERT_TRUE(s.wait_disconnected());
     Wire w(s.daemon.driver());
     ASSERT_TRUE(w.hello(proto::kSensesClosed, 50.0));
     proto::Welcome welcome;
@@ -253,7 +262,8 @@ TEST(DriverChecks, ImpactSpeedsAndOperationIdsAreCheckedAgainstPhysics) {
   proto::Ack a;
   ASSERT_TRUE(w.capture(g.h, g.i, {}, &a));
   EXPECT_EQ(a.status, proto::AckStatus::durable) << a.reason;
-  EXPECT_EQ(s.plant_errors(), errors_before + 6);
+  EXPECT_TRUE(wait_until([&] { return s.plant_errors() >= errors_before + 6; }, 10));
+  EXPECT_EQ(s.plant_errors(), errors_before + 6) << "one plant error per rejected capture";
   const auto h = history_on_disk(s.daemon.state());
   ASSERT_EQ(h.size(), 1u);
   EXPECT_EQ(h[0]["k"], 1);
@@ -302,7 +312,6 @@ TEST(DriverChecks, AFluxDriversAppliedVoltageMustStayWithinTheRailsAndComeFromIt
     EXPECT_EQ(a.status, proto::AckStatus::durable) << a.reason;
   }
   // A driver that claims the loop and plays the feedforward alone: stored as played, reported.
-  const int errors_before = s.plant_errors();
   std::vector<double> u_ff;
   ASSERT_TRUE(w.profile(&p, true, &u_ff));
   EXPECT_EQ(p.operation, 2);
@@ -315,14 +324,12 @@ TEST(DriverChecks, AFluxDriversAppliedVoltageMustStayWithinTheRailsAndComeFromIt
   Control c;
   ASSERT_TRUE(c.connect(s.daemon.control()));
   json st;
-  ASSERT_TRUE(wait_until(
-      [&] {
-        st = c.result("status");
-        return st["plant"]["errors"].get<int>() > errors_before;
-      },
-      10));
-  EXPECT_NE(st["plant"]["last_error"]["message"].get<std::string>().find("its loop did not act"), std::string::npos)
-      << st["plant"].dump();
+  const auto reported = [&] {
+    st = c.result("status");
+    return st["plant"]["last_error"].is_object() &&
+           st["plant"]["last_error"]["message"].get<std::string>().find("its loop did not act") != std::string::npos;
+  };
+  EXPECT_TRUE(wait_until(reported, 10)) << st["plant"].dump();
 }
 
 TEST(DriverChecks, R2rDmOnADriverWithoutAnImpactSensorIsRefusedAtTheHello) {
