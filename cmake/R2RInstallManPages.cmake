@@ -1,6 +1,6 @@
 # Manual pages of the installed programs, made from their own --help and --version by help2man (Debian's
 # help2man), so that a page never says other than the program: r2rd(8), r2rctl(1), r2r-sim(1),
-# r2r-fake-driver(1). Each page adds a SEE ALSO with the installed documentation. Built with the programs (target
+# r2r-fake-driver(1), r2r-driver-check(1). Each page adds a SEE ALSO with the installed documentation. Built with the programs (target
 # r2r_man_pages, part of ALL) and installed into <prefix>/share/man; without help2man there are no pages (a
 # configure message says so).
 include_guard(GLOBAL)
@@ -16,7 +16,8 @@ set(_pages)
 foreach(entry "r2rd;8;daemon;the run-to-run soft-landing relay controller daemon"
               "r2rctl;1;daemon;control and watch r2rd through its control socket"
               "r2r-fake-driver;1;daemon;a relay driver process on the simulated relay"
-              "r2r-sim;1;tools;the simulator and experiment tool of r2r")
+              "r2r-sim;1;tools;the simulator and experiment tool of r2r"
+              "r2r-driver-check;1;sdk;check a relay driver against the r2rd driver protocol")
   list(GET entry 0 _prog)
   list(GET entry 1 _section)
   list(GET entry 2 _component)

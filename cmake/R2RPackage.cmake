@@ -72,7 +72,8 @@ set(CPACK_DEBIAN_DEV_PACKAGE_NAME r2r-dev)
 set(CPACK_DEBIAN_DEV_PACKAGE_SECTION libdevel)
 set(CPACK_DEBIAN_DEV_DESCRIPTION
     "Headers of libr2r and of the strategy plugin SDK, the CMake package\n(find_package(r2r), r2r_add_strategy_plugin) and r2r.pc. A plugin built\nagainst it installs into the plugin directory that the installed r2rd\nsearches.")
-set(CPACK_DEBIAN_DEV_PACKAGE_DEPENDS "r2r (= ${PROJECT_VERSION}-1), libeigen3-dev, libyaml-cpp-dev, cmake")
+set(CPACK_DEBIAN_DEV_PACKAGE_DEPENDS
+    "r2r (= ${PROJECT_VERSION}-1), libeigen3-dev, libyaml-cpp-dev, cmake, python3")  # python3: the driver binding
 
 # /usr/share/doc/<package>/copyright and changelog.Debian.gz of both packages (Debian policy 12.5, 12.7).
 string(TIMESTAMP R2R_PACKAGE_DATE "%a, %d %b %Y %H:%M:%S +0000" UTC)

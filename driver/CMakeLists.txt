@@ -30,10 +30,11 @@ target_link_libraries(r2r-example-coil-driver PRIVATE r2r-driver r2r_warnings m)
 add_executable(r2r-driver-overhead bench/driver_overhead.c)
 target_link_libraries(r2r-driver-overhead PRIVATE r2r-driver r2r_warnings m)
 
-# Installed: the library (its header is installed with include/r2r by R2RInstall.cmake), the pkg-config file
-# and the CMake package, all in the dev package.
+# Installed: the library's shared object with libr2r in the runtime package (a driver that links it needs only
+# that; its ldconfig trigger and shlibs cover both), its link, header (installed with include/r2r by
+# R2RInstall.cmake), pkg-config file and CMake package in the dev package.
 install(TARGETS r2r-driver EXPORT r2r-driver-targets
-  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT sdk
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT runtime NAMELINK_COMPONENT sdk
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT r2r-driver-targets NAMESPACE r2r:: FILE r2r-driver-targets.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/r2r-driver COMPONENT sdk)
