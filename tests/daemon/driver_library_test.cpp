@@ -11,16 +11,36 @@
 
 using namespace r2r::daemon_test;
 
-// ---- allocation counting (global operator new of this test binary: the library's allocations come here too)
+// ---- allocation counting (global operator new of this test binary: the library's allocations come here too).
+// Under clang's ThreadSanitizer the runtime defines operator new/delete itself, linked whole into the executable
+// (a second definition is a link error): there the count goes through the sanitizer's allocation hook, which sees
+// malloc as well (as daemon/src/allocation_audit.cpp does).
+#if defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+#define R2R_COUNT_WITH_SANITIZER_HOOK 1
+#endif
+#endif
+#ifdef R2R_COUNT_WITH_SANITIZER_HOOK
+#include <sanitizer/allocator_interface.h>
+#endif
 namespace {
 std::atomic<long> g_allocations{0};
 thread_local bool g_counting = false;
+#ifdef R2R_COUNT_WITH_SANITIZER_HOOK
+void count_allocation(const volatile void*, std::size_t) {
+  if (g_counting) g_allocations.fetch_add(1, std::memory_order_relaxed);
+}
+void ignore_free(const volatile void*) {}
+[[maybe_unused]] const int g_hook = __sanitizer_install_malloc_and_free_hooks(count_allocation, ignore_free);
+#else
 void* counted(std::size_t n) {
   if (g_counting) g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
   throw std::bad_alloc();
 }
+#endif
 }  // namespace
+#ifndef R2R_COUNT_WITH_SANITIZER_HOOK
 void* operator new(std::size_t n) { return counted(n); }
 void* operator new[](std::size_t n) { return counted(n); }
 void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
@@ -41,6 +61,7 @@ void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#endif
 
 namespace {
 
