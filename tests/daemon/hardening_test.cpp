@@ -209,7 +209,8 @@ TEST(Hardening, SighupWithAConfigThatIsNotAFileKeepsTheRunningDaemon) {
   Control c;
   ASSERT_TRUE(c.connect(daemon.control())) << daemon.process.err();
   int refusals = 0;
-  for (const char* target : {"/dev/zero", (d / "fifo").c_str()}) {
+  const std::string fifo = (d / "fifo").string();  // alive through the loop (a temporary's c_str() would dangle)
+  for (const std::string& target : {std::string("/dev/zero"), fifo}) {
     fs::remove(link);
     fs::create_symlink(target, link);
     daemon.process.signal(SIGHUP);
