@@ -29,6 +29,9 @@ target_link_libraries(r2r-example-coil-driver PRIVATE r2r-driver r2r_warnings m)
 # What the library costs per operation against a running r2rd (docs/performance.md); not installed.
 add_executable(r2r-driver-overhead bench/driver_overhead.c)
 target_link_libraries(r2r-driver-overhead PRIVATE r2r-driver r2r_warnings m)
+# The library is C++ inside: a C program is linked by the C++ driver, which brings the runtimes the library's
+# code needs (libstdc++, and a sanitizer's C++ part under R2R_SANITIZE).
+set_target_properties(r2r-example-coil-driver r2r-driver-overhead PROPERTIES LINKER_LANGUAGE CXX)
 
 # Installed: the library's shared object with libr2r in the runtime package (a driver that links it needs only
 # that; its ldconfig trigger and shlibs cover both), its link, header (installed with include/r2r by
