@@ -245,6 +245,9 @@ std::string check_result(const std::string& method, const json& r) {
         p = "operations[" + std::to_string(i) + "]: " + e;
     return with(what, p);
   }
+  // The fields' rules below check inside an object; a result of another type is refused here.
+  if ((method == "strategy.select" || method == "reset") && !r.is_object())
+    return with(what, "the result is " + type_words(r) + ", expected an object");
   if (method == "strategy.select")
     return with(what, check_fields(r, {{"selected", kStr}, {"version", kStr}, {"options", kStr | kNull, false},
                                        {"effective", kStr, false}}));
