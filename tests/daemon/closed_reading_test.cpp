@@ -22,9 +22,13 @@ const Replace kWeakSupply{{"mapping: stops ",
                            "supply: {u_min: -3.0, u_max: 3.0}\npull_in: {rated_voltage: 3.0}\nmapping: stops "},
                           {"max_consecutive_failures: 50", "max_consecutive_failures: 3 "}};
 
-std::string sim_config(TempDir& d, Replace extra = {}) {
+// The realistic bundle's current sensor (§11.4): 1 mA of white noise and a 12-bit ADC over ±1 A.
+const std::pair<std::string, std::string> kNoisySensor{
+    "mapping: stops ", "plant: {sensor: {current_sigma: 1.0e-3, adc: true}}\nmapping: stops "};
+
+std::string sim_config(TempDir& d, Replace extra = {}, const std::string& shipped = "configs/r2rd.yaml") {
   extra.insert(extra.begin(), {kPatient, {"trigger: periodic", "trigger: manual"}, {"fsync: true ", "fsync: false"}});
-  return config_from(source("configs/r2rd.yaml"), d / "r2rd.yaml", extra);
+  return config_from(source(shipped), d / "r2rd.yaml", extra);
 }
 
 std::vector<json> operate_sim(TempDir& d, const std::string& config, int n) {
@@ -70,9 +74,18 @@ TEST(ClosedReading, OnTheSimulatedRelayTheDetectorReadsWhatTheSimulatorKnows) {
   RecordProperty("late_landings_read_otherwise", late);
 }
 
-TEST(ClosedReading, OnTheSimulatedRelayTheAlarmCountsTheDetectorsVerdict) {
+// A relay that does not pull in (the 3 V supply) enters the safe profile after 3 operations read "not closed",
+// whatever strategy runs (R2R-DM's θ̂ is no model of the current) and under the realistic sensor's noise too: the
+// first operation is read through the model its own held-open samples identify, an open armature's reading is
+// insensitive to the saturation parameters that noise leaves uncertain.
+class ClosedReadingWeakSupply : public ::testing::TestWithParam<std::tuple<const char*, bool>> {};
+
+TEST_P(ClosedReadingWeakSupply, TheAlarmComesAfterThreeOperationsReadOpen) {
+  const auto [shipped, noisy] = GetParam();
   TempDir d;
-  const std::vector<json> h = operate_sim(d, sim_config(d, kWeakSupply), 6);
+  Replace replace = kWeakSupply;
+  if (noisy) replace.push_back(kNoisySensor);
+  const std::vector<json> h = operate_sim(d, sim_config(d, replace, shipped), 6);
   ASSERT_EQ(h.size(), 6u);
   for (std::size_t k = 0; k < 3; ++k) {
     EXPECT_EQ(h[k]["kind"], "planned") << h[k].dump();
@@ -81,6 +94,16 @@ TEST(ClosedReading, OnTheSimulatedRelayTheAlarmCountsTheDetectorsVerdict) {
   }
   for (std::size_t k = 3; k < 6; ++k) EXPECT_EQ(h[k]["kind"], "safe") << h[k].dump();
 }
+
+INSTANTIATE_TEST_SUITE_P(Configs, ClosedReadingWeakSupply,
+                         ::testing::Combine(::testing::Values("configs/r2rd.yaml", "configs/r2rd-dm.yaml"),
+                                            ::testing::Bool()),
+                         [](const ::testing::TestParamInfo<std::tuple<const char*, bool>>& i) {
+                           return std::string(std::string(std::get<0>(i.param)).find("-dm") != std::string::npos
+                                                  ? "R2rDm"
+                                                  : "R2rIm") +
+                                  (std::get<1>(i.param) ? "NoisySensor" : "ExactSensor");
+                         });
 
 TEST(ClosedReading, ADriverWithoutAClosedFlagIsReadOffItsCurrent) {
   // r2r-fake-driver --no-closed-flag: no position sensor. Its relay is the built-in one, so r2rd's readings are
@@ -128,33 +151,47 @@ TEST(ClosedReading, ADriverWithoutAClosedFlagIsReadOffItsCurrent) {
 // θ̂ is no model of the current: read through it, its soft landings were read "not closed" 50 times in a row and
 // the relay was latched into 30 V slams (1821 of 2000 operations). The reading is through the model identified
 // where the armature is held open, whatever strategy runs.
-class ClosedReadingShipped : public ::testing::TestWithParam<const char*> {};
+class ClosedReadingShipped : public ::testing::TestWithParam<std::tuple<const char*, bool>> {};
 
 TEST_P(ClosedReadingShipped, TwoThousandOperationsNeverEnterTheSafeProfile) {
+  // With the noisy sensor a closed armature's reading is mostly not known (noise leaves the saturation parameters
+  // uncertain by a few %, which moves it by tenths of the stroke; ReadingModel::read); the alarm counts only known
+  // readings, and they must be right. (The weak supply's tests show that open armatures are read under noise.)
+  const auto [shipped, noisy] = GetParam();
   TempDir d;
-  const std::string config = config_from(source(GetParam()), d / "shipped.yaml",
-                                         {kPatient, {"trigger: periodic", "trigger: continuous"},
-                                          {"fsync: true ", "fsync: false"}});
+  Replace replace{kPatient, {"trigger: periodic", "trigger: continuous"}, {"fsync: true ", "fsync: false"}};
+  if (noisy) replace.push_back(kNoisySensor);
+  const std::string config = config_from(source(shipped), d / "shipped.yaml", replace);
   Daemon daemon{d, config};
   daemon.start({"--operations", "2000"});
   ASSERT_EQ(daemon.process.wait(600), 0) << daemon.process.err();
   const std::vector<json> h = history_on_disk(daemon.state());
   ASSERT_EQ(h.size(), 2000u);
-  int safe = 0, read = 0, wrong = 0;
+  int safe = 0, read = 0, wrong = 0, open = 0;
   for (const json& r : h) {
     safe += r["kind"] == "safe" ? 1 : 0;
+    open += r["closed"] == false ? 1 : 0;
     if (!r["closed_read"].is_boolean()) continue;
     ++read;
     wrong += r["closed_read"] != r["closed"] ? 1 : 0;
   }
   EXPECT_EQ(safe, 0);
   EXPECT_FALSE(h.back()["alarm"].get<bool>()) << h.back().dump();
-  EXPECT_GT(read, 1990);
+  if (!noisy) {
+    EXPECT_GT(read, 1990);
+  }
   EXPECT_LE(wrong, 20) << "of " << read << " readings against the simulator's truth";
+  RecordProperty("known_readings", read);
   RecordProperty("wrong_readings", wrong);
+  std::printf("%s%s: %d of 2000 readings known, %d wrong, %d not closed (truth)\n", shipped,
+              noisy ? " + noisy sensor" : "", read, wrong, open);
 }
 
-INSTANTIATE_TEST_SUITE_P(Configs, ClosedReadingShipped, ::testing::Values("configs/r2rd-dm.yaml", "configs/r2rd.yaml"),
-                         [](const ::testing::TestParamInfo<const char*>& i) {
-                           return std::string(i.index == 0 ? "R2rDm" : "R2rIm");
+INSTANTIATE_TEST_SUITE_P(Configs, ClosedReadingShipped,
+                         ::testing::Values(std::make_tuple("configs/r2rd-dm.yaml", false),
+                                           std::make_tuple("configs/r2rd.yaml", false),
+                                           std::make_tuple("configs/r2rd-dm.yaml", true)),
+                         [](const ::testing::TestParamInfo<std::tuple<const char*, bool>>& i) {
+                           return std::string(i.index == 1 ? "R2rIm" : "R2rDm") +
+                                  (std::get<1>(i.param) ? "NoisySensor" : "");
                          });

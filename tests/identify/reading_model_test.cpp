@@ -28,8 +28,9 @@ struct Played {
   double truth_gap = 0.0;  // over the detector's tail samples, a fraction of the stroke
 };
 
-// θ_true's flat profile scaled by `gain` (< 1: late, half-way or never; ≥ 1: lands) on `rho`.
-Played play(const Rho& rho, double gain, const SimOptions& options = {}) {
+// θ_true's flat profile scaled by `gain` (< 1: late, half-way or never; ≥ 1: lands) on `rho`, as operation
+// `operation` (the noise streams are keyed by it).
+Played play(const Rho& rho, double gain, const SimOptions& options = {}, std::int64_t operation = 1) {
   const Timeline tl;
   FlatController fc(tl, SupplyLimits{});
   Profile profile;
@@ -38,7 +39,7 @@ Played play(const Rho& rho, double gain, const SimOptions& options = {}) {
   p.u = profile.u;
   for (double& x : p.u) x *= gain;
   SimulatedRelay plant(rho, tl, no_pull_in(), options);
-  EXPECT_TRUE(plant.execute(p.u, 1, &p.capture).ok);
+  EXPECT_TRUE(plant.execute(p.u, operation, &p.capture).ok);
   const std::vector<double>& z = plant.trace().z;
   const int tail = ClosedDetectorOptions{}.tail;
   for (std::size_t k = z.size() - static_cast<std::size_t>(tail); k < z.size(); ++k)
@@ -100,6 +101,52 @@ TEST(ReadingModel, ReadsTheArmatureOfRandomDevicesThroughTheIdentifiedModel) {
   EXPECT_GT(closed, 10);
   RecordProperty("worst_gap_error", std::to_string(worst));
   std::printf("worst |gap error| %.3g of the stroke\n", worst);
+}
+
+TEST(ReadingModel, UnderSensorNoiseItReadsWhatItsUncertaintyAllowsAndNeverAWrongVerdict) {
+  // 1 mA of white current noise and a 12-bit ADC over ±1 A (the realistic bundle's sensor, §11.4): one pre-flux
+  // does not decide θ5 and θ6 (errors of several % after 9 operations), and a closed armature, read at the hold's
+  // flux near saturation, moves by ~0.1 of the stroke per % of θ6. The reading is known only where every θ within
+  // the estimates' spread gives the same verdict. Over 12 random devices and the gains of the other tests: the
+  // noise estimated from one operation's held-open samples (a few dozen) is the sensor's (σ² + Δ²/12, within 50 %); no known verdict is
+  // wrong (away from the threshold by 0.03 of the stroke); an armature at the open stop is always known (the
+  // safety alarm's case: a relay that does not pull in).
+  const Theta nominal = theta_of(Rho::nominal());
+  SimOptions noisy;
+  noisy.sensor.current_sigma = 1e-3;
+  noisy.sensor.adc = true;
+  const double step = 2.0 * noisy.sensor.adc_range / std::pow(2.0, noisy.sensor.adc_bits);
+  const double sigma = std::sqrt(1e-6 + step * step / 12.0);
+  const double threshold = ClosedDetectorOptions{}.closed_fraction;
+  int known_open = 0, at_open_stop = 0, known_closed = 0, closed = 0;
+  for (std::uint64_t dev = 0; dev < 12; ++dev) {
+    const Rho rho = device_rho(13, dev);
+    noisy.device_index = dev;
+    ReadingModel m(nominal);
+    for (std::int64_t k = 1; k <= 9; ++k) {
+      const Played p = play(rho, 1.0, noisy, k);
+      m.identify(p.u, p.capture.i, p.capture.R_hat, Timeline{}.f_s);
+    }
+    ASSERT_TRUE(m.known()) << "device " << dev;
+    EXPECT_TRUE(m.trusted()) << "device " << dev << ": residual " << m.residual_rms() << " A, noise " << m.noise();
+    EXPECT_NEAR(m.noise() / sigma, 1.0, 0.5) << "device " << dev;
+    for (double gain : kGains) {
+      const Played p = play(rho, gain, noisy, 20);
+      const ClosedDetection d = m.read(p.u, p.capture.i, p.capture.R_hat, Timeline{}.f_s);
+      const bool truth = p.truth_gap < threshold;
+      if (p.truth_gap > 0.95) ++at_open_stop, known_open += d.known ? 1 : 0;
+      if (truth) ++closed, known_closed += d.known ? 1 : 0;
+      if (d.known && std::abs(p.truth_gap - threshold) > 0.03) {
+        EXPECT_EQ(d.closed, truth) << "device " << dev << " gain " << gain << " gap " << p.truth_gap << " read "
+                                   << d.gap;
+      }
+    }
+  }
+  EXPECT_EQ(known_open, at_open_stop);
+  EXPECT_GT(at_open_stop, 20);
+  RecordProperty("closed_armatures_known", std::to_string(known_closed) + " of " + std::to_string(closed));
+  std::printf("1 mA + 12-bit ADC: %d of %d armatures at the open stop read, %d of %d closed ones\n", known_open,
+              at_open_stop, known_closed, closed);
 }
 
 TEST(ReadingModel, NothingIsIdentifiedFromNoFluxOrFromNaN) {

@@ -2,9 +2,9 @@
 // (threads, deadlines, persistence around it) and r2r-sim (lanes, chunks, outputs around it). OperationCycle
 // plans an operation before the plant plays it; this pipeline takes over when the capture is back:
 //   1. read the armature at t_f, as a driver without a position sensor can: the driver's own report, else the
-//      closed detector, through the reading model identified from the held-open samples of the earlier
-//      operations when it is trusted (PipelineOptions::identified_reading), else through the θ̂ the profile was
-//      computed from;
+//      closed detector: with PipelineOptions::identified_reading (r2rd) through the reading model identified
+//      from the held-open samples of the earlier operations, and "not known" until that model is trusted;
+//      without it (the Monte Carlo's records as they were) through the θ̂ the profile was computed from;
 //   2. build the observation the strategy is told and hand it to the host, which tells it at once (r2r-sim) or
 //      starts the strategy's turn on another thread (r2rd);
 //   3. check the capture's R̂ against the power-up measurement: the R̂ (θ7) the next operation is planned with
@@ -14,7 +14,8 @@
 //   5. the model-adequacy monitor's update (§11), for operations whose profile the strategy planned;
 //   6. the record's verdicts: the reading against the ground truth (false closed, missed), the adequacy flag;
 //   7. (identified_reading) the reading model's refit with this operation's held-open samples, for the next
-//      reading: off the capture → profile path (it costs about a millisecond).
+//      reading: off the capture → profile path (it costs about a millisecond). Until the model is known, the
+//      refit runs before stage 1 instead, so that the first operation is read too.
 // The stages run in this order because each front end needs the observation as early as possible (the
 // strategy's turn runs while the rest is computed) and the next plan before the metrics (which it does not use).
 #pragma once
@@ -38,9 +39,9 @@ struct PipelineOptions {
   ContactOptions contact;       // the simulator's contact rules (its metrics)
   AdequacyOptions adequacy;     // the model-adequacy monitor
   double R_hat_factor = 2.0;    // a capture's R̂ outside [R̂₀/f, R̂₀·f] (R̂₀: power-up) is implausible, > 1
-  // Read the armature through the identified reading model (never the strategy's θ̂) once it is trusted: r2rd,
-  // whose safety alarm counts the readings. Off, every reading is through the profile's θ̂ (the Monte Carlo's
-  // records as they were).
+  // Read the armature through the identified reading model (never the strategy's θ̂), "not known" until it is
+  // trusted: r2rd, whose safety alarm counts the known readings. Off, every reading is through the profile's θ̂
+  // (the Monte Carlo's records as they were).
   bool identified_reading = false;
   Theta nominal;                // θ_nom of the device geometry: where the reading model starts
 };
@@ -61,7 +62,8 @@ struct CapturedOperation {
 struct OperationOutcome {
   std::int64_t operation = 0;
   ClosedDetection closed;       // 1: what was read of the armature (never the simulator's state)
-  bool read_identified = false; //    through the identified reading model (else the profile's θ̂, or a report)
+  bool read_identified = false; //    through the identified reading model (else a report, the profile's θ̂ or
+                                //    not known)
   Observation observation;      // 2: what the strategy is told
   double R_hat = 0.0;           // 3: the R̂ the next operation uses, Ω
   bool R_hat_changed = false;   //    the capture's R̂ replaced the previous one (and differs from it)
@@ -111,6 +113,7 @@ class OperationPipeline {
 
  private:
   ClosedDetection read_armature(const CapturedOperation& op);
+  void identify_reading(const CapturedOperation& op);
   void check_R_hat(const Capture& capture);
   void measure(const CapturedOperation& op);
   void judge(const CapturedOperation& op);

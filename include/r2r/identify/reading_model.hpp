@@ -14,9 +14,9 @@
 //
 // Measured (tests/identify/reading_model_test.cpp, docs/strategies.md): on the plant of §2, with eddy currents,
 // gap curvature, a sensor gain or filter and a 0.3 V drop, θ5, θ6, θ8 within 1–5 % and the gap read within 0.026
-// of the stroke. Under 1 mA of current noise one pre-flux does not determine θ5 and θ6 (errors of tens of %):
-// the reading does not use this model yet, and one refit costs about a millisecond (the nested searches; ~140
-// refits with their simulations take 0.15–0.4 s in the test), too much for r2rd's operation path as it stands.
+// of the stroke. Under 1 mA of current noise one pre-flux does not decide θ5 and θ6: the fit then takes priors,
+// and read() is known only where the model's remaining uncertainty cannot change the verdict (an open armature
+// always, a closed one at the hold's flux rarely). One refit costs about a millisecond (the nested searches).
 #pragma once
 
 #include <array>
@@ -25,6 +25,7 @@
 #include <limits>
 #include <span>
 
+#include "r2r/control/closed_detector.hpp"
 #include "r2r/model/theta.hpp"
 
 namespace r2r {
@@ -35,10 +36,21 @@ struct ReadingModelOptions {
   int min_samples = 8;          // an operation with fewer such samples identifies nothing
   int history = 9;              // the model is the median of this many last operations' estimates
   double max_drop = 1.0;        // |V_d| searched, V
-  // The model is trusted for the reading when its last fit explains the held-open current to this rms, A: on
-  // a sensor without noise the fit's residual is the integrator's (~1e-9 A); 1 mA of white noise leaves θ5 and
-  // θ6 undetermined by one pre-flux (docs/strategies.md, "The armature reading").
+  // The model is trusted for the reading when its last fit explains the held-open current to this rms above
+  // the sensor's own noise, A: max_residual + noise_factor·σ̂, σ̂ estimated from the same samples (their second
+  // differences). On a sensor without noise the fit's residual is the integrator's (~1e-9 A); under white noise
+  // of σ a right model's residual is σ·sqrt(1 − 3/n) (n samples, 3 linear parameters).
   double max_residual = 2e-4;
+  double noise_factor = 1.5;
+  // The priors of the fit where one pre-flux does not decide (under noise): θ5 and θ6 with this relative spread
+  // around θ_nom (devices are drawn within ±5 %), the drop V_d with this spread around 0 V. Weighted by σ̂²,
+  // they change nothing on a quiet sensor.
+  double prior_spread = 0.1;
+  double prior_drop = 0.5;
+  double prior_noise = 1e-6;  // A: below this noise the priors are not used (a quiet sensor's fit is exact)
+  // Under noise the reading allows for at least this relative error of θ5, θ6, θ8: the median of 9 estimates
+  // was off by up to 5 % under 1 mA (tests/identify/reading_model_test.cpp), biased as well as scattered.
+  double noisy_spread = 0.03;
 };
 
 class ReadingModel {
@@ -52,11 +64,24 @@ class ReadingModel {
 
   // An identified model exists: the reading can be made.
   bool known() const { return !estimates_.empty(); }
-  // Known, and the last fit explained the held-open current within options.max_residual.
-  bool trusted() const { return known() && residual_rms_ <= options_.max_residual; }
+  // Known, and the last fit explained the held-open current within max_residual + noise_factor·σ̂.
+  bool trusted() const {
+    return known() && residual_rms_ <= options_.max_residual + options_.noise_factor * sigma_;
+  }
   double residual_rms() const { return residual_rms_; }  // of the last fit, A
+  double noise() const { return sigma_; }                // σ̂ of the last operation's held-open current, A
   // θ with θ8 identified (θ_nom's θ8 until known()).
   const Theta& theta() const { return theta_; }
+  // The uncertainty of θ5, θ6, θ8 the reading allows for, as half-widths (H⁻¹, Wb, H⁻¹): half the range of the
+  // last estimates once there are three, under noise (above prior_noise) at least noisy_spread of θ_nom; before
+  // three, prior_spread of θ_nom under noise, else 0.
+  std::array<double, 3> spread() const;
+
+  // The closed detector (control/closed_detector.hpp) on one operation through theta(), known only where every
+  // θ within spread() gives the same verdict (the gap is monotonic in θ5, θ6 and θ8: the corners bound it), so
+  // that an uncertain model says "not known" rather than "not closed". Not known until trusted().
+  ClosedDetection read(std::span<const double> u, std::span<const double> i, double R_hat, double f_s,
+                       const ClosedDetectorOptions& options = {}) const;
   double last_estimate() const { return last_; }
   // The driver's drop V_d (V): the voltage the coil received is the command less this (the current is positive).
   double drop() const { return drop_; }
@@ -65,11 +90,12 @@ class ReadingModel {
   ReadingModelOptions options_;
   Theta theta_;
   double x3_bal_open_;  // nominal open balance flux, Wb
-  double nominal6_;
+  double nominal5_, nominal6_;
   std::deque<std::array<double, 4>> estimates_;  // θ8, θ5, θ6, V_d of the last operations
   double drop_ = 0.0;
   double last_ = 0.0;
   double residual_rms_ = std::numeric_limits<double>::infinity();
+  double sigma_ = 0.0;
 };
 
 }  // namespace r2r

@@ -57,6 +57,11 @@ const OperationOutcome& OperationPipeline::process(const CapturedOperation& op, 
   const PlannedOperation& planned = *op.planned;
   const Capture& capture = *op.capture;
   out_.operation = planned.operation;
+  // Until the reading model is known, this operation's own held-open samples identify it before the reading
+  // (the first operation is read too, at the cost of one refit on the capture → profile path, once); later
+  // readings use the model of the operations before (stage 7, off that path).
+  const bool identify_now = options_.identified_reading && op.profile_known && !reading_.known();
+  if (identify_now) identify_reading(op);
   out_.closed = read_armature(op);
   out_.observation = observation_of(planned, capture, out_.closed, options_.timeline.f_s);
   host.tell(out_);
@@ -65,10 +70,15 @@ const OperationOutcome& OperationPipeline::process(const CapturedOperation& op, 
   measure(op);
   judge(op);
   verdicts(op);
-  // The next reading's model, from this operation's held-open samples (the voltage the coil was given).
-  if (options_.identified_reading && op.profile_known)
-    reading_.identify(applied_voltage(planned, capture), capture.i, capture.R_hat, options_.timeline.f_s);
+  // The next reading's model, from this operation's held-open samples.
+  if (options_.identified_reading && op.profile_known && !identify_now) identify_reading(op);
   return out_;
+}
+
+// The reading model's refit with the voltage the coil was given and the capture's current.
+void OperationPipeline::identify_reading(const CapturedOperation& op) {
+  reading_.identify(applied_voltage(*op.planned, *op.capture), op.capture->i, op.capture->R_hat,
+                    options_.timeline.f_s);
 }
 
 // What r2rd knows of the armature at t_f (§11 "What a real driver can know"): a driver's own measurement when it
@@ -85,13 +95,14 @@ ClosedDetection OperationPipeline::read_armature(const CapturedOperation& op) {
   // A replayed capture whose profile was not identified: neither the voltage nor the θ̂ is known.
   if (!op.profile_known) return {};
   const Capture& c = *op.capture;
-  // The identified model, never the strategy's θ̂, where it is trusted: a strategy may hold a θ̂ that is no model
-  // of the current (R2R-DM's is chosen for v_c), and the safety alarm counts these readings.
-  if (options_.identified_reading && reading_.trusted() && std::isfinite(c.R_hat) && c.R_hat > 0.0) {
-    out_.read_identified = true;
-    return detect_closed(applied_voltage(*op.planned, c), c.i, c.R_hat, options_.timeline.f_s, reading_.theta());
-  }
-  return read_closed(*op.planned, c, options_.timeline.f_s);
+  if (!options_.identified_reading) return read_closed(*op.planned, c, options_.timeline.f_s);
+  // The identified model, never the strategy's θ̂: a strategy may hold a θ̂ that is no model of the current
+  // (R2R-DM's is chosen for v_c), and the safety alarm counts these readings. Until the model is trusted (the
+  // first operation, a fit the held-open current contradicts) the armature is not known, never "not closed".
+  // Where its uncertainty could change the verdict, too (ReadingModel::read).
+  ClosedDetection d = reading_.read(applied_voltage(*op.planned, c), c.i, c.R_hat, options_.timeline.f_s);
+  out_.read_identified = d.known;
+  return d;
 }
 
 // §5: the next operation uses this operation's R̂. A failed measurement (NaN) keeps the previous one, and so does
