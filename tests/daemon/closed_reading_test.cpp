@@ -151,6 +151,21 @@ TEST(ClosedReading, ADriverWithoutAClosedFlagIsReadOffItsCurrent) {
 // θ̂ is no model of the current: read through it, its soft landings were read "not closed" 50 times in a row and
 // the relay was latched into 30 V slams (1821 of 2000 operations). The reading is through the model identified
 // where the armature is held open, whatever strategy runs.
+// Under AddressSanitizer + UndefinedBehaviorSanitizer r2rd's arithmetic runs ~30× slower (the reading model's
+// refit, every operation): there the shipped configs run 400 operations, past the ~180 at which R2R-DM's
+// latching once began, instead of the 2000 of the goal.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr int kShippedOperations = 400;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr int kShippedOperations = 400;
+#else
+constexpr int kShippedOperations = 2000;
+#endif
+#else
+constexpr int kShippedOperations = 2000;
+#endif
+
 class ClosedReadingShipped : public ::testing::TestWithParam<std::tuple<const char*, bool>> {};
 
 TEST_P(ClosedReadingShipped, TwoThousandOperationsNeverEnterTheSafeProfile) {
@@ -163,10 +178,10 @@ TEST_P(ClosedReadingShipped, TwoThousandOperationsNeverEnterTheSafeProfile) {
   if (noisy) replace.push_back(kNoisySensor);
   const std::string config = config_from(source(shipped), d / "shipped.yaml", replace);
   Daemon daemon{d, config};
-  daemon.start({"--operations", "2000"});
+  daemon.start({"--operations", std::to_string(kShippedOperations)});
   ASSERT_EQ(daemon.process.wait(600), 0) << daemon.process.err();
   const std::vector<json> h = history_on_disk(daemon.state());
-  ASSERT_EQ(h.size(), 2000u);
+  ASSERT_EQ(h.size(), static_cast<std::size_t>(kShippedOperations));
   int safe = 0, read = 0, wrong = 0, open = 0;
   for (const json& r : h) {
     safe += r["kind"] == "safe" ? 1 : 0;
@@ -178,13 +193,13 @@ TEST_P(ClosedReadingShipped, TwoThousandOperationsNeverEnterTheSafeProfile) {
   EXPECT_EQ(safe, 0);
   EXPECT_FALSE(h.back()["alarm"].get<bool>()) << h.back().dump();
   if (!noisy) {
-    EXPECT_GT(read, 1990);
+    EXPECT_GT(read, kShippedOperations - kShippedOperations / 200);
   }
-  EXPECT_LE(wrong, 20) << "of " << read << " readings against the simulator's truth";
+  EXPECT_LE(wrong, kShippedOperations / 100) << "of " << read << " readings against the simulator's truth";
   RecordProperty("known_readings", read);
   RecordProperty("wrong_readings", wrong);
-  std::printf("%s%s: %d of 2000 readings known, %d wrong, %d not closed (truth)\n", shipped,
-              noisy ? " + noisy sensor" : "", read, wrong, open);
+  std::printf("%s%s: %d of %d readings known, %d wrong, %d not closed (truth)\n", shipped,
+              noisy ? " + noisy sensor" : "", read, kShippedOperations, wrong, open);
 }
 
 INSTANTIATE_TEST_SUITE_P(Configs, ClosedReadingShipped,

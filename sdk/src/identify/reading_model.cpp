@@ -117,7 +117,7 @@ bool ReadingModel::identify(std::span<const double> u, std::span<const double> i
   const double lam_max = *std::max_element(lam_cmd.begin(), lam_cmd.end());
   const double a6 = std::max(0.5 * nominal6_, 1.05 * lam_max), b6 = 2.0 * nominal6_;
   auto best_theta6 = [&](double drop) {
-    return golden(a6, b6, [&](double theta6) { return fit(drop, theta6); }, 1e-6 * nominal6_);
+    return golden(a6, b6, [&](double theta6) { return fit(drop, theta6); }, 1e-4 * nominal6_);
   };
   auto usable = [&](const Fit& f) {
     // An estimate outside physics (or at the edge of a search, where the data did not decide) is none.
@@ -127,7 +127,7 @@ bool ReadingModel::identify(std::span<const double> u, std::span<const double> i
            std::abs(f.drop) < options_.max_drop - 1e-3;
   };
   auto search = [&] {
-    Fit f = golden(-options_.max_drop, options_.max_drop, best_theta6, 1e-4);
+    Fit f = golden(-options_.max_drop, options_.max_drop, best_theta6, 1e-3);
     // Noise can leave the drop undecided within one operation: the fit without it then.
     return usable(f) ? f : best_theta6(0.0);
   };
