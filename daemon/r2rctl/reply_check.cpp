@@ -158,6 +158,7 @@ std::string check_result(const std::string& method, const json& r) {
             {"model_inadequate.ratio", kNumOrNull},
             {"model_inadequate.factor", kNum},
             {"model_inadequate.warmup", kInt, false},
+            {"model_inadequate.converging", kBool, false},
             {"model_inadequate.since", kAny, false},
             {"model_inadequate.structure", kStr | kNull, false},
             {"model_inadequate.correlation", kNumOrNull, false},

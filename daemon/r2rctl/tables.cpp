@@ -98,6 +98,8 @@ std::string render_status(json s) {
     row(o, "model_inadequate",
         on      ? "YES since operation " + text(mi, "since") + ", residual correlates with " + text(mi, "structure") +
                       " (" + num(mi["correlation"], "%.2f") + ")"
+        : above && mi.value("converging", false)
+            ? std::string("no: not converged yet (the lowest J is still falling; judged once it stops)")
         : above ? "no: warming up (judged only after the first " +
                       (mi["warmup"].is_number() ? text(mi, "warmup") + " " : std::string()) +
                       "operations of a start or a strategy change, while the adaptation converges)"

@@ -162,6 +162,8 @@ json Supervisor::status() const {
                             {"warmup", s_.config->adequacy.warmup},
                             {"sigma", number(a.sigma)},
                             {"sigma_estimated", a.sigma_estimated},
+                            // J still falling by adequacy.converging_factor per window: "not converged yet"
+                            {"converging", a.converging},
                             {"structure", a.inadequate ? json(a.structure.regressor) : json(nullptr)},
                             {"correlation", a.inadequate ? number(a.structure.correlation) : json(nullptr)}};
   st["counters"] = to_json(w.counters);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -118,6 +119,52 @@ TEST(Adequacy, MonitorRaisesOnceAfterWarmupAndClearsWithHysteresis) {
   EXPECT_FALSE(m.state().inadequate);
 }
 
+TEST(Adequacy, AJStillFallingIsNotConvergedAndOneThatStopsAboveTheFloorIsInadequate) {
+  // The adaptation on its way: J from 1e5× the floor, halving every 15 operations (×2.5 per window of 20), is
+  // above the threshold well past the warm-up (until operation ~199) yet never raised: converging. When it stops
+  // at 20× the floor, the lowest J stops falling, and the condition is raised once the window's J_low is a
+  // window old.
+  AdequacyOptions o;
+  o.sigma = 1e-3;  // J_noise = 8e-9
+  o.window = 20;
+  o.warmup = 100;
+  AdequacyMonitor m(o, kFs, 200);
+  Feed f;
+  const double J_noise = 8e-9;
+  std::int64_t op = 0;
+  int converging_above = 0;
+  for (; op < 180;) {
+    ++op;
+    const double J = J_noise * 1e5 * std::pow(2.0, -static_cast<double>(op) / 15.0);
+    const AdequacyState& s = m.observe(op, J, f.i, f.y2, f.u, 50.0, 0.0);
+    EXPECT_FALSE(s.inadequate) << "operation " << op;
+    if (op > o.warmup && s.ratio > o.factor) {
+      EXPECT_TRUE(s.converging) << "operation " << op;
+      ++converging_above;
+    }
+  }
+  EXPECT_GT(converging_above, 70);
+  std::int64_t raised_at = 0;
+  for (int k = 0; k < 60; ++k) {
+    const AdequacyState& s = m.observe(++op, 20 * J_noise, f.i, f.y2, f.u, 50.0, 0.0);
+    if (s.raised) raised_at = op;
+  }
+  EXPECT_FALSE(m.state().converging);
+  EXPECT_TRUE(m.state().inadequate);
+  // The plateau began at 181: J_low stops falling there, and a window later it is not below half its old value.
+  EXPECT_GT(raised_at, 180);
+  EXPECT_LE(raised_at, 181 + o.window + 1);
+  // converging_factor .inf: the condition as before, raised on the falling J after the warm-up.
+  o.converging_factor = std::numeric_limits<double>::infinity();
+  AdequacyMonitor old(o, kFs, 200);
+  std::int64_t old_raised = 0;
+  for (std::int64_t k = 1; k <= 180 && old_raised == 0; ++k)
+    if (old.observe(k, J_noise * 1e5 * std::pow(2.0, -static_cast<double>(k) / 15.0), f.i, f.y2, f.u, 50.0, 0.0)
+            .raised)
+      old_raised = k;
+  EXPECT_EQ(old_raised, o.warmup + 1);
+}
+
 TEST(Adequacy, NothingDuringWarmupAndNothingOnNaN) {
   AdequacyOptions o;
   o.sigma = 1e-3;
@@ -210,6 +257,9 @@ TEST(Adequacy, OptionsValidateNamingTheKey) {
   o.window = 5;
   o.sigma = -1;
   EXPECT_NE(o.validate().find("sigma:"), std::string::npos);
+  o.sigma = std::nan("");
+  o.converging_factor = 1.0;
+  EXPECT_NE(o.validate().find("converging_factor: must be > 1"), std::string::npos) << o.validate();
 }
 
 }  // namespace

@@ -168,7 +168,7 @@ const char* const kEveryKey = R"(device:
 timeline: {t_p: 1.5e-3, T: 5.0e-3, t_f: 9.0e-3, f_s: 200000, margin: 0.3, margin_ramp: 0.4e-3}
 mapping: stops
 model: {eddy: true, theta10_nominal: 5.0e-4, theta10_scale: 2.0e-3, theta10_bounds: [0, 3], theta10_step: 0.5}
-adequacy: {factor: 5, window: 30, warmup: 40, sigma: 1.0e-3, numerical_floor: 2.0e-12}
+adequacy: {factor: 5, window: 30, warmup: 40, sigma: 1.0e-3, numerical_floor: 2.0e-12, converging_factor: 3}
 supply: {u_min: -24, u_max: 36}
 pull_in: {rated_voltage: 24, max_duration: 15.0e-3, driver_pulse: 5.0e-3}
 actuation: flux
@@ -226,6 +226,7 @@ TEST(ConfigKeys, EveryKeyIsReadIntoItsField) {
   EXPECT_EQ(c.adequacy.warmup, 40);
   EXPECT_EQ(c.adequacy.sigma, 1.0e-3);
   EXPECT_EQ(c.adequacy.numerical_floor, 2.0e-12);
+  EXPECT_EQ(c.adequacy.converging_factor, 3.0);
   EXPECT_EQ(c.supply.u_min, -24);
   EXPECT_EQ(c.supply.u_max, 36);
   EXPECT_EQ(c.pull_in.rated_voltage, 24);
@@ -683,6 +684,7 @@ TEST(ConfigDocs, DocumentedDefaultsAreThoseOfDefaultsHpp) {
       {"adequacy.window", AdequacyOptions{}.window},
       {"adequacy.warmup", AdequacyOptions{}.warmup},
       {"adequacy.numerical_floor", AdequacyOptions{}.numerical_floor},
+      {"adequacy.converging_factor", AdequacyOptions{}.converging_factor},
       {"device.z_min", nom.z_min},
       {"device.z_max", nom.z_max},
   };

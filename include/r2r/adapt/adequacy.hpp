@@ -4,8 +4,9 @@
 // At convergence J = Σ_k (i_k − ŷ2,k)²/f_s should fall to J_noise = (σ² + Δ²/12)·N/f_s (σ the current noise, Δ the
 // ADC step, N samples). The monitor compares the *lowest* J of the last `window` operations with J_noise: the best
 // point as the adaptation keeps re-measuring it, which exploration never lowers, so a strategy still searching
-// does not look inadequate by its exploring asks. When that stays above factor·J_noise after `warmup` operations
-// the condition is raised (once; cleared when it falls below half the threshold again), with the ratio and the
+// does not look inadequate by its exploring asks. When that stays above factor·J_noise after `warmup` operations,
+// and is no longer falling (by converging_factor over a window: else the adaptation has not converged yet), the
+// condition is raised (once; cleared when it falls below half the threshold again), with the ratio and the
 // residual's strongest structure: its correlation with regressors that point at a cause (the flux rate u − R̂ î,
 // which an eddy loop adds to the current; the predicted current itself, a gain error; a constant, an offset; the
 // current's rate, a delay or filter).
@@ -31,6 +32,10 @@ struct AdequacyOptions {
   double factor = 10.0;      // k: inadequate when the window's lowest J exceeds k·J_noise, > 1
   int window = 50;           // operations whose lowest J is compared
   int warmup = 100;          // operations before the condition may be raised (the adaptation converges first)
+  // "Not converged" is not "inadequate": while the window's lowest J is still falling by more than this factor
+  // over the last `window` operations, a J above the threshold is the adaptation on its way (reported as
+  // converging), not a model that cannot follow the plant, > 1.
+  double converging_factor = 2.0;
   double sigma = std::numeric_limits<double>::quiet_NaN();  // configured white current noise, A (NaN: estimate)
   double adc_step = 0.0;     // quantisation step of the current's ADC, A (0: none)
   double numerical_floor = 1e-12;  // A²·s: J_noise's lower bound (the integrator's converged in-class J)
@@ -69,6 +74,9 @@ struct AdequacyState {
   double ratio = std::numeric_limits<double>::quiet_NaN();    // J_low / J_noise
   double sigma = std::numeric_limits<double>::quiet_NaN();    // σ used, A (configured or estimated)
   bool sigma_estimated = false;
+  // J_low fell by more than converging_factor over the last `window` operations: while the ratio is above the
+  // factor this is "not converged yet", and the condition is not raised on it.
+  bool converging = false;
   ResidualStructure structure;  // while raised: of an operation at the window's lowest J
   std::int64_t since = 0;       // operation at which the condition was raised (0: not raised)
 };
@@ -94,6 +102,7 @@ class AdequacyMonitor {
   int preflux_;
   std::deque<Entry> window_;
   std::deque<double> sigmas_;  // estimated σ of the window's operations (median used)
+  std::deque<double> lows_;    // J_low after each of the last window + 1 fresh operations
   std::int64_t seen_ = 0;
   AdequacyState state_;
 };

@@ -47,6 +47,9 @@ std::string AdequacyOptions::validate() const {
   if (!std::isnan(sigma) && !(std::isfinite(sigma) && sigma >= 0.0))
     add("sigma", "must be >= 0 A (or absent: estimated from the pre-flux), got " + num(sigma));
   if (!(std::isfinite(adc_step) && adc_step >= 0.0)) add("adc_step", "must be >= 0 A, got " + num(adc_step));
+  if (!(converging_factor > 1.0))
+    add("converging_factor", "must be > 1 (J_low falling by more than this over a window is converging; .inf: "
+                             "never), got " + num(converging_factor));
   if (!(std::isfinite(numerical_floor) && numerical_floor > 0.0))
     add("numerical_floor", "must be > 0 A^2 s, got " + num(numerical_floor));
   return out;
@@ -153,10 +156,17 @@ const AdequacyState& AdequacyMonitor::observe(std::int64_t operation, double J, 
                                     [](const Entry& a, const Entry& b) { return a.J < b.J; });
   state_.J_low = low->J;
   state_.ratio = low->J / state_.J_noise;
+  if (fresh) {
+    lows_.push_back(low->J);
+    while (static_cast<int>(lows_.size()) > options_.window + 1) lows_.pop_front();
+  }
+  state_.converging = static_cast<int>(lows_.size()) > options_.window && lows_.front() > options_.converging_factor * low->J;
   if (!std::isfinite(state_.ratio) || seen_ <= options_.warmup) return state_;
   // The residual's structure is what the condition reports: computed (800 samples, four regressors) only while
   // it is raised, from an operation at the window's lowest J, so that an adequate model costs nothing here.
-  const bool inadequate = state_.inadequate ? state_.ratio >= 0.5 * options_.factor : state_.ratio > options_.factor;
+  // Raised on a J that has stopped falling, kept (hysteresis) until it is below half the threshold.
+  const bool inadequate = state_.inadequate ? state_.ratio >= 0.5 * options_.factor
+                                            : state_.ratio > options_.factor && !state_.converging;
   if (inadequate && fresh && (J <= low->J || state_.structure.regressor == std::string_view("none")))
     state_.structure = residual_structure(i, y2_hat, u, R_hat);
   if (!state_.inadequate && inadequate) {

@@ -178,6 +178,7 @@ void read_adequacy(const MapReader& top, AdequacyOptions* a) {
   r.read("warmup", &a->warmup);
   r.read("sigma", &a->sigma);
   r.read("numerical_floor", &a->numerical_floor);
+  r.read("converging_factor", &a->converging_factor);
 }
 
 void read_limits(const MapReader& top, SupplyLimits* s, PullIn* p) {

@@ -33,7 +33,7 @@ Schema make_schema() {
   s.impact_sensor = {"sigma_r", "sigma_f"};
   s.strategy = {"id", "adapted", "bounds", "initial_step", "options"};
   s.model = {"eddy", "theta10_nominal", "theta10_scale", "theta10_bounds", "theta10_step"};
-  s.adequacy = {"factor", "window", "warmup", "sigma", "numerical_floor"};
+  s.adequacy = {"factor", "window", "warmup", "sigma", "numerical_floor", "converging_factor"};
   return s;
 }
 
