@@ -95,6 +95,31 @@ TEST_P(ClosedReadingWeakSupply, TheAlarmComesAfterThreeOperationsReadOpen) {
   for (std::size_t k = 3; k < 6; ++k) EXPECT_EQ(h[k]["kind"], "safe") << h[k].dump();
 }
 
+TEST(ClosedReading, AResetIsFollowedByFreshReadingsNotByTheStaleEvidence) {
+  // After the alarm, `reset` clears it and the count: the next operations are planned again and read afresh, and
+  // the safe profile returns only after another 3 operations read open (the relay still does not pull in).
+  TempDir d;
+  Daemon daemon{d, sim_config(d, kWeakSupply, "configs/r2rd-dm.yaml")};
+  daemon.start();
+  ASSERT_TRUE(daemon.ready()) << daemon.process.err();
+  Control c;
+  ASSERT_TRUE(c.connect(daemon.control()));
+  ASSERT_TRUE(c.call("operate", {{"n", 4}}, 120).contains("result"));
+  ASSERT_TRUE(c.call("reset", json::object(), 30).contains("result"));
+  ASSERT_TRUE(c.call("operate", {{"n", 4}}, 120).contains("result"));
+  daemon.process.signal(SIGTERM);
+  ASSERT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
+  const std::vector<json> h = history_on_disk(daemon.state());
+  ASSERT_EQ(h.size(), 8u);
+  const std::vector<std::string> kinds{"planned", "planned", "planned", "safe", "planned", "planned", "planned", "safe"};
+  for (std::size_t k = 0; k < h.size(); ++k) {
+    EXPECT_EQ(h[k]["kind"], kinds[k]) << "operation " << k + 1 << ": " << h[k].dump();
+    if (kinds[k] == "planned") {
+      EXPECT_EQ(h[k]["closed_read"], false) << h[k].dump();
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Configs, ClosedReadingWeakSupply,
                          ::testing::Combine(::testing::Values("configs/r2rd.yaml", "configs/r2rd-dm.yaml"),
                                             ::testing::Bool()),
