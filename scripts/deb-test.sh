@@ -121,8 +121,11 @@ grep -qx "ExecStart=/usr/sbin/r2rd --config /etc/r2r/r2rd.yaml" /usr/lib/systemd
   pass "r2rd.service runs /usr/sbin/r2rd on /etc/r2r/r2rd.yaml" || fail "r2rd.service: $(grep ExecStart= /usr/lib/systemd/system/r2rd.service)"
 if command -v systemd-analyze >/dev/null 2>&1; then
   cp /usr/lib/systemd/system/r2rd@.service "$work/r2rd@relay1.service"
-  check "systemd-analyze verify of the installed units" sh -c \
-    "out=\$(cd '$work' && systemd-analyze verify /usr/lib/systemd/system/r2rd.service ./r2rd@relay1.service /usr/lib/systemd/system/r2rd.target 2>&1) && [ -z \"\$out\" ] || { echo \"\$out\"; false; }"
+  # Documentation= names man:r2rd(8) and man:r2rctl(1): verify finds them when help2man made the pages.
+  man_check=--man=no
+  if [ -f /usr/share/man/man8/r2rd.8.gz ]; then man_check=--man=yes; fi
+  check "systemd-analyze verify of the installed units ($man_check: their manual pages)" sh -c \
+    "out=\$(cd '$work' && systemd-analyze verify $man_check /usr/lib/systemd/system/r2rd.service ./r2rd@relay1.service /usr/lib/systemd/system/r2rd.target 2>&1) && [ -z \"\$out\" ] || { echo \"\$out\"; false; }"
 fi
 
 # 3. The units' ExecStart as systemd would start them: user r2r, UMask=0027, its StateDirectory and

@@ -131,10 +131,14 @@ grep -qx "ExecStart=$prefix/sbin/r2rd --config $prefix/etc/r2r/%i.yaml" "$units/
   pass "r2rd@.service names the prefix's paths" || fail "r2rd@.service ExecStart: $(grep ExecStart= "$units/r2rd@.service")"
 [ -f "$prefix/lib/sysusers.d/r2rd.conf" ] && pass "sysusers entry installed" || fail "no lib/sysusers.d/r2rd.conf"
 if command -v systemd-analyze >/dev/null 2>&1; then
-  cp "$units/r2rd.service" "$units/r2rd@.service" "$scratch/"
+  cp "$units/r2rd.service" "$units/r2rd@.service" "$units/r2rd.target" "$scratch/"
   cp "$units/r2rd@.service" "$scratch/r2rd@relay1.service"
-  check "systemd-analyze verify of the installed units" \
-    sh -c "cd '$scratch' && out=\$(systemd-analyze verify ./r2rd.service ./r2rd@relay1.service 2>&1) && [ -z \"\$out\" ] || { echo \"\$out\"; false; }"
+  # Documentation= names man:r2rd(8) and man:r2rctl(1): verify finds them among the prefix's manual pages (when
+  # help2man made them; else it is not asked to look).
+  man_check=(--man=no)
+  if [ -f "$prefix/share/man/man8/r2rd.8.gz" ]; then man_check=(); fi
+  check "systemd-analyze verify of the installed units${man_check[*]:+ (${man_check[*]})}" \
+    env MANPATH="$prefix/share/man" sh -c "cd '$scratch' && out=\$(systemd-analyze verify ${man_check[*]} ./r2rd.service ./r2rd@relay1.service ./r2rd.target 2>&1) && [ -z \"\$out\" ] || { echo \"\$out\"; false; }"
 else
   echo "skipped: systemd-analyze is not installed, the installed units are not verified"
 fi

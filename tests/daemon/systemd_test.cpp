@@ -39,7 +39,8 @@ TEST(Systemd, UnitVerifies) {
   std::string unit;
   const std::string path = rendered_unit(d, &unit);
   ASSERT_FALSE(path.empty());
-  const Finished r = run({"/bin/sh", "-c", "systemd-analyze verify '" + path + "' 2>&1"}, d.path());
+  // --man=no: the manual pages of Documentation= exist once installed (scripts/install-test.sh, deb-test.sh).
+  const Finished r = run({"/bin/sh", "-c", "systemd-analyze verify --man=no '" + path + "' 2>&1"}, d.path());
   EXPECT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_EQ(r.out, "") << "systemd-analyze warns:\n" << r.out;
   for (const char* line : {"Type=notify", "WatchdogSec=", "Restart=on-failure", "StateDirectory=r2rd",

@@ -85,7 +85,8 @@ TEST(TemplateUnit, AnInstanceVerifies) {
   // An instance is verified through a file named as the instance (systemd-analyze does not take a template).
   fs::copy_file(d / "r2rd@.service", d / "r2rd@relay1.service");
   const std::string command =
-      "cd '" + d.path().string() + "' && systemd-analyze verify ./r2rd@relay1.service ./r2rd.service ./r2rd.target 2>&1";
+      "cd '" + d.path().string() +  // --man=no: Documentation='s manual pages exist once installed (install-test.sh)
+      "' && systemd-analyze verify --man=no ./r2rd@relay1.service ./r2rd.service ./r2rd.target 2>&1";
   const Finished r = run({"/bin/sh", "-c", command}, d.path());
   EXPECT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_EQ(r.out, "") << "systemd-analyze warns:\n" << r.out;
