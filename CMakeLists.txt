@@ -15,6 +15,19 @@ option(R2R_BUILD_TESTS "Build the test suite" ON)
 option(R2R_BUILD_BENCH "Build the Google Benchmark targets" ON)
 option(R2R_BUILD_TOOLS "Build the command-line tools (r2r-sim)" ON)
 
+# Libraries (libr2r, libr2r-driver), the CMake packages and the pkg-config files in the multiarch directory
+# (lib/x86_64-linux-gnu) wherever the compiler names one (Debian and its derivatives), under any prefix, not
+# only under /usr as GNUInstallDirs alone does: the Debian packages need it (docs/daemon.md, "Debian packages"),
+# and /usr/local/lib/<triplet> is on the loader's path there as well. -DCMAKE_INSTALL_LIBDIR=... overrides it.
+# A build tree configured before keeps GNUInstallDirs' own default "lib" in its cache: that one is replaced too.
+if(CMAKE_LIBRARY_ARCHITECTURE)
+  get_property(_r2r_libdir_doc CACHE CMAKE_INSTALL_LIBDIR PROPERTY HELPSTRING)
+  if(NOT DEFINED CACHE{CMAKE_INSTALL_LIBDIR} OR
+     (CMAKE_INSTALL_LIBDIR STREQUAL "lib" AND _r2r_libdir_doc STREQUAL "Object code libraries (lib)"))
+    set(CMAKE_INSTALL_LIBDIR "lib/${CMAKE_LIBRARY_ARCHITECTURE}" CACHE PATH "Object code libraries (lib/<multiarch>)"
+        FORCE)
+  endif()
+endif()
 include(GNUInstallDirs)
 # Executables in build/bin, libraries in build/lib, plugins in build/lib/r2r/plugins.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -33,8 +33,8 @@ target_link_libraries(r2r-driver-overhead PRIVATE r2r-driver r2r_warnings m)
 # code needs (libstdc++, and a sanitizer's C++ part under R2R_SANITIZE).
 set_target_properties(r2r-example-coil-driver r2r-driver-overhead PROPERTIES LINKER_LANGUAGE CXX)
 
-# Installed: the library's shared object with libr2r in the runtime package (a driver that links it needs only
-# that; its ldconfig trigger and shlibs cover both), its link, header (installed with include/r2r by
+# Installed: the library's shared object with libr2r in the runtime component (the package libr2r0: a driver that
+# links it needs only that; its ldconfig trigger and shlibs cover both), its link, header (installed with include/r2r by
 # R2RInstall.cmake), pkg-config file and CMake package in the dev package.
 install(TARGETS r2r-driver EXPORT r2r-driver-targets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT runtime NAMELINK_COMPONENT sdk
@@ -42,8 +42,17 @@ install(TARGETS r2r-driver EXPORT r2r-driver-targets
 install(EXPORT r2r-driver-targets NAMESPACE r2r:: FILE r2r-driver-targets.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/r2r-driver COMPONENT sdk)
 install(FILES cmake/r2r-driver-config.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/r2r-driver COMPONENT sdk)
-configure_file(r2r-driver.pc.in ${CMAKE_CURRENT_BINARY_DIR}/r2r-driver.pc @ONLY)
-install(FILES ${CMAKE_CURRENT_BINARY_DIR}/r2r-driver.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig COMPONENT sdk)
+# r2r-driver.pc names the prefix it is installed under, known at install time only (--prefix, cpack's /usr).
+set(R2R_INSTALL_PREFIX "@R2R_INSTALL_PREFIX@")  # kept for the install-time substitution
+configure_file(r2r-driver.pc.in ${CMAKE_CURRENT_BINARY_DIR}/r2r-driver.pc.in @ONLY)
+set(_r2r_driver_pc_code [==[
+  include("@PROJECT_SOURCE_DIR@/cmake/R2RInstallTime.cmake")
+  r2r_install_full_dir(_r2r_driver_pc_dir "@CMAKE_INSTALL_LIBDIR@/pkgconfig")
+  r2r_install_rendered("@CMAKE_CURRENT_BINARY_DIR@/r2r-driver.pc.in" "${_r2r_driver_pc_dir}" r2r-driver.pc
+                       "@CMAKE_CURRENT_BINARY_DIR@/install-time" "@R2R_INSTALL_PREFIX@=>${CMAKE_INSTALL_PREFIX}")
+]==])
+string(CONFIGURE "${_r2r_driver_pc_code}" _r2r_driver_pc_code @ONLY)
+install(CODE "${_r2r_driver_pc_code}" COMPONENT sdk)
 install(FILES examples/coil_driver.c DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples COMPONENT sdk)
 # The Python binding (ctypes over the library) as a module of Debian's python3, and its example driver.
 install(FILES python/r2r_driver.py DESTINATION lib/python3/dist-packages COMPONENT sdk)

@@ -5,7 +5,7 @@
 #      build type given (the example defaults it)
 #   3. build it: <work>/build/plugins/r2r_strategy_coordinate_search.so
 #   4. cmake --install <work>/build, with no prefix given: the plugin goes to the plugin directory of the r2r
-#      found, <work>/prefix/lib/r2r/plugins
+#      found, <work>/prefix/lib/<triplet>/r2r/plugins
 # scripts/install-test.sh then checks the installed tree. Usage:
 #   scripts/build-example-plugin.sh [build-dir (default: build)] [work-dir (default: <build>/example-plugin)]
 set -euo pipefail
