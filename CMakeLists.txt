@@ -39,6 +39,15 @@ set(R2R_PLUGIN_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib/r2r/plugins)
 # Plugins get theirs from r2r_add_strategy_plugin.
 file(RELATIVE_PATH _r2r_bin_to_lib "/prefix/${CMAKE_INSTALL_BINDIR}" "/prefix/${CMAKE_INSTALL_LIBDIR}")
 set(CMAKE_INSTALL_RPATH "$ORIGIN/${_r2r_bin_to_lib}")
+# The plugins of the machine's administrator, outside the installed package's own plugin directory (which
+# belongs to dpkg under /usr): the installed r2rd and tools search it before their own, so that one of its
+# plugins shadows an installed one of the same id (docs/plugin-guide.md, "Where plugins are found"); a plugin
+# project built against an r2r installed under /usr installs there by default. Absolute; empty: none.
+set(R2R_LOCAL_PLUGIN_DIR "/usr/local/lib/r2r/plugins" CACHE PATH
+    "Administrator's strategy plugins, searched by installed executables before their own (absolute; empty: none)")
+if(R2R_LOCAL_PLUGIN_DIR AND NOT IS_ABSOLUTE "${R2R_LOCAL_PLUGIN_DIR}")
+  message(FATAL_ERROR "R2R_LOCAL_PLUGIN_DIR must be an absolute directory, not '${R2R_LOCAL_PLUGIN_DIR}'")
+endif()
 # r2r_add_strategy_plugin(): how every strategy plugin is built, in the tree and out of it.
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(R2RStrategyPlugin)

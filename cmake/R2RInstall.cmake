@@ -35,13 +35,22 @@ install(FILES
   DESTINATION "${R2R_CMAKE_INSTALL_DIR}" COMPONENT sdk)
 
 # r2r.pc names the prefix it is installed under, which is known at install time only (--prefix, cpack).
+# So does its plugindir: R2R_LOCAL_PLUGIN_DIR under /usr (a package's own directory is the package manager's),
+# ${pkgplugindir} under any other prefix (as r2rConfig.cmake decides R2R_PLUGIN_INSTALL_DIR).
 set(R2R_INSTALL_PREFIX "@R2R_INSTALL_PREFIX@")  # kept for the install-time substitution
+set(R2R_USER_PLUGIN_DIR "@R2R_USER_PLUGIN_DIR@")  # likewise
 configure_file("${PROJECT_SOURCE_DIR}/cmake/r2r.pc.in" "${PROJECT_BINARY_DIR}/cmake/r2r.pc.in" @ONLY)
 set(_r2r_pc_code [==[
   include("@PROJECT_SOURCE_DIR@/cmake/R2RInstallTime.cmake")
   r2r_install_full_dir(_r2r_pc_dir "@CMAKE_INSTALL_LIBDIR@/pkgconfig")
+  if(NOT "@R2R_LOCAL_PLUGIN_DIR@" STREQUAL "" AND CMAKE_INSTALL_PREFIX STREQUAL "/usr")
+    set(_r2r_user_plugin_dir "@R2R_LOCAL_PLUGIN_DIR@")
+  else()
+    set(_r2r_user_plugin_dir "\${pkgplugindir}")
+  endif()
   r2r_install_rendered("@PROJECT_BINARY_DIR@/cmake/r2r.pc.in" "${_r2r_pc_dir}" r2r.pc
-                       "@PROJECT_BINARY_DIR@/install-time" "@R2R_INSTALL_PREFIX@=>${CMAKE_INSTALL_PREFIX}")
+                       "@PROJECT_BINARY_DIR@/install-time" "@R2R_INSTALL_PREFIX@=>${CMAKE_INSTALL_PREFIX}"
+                       "@R2R_USER_PLUGIN_DIR@=>${_r2r_user_plugin_dir}")
 ]==])
 string(CONFIGURE "${_r2r_pc_code}" _r2r_pc_code @ONLY)
 install(CODE "${_r2r_pc_code}" COMPONENT sdk)

@@ -12,9 +12,10 @@
 #   - written to OUTPUT_DIRECTORY, else ${R2R_PLUGIN_OUTPUT_DIRECTORY} (in the r2r tree: build/lib/r2r/plugins),
 #     else ${CMAKE_CURRENT_BINARY_DIR};
 #   - installed to ${R2R_PLUGIN_INSTALL_DIR} (component "plugins") unless NO_INSTALL. In the r2r tree that is
-#     ${CMAKE_INSTALL_LIBDIR}/r2r/plugins; after find_package(r2r) it is the plugin directory of the r2r found
-#     (r2r_PLUGIN_DIR), the one its r2rd and tools search by default, so that `cmake --install` of a plugin
-#     project deploys it. Set R2R_PLUGIN_INSTALL_DIR to install elsewhere (then name it in R2R_PLUGIN_PATH);
+#     ${CMAKE_INSTALL_LIBDIR}/r2r/plugins; after find_package(r2r) it is where the installed r2rd and tools of
+#     the r2r found search by default (its plugin directory r2r_PLUGIN_DIR, or r2r_LOCAL_PLUGIN_DIR for an r2r
+#     under /usr, whose own directory is the package manager's), so that `cmake --install` of a plugin project
+#     deploys it. Set R2R_PLUGIN_INSTALL_DIR to install elsewhere (then name it in R2R_PLUGIN_PATH);
 #   - an install RUNPATH from the plugin directory to libr2r's, for plugins that link r2r::r2r.
 include_guard(GLOBAL)
 include(GNUInstallDirs)

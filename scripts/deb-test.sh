@@ -11,7 +11,8 @@
 #      /var/lib/r2rd/NAME, /run/r2rd/NAME for instance NAME); r2rctl finds them at its default socket and by
 #      --instance, and `r2rctl list` lists them;
 #   4. the out-of-tree example plugin built against the installed r2r-dev (find_package(r2r) with no hint) and
-#      `cmake --install`ed lands where the installed r2r-sim finds it;
+#      `cmake --install`ed lands in the administrator's directory /usr/local/lib/r2r/plugins, not dpkg's, where
+#      the installed r2r-sim finds it; a copy of an installed plugin there shadows the packaged one;
 #   5. `apt-get purge`: the files are gone. Purged as well when a check fails.
 # Step 1 also runs lintian on the three packages: any error or warning fails.
 # Usage: scripts/deb-test.sh [build-dir (default: build)]. Needs root (apt-get, the r2r user); skips otherwise.
@@ -30,6 +31,11 @@ for p in r2r r2r-dev libr2r0; do
     exit 1
   fi
 done
+local_plugins=/usr/local/lib/r2r/plugins
+if [ -e "$local_plugins" ]; then
+  echo "deb-test: $local_plugins exists already (this test puts plugins there and removes it)" >&2
+  exit 1
+fi
 multiarch="$(dpkg-architecture -qDEB_HOST_MULTIARCH 2>/dev/null || gcc -print-multiarch)"
 libdir="/usr/lib/$multiarch"
 
@@ -48,7 +54,8 @@ check() {  # check DESCRIPTION COMMAND...
 }
 cleanup() {
   for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
-  rm -f "$libdir/r2r/plugins/r2r_strategy_coordinate_search.so" /etc/r2r/relay1.yaml
+  rm -rf "$local_plugins" /etc/r2r/relay1.yaml
+  rmdir /usr/local/lib/r2r 2>/dev/null || true
   DEBIAN_FRONTEND=noninteractive apt-get purge -y r2r-dev r2r libr2r0 >"$work/purge.log" 2>&1 || true
   rm -rf /run/r2rd
 }
@@ -150,6 +157,8 @@ version="$(sed -n 's/^project(r2r VERSION \([0-9.]*\).*/\1/p' "$source_dir/CMake
 check "pkg-config finds r2r $version" sh -c "[ \"\$(pkg-config --modversion r2r)\" = '$version' ]"
 check "pkg-config: r2r's and r2r-driver's libdir is $libdir" sh -c \
   "[ \"\$(pkg-config --variable=libdir r2r)\" = '$libdir' ] && [ \"\$(pkg-config --variable=libdir r2r-driver)\" = '$libdir' ]"
+check "pkg-config: plugindir is $local_plugins, pkgplugindir $libdir/r2r/plugins" sh -c \
+  "[ \"\$(pkg-config --variable=plugindir r2r)\" = '$local_plugins' ] && [ \"\$(pkg-config --variable=pkgplugindir r2r)\" = '$libdir/r2r/plugins' ]"
 grep -qx "ExecStart=/usr/sbin/r2rd --config /etc/r2r/r2rd.yaml" /usr/lib/systemd/system/r2rd.service &&
   pass "r2rd.service runs /usr/sbin/r2rd on /etc/r2r/r2rd.yaml" || fail "r2rd.service: $(grep ExecStart= /usr/lib/systemd/system/r2rd.service)"
 if command -v systemd-analyze >/dev/null 2>&1; then
@@ -220,13 +229,25 @@ if command -v ninja >/dev/null 2>&1; then generator=(-G Ninja); fi
 check "the example plugin configures against the installed r2r-dev" \
   cmake -S "$source_dir/sdk/examples/strategy_example" -B "$work/plugin" "${generator[@]}"
 check "and builds" cmake --build "$work/plugin" -j 2
-check "cmake --install puts it into $libdir/r2r/plugins" \
-  sh -c "cmake --install '$work/plugin' && [ -f $libdir/r2r/plugins/r2r_strategy_coordinate_search.so ]"
+check "cmake --install puts it into $local_plugins, not into the package's directory" \
+  sh -c "cmake --install '$work/plugin' && [ -f $local_plugins/r2r_strategy_coordinate_search.so ] &&
+         [ ! -e $libdir/r2r/plugins/r2r_strategy_coordinate_search.so ]"
+strategy_file() { sed -n 's/.*"file": *"\([^"]*\)".*/\1/p' "$1/summary.json" | head -n 1; }
 check "the installed r2r-sim runs it by id" /usr/bin/r2r-sim run --config /etc/r2r/r2rd.yaml \
   --strategy coordinate_search --operations 10 --out "$work/run" --no-plot --quiet
+[ "$(strategy_file "$work/run")" = "$local_plugins/r2r_strategy_coordinate_search.so" ] &&
+  pass "from $local_plugins" || fail "coordinate_search ran from '$(strategy_file "$work/run")'"
+# Shadowing: a plugin of the administrator's directory is used before the packaged one of the same id.
+cp "$libdir/r2r/plugins/r2r_strategy_nelder_mead.so" "$local_plugins/"
+check "with a copy of nelder_mead in $local_plugins, r2r-sim runs nelder_mead" /usr/bin/r2r-sim run \
+  --config /etc/r2r/r2rd.yaml --strategy nelder_mead --operations 3 --out "$work/shadow" --no-plot --quiet
+[ "$(strategy_file "$work/shadow")" = "$local_plugins/r2r_strategy_nelder_mead.so" ] &&
+  pass "the copy in $local_plugins shadows the packaged nelder_mead" ||
+  fail "nelder_mead ran from '$(strategy_file "$work/shadow")', not $local_plugins"
 
 # 5. Remove.
-rm -f "$libdir/r2r/plugins/r2r_strategy_coordinate_search.so" /etc/r2r/relay1.yaml
+rm -rf "$local_plugins" /etc/r2r/relay1.yaml
+rmdir /usr/local/lib/r2r 2>/dev/null || true
 check "apt-get purge r2r-dev r2r libr2r0" env DEBIAN_FRONTEND=noninteractive apt-get purge -y r2r-dev r2r libr2r0
 left="$(ls -d /usr/sbin/r2rd /etc/r2r /var/lib/r2rd "$libdir/libr2r.so.0" "$libdir/r2r" 2>/dev/null | tr '\n' ' ' || true)"
 [ -z "$left" ] && pass "purged: no files left" || fail "files left after purge: $left"

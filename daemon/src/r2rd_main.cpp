@@ -65,8 +65,10 @@ int main(int argc, char** argv) {
       "Exit codes: 0 stopped as asked; 1 runtime failure; 2 bad config or command line; 3 state file refused "
       "(see --reset-state) or older than the history (see --adopt-history); 4 real time required but refused; 5 another r2rd holds the state directory or "
       "socket.\n"
-      "Strategy plugins (r2r_strategy_<id>.so) are searched in R2R_PLUGIN_PATH (colon-separated), then next to the "
-      "binary (../lib/r2r/plugins), then in the installed plugin directory.\n"
+      "Strategy plugins (r2r_strategy_<id>.so) are searched in R2R_PLUGIN_PATH (colon-separated), then (by an "
+      "installed r2rd) in the administrator's directory (/usr/local/lib/r2r/plugins unless built with another "
+      "R2R_LOCAL_PLUGIN_DIR), then in the installed plugin directory, then next to the binary (../lib/r2r/plugins, "
+      "a build tree); the first directory holding the id wins.\n"
       "Several relays on one host: one r2rd each, e.g. the systemd template r2rd@NAME.service (/etc/r2r/NAME.yaml, "
       "sockets in /run/r2rd/NAME; r2rctl --instance NAME).");
   try {

@@ -188,6 +188,73 @@ TEST(Loader, PluginPathEnvironmentIsSearchedFirst) {
   ASSERT_EQ(unsetenv("R2R_PLUGIN_PATH"), 0);
 }
 
+// The search order (docs/plugin-guide.md, "Where plugins are found"): R2R_PLUGIN_PATH, the administrator's
+// directory for an installed executable, the installed tree's directory, the build tree's.
+TEST(Loader, SearchOrderOfAnInstalledExecutable) {
+  const TempDir t;
+  const fs::path exe = t.path / "usr/bin/r2r-sim";  // no CMakeCache.txt in t.path/usr: an installed tree
+  const std::vector<fs::path> dirs = plugin_search_dirs("/p1:/p2", exe, "/usr/local/lib/r2r/plugins");
+  ASSERT_GE(dirs.size(), 4u);
+  EXPECT_EQ(dirs[0], "/p1");
+  EXPECT_EQ(dirs[1], "/p2");
+  EXPECT_EQ(dirs[2], "/usr/local/lib/r2r/plugins");
+  EXPECT_EQ(dirs.back(), t.path / "usr/lib/r2r/plugins");
+  for (std::size_t k = 3; k < dirs.size(); ++k) EXPECT_EQ(dirs[k].parent_path().filename(), "r2r") << dirs[k];
+  // A directory named twice is searched once, where it first comes.
+  const std::vector<fs::path> again = plugin_search_dirs("/usr/local/lib/r2r/plugins", exe, "/usr/local/lib/r2r/plugins");
+  EXPECT_EQ(again.size(), dirs.size() - 2);
+  EXPECT_EQ(again[0], "/usr/local/lib/r2r/plugins");
+  // No administrator's directory configured: none searched.
+  EXPECT_EQ(plugin_search_dirs(nullptr, exe, "").size(), dirs.size() - 3);
+}
+
+TEST(Loader, BuildTreeExecutablesSkipTheAdministratorsDirectory) {
+  const TempDir t;
+  std::ofstream(t.path / "CMakeCache.txt") << "# a build tree\n";
+  const std::vector<fs::path> dirs = plugin_search_dirs(nullptr, t.path / "bin/r2r-sim", "/usr/local/lib/r2r/plugins");
+  for (const fs::path& d : dirs) EXPECT_NE(d, "/usr/local/lib/r2r/plugins");
+  EXPECT_EQ(dirs.back(), t.path / "lib/r2r/plugins");
+  // This test itself runs from the build tree: its default directories never include the machine's.
+  ASSERT_EQ(unsetenv("R2R_PLUGIN_PATH"), 0);
+  for (const fs::path& d : default_plugin_dirs()) EXPECT_NE(d, local_plugin_dir()) << d;
+}
+
+// An id in two directories is the first one's (a user's or the administrator's plugin shadows the installed
+// one); two files of one id within that directory stay ambiguous.
+TEST(Loader, TheFirstDirectoryWithTheIdShadowsTheLaterOnes) {
+  const TempDir t;
+  const fs::path first = t.path / "first", second = t.path / "second";
+  fs::create_directories(first);
+  fs::create_directories(second);
+  const fs::path dup_a = kDuplicate / plugin_file_name("fixture_dup_a");  // declares id fixture_dup
+  fs::copy_file(dup_a, first / plugin_file_name("fixture_dup_a"));
+  fs::copy_file(dup_a, second / plugin_file_name("fixture_dup_a"));
+
+  PluginLoad l = find_strategy("fixture_dup", {first, second});
+  ASSERT_TRUE(l.ok()) << l.error.message;
+  EXPECT_EQ(l.plugin->file.parent_path(), fs::canonical(first));
+  l = find_strategy("fixture_dup", {second, first});
+  ASSERT_TRUE(l.ok()) << l.error.message;
+  EXPECT_EQ(l.plugin->file.parent_path(), fs::canonical(second));
+
+  const PluginScan scan = scan_strategy_plugins({first, second});
+  ASSERT_EQ(scan.plugins.size(), 1u);
+  EXPECT_EQ(scan.plugins[0].file.parent_path(), fs::canonical(first));
+  ASSERT_EQ(scan.shadowed.size(), 1u);
+  EXPECT_EQ(scan.shadowed[0].file.parent_path(), fs::canonical(second));
+  EXPECT_TRUE(scan.errors.empty());
+
+  // A directory with two files of the id is refused when it comes first, shadowed when it comes later.
+  l = find_strategy("fixture_dup", {first, kDuplicate});
+  ASSERT_TRUE(l.ok()) << l.error.message;
+  EXPECT_EQ(l.plugin->file.parent_path(), fs::canonical(first));
+  l = find_strategy("fixture_dup", {kDuplicate, first});
+  ASSERT_FALSE(l.ok());
+  EXPECT_EQ(l.error.kind, PluginErrorKind::duplicate_id);
+  EXPECT_TRUE(contains(l.error.message, kDuplicate.filename().string())) << l.error.message;
+  EXPECT_FALSE(contains(l.error.message, first.string())) << l.error.message;
+}
+
 TEST(Loader, PluginPathParsing) {
   EXPECT_TRUE(plugin_path_from_env(nullptr).empty());
   EXPECT_TRUE(plugin_path_from_env("").empty());

@@ -1,7 +1,7 @@
 # An out-of-tree strategy plugin, built against an installed r2r:
 #   cmake -S . -B build -DCMAKE_PREFIX_PATH=<r2r prefix> && cmake --build build && cmake --install build
-# The install puts r2r_strategy_coordinate_search.so into the plugin directory of that r2r (r2r_PLUGIN_DIR),
-# where its r2rd and tools find it by id (coordinate_search) without any R2R_PLUGIN_PATH. Before installing, or
+# The install puts r2r_strategy_coordinate_search.so where that r2r's installed r2rd looks (R2R_PLUGIN_INSTALL_DIR:
+# its plugin directory, or /usr/local/lib/r2r/plugins for an r2r under /usr), where its r2rd and tools find it by id (coordinate_search) without any R2R_PLUGIN_PATH. Before installing, or
 # for a plugin kept elsewhere: R2R_PLUGIN_PATH=$PWD/build/plugins r2rd ...
 cmake_minimum_required(VERSION 3.25)
 project(r2r_strategy_example LANGUAGES CXX)

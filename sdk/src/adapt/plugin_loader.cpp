@@ -44,10 +44,12 @@ bool plugin_file(const fs::path& p) {
          name.compare(name.size() - ns, ns, kFileSuffix) == 0;
 }
 
-// Every valid plugin in dirs, duplicates included, plus the files that failed.
+// Every valid plugin in dirs, duplicates included, plus the files that failed; dir_of[k]: the index in dirs of
+// the directory plugins[k] was found in.
 struct RawScan {
   std::vector<fs::path> dirs;
   std::vector<StrategyPlugin> plugins;
+  std::vector<std::size_t> dir_of;
   std::vector<PluginError> errors;
 };
 
@@ -55,7 +57,8 @@ RawScan raw_scan(const std::vector<fs::path>& dirs) {
   RawScan scan;
   scan.dirs = dirs;
   std::vector<fs::path> seen;
-  for (const fs::path& dir : dirs) {
+  for (std::size_t d = 0; d < dirs.size(); ++d) {
+    const fs::path& dir = dirs[d];
     std::error_code ec;
     if (!fs::is_directory(dir, ec)) continue;
     std::vector<fs::path> files;
@@ -67,9 +70,10 @@ RawScan raw_scan(const std::vector<fs::path>& dirs) {
       if (std::find(seen.begin(), seen.end(), canon) != seen.end()) continue;
       seen.push_back(canon);
       PluginLoad l = load_strategy_plugin(f);
-      if (l.ok())
+      if (l.ok()) {
         scan.plugins.push_back(*l.plugin);
-      else
+        scan.dir_of.push_back(d);
+      } else
         scan.errors.push_back(l.error);
     }
   }
@@ -167,11 +171,18 @@ PluginScan scan_strategy_plugins(const std::vector<fs::path>& dirs) {
   PluginScan scan;
   scan.dirs = raw.dirs;
   scan.errors = raw.errors;
-  for (const StrategyPlugin& p : raw.plugins) {
+  std::vector<std::size_t> kept_dir;  // kept_dir[k]: the directory of scan.plugins[k]
+  for (std::size_t k = 0; k < raw.plugins.size(); ++k) {
+    const StrategyPlugin& p = raw.plugins[k];
     const auto first = std::find_if(scan.plugins.begin(), scan.plugins.end(),
                                     [&](const StrategyPlugin& q) { return q.id == p.id; });
     if (first == scan.plugins.end()) {
       scan.plugins.push_back(p);
+      kept_dir.push_back(raw.dir_of[k]);
+      continue;
+    }
+    if (kept_dir[static_cast<std::size_t>(first - scan.plugins.begin())] != raw.dir_of[k]) {
+      scan.shadowed.push_back(p);  // an earlier directory has it: that one is used
       continue;
     }
     PluginError e;
@@ -185,9 +196,15 @@ PluginScan scan_strategy_plugins(const std::vector<fs::path>& dirs) {
 
 PluginLoad find_strategy(std::string_view id, const std::vector<fs::path>& dirs) {
   const RawScan raw = raw_scan(dirs);
+  // The matches of the first directory that has any (raw.plugins is in directory order): later directories'
+  // files of the id are shadowed, two of that directory are ambiguous.
   std::vector<const StrategyPlugin*> matches;
-  for (const StrategyPlugin& p : raw.plugins)
-    if (p.id == id) matches.push_back(&p);
+  std::size_t first_dir = 0;
+  for (std::size_t k = 0; k < raw.plugins.size(); ++k) {
+    if (raw.plugins[k].id != id) continue;
+    if (matches.empty()) first_dir = raw.dir_of[k];
+    if (raw.dir_of[k] == first_dir) matches.push_back(&raw.plugins[k]);
+  }
   if (matches.size() == 1) {
     PluginLoad r;
     r.plugin = *matches.front();
@@ -199,8 +216,9 @@ PluginLoad find_strategy(std::string_view id, const std::vector<fs::path>& dirs)
   std::string files;
   for (std::size_t k = 0; k < matches.size(); ++k) files += (k ? " and " : "") + matches[k]->file.string();
   PluginLoad r = failure(PluginErrorKind::duplicate_id, matches[1]->file,
-                         "duplicate strategy id '" + std::string(id) + "': " + files +
-                             " (remove one, or take its directory out of R2R_PLUGIN_PATH)");
+                         "duplicate strategy id '" + std::string(id) + "': " + files + ", in " +
+                             matches[0]->file.parent_path().string() +
+                             " (remove one of them)");
   return r;
 }
 
