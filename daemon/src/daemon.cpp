@@ -194,9 +194,9 @@ int run_daemon(const DaemonArgs& args) {
   const std::string control_path = options.resolved_control_socket();
   const std::string driver_path = options.resolved_driver_socket();
   if (args.check_only) {
-    std::printf("%s: ok (plant %s, strategy %s %s, mapping %s, state %s, control %s%s%s)\n",
+    std::printf("%s: ok (plant %s, strategy %s %s from %s, mapping %s, state %s, control %s%s%s)\n",
                 args.config_path.c_str(), to_string(options.plant), config->strategy.id.c_str(),
-                checked.version.c_str(), to_string(config->mapping), state_dir.c_str(), control_path.c_str(),
+                checked.version.c_str(), checked.file.c_str(), to_string(config->mapping), state_dir.c_str(), control_path.c_str(),
                 options.plant == PlantKind::socket ? ", driver " : "",
                 options.plant == PlantKind::socket ? driver_path.c_str() : "");
     return kExitOk;
@@ -276,6 +276,8 @@ int run_daemon(const DaemonArgs& args) {
     spdlog::critical("strategy '{}': {}", spec.id, made.error);
     return kExitBadConfig;
   }
+  // Which file: a plugin of R2R_PLUGIN_PATH or of the administrator's directory shadows an installed one.
+  spdlog::info("strategy {} {} from {}", spec.id, made.version, made.file);
   if (continue_saved && made.fingerprint != state.problem_fingerprint) {
     spdlog::warn("the strategy's problem changed since the state was saved (timeline, mapping, bounds, options or "
                  "stops in the config): {} starts fresh; operation counters and history continue",

@@ -57,6 +57,7 @@ MadeStrategy make_strategy(const Config& config, const StrategySpec& spec) {
   out.instance.emplace(std::move(*made.instance));
   out.fingerprint = problem_fingerprint(problem);
   out.version = found.plugin->version;
+  out.file = found.plugin->file.string();
   return out;
 }
 

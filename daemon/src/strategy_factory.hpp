@@ -15,6 +15,7 @@ struct MadeStrategy {
   std::optional<StrategyInstance> instance;
   std::string fingerprint;  // of the problem (8 hex digits)
   std::string version;      // the plugin's
+  std::string file;         // the plugin's file (which of the search path's directories it came from)
   std::string error;        // why not, when !instance
   std::string error_key;    // the config key it is about: strategy.id (no such plugin) or strategy.options
   bool ok() const { return instance.has_value(); }
