@@ -15,6 +15,19 @@ option(R2R_BUILD_TESTS "Build the test suite" ON)
 option(R2R_BUILD_BENCH "Build the Google Benchmark targets" ON)
 option(R2R_BUILD_TOOLS "Build the command-line tools (r2r-sim)" ON)
 
+# Libraries (libr2r, libr2r-driver), the CMake packages and the pkg-config files in the multiarch directory
+# (lib/x86_64-linux-gnu) wherever the compiler names one (Debian and its derivatives), under any prefix, not
+# only under /usr as GNUInstallDirs alone does: the Debian packages need it (docs/daemon.md, "Debian packages"),
+# and /usr/local/lib/<triplet> is on the loader's path there as well. -DCMAKE_INSTALL_LIBDIR=... overrides it.
+# A build tree configured before keeps GNUInstallDirs' own default "lib" in its cache: that one is replaced too.
+if(CMAKE_LIBRARY_ARCHITECTURE)
+  get_property(_r2r_libdir_doc CACHE CMAKE_INSTALL_LIBDIR PROPERTY HELPSTRING)
+  if(NOT DEFINED CACHE{CMAKE_INSTALL_LIBDIR} OR
+     (CMAKE_INSTALL_LIBDIR STREQUAL "lib" AND _r2r_libdir_doc STREQUAL "Object code libraries (lib)"))
+    set(CMAKE_INSTALL_LIBDIR "lib/${CMAKE_LIBRARY_ARCHITECTURE}" CACHE PATH "Object code libraries (lib/<multiarch>)"
+        FORCE)
+  endif()
+endif()
 include(GNUInstallDirs)
 # Executables in build/bin, libraries in build/lib, plugins in build/lib/r2r/plugins.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
@@ -26,6 +39,15 @@ set(R2R_PLUGIN_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib/r2r/plugins)
 # Plugins get theirs from r2r_add_strategy_plugin.
 file(RELATIVE_PATH _r2r_bin_to_lib "/prefix/${CMAKE_INSTALL_BINDIR}" "/prefix/${CMAKE_INSTALL_LIBDIR}")
 set(CMAKE_INSTALL_RPATH "$ORIGIN/${_r2r_bin_to_lib}")
+# The plugins of the machine's administrator, outside the installed package's own plugin directory (which
+# belongs to dpkg under /usr): the installed r2rd and tools search it before their own, so that one of its
+# plugins shadows an installed one of the same id (docs/plugin-guide.md, "Where plugins are found"); a plugin
+# project built against an r2r installed under /usr installs there by default. Absolute; empty: none.
+set(R2R_LOCAL_PLUGIN_DIR "/usr/local/lib/r2r/plugins" CACHE PATH
+    "Administrator's strategy plugins, searched by installed executables before their own (absolute; empty: none)")
+if(R2R_LOCAL_PLUGIN_DIR AND NOT IS_ABSOLUTE "${R2R_LOCAL_PLUGIN_DIR}")
+  message(FATAL_ERROR "R2R_LOCAL_PLUGIN_DIR must be an absolute directory, not '${R2R_LOCAL_PLUGIN_DIR}'")
+endif()
 # r2r_add_strategy_plugin(): how every strategy plugin is built, in the tree and out of it.
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(R2RStrategyPlugin)
