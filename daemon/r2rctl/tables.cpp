@@ -105,6 +105,20 @@ std::string render_status(json s) {
                       "operations of a start or a strategy change, while the adaptation converges)"
                 : std::string("no"));
   }
+  if (s.contains("reading") && s["reading"].is_object()) {
+    // The model the armature is read through: identified where it is held open, never the strategy's θ̂.
+    const json& rd = s["reading"];
+    const double mA = 1e3;
+    auto milli = [&](const char* k) {
+      return rd.contains(k) && rd[k].is_number() ? num(json(rd[k].get<double>() * mA), "%.3g") + " mA" : std::string("-");
+    };
+    row(o, "armature reading",
+        !rd.value("known", false) ? std::string("not known yet (no operation identified its model)")
+        : rd.value("trusted", false)
+            ? "identified (held-open fit residual " + milli("residual") + ", noise " + milli("noise") + ")"
+            : "not known: the held-open fit does not explain the current (residual " + milli("residual") +
+                  ", noise " + milli("noise") + ")");
+  }
   json& al = s["alarm"];
   o << "alarm\n";
   row(o, "active", al["active"].get<bool>() ? "YES: " + text(al, "reason") : "no");

@@ -211,6 +211,10 @@ void AdaptationWorker::refresh_status() {
   st.alarm = state_.alarm;
   st.alarm_reason = state_.alarm_reason;
   st.adequacy = pipeline_.adequacy().state(), st.adequacy_factor = pipeline_.adequacy().options().factor;
+  const ReadingModel& rm = pipeline_.reading_model();
+  const std::array<double, 3> spread = rm.spread();
+  st.reading = {rm.known(),    rm.trusted(), rm.residual_rms(), rm.noise(), rm.theta()(5), rm.theta()(6),
+                rm.theta()(8), rm.drop(),    spread[0],         spread[1],   spread[2]};
   st.consecutive_failures = state_.consecutive_failures;
   st.counters = state_.counters;
   st.processed = state_.operations;

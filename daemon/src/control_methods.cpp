@@ -166,6 +166,19 @@ json Supervisor::status() const {
                             {"converging", a.converging},
                             {"structure", a.inadequate ? json(a.structure.regressor) : json(nullptr)},
                             {"correlation", a.inadequate ? number(a.structure.correlation) : json(nullptr)}};
+  // The model the armature is read through (never the strategy's θ̂): until it is trusted, readings are not known.
+  const ReadingStatus& rd = w.reading;
+  st["reading"] = {{"known", rd.known},
+                   {"trusted", rd.trusted},
+                   {"residual", rd.known ? number(rd.residual) : json(nullptr)},
+                   {"noise", rd.known ? number(rd.noise) : json(nullptr)},
+                   {"theta", rd.known ? json{{"5", number(rd.theta5)}, {"6", number(rd.theta6)},
+                                             {"8", number(rd.theta8)}}
+                                      : json(nullptr)},
+                   {"spread", rd.known ? json{{"5", number(rd.spread5)}, {"6", number(rd.spread6)},
+                                              {"8", number(rd.spread8)}}
+                                       : json(nullptr)},
+                   {"drop", rd.known ? number(rd.drop) : json(nullptr)}};
   st["counters"] = to_json(w.counters);
   // The deadline (docs/daemon.md): how the strategy's turns keep up with daemon.adaptation.budget.
   st["adaptation"] = {

@@ -111,6 +111,15 @@ class CommandQueue {
   std::int64_t pushed_ = 0;
 };
 
+// The armature reading's model (docs/strategies.md, "The armature reading"), as status shows it.
+struct ReadingStatus {
+  bool known = false;    // identified at least once
+  bool trusted = false;  // its last fit explains the held-open current: readings can be made
+  double residual = 0.0, noise = 0.0;  // of the last fit, A
+  double theta5 = 0.0, theta6 = 0.0, theta8 = 0.0, drop = 0.0;  // H⁻¹, Wb, H⁻¹, V
+  double spread5 = 0.0, spread6 = 0.0, spread8 = 0.0;           // the uncertainty a reading allows for
+};
+
 // The worker's view for `status` and `params`, refreshed after every operation and command.
 struct WorkerStatus {
   std::string strategy, strategy_version;
@@ -123,6 +132,7 @@ struct WorkerStatus {
   bool alarm = false;
   std::string alarm_reason;
   AdequacyState adequacy;            // the model-adequacy condition (§11)
+  ReadingStatus reading;             // the armature reading's identified model
   double adequacy_factor = 0;        // its k
   int consecutive_failures = 0;
   Counters counters;

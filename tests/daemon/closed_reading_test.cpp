@@ -104,7 +104,16 @@ TEST(ClosedReading, AResetIsFollowedByFreshReadingsNotByTheStaleEvidence) {
   ASSERT_TRUE(daemon.ready()) << daemon.process.err();
   Control c;
   ASSERT_TRUE(c.connect(daemon.control()));
+  // Status shows the reading's model: nothing identified before the first operation, then identified and trusted
+  // (a quiet sensor: the held-open fit's residual is the integrator's, far below a µA).
+  const json before = c.result("status");
+  EXPECT_EQ(before["reading"]["known"], false) << before["reading"].dump();
+  EXPECT_TRUE(before["reading"]["residual"].is_null()) << before["reading"].dump();
   ASSERT_TRUE(c.call("operate", {{"n", 4}}, 120).contains("result"));
+  const json after = c.result("status");
+  EXPECT_EQ(after["reading"]["trusted"], true) << after["reading"].dump();
+  EXPECT_LT(after["reading"]["residual"].get<double>(), 1e-6) << after["reading"].dump();
+  EXPECT_GT(after["reading"]["theta"]["8"].get<double>(), 0.0) << after["reading"].dump();
   ASSERT_TRUE(c.call("reset", json::object(), 30).contains("result"));
   ASSERT_TRUE(c.call("operate", {{"n", 4}}, 120).contains("result"));
   daemon.process.signal(SIGTERM);
