@@ -8,6 +8,7 @@
 
 #include "r2r/control/flat_controller.hpp"
 #include "r2r/experiment/metrics.hpp"
+#include "r2r/identify/reading_model.hpp"
 #include "r2r/model/device.hpp"
 #include "r2r/plant/relay_batch.hpp"
 #include "r2r/plant/simulated_relay.hpp"
@@ -29,6 +30,28 @@ void BM_ProfileAndPrediction(benchmark::State& state) {
   state.SetLabel(state.range(0) == 0 ? "theta10 = 0" : "theta10 = 0.05/R");
 }
 BENCHMARK(BM_ProfileAndPrediction)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+// One refit of the armature reading's model (identify/reading_model.hpp) from a landing operation of the nominal
+// device: what r2rd adds per operation after the metrics. range(0) = 0: a quiet sensor; 1: 1 mA of white noise
+// and a 12-bit ADC (a second pass with the priors).
+void BM_ReadingModelRefit(benchmark::State& state) {
+  const Timeline tl;
+  const Rho rho = Rho::nominal();
+  FlatController fc(tl, SupplyLimits{});
+  Profile p;
+  fc.compute(theta_of(rho), &p);
+  SimOptions o;
+  if (state.range(0) == 1) o.sensor.current_sigma = 1e-3, o.sensor.adc = true;
+  PullIn pull_in;
+  pull_in.max_duration = 0.0;
+  SimulatedRelay plant(rho, tl, pull_in, o);
+  Capture c;
+  plant.execute(p.u, 1, &c);
+  ReadingModel m(theta_of(rho));
+  for (auto _ : state) benchmark::DoNotOptimize(m.identify(p.u, c.i, c.R_hat, tl.f_s));
+  state.SetLabel(state.range(0) == 0 ? "quiet sensor" : "1 mA + 12-bit ADC");
+}
+BENCHMARK(BM_ReadingModelRefit)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 void BM_Sensitivity(benchmark::State& state) {
   FlatController fc(Timeline{}, SupplyLimits{});
