@@ -179,6 +179,13 @@ json Supervisor::status() const {
                                               {"8", number(rd.spread8)}}
                                        : json(nullptr)},
                    {"drop", rd.known ? number(rd.drop) : json(nullptr)}};
+  // The strategy's θ̂ against the held-open identification, which no strategy touches: a θ̂ that explains J
+  // with θ5, θ6, θ8 far from what the held-open current shows is compensating with other parameters.
+  if (rd.known && w.last_used) {
+    const Theta& t = *w.last_used;
+    st["reading"]["strategy_ratio"] = {{"5", number(t(5) / rd.theta5)}, {"6", number(t(6) / rd.theta6)},
+                                       {"8", number(t(8) / rd.theta8)}};
+  }
   st["counters"] = to_json(w.counters);
   // The deadline (docs/daemon.md): how the strategy's turns keep up with daemon.adaptation.budget.
   st["adaptation"] = {

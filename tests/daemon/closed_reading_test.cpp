@@ -114,6 +114,8 @@ TEST(ClosedReading, AResetIsFollowedByFreshReadingsNotByTheStaleEvidence) {
   EXPECT_EQ(after["reading"]["trusted"], true) << after["reading"].dump();
   EXPECT_LT(after["reading"]["residual"].get<double>(), 1e-6) << after["reading"].dump();
   EXPECT_GT(after["reading"]["theta"]["8"].get<double>(), 0.0) << after["reading"].dump();
+  // The played θ̂ against it: R2R-DM's θ̂ is θ_nom's neighbourhood here (3 operations), the device within ±5 %.
+  EXPECT_NEAR(after["reading"]["strategy_ratio"]["8"].get<double>(), 1.0, 0.2) << after["reading"].dump();
   ASSERT_TRUE(c.call("reset", json::object(), 30).contains("result"));
   ASSERT_TRUE(c.call("operate", {{"n", 4}}, 120).contains("result"));
   daemon.process.signal(SIGTERM);
