@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <random>
 #include <thread>
 
 namespace r2r::fake_driver {
@@ -236,6 +237,13 @@ bool FakeDriver::play(const Served& p) {
   k.header.samples = static_cast<std::uint32_t>(samples_);
   k.header.clipped = static_cast<std::uint32_t>(capture_.clipped);
   k.i = capture_.i;
+  if (o_.preflux_noise_from >= 0 && op >= o_.preflux_noise_from) {
+    // White noise on the samples the adequacy monitor estimates σ from, none on the rest (reproducible per id).
+    std::mt19937_64 gen(static_cast<std::uint64_t>(op));
+    std::normal_distribution<double> noise(0.0, o_.preflux_noise);
+    const auto preflux = static_cast<std::size_t>(std::lround(config_.timeline.t_p * config_.timeline.f_s));
+    for (std::size_t j = 0; j < std::min(preflux, k.i.size()); ++j) k.i[j] += noise(gen);
+  }
   if (p.flux) k.u = capture_.u;
   if (once(o_.r_hat_at, op, "r_hat")) k.header.R_hat = o_.r_hat;
   if (once(o_.wrong_id_at, op, "wrong_id")) k.header.operation = op + 1;

@@ -49,6 +49,8 @@ struct Options {
   std::int64_t wrong_id_at = -1;      // send its capture tagged with the next operation's id
   std::int64_t r_hat_at = -1;         // report R_hat = r_hat in its capture
   double r_hat = 1e12;                // Ω
+  std::int64_t preflux_noise_from = -1;  // from this operation on, add white noise to the pre-flux samples
+  double preflux_noise = 0.05;        // A: its σ (a driver talking the adequacy alarm out of it)
   std::uint32_t protocol_version = proto::kVersion;
   bool voltage_only = false;          // say no flux loop in the hello (a driver that cannot track flux)
   std::int64_t no_voltage_at = -1;    // flux actuation: send that capture without the applied voltage

@@ -59,6 +59,9 @@ int main(int argc, char** argv) {
   faults->add_option("--wrong-id-at", o.wrong_id_at, "Send that operation's capture tagged with the next id");
   faults->add_option("--r-hat-at", o.r_hat_at, "Report the resistance --r-hat in that operation's capture");
   faults->add_option("--r-hat", o.r_hat, "Ohm reported by --r-hat-at (default 1e12)");
+  faults->add_option("--preflux-noise-from", o.preflux_noise_from,
+                     "From this operation on, add white noise of --preflux-noise to the pre-flux samples only");
+  faults->add_option("--preflux-noise", o.preflux_noise, "A: the sigma of --preflux-noise-from (default 0.05)");
   faults->add_option("--protocol-version", o.protocol_version, "Say this protocol version in the hello");
   faults->add_option("--no-voltage-at", o.no_voltage_at,
                      "Flux actuation: send that operation's capture without the voltage the loop applied");

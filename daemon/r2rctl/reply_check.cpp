@@ -167,6 +167,14 @@ std::string check_result(const std::string& method, const json& r) {
             {"reading.trusted", kBool},
             {"reading.residual", kNumOrNull, false},
             {"reading.noise", kNumOrNull, false},
+            {"model_inadequate.sigma", kNumOrNull, false},
+            {"model_inadequate.sigma_estimated", kBool, false},
+            {"model_inadequate.sigma_estimate", kNumOrNull, false},
+            {"model_inadequate.sigma_reference", kNumOrNull, false},
+            {"model_inadequate.sigma_min", kNumOrNull, false},
+            {"model_inadequate.sigma_max", kNumOrNull, false},
+            {"model_inadequate.sigma_suspect", kBool, false},
+            {"model_inadequate.sigma_reason", kStr | kNull, false},
             {"alarm", kObj},
             {"alarm.active", kBool},
             {"alarm.reason", kStr},
@@ -294,6 +302,9 @@ std::string check_event(const json& e) {
   else if (kind == "alarm") p = check_fields(d, {{"active", kBool, false}, {"reason", kAny, false}});
   else if (kind == "model_inadequate")
     p = check_fields(d, {{"active", kBool, false}, {"ratio", kNumOrNull, false}, {"correlation", kNumOrNull, false}});
+  else if (kind == "noise_estimate")
+    p = check_fields(d, {{"suspect", kBool, false}, {"sigma_estimate", kNumOrNull, false},
+                         {"sigma_reference", kNumOrNull, false}});
   if (!p.empty() || (kind != "operation" && !d.is_object() && !d.is_null()))
     return kind + " event: " + (p.empty() ? "data is " + type_words(d) + ", expected an object" : p);
   return {};

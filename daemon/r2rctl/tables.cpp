@@ -52,6 +52,23 @@ void row(std::ostringstream& o, const std::string& key_text, const std::string& 
   o << b << (v.empty() ? "-" : v) << "\n";
 }
 
+// The noise σ behind J_noise: configured, or the estimate from the driver's pre-flux samples, its bounds and
+// reference, and the noise warning.
+void noise_rows(std::ostringstream& o, json& mi) {
+  const auto mA = [](const json& j) { return j.is_number() ? num(json(j.get<double>() * 1e3), "%.4g") : num(j); };
+  if (!mi.value("sigma_estimated", false)) {
+    row(o, "noise sigma", mA(mi["sigma"]) + " mA (configured)");
+    return;
+  }
+  row(o, "noise sigma", mA(mi["sigma"]) + " mA used, estimated " + mA(mi["sigma_estimate"]) + " mA (bounds " +
+                            mA(mi["sigma_min"]) + "-" + (mi["sigma_max"].is_null() ? std::string("none")
+                                                                                      : mA(mi["sigma_max"])) +
+                            " mA, reference " + mA(mi["sigma_reference"]) + " mA)");
+  if (mi.value("sigma_suspect", false))
+    row(o, "noise estimate", "SUSPECT: " + text(mi, "sigma_reason") +
+                                 " (the driver's pre-flux samples; J_noise uses the bounded value)");
+}
+
 }  // namespace
 
 std::string render_status(json s) {
@@ -104,6 +121,7 @@ std::string render_status(json s) {
                       (mi["warmup"].is_number() ? text(mi, "warmup") + " " : std::string()) +
                       "operations of a start or a strategy change, while the adaptation converges)"
                 : std::string("no"));
+    if (mi.contains("sigma")) noise_rows(o, mi);
   }
   if (s.contains("reading") && s["reading"].is_object()) {
     // The model the armature is read through: identified where it is held open, never the strategy's θ̂.
@@ -219,6 +237,11 @@ std::string render_event(json e) {
                                           num(d["ratio"], "%.3g") + ", residual correlates with " + text(d, "structure") +
                                           " (" + num(d["correlation"], "%.2f") + ")\n"
                                     : "model adequate again at operation " + text(d, "operation") + "\n";
+  if (kind == "noise_estimate")
+    return d.value("suspect", false) ? "NOISE ESTIMATE SUSPECT at operation " + text(d, "operation") + ": " +
+                                           text(d, "reason") + ", sigma " + num(d["sigma_estimate"], "%.3g") +
+                                           " A (reference " + num(d["sigma_reference"], "%.3g") + " A)\n"
+                                     : "noise estimate plausible again at operation " + text(d, "operation") + "\n";
   if (kind == "dropped") return "(" + text(d, "count") + " events dropped: this client was too slow)\n";
   return safe_text(kind, 64) + ": " + safe_text(d.dump()) + "\n";
 }

@@ -121,7 +121,19 @@ void AdaptationWorker::reset_adequacy() { pipeline_.reset_adequacy(pipeline_opti
 
 void AdaptationWorker::adequacy_event(const OperationOutcome& outcome) {
   const AdequacyState& a = pipeline_.adequacy().state();
-  if (!outcome.judged || (!a.raised && !a.cleared)) return;
+  if (!outcome.judged) return;
+  if (a.sigma_suspect_raised || a.sigma_suspect_cleared) {
+    const AdequacyOptions& o = pipeline_.adequacy().options();
+    event("noise_estimate", {{"suspect", a.sigma_suspect},
+                             {"operation", outcome.operation},
+                             {"reason", a.sigma_reason},
+                             {"sigma_estimate", number(a.sigma_estimate)},
+                             {"sigma_reference", number(a.sigma_reference)},
+                             {"sigma_min", number(o.sigma_min)},
+                             {"sigma_max", number(o.sigma_max)},
+                             {"sigma_jump", o.sigma_jump}});
+  }
+  if (!a.raised && !a.cleared) return;
   // Once per transition: the event stream and the journal (the supervisor logs every event once).
   event("model_inadequate", {{"active", a.inadequate},
                              {"operation", outcome.operation},

@@ -165,6 +165,14 @@ json Supervisor::status() const {
                             // J still falling by adequacy.converging_factor per window: "not converged yet"
                             {"converging", a.converging},
                             {"structure", a.inadequate ? json(a.structure.regressor) : json(nullptr)},
+                            // the estimate before its bounds, the reference it is compared with, the bounds and
+                            // the noise warning (docs/daemon.md)
+                            {"sigma_estimate", number(a.sigma_estimate)},
+                            {"sigma_reference", number(a.sigma_reference)},
+                            {"sigma_min", number(s_.config->adequacy.sigma_min)},
+                            {"sigma_max", number(s_.config->adequacy.sigma_max)},
+                            {"sigma_suspect", a.sigma_suspect},
+                            {"sigma_reason", a.sigma_suspect ? json(a.sigma_reason) : json(nullptr)},
                             {"correlation", a.inadequate ? number(a.structure.correlation) : json(nullptr)}};
   // The model the armature is read through (never the strategy's θ̂): until it is trusted, readings are not known.
   const ReadingStatus& rd = w.reading;

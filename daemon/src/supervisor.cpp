@@ -262,6 +262,42 @@ void Supervisor::log_summary(bool force) {
   m.strategy_errors_at = w.counters.strategy_errors;
 }
 
+namespace {
+
+// A number of an event's data; NaN when absent or not a number.
+double number_or_nan(const json& data, const char* key) {
+  const auto it = data.find(key);
+  return it != data.end() && it->is_number() ? it->get<double>() : NAN;
+}
+
+// The journal's lines for the model-adequacy alarm and the noise warning; false for another event.
+bool log_adequacy_event(const std::string& name, const json& data) {
+  const std::string op = data.contains("operation") ? data["operation"].dump() : "?";
+  if (name == "model_inadequate" && !data.value("active", false))
+    spdlog::info("model adequate again after operation {}: J/J_noise = {:.3g}", op, number_or_nan(data, "ratio"));
+  else if (name == "model_inadequate")
+    spdlog::warn("model inadequate after operation {}: J/J_noise = {:.3g}; the residual correlates with {} "
+                 "({:.2f}): the plant is outside the model class (or the strategy has not converged), a matching "
+                 "current no longer means a tracking armature",
+                 op, number_or_nan(data, "ratio"), data.value("structure", std::string("?")),
+                 number_or_nan(data, "correlation"));
+  else if (name == "noise_estimate" && data.value("suspect", false))
+    spdlog::warn("noise estimate suspect after operation {}: sigma {:.3g} A from the driver's pre-flux samples is {} "
+                 "(reference {:.3g} A, bounds {:.3g}..{:.3g} A); J_noise uses it within the bounds, and a raised "
+                 "model-inadequate condition is not cleared by a larger sigma",
+                 op, number_or_nan(data, "sigma_estimate"), data.value("reason", std::string("?")),
+                 number_or_nan(data, "sigma_reference"), number_or_nan(data, "sigma_min"),
+                 data.value("sigma_max", json()).is_null() ? INFINITY : number_or_nan(data, "sigma_max"));
+  else if (name == "noise_estimate")
+    spdlog::info("noise estimate plausible again after operation {}: sigma {:.3g} A", op,
+                 number_or_nan(data, "sigma_estimate"));
+  else
+    return false;
+  return true;
+}
+
+}  // namespace
+
 void Supervisor::persist(WorkerOutput& o) {
   if (o.kind == WorkerOutput::Kind::event) {
     const std::string name = o.body.value("event", std::string("event"));
@@ -274,17 +310,8 @@ void Supervisor::persist(WorkerOutput& o) {
                                               !data["reason"].get<std::string>().empty()
                                           ? ": " + log_safe(data["reason"].get<std::string>())
                                           : std::string());
-    else if (name == "model_inadequate" && !data.value("active", false))
-      spdlog::info("model adequate again after operation {}: J/J_noise = {:.3g}",
-                   data["operation"].is_number() ? data["operation"].get<std::int64_t>() : 0,
-                   data["ratio"].is_number() ? data["ratio"].get<double>() : NAN);
-    else if (name == "model_inadequate" && data.value("active", false))
-      spdlog::warn("model inadequate after operation {}: J/J_noise = {:.3g}; the residual correlates with {} "
-                   "({:.2f}): the plant is outside the model class (or the strategy has not converged), a matching "
-                   "current no longer means a tracking armature",
-                   data["operation"].dump(), data["ratio"].is_number() ? data["ratio"].get<double>() : NAN,
-                   data.value("structure", std::string("?")),
-                   data["correlation"].is_number() ? data["correlation"].get<double>() : NAN);
+    else if (log_adequacy_event(name, data))
+      ;
     else if (name == "strategy_waiting")
       spdlog::warn("{}", data.value("message", std::string()));
     else if (name == "strategy_error")

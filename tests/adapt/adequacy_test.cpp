@@ -202,6 +202,78 @@ TEST(Adequacy, EstimatedSigmaSetsTheFloor) {
   EXPECT_NEAR(s.J_noise, 3.2e-8, 0.9e-8);  // (2 mA)²·800/f_s
 }
 
+// `f` with white noise of `sigma` on its first 200 samples (the pre-flux the monitor estimates σ from).
+Feed noisy_preflux(double sigma, std::uint64_t seed) {
+  Feed f;
+  std::mt19937_64 gen(seed);
+  std::normal_distribution<double> n(0.0, sigma);
+  for (int k = 0; k < 200; ++k) f.i[static_cast<std::size_t>(k)] += n(gen);
+  return f;
+}
+
+TEST(Adequacy, NoisierPrefluxSamplesNeverClearARaisedCondition) {
+  // A driver that adds noise to its pre-flux samples (§11: σ is estimated from them) once the condition is
+  // raised: 1 mA, J 100× its floor, raised; then 50 mA, which made J_noise 2500× larger and cleared it. Now the
+  // estimate is bounded by sigma_max (10 mA), the condition is judged with σ at its raising, and the jump raises
+  // the noise warning once. Without a ceiling (.inf) the jump from the reference says so. Only a lower J clears.
+  for (const double ceiling : {0.01, std::numeric_limits<double>::infinity()}) {
+    AdequacyOptions o;  // σ estimated
+    o.window = 10;
+    o.warmup = 10;
+    o.sigma_max = ceiling;
+    AdequacyMonitor m(o, kFs, 200);
+    const double J = 100 * 8e-9;  // 100 × (1 mA)²·800/f_s
+    std::int64_t op = 0;
+    const Feed plain;
+    const auto feed = [&](double sigma, double J_op) -> const AdequacyState& {
+      ++op;
+      const Feed f = noisy_preflux(sigma, static_cast<std::uint64_t>(op));
+      return m.observe(op, J_op, f.i, plain.y2, plain.u, 50.0, 0.0);
+    };
+    for (int k = 0; k < 30; ++k) feed(1e-3, J);
+    ASSERT_TRUE(m.state().inadequate);
+    EXPECT_FALSE(m.state().sigma_suspect);
+    EXPECT_NEAR(m.state().sigma_reference, 1e-3, 0.2e-3);
+    int cleared = 0, suspect_raised = 0;
+    for (int k = 0; k < 40; ++k) {
+      const AdequacyState& s = feed(50e-3, J);
+      cleared += s.cleared, suspect_raised += s.sigma_suspect_raised;
+    }
+    EXPECT_EQ(cleared, 0) << "ceiling " << ceiling;
+    EXPECT_TRUE(m.state().inadequate);
+    EXPECT_EQ(suspect_raised, 1);
+    EXPECT_TRUE(m.state().sigma_suspect);
+    EXPECT_STREQ(m.state().sigma_reason, std::isinf(ceiling) ? "jumped from the reference" : "above sigma_max");
+    EXPECT_NEAR(m.state().sigma_estimate, 50e-3, 8e-3);
+    EXPECT_NEAR(m.state().sigma, 1e-3, 0.2e-3);  // judged with σ at the raising
+    EXPECT_NEAR(m.state().ratio, 100, 30);
+    // J at its floor: cleared (a jump of σ never clears, a lower J does).
+    for (int k = 0; k < 20; ++k) cleared += feed(50e-3, 8e-9).cleared;
+    EXPECT_EQ(cleared, 1);
+    EXPECT_FALSE(m.state().inadequate);
+  }
+}
+
+TEST(Adequacy, AnEstimateOutsideItsBoundsIsUsedWithinThemAndSaidToBeSuspect) {
+  AdequacyOptions o;
+  o.window = 5;
+  o.warmup = 0;
+  o.sigma_min = 2e-3;
+  AdequacyMonitor m(o, kFs, 200);
+  const AdequacyState& s = m.observe(1, 1e-9, noisy_preflux(0.5e-3, 1).i, Feed{}.y2, Feed{}.u, 50.0, 0.0);
+  EXPECT_NEAR(s.sigma_estimate, 0.5e-3, 0.1e-3);
+  EXPECT_EQ(s.sigma, 2e-3);
+  EXPECT_NEAR(s.J_noise, 3.2e-8, 1e-20);  // (2 mA)²·800/f_s
+  EXPECT_TRUE(s.sigma_suspect && s.sigma_suspect_raised);
+  EXPECT_STREQ(s.sigma_reason, "below sigma_min");
+  // A configured σ is not bounded: the bounds are for estimates only.
+  AdequacyOptions c = o;
+  c.sigma = 0.5e-3;
+  AdequacyMonitor n(c, kFs, 200);
+  EXPECT_EQ(n.observe(1, 1e-9, Feed{}.i, Feed{}.y2, Feed{}.u, 50.0, 0.0).sigma, 0.5e-3);
+  EXPECT_FALSE(n.state().sigma_suspect);
+}
+
 // J of θ's flat profile played on `rho` with an eddy loop of `epsilon` (0: none), θ the plant's own (θ10 = ε/R):
 // the model describes the plant exactly, so J is the floor the hold of the voltage leaves. Noise-free sensor.
 struct Floor {
@@ -260,6 +332,17 @@ TEST(Adequacy, OptionsValidateNamingTheKey) {
   o.sigma = std::nan("");
   o.converging_factor = 1.0;
   EXPECT_NE(o.validate().find("converging_factor: must be > 1"), std::string::npos) << o.validate();
+  o.converging_factor = 2.0;
+  o.sigma_min = -1;
+  EXPECT_NE(o.validate().find("sigma_min: must be >= 0"), std::string::npos) << o.validate();
+  o.sigma_min = 0.02;
+  EXPECT_NE(o.validate().find("sigma_max: must be >= sigma_min"), std::string::npos) << o.validate();
+  o.sigma_min = 0;
+  o.sigma_max = std::nan("");
+  EXPECT_NE(o.validate().find("sigma_max: must be > 0"), std::string::npos) << o.validate();
+  o.sigma_max = std::numeric_limits<double>::infinity();
+  o.sigma_jump = 1.0;
+  EXPECT_EQ(o.validate(), "sigma_jump: must be > 1 (an estimate this factor from the reference is suspect), got 1\n");
 }
 
 }  // namespace

@@ -168,7 +168,8 @@ const char* const kEveryKey = R"(device:
 timeline: {t_p: 1.5e-3, T: 5.0e-3, t_f: 9.0e-3, f_s: 200000, margin: 0.3, margin_ramp: 0.4e-3}
 mapping: stops
 model: {eddy: true, theta10_nominal: 5.0e-4, theta10_scale: 2.0e-3, theta10_bounds: [0, 3], theta10_step: 0.5}
-adequacy: {factor: 5, window: 30, warmup: 40, sigma: 1.0e-3, numerical_floor: 2.0e-12, converging_factor: 3}
+adequacy: {factor: 5, window: 30, warmup: 40, sigma: 1.0e-3, numerical_floor: 2.0e-12, converging_factor: 3,
+           sigma_min: 1.0e-4, sigma_max: 0.05, sigma_jump: 3}
 supply: {u_min: -24, u_max: 36}
 pull_in: {rated_voltage: 24, max_duration: 15.0e-3, driver_pulse: 5.0e-3}
 actuation: flux
@@ -227,6 +228,9 @@ TEST(ConfigKeys, EveryKeyIsReadIntoItsField) {
   EXPECT_EQ(c.adequacy.sigma, 1.0e-3);
   EXPECT_EQ(c.adequacy.numerical_floor, 2.0e-12);
   EXPECT_EQ(c.adequacy.converging_factor, 3.0);
+  EXPECT_EQ(c.adequacy.sigma_min, 1.0e-4);
+  EXPECT_EQ(c.adequacy.sigma_max, 0.05);
+  EXPECT_EQ(c.adequacy.sigma_jump, 3);
   EXPECT_EQ(c.supply.u_min, -24);
   EXPECT_EQ(c.supply.u_max, 36);
   EXPECT_EQ(c.pull_in.rated_voltage, 24);
@@ -410,7 +414,13 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"adequacy:\n  factor: 1\n", 2, "adequacy.factor", "must be > 1"},
         BadCase{"adequacy:\n  factor: 0.5\n", 2, "adequacy.factor", "must be > 1"},
         BadCase{"adequacy:\n  window: 0\n", 2, "adequacy.window", "at least 1"},
-        BadCase{"adequacy:\n  sigma: -1e-3\n", 2, "adequacy.sigma", ">= 0 A"}));
+        BadCase{"adequacy:\n  sigma: -1e-3\n", 2, "adequacy.sigma", ">= 0 A"},
+        BadCase{"adequacy:\n  sigma_min: -1e-3\n", 2, "adequacy.sigma_min", "must be >= 0 A"},
+        BadCase{"adequacy:\n  sigma_max: 0\n", 2, "adequacy.sigma_max", "must be > 0 A"},
+        BadCase{"adequacy:\n  sigma_min: 0.02\n  sigma_max: 0.01\n", 3, "adequacy.sigma_max",
+                "must be >= sigma_min (0.02 A), got 0.01"},
+        BadCase{"adequacy:\n  sigma_min: 0.02\n", 2, "adequacy.sigma_max", "must be >= sigma_min"},
+        BadCase{"adequacy:\n  sigma_jump: 1\n", 2, "adequacy.sigma_jump", "must be > 1"}));
 
 INSTANTIATE_TEST_SUITE_P(
     Document, ConfigErrors,
@@ -685,6 +695,9 @@ TEST(ConfigDocs, DocumentedDefaultsAreThoseOfDefaultsHpp) {
       {"adequacy.warmup", AdequacyOptions{}.warmup},
       {"adequacy.numerical_floor", AdequacyOptions{}.numerical_floor},
       {"adequacy.converging_factor", AdequacyOptions{}.converging_factor},
+      {"adequacy.sigma_min", AdequacyOptions{}.sigma_min},
+      {"adequacy.sigma_max", AdequacyOptions{}.sigma_max},
+      {"adequacy.sigma_jump", AdequacyOptions{}.sigma_jump},
       {"device.z_min", nom.z_min},
       {"device.z_max", nom.z_max},
   };

@@ -160,9 +160,11 @@ namespace {
 struct AdequacyOutcome {
   json status;
   std::string log;
+  std::string status_text;  // r2rctl status
 };
 
-AdequacyOutcome adequacy_run(TempDir& d, const std::string& strategy, const std::string& effects) {
+AdequacyOutcome adequacy_run(TempDir& d, const std::string& strategy, const std::string& effects,
+                             const std::vector<std::string>& driver_args = {}, int operations = 40) {
   const std::string cfg = config_from(
       source("configs/r2rd.yaml"), d / "adequacy.yaml",
       {{"id: nelder_mead", "id: " + strategy},
@@ -174,13 +176,15 @@ AdequacyOutcome adequacy_run(TempDir& d, const std::string& strategy, const std:
   daemon.start({"--plant", "socket"});
   AdequacyOutcome o;
   EXPECT_TRUE(daemon.ready()) << daemon.process.err();
-  const Finished drv = run({exe("r2r-fake-driver"), "--socket", daemon.driver().string(), "--config", cfg,
-                            "--operations", "40"},
-                           d.path(), 120);
+  std::vector<std::string> argv{exe("r2r-fake-driver"), "--socket", daemon.driver().string(), "--config", cfg,
+                                "--operations", std::to_string(operations)};
+  argv.insert(argv.end(), driver_args.begin(), driver_args.end());
+  const Finished drv = run(argv, d.path(), 120);
   EXPECT_EQ(drv.code, 0) << drv.err;
   Control c;
   EXPECT_TRUE(c.connect(daemon.control()));
   o.status = c.result("status");
+  o.status_text = run({exe("r2rctl"), "--socket", daemon.control().string(), "status"}, d.path()).out;
   daemon.process.signal(SIGTERM);
   EXPECT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
   o.log = daemon.process.out() + daemon.process.err();
@@ -205,6 +209,30 @@ TEST(EndToEnd, ModelInadequateIsRaisedOnceOnAPlantBeyondTheModel) {
   EXPECT_EQ(o.status["model_inadequate"]["active"], true) << o.status["model_inadequate"].dump();
   EXPECT_GT(o.status["model_inadequate"]["ratio"].get<double>(), 10.0);
   EXPECT_EQ(count(o.log, "model inadequate after operation"), 1u) << o.log;
+}
+
+TEST(EndToEnd, ADriverAddingNoiseToItsPrefluxSamplesDoesNotClearTheCondition) {
+  // σ is estimated from the driver's pre-flux samples. The eddy plant's condition is raised by operation ~30;
+  // from operation 35 the driver adds 50 mA of white noise to those samples only (J_noise × ~1e8). Before, the
+  // condition cleared ("model adequate again"); now the estimate is bounded by adequacy.sigma_max, a raised
+  // condition is judged with σ at its raising, and the noise warning is raised once (status, journal, r2rctl).
+  TempDir d;
+  const AdequacyOutcome o =
+      adequacy_run(d, "nelder_mead", "{eddy: {epsilon: 0.1}}", {"--preflux-noise-from", "35"}, 60);
+  const json& mi = o.status["model_inadequate"];
+  ASSERT_TRUE(mi.is_object()) << o.status.dump();
+  EXPECT_EQ(mi["active"], true) << mi.dump();
+  EXPECT_EQ(count(o.log, "model inadequate after operation"), 1u) << o.log;
+  EXPECT_EQ(count(o.log, "model adequate again"), 0u) << o.log;
+  EXPECT_EQ(mi["sigma_estimated"], true) << mi.dump();
+  EXPECT_EQ(mi["sigma_suspect"], true) << mi.dump();
+  EXPECT_EQ(mi["sigma_reason"], "above sigma_max") << mi.dump();
+  EXPECT_GT(mi["sigma_estimate"].get<double>(), 0.03) << mi.dump();
+  EXPECT_LT(mi["sigma"].get<double>(), 1e-3) << mi.dump();  // judged with σ at the raising
+  EXPECT_EQ(mi["sigma_max"], 0.01);
+  EXPECT_EQ(count(o.log, "noise estimate suspect after operation"), 1u) << o.log;
+  EXPECT_NE(o.status_text.find("SUSPECT: above sigma_max"), std::string::npos)
+      << o.status_text;
 }
 
 TEST(EndToEnd, ModelInadequateStaysQuietInsideTheModelClass) {

@@ -15,6 +15,10 @@
 // current of a held-open armature follows the smooth flux build-up s(t/t_p) exactly: the second difference
 // leaves 6σ² of white noise and of the smooth part a few µA at 100 kHz (adding ~1e-4 to σ² at σ = 0.5 mA). With neither
 // noise nor ADC the floor is the integrator's own (defaults::kNumericalFloor*, measured, docs/strategies.md).
+// An estimate comes from the driver's own samples, so it is bounded: it is used within [sigma_min, sigma_max], and
+// one outside them, or `sigma_jump` times away from the estimate at the end of the warm-up (the reference), raises
+// a warning of its own (`sigma_suspect`). While the condition is raised it is judged with the lower of σ now and σ
+// at its raising: a σ that grows (a driver adding noise to its pre-flux samples) never clears it; only a lower J does.
 // The extended model (θ10 ≠ 0) adds the hold floor: the current predicts the continuous flux rate at t_k, but the
 // coil sampled at t_k⁺ carries the eddy share θ10·ẋ3 of the held voltage u_k = u_ff(t_k + T/2) (hold_floor()).
 // A non-finite J, σ or residual is never counted: no alarm is ever raised on NaN.
@@ -40,6 +44,9 @@ struct AdequacyOptions {
   double adc_step = 0.0;     // quantisation step of the current's ADC, A (0: none)
   double numerical_floor = 1e-12;  // A²·s: J_noise's lower bound (the integrator's converged in-class J)
   //                                  (plus hold_floor() under the extended model)
+  double sigma_min = 0.0;    // A: an estimated σ is used no lower than this (a warning below it)
+  double sigma_max = 0.01;   // A: ... and no higher than this (a warning above it); +inf: no ceiling
+  double sigma_jump = 2.0;   // an estimate this factor above or below the reference raises the warning, > 1
   // "" when usable; else one "key: message" per line (keys "factor", "window", "warmup", ...).
   std::string validate() const;
 };
@@ -77,6 +84,13 @@ struct AdequacyState {
   // J_low fell by more than converging_factor over the last `window` operations: while the ratio is above the
   // factor this is "not converged yet", and the condition is not raised on it.
   bool converging = false;
+  double sigma_estimate = std::numeric_limits<double>::quiet_NaN();   // the estimate before the bounds, A
+  double sigma_reference = std::numeric_limits<double>::quiet_NaN();  // the estimate when the warm-up ended, A
+  double sigma_at_raise = std::numeric_limits<double>::quiet_NaN();   // σ used when the condition was raised, A
+  bool sigma_suspect = false;          // the estimate is outside the bounds or far from the reference
+  bool sigma_suspect_raised = false;   // set by the last observe() (a transition: journal it once)
+  bool sigma_suspect_cleared = false;
+  const char* sigma_reason = "";       // "above sigma_max", "below sigma_min", "jumped from the reference", ""
   ResidualStructure structure;  // while raised: of an operation at the window's lowest J
   std::int64_t since = 0;       // operation at which the condition was raised (0: not raised)
 };
@@ -105,6 +119,10 @@ class AdequacyMonitor {
   std::deque<double> lows_;    // J_low after each of the last window + 1 fresh operations
   std::int64_t seen_ = 0;
   AdequacyState state_;
+  // σ of this operation's samples: configured, else the bounded median of the window's estimates; and the
+  // noise warning's transitions.
+  void update_sigma(std::span<const double> i);
+  void judge_sigma(int samples);
 };
 
 }  // namespace r2r

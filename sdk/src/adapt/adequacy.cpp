@@ -52,6 +52,14 @@ std::string AdequacyOptions::validate() const {
                              "never), got " + num(converging_factor));
   if (!(std::isfinite(numerical_floor) && numerical_floor > 0.0))
     add("numerical_floor", "must be > 0 A^2 s, got " + num(numerical_floor));
+  const bool min_ok = std::isfinite(sigma_min) && sigma_min >= 0.0;
+  if (!min_ok) add("sigma_min", "must be >= 0 A (the lowest estimated noise used), got " + num(sigma_min));
+  if (!(sigma_max > 0.0))
+    add("sigma_max", "must be > 0 A (the highest estimated noise used; .inf: no ceiling), got " + num(sigma_max));
+  else if (min_ok && sigma_max < sigma_min)
+    add("sigma_max", "must be >= sigma_min (" + num(sigma_min) + " A), got " + num(sigma_max));
+  if (!(std::isfinite(sigma_jump) && sigma_jump > 1.0))
+    add("sigma_jump", "must be > 1 (an estimate this factor from the reference is suspect), got " + num(sigma_jump));
   return out;
 }
 
@@ -120,25 +128,55 @@ ResidualStructure residual_structure(std::span<const double> i, std::span<const 
 AdequacyMonitor::AdequacyMonitor(const AdequacyOptions& options, double f_s, int preflux_samples)
     : options_(options), f_s_(f_s), preflux_(preflux_samples) {}
 
+void AdequacyMonitor::update_sigma(std::span<const double> i) {
+  if (!std::isnan(options_.sigma)) {
+    state_.sigma = options_.sigma;
+    return;
+  }
+  const double s = estimate_sigma(i, 0, std::min<int>(preflux_, static_cast<int>(i.size())));
+  if (std::isfinite(s)) sigmas_.push_back(s);
+  while (static_cast<int>(sigmas_.size()) > options_.window) sigmas_.pop_front();
+  if (sigmas_.empty()) return;
+  std::vector<double> v(sigmas_.begin(), sigmas_.end());
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  state_.sigma_estimate = v[v.size() / 2];
+  state_.sigma = std::min(std::max(state_.sigma_estimate, options_.sigma_min), options_.sigma_max);
+  state_.sigma_estimated = true;
+}
+
+void AdequacyMonitor::judge_sigma(int samples) {
+  const double est = state_.sigma_estimate;
+  if (!state_.sigma_estimated || !std::isfinite(est)) return;
+  if (seen_ > options_.warmup && std::isnan(state_.sigma_reference)) state_.sigma_reference = est;
+  // A σ whose floor is below the numerical floor does not move J_noise: compare what each makes of the floor.
+  const double below = std::sqrt(options_.numerical_floor * f_s_ / std::max(samples, 1));
+  const double ratio = std::max(est, below) / std::max(state_.sigma_reference, below);
+  const char* reason = "";
+  if (est > options_.sigma_max)
+    reason = "above sigma_max";
+  else if (est < options_.sigma_min)
+    reason = "below sigma_min";
+  // Hysteresis: a suspect jump is over only once the estimate is back within √sigma_jump of the reference.
+  const double jump = state_.sigma_suspect ? std::sqrt(options_.sigma_jump) : options_.sigma_jump;
+  if (*reason == '\0' && std::isfinite(ratio) && (ratio > jump || ratio * jump < 1.0))
+    reason = "jumped from the reference";
+  const bool suspect = *reason != '\0';
+  state_.sigma_suspect_raised = suspect && !state_.sigma_suspect;
+  state_.sigma_suspect_cleared = !suspect && state_.sigma_suspect;
+  state_.sigma_suspect = suspect;
+  state_.sigma_reason = reason;
+}
+
 const AdequacyState& AdequacyMonitor::observe(std::int64_t operation, double J, std::span<const double> i,
                                               std::span<const double> y2_hat, std::span<const double> u,
                                               double R_hat, double theta10) {
-  state_.raised = state_.cleared = false;
+  state_.raised = state_.cleared = state_.sigma_suspect_raised = state_.sigma_suspect_cleared = false;
   ++seen_;
-  // σ: configured, else the median of the window's pre-flux estimates.
-  if (std::isnan(options_.sigma)) {
-    const double s = estimate_sigma(i, 0, std::min<int>(preflux_, static_cast<int>(i.size())));
-    if (std::isfinite(s)) sigmas_.push_back(s);
-    while (static_cast<int>(sigmas_.size()) > options_.window) sigmas_.pop_front();
-    if (!sigmas_.empty()) {
-      std::vector<double> v(sigmas_.begin(), sigmas_.end());
-      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-      state_.sigma = v[v.size() / 2];
-      state_.sigma_estimated = true;
-    }
-  } else {
-    state_.sigma = options_.sigma;
-  }
+  update_sigma(i);
+  judge_sigma(static_cast<int>(i.size()));
+  // A raised condition is judged with the lower of σ now and σ at its raising: a σ jump alone never clears it.
+  if (state_.inadequate && std::isfinite(state_.sigma_at_raise))
+    state_.sigma = std::min(state_.sigma, state_.sigma_at_raise);
   const int n = static_cast<int>(i.size());
   // Sensor noise, the integrator's floor and the hold floor are independent errors: their J add.
   const double floor = noise_floor(state_.sigma, options_.adc_step, n, f_s_);
@@ -172,11 +210,13 @@ const AdequacyState& AdequacyMonitor::observe(std::int64_t operation, double J, 
   if (!state_.inadequate && inadequate) {
     state_.inadequate = state_.raised = true;
     state_.since = operation;
+    state_.sigma_at_raise = state_.sigma;
   } else if (state_.inadequate && !inadequate) {
     state_.inadequate = false;
     state_.cleared = true;
     state_.since = 0;
     state_.structure = {};
+    state_.sigma_at_raise = kNaN;
   }
   return state_;
 }

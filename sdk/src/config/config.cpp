@@ -155,6 +155,7 @@ const std::map<std::string, std::vector<std::string>>& related_keys() {
       {"pull_in.rated_voltage", {"supply.u_max"}},
       {"strategy.initial_step", {"strategy.bounds"}},
       {"model.theta10_bounds", {"model.theta10_nominal", "model.theta10_scale"}},
+      {"adequacy.sigma_max", {"adequacy.sigma_min"}},
   };
   return m;
 }

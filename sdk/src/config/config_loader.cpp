@@ -179,6 +179,9 @@ void read_adequacy(const MapReader& top, AdequacyOptions* a) {
   r.read("sigma", &a->sigma);
   r.read("numerical_floor", &a->numerical_floor);
   r.read("converging_factor", &a->converging_factor);
+  r.read("sigma_min", &a->sigma_min);
+  r.read("sigma_max", &a->sigma_max);
+  r.read("sigma_jump", &a->sigma_jump);
 }
 
 void read_limits(const MapReader& top, SupplyLimits* s, PullIn* p) {

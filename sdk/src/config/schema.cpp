@@ -33,7 +33,8 @@ Schema make_schema() {
   s.impact_sensor = {"sigma_r", "sigma_f"};
   s.strategy = {"id", "adapted", "bounds", "initial_step", "options"};
   s.model = {"eddy", "theta10_nominal", "theta10_scale", "theta10_bounds", "theta10_step"};
-  s.adequacy = {"factor", "window", "warmup", "sigma", "numerical_floor", "converging_factor"};
+  s.adequacy = {"factor", "window", "warmup", "sigma", "numerical_floor", "converging_factor", "sigma_min",
+                "sigma_max", "sigma_jump"};
   return s;
 }
 
