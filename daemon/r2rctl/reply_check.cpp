@@ -201,6 +201,8 @@ std::string check_result(const std::string& method, const json& r) {
             {"realtime.sched_fifo", kBool},
             {"realtime.memory_locked", kBool},
             {"realtime.message", kStr},
+            {"adaptation.turns_untold", kInt, false},
+            {"adaptation.turn_running_s", kNumOrNull, false},
             {"watchdog", kObj},
             {"watchdog.enabled", kBool},
             {"watchdog.interval_s", kNum},

@@ -161,15 +161,21 @@ std::string render_status(json s) {
     json& a = s["adaptation"];
     o << "adaptation\n";
     row(o, "budget", num(a["budget_s"].get<double>() * 1e3, "%.3f") + " ms after each capture");
-    row(o, "strategy", a["busy_s"].is_null() ? std::string(a.value("answer_with_plant", false)
-                                                              ? "answered; its θ̂ plays the next operation"
-                                                              : "idle")
-                                             : "busy for " + num(a["busy_s"], "%.3f") + " s");
+    // The running turn's age: over the budget it is a late (perhaps hung) strategy, and said so.
+    const json& running = a.contains("turn_running_s") ? a["turn_running_s"] : a["busy_s"];
+    const bool over = running.is_number() && running.get<double>() > a["budget_s"].get<double>();
+    row(o, "strategy", running.is_null() ? std::string(a.value("answer_with_plant", false)
+                                                           ? "answered; its θ̂ plays the next operation"
+                                                           : "idle")
+                       : over ? "TURN RUNNING FOR " + num(running, "%.3f") +
+                                    " s, past the budget (the operations play the best θ̂ until it answers)"
+                              : "busy for " + num(running, "%.3f") + " s");
     row(o, "late operations", text(a, "late") + " (played the best θ̂: the answer was not ready in time)");
     row(o, "late answers", text(a, "late_answers") + " (turns past the budget, played later)");
     row(o, "missed deadlines", text(a, "deadline_missed") + " (no profile within the budget)");
-    row(o, "longest turn", num(a["max_turn_s"].get<double>() * 1e3, "%.3f") + " ms of " + text(a, "turns") +
-                               " this run");
+    row(o, "longest turn", num(a["max_turn_s"].get<double>() * 1e3, "%.3f") + " ms (the running one included) of " +
+                               text(a, "turns") + " that told an operation this run" +
+                               (a.contains("turns_untold") ? ", " + text(a, "turns_untold") + " that only asked" : ""));
   }
   json& rt = s["realtime"];
   o << "real time\n";

@@ -240,7 +240,7 @@ void AdaptationWorker::refresh_status() {
   st.budget_s = options_.budget;
   st.busy_since_ns = busy_since_ns_;
   st.answer_with_plant = next_published_;
-  st.turns = turns_;
+  st.turns = turns_, st.turns_untold = turns_untold_;
   st.first_answer_pending = first_answer_pending_;
   st.before_first_answer = before_first_answer_;
   st.last_turn_s = last_turn_s_;

@@ -169,7 +169,7 @@ class AdaptationWorker {
   // The worker's last sleep for work (poll on wake_worker), CLOCK_MONOTONIC: a record tells from them whether its
   // capture found the worker asleep (then received_us is mostly the kernel waking it: woke_us) or still busy.
   std::int64_t slept_ns_ = 0, woke_ns_ = 0;
-  std::int64_t turns_ = 0;
+  std::int64_t turns_ = 0, turns_untold_ = 0;  // turns that told an operation; turns that only asked
   // The running strategy (since the start, a selection or a reset) has not answered yet: the operations played
   // meanwhile played the best θ̂ so far (θ_nom at first), which it never shaped. Counted, journaled once, said in
   // the status and in an alarm's reason (docs/daemon.md, "A strategy that has not answered yet").

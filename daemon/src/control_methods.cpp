@@ -197,14 +197,18 @@ json Supervisor::status() const {
   st["counters"] = to_json(w.counters);
   // The deadline (docs/daemon.md): how the strategy's turns keep up with daemon.adaptation.budget.
   st["adaptation"] = {
+  // A turn still running counts as long as it has run so far: a hung strategy's turn is the longest.
+  const double running = w.busy_since_ns > 0 ? static_cast<double>(now - w.busy_since_ns) / 1e9 : -1.0;
       {"budget_s", w.budget_s},
-      {"busy_s", w.busy_since_ns > 0 ? json(static_cast<double>(now - w.busy_since_ns) / 1e9) : json(nullptr)},
+      {"busy_s", running >= 0 ? json(running) : json(nullptr)},
+      {"turn_running_s", running >= 0 ? json(running) : json(nullptr)},
       {"answer_with_plant", w.answer_with_plant},
       {"turns", w.turns},
       {"answered", !w.first_answer_pending},
+      {"turns_untold", w.turns_untold},
       {"before_first_answer", w.before_first_answer},
       {"last_turn_s", w.last_turn_s},
-      {"max_turn_s", w.max_turn_s},
+      {"max_turn_s", std::max(w.max_turn_s, running)},
       {"late", w.counters.late},
       {"late_answers", w.counters.late_answers},
       {"deadline_missed", w.counters.deadline_missed}};

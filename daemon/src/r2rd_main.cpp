@@ -1,10 +1,32 @@
 // r2rd: the run-to-run soft-landing controller daemon (docs/daemon.md).
+#include <unistd.h>
+
+#include <atomic>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 
 #include <CLI/CLI.hpp>
 
 #include "daemon.hpp"
+
+namespace {
+
+std::atomic<bool> g_main_returned{false};
+
+// exit() or quick_exit() called while r2rd runs, not by r2rd's main returning: a strategy plugin (in-process) or
+// a library ended the process. Its status (often 0) would tell systemd "stopped as asked"; r2rd exits 1 instead,
+// so that Restart= restarts it. _exit() and the exit_group system call run nothing of r2rd's and cannot be caught
+// here: the unit restarts on them too (Restart=always, docs/reliability.md).
+void exit_not_from_main() {
+  if (g_main_returned.load()) return;
+  static const char m[] =
+      "r2rd: exit() was called inside r2rd (by a strategy plugin or a library), not by r2rd: exit status 1\n";
+  (void)!::write(2, m, sizeof m - 1);
+  ::_exit(r2r::daemon::kExitFailure);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace r2r::daemon;
@@ -87,5 +109,9 @@ int main(int argc, char** argv) {
   if (!trigger.empty())
     a.trigger = trigger == "periodic" ? Trigger::periodic : trigger == "manual" ? Trigger::manual : Trigger::continuous;
   if (rate > 0) a.rate = rate;
-  return run_daemon(a);
+  std::atexit(exit_not_from_main);
+  std::at_quick_exit(exit_not_from_main);
+  const int rc = run_daemon(a);
+  g_main_returned.store(true);
+  return rc;
 }

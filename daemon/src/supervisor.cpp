@@ -594,9 +594,10 @@ int Supervisor::run() {
   }
   {
     const WorkerStatus w = board_.get();
-    spdlog::info("strategy turns: {} this run, the longest {:.3f} ms; daemon.adaptation.budget {:.3f} ms: {} late "
-                 "answers, {} late operations, {} missed deadlines (counted over the state directory's life)",
-                 w.turns, w.max_turn_s * 1e3, w.budget_s * 1e3, w.counters.late_answers, w.counters.late,
+    spdlog::info("strategy turns: {} told an operation this run ({} only asked), the longest {:.3f} ms; "
+                 "daemon.adaptation.budget {:.3f} ms: {} late answers, {} late operations, {} missed deadlines "
+                 "(counted over the state directory's life)",
+                 w.turns, w.turns_untold, w.max_turn_s * 1e3, w.budget_s * 1e3, w.counters.late_answers, w.counters.late,
                  w.counters.deadline_missed);
   }
   spdlog::info("stopped after {} operations this run ({} durable in total)", persisted_this_run_,

@@ -145,7 +145,8 @@ struct WorkerStatus {
   double budget_s = 0;
   std::int64_t busy_since_ns = 0;    // the running turn's start, CLOCK_MONOTONIC (0: none runs)
   bool answer_with_plant = false;    // the strategy's latest answer is planned and waits to be played
-  std::int64_t turns = 0;
+  std::int64_t turns = 0;             // turns that told the strategy an operation
+  std::int64_t turns_untold = 0;      // turns that only asked (the first ask, a re-ask after a late answer)
   double last_turn_s = 0, max_turn_s = 0;
   bool first_answer_pending = false;  // the running strategy has not answered yet
   std::int64_t before_first_answer = 0;  // operations it did not shape (played before its first answer)

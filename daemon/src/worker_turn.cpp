@@ -66,7 +66,7 @@ AdaptationWorker::TurnEnd AdaptationWorker::take_answer() {
   end.asked_ns = r.asked_ns;
   last_turn_s_ = end.strategy_us / 1e6;
   max_turn_s_ = std::max(max_turn_s_, last_turn_s_);
-  ++turns_;
+  ++(r.operation != 0 ? turns_ : turns_untold_);  // a turn that told nothing is not counted as one that did
   if (first_answer_pending_ && before_first_answer_ > 0)
     event("strategy_waiting", {{"active", false},
                                {"strategy", spec_.id},

@@ -233,6 +233,14 @@ TEST_P(PluginFaultDeadline, ALateStrategyLeavesTheBestThetaToTheOperationsUntilI
   // best θ̂ so far.
   done = c.result("operate", {{"n", 3}}, 60);
   ASSERT_EQ(done["count"], 3) << done.dump();
+  // The held turn has run for three budgets: status says how long (the longest turn is the running one, not the
+  // longest that ended), and r2rctl says it is past the budget. Before, "busy_s" alone hinted at it.
+  st = c.result("status");
+  ASSERT_TRUE(st["adaptation"]["turn_running_s"].is_number()) << st["adaptation"].dump();
+  EXPECT_GT(st["adaptation"]["turn_running_s"].get<double>(), st["adaptation"]["budget_s"].get<double>());
+  EXPECT_GE(st["adaptation"]["max_turn_s"].get<double>(), st["adaptation"]["turn_running_s"].get<double>());
+  const Finished held = run({exe("r2rctl"), "--socket", daemon.control().string(), "status"}, d.path());
+  EXPECT_NE(held.out.find("TURN RUNNING FOR"), std::string::npos) << held.out;
   // Let it go; its answer becomes the next plan (status says so once it is with the plant).
   write_text(gate, "open\n");
   ASSERT_TRUE(wait_until([&] { return c.result("status")["adaptation"]["answer_with_plant"].get<bool>(); }, 30));
@@ -454,6 +462,56 @@ TEST(PluginFaultCrash, RestartedDaemonResumesFromThePersistedState) {
     EXPECT_TRUE(r["told"].get<bool>()) << r.dump();
     EXPECT_FALSE(r["fallback"].get<bool>()) << r.dump();
     EXPECT_DOUBLE_EQ(x1(r), x1_of_cycle(r["k"].get<std::int64_t>())) << r.dump();
+  }
+}
+
+TEST(PluginFaultTurns, TurnsCountWhatToldAnOperationAndTheAsksApart) {
+  // Manual trigger, three operations, a budget no turn reaches: the first turn only asks (nothing to tell), each
+  // operation's turn tells it and asks the next. Before, `turns` counted 4 (the ask that told nothing too).
+  TempDir d;
+  Daemon daemon{d, faulty_config(d, "{mode: ok}", "manual")};
+  daemon.start();
+  ASSERT_TRUE(daemon.ready()) << daemon.process.err();
+  Control c;
+  ASSERT_TRUE(c.connect(daemon.control()));
+  ASSERT_EQ(c.result("operate", {{"n", 3}}, 60)["count"], 3);
+  json st;
+  ASSERT_TRUE(wait_until(
+      [&] {
+        st = c.result("status");
+        return st["adaptation"]["answer_with_plant"].get<bool>() && st["adaptation"]["turn_running_s"].is_null();
+      },
+      30))
+      << st.dump(1);
+  EXPECT_EQ(st["adaptation"]["turns"], 3) << st["adaptation"].dump();
+  EXPECT_EQ(st["adaptation"]["turns_untold"], 1) << st["adaptation"].dump();
+  daemon.process.signal(SIGTERM);
+  ASSERT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
+  EXPECT_NE(daemon.process.err().find("strategy turns: 3 told an operation this run (1 only asked)"),
+            std::string::npos)
+      << daemon.process.err();
+}
+
+TEST(PluginFaultExit, APluginThatCallsExitZeroDoesNotEndR2rdWithZero) {
+  // exit(0) in a plugin's ask would tell systemd "stopped as asked" (no restart under Restart=on-failure): r2rd
+  // exits 1 instead and says why. _exit(0) runs nothing of r2rd's and ends it with 0: that cannot be caught in
+  // the process, so the unit restarts on any exit it did not ask for (Restart=always; checked by
+  // Systemd.UnitVerifies). The test records both.
+  for (const char* mode : {"exit", "exit_now"}) {
+    TempDir d;
+    Daemon daemon{d, faulty_config(d, std::string("{mode: ") + mode + ", at: 3}", "continuous")};
+    daemon.start();
+    const int code = daemon.process.wait(30);
+    if (std::string(mode) == "exit") {
+      EXPECT_EQ(code, 1) << daemon.process.err();
+      EXPECT_NE(daemon.process.err().find("exit() was called inside r2rd"), std::string::npos)
+          << daemon.process.err();
+    } else {
+      EXPECT_EQ(code, 0) << daemon.process.err();  // the documented limit (docs/reliability.md)
+    }
+    const std::vector<json> h = history_on_disk(daemon.state());
+    EXPECT_GE(h.size(), 1u);
+    EXPECT_TRUE(contiguous(h));
   }
 }
 

@@ -43,7 +43,8 @@ TEST(Systemd, UnitVerifies) {
   const Finished r = run({"/bin/sh", "-c", "systemd-analyze verify --man=no '" + path + "' 2>&1"}, d.path());
   EXPECT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_EQ(r.out, "") << "systemd-analyze warns:\n" << r.out;
-  for (const char* line : {"Type=notify", "WatchdogSec=", "Restart=on-failure", "StateDirectory=r2rd",
+  for (const char* line : {"Type=notify", "WatchdogSec=", "Restart=always", "RestartPreventExitStatus=2 3",
+                           "StateDirectory=r2rd",
                            "RuntimeDirectory=r2rd", "NoNewPrivileges=yes", "ProtectSystem=strict", "ProtectHome=yes",
                            "PrivateTmp=yes", "RestrictAddressFamilies=AF_UNIX", "LimitRTPRIO=", "LimitMEMLOCK=",
                            "RestrictRealtime=", "PrivateUsers=yes", "SystemCallFilter=~@privileged @resources"})
