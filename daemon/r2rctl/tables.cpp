@@ -69,6 +69,16 @@ void noise_rows(std::ostringstream& o, json& mi) {
                                  " (the driver's pre-flux samples; J_noise uses the bounded value)");
 }
 
+// What this start of r2rd kept aside or found missing in its state directory (shown only when there is some).
+void history_rows(std::ostringstream& o, json& h) {
+  if (!h.is_object() || (h["quarantined"].empty() && h["notes"].empty())) return;
+  o << "history (this start)\n";
+  for (json& q : h["quarantined"])
+    row(o, "QUARANTINED " + text(q, "file"), "kept as " + text(q, "kept_as") + ": " + text(q, "what") + "; " +
+                                                 text(q, "intact_records") + " intact records stay in the history");
+  for (json& n : h["notes"]) row(o, "note", num(n));
+}
+
 }  // namespace
 
 std::string render_status(json s) {
@@ -81,6 +91,7 @@ std::string render_status(json s) {
   o << "operations\n";
   row(o, "durable", text(ops, "durable"));
   row(o, "this run", text(ops, "this_run") + (ops["limit"].is_null() ? "" : " of " + text(ops, "limit")));
+  if (s.contains("history")) history_rows(o, s["history"]);
   json& pl = s["plant"];
   o << "plant\n";
   row(o, "kind", text(pl, "kind"));

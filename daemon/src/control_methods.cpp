@@ -135,6 +135,7 @@ json Supervisor::status() const {
                       {"next", shared_.next_operation.load()},
                       {"limit", s_.operation_limit >= 0 ? json(s_.operation_limit) : json(nullptr)}};
   st["persistence"] = persistence_status();
+  st["history"] = history_status();
   st["paused"] = {{"active", shared_.paused.load()},
                   {"since", paused_since_ > 0 ? json(paused_since_) : json(nullptr)},
                   {"survives_restart", true}};  // in the state file: kept until `resume`
@@ -164,7 +165,6 @@ json Supervisor::status() const {
                             {"sigma_estimated", a.sigma_estimated},
                             // J still falling by adequacy.converging_factor per window: "not converged yet"
                             {"converging", a.converging},
-                            {"structure", a.inadequate ? json(a.structure.regressor) : json(nullptr)},
                             // the estimate before its bounds, the reference it is compared with, the bounds and
                             // the noise warning (docs/daemon.md)
                             {"sigma_estimate", number(a.sigma_estimate)},
@@ -173,6 +173,7 @@ json Supervisor::status() const {
                             {"sigma_max", number(s_.config->adequacy.sigma_max)},
                             {"sigma_suspect", a.sigma_suspect},
                             {"sigma_reason", a.sigma_suspect ? json(a.sigma_reason) : json(nullptr)},
+                            {"structure", a.inadequate ? json(a.structure.regressor) : json(nullptr)},
                             {"correlation", a.inadequate ? number(a.structure.correlation) : json(nullptr)}};
   // The model the armature is read through (never the strategy's θ̂): until it is trusted, readings are not known.
   const ReadingStatus& rd = w.reading;
@@ -196,16 +197,16 @@ json Supervisor::status() const {
   }
   st["counters"] = to_json(w.counters);
   // The deadline (docs/daemon.md): how the strategy's turns keep up with daemon.adaptation.budget.
-  st["adaptation"] = {
   // A turn still running counts as long as it has run so far: a hung strategy's turn is the longest.
   const double running = w.busy_since_ns > 0 ? static_cast<double>(now - w.busy_since_ns) / 1e9 : -1.0;
+  st["adaptation"] = {
       {"budget_s", w.budget_s},
       {"busy_s", running >= 0 ? json(running) : json(nullptr)},
       {"turn_running_s", running >= 0 ? json(running) : json(nullptr)},
       {"answer_with_plant", w.answer_with_plant},
       {"turns", w.turns},
-      {"answered", !w.first_answer_pending},
       {"turns_untold", w.turns_untold},
+      {"answered", !w.first_answer_pending},
       {"before_first_answer", w.before_first_answer},
       {"last_turn_s", w.last_turn_s},
       {"max_turn_s", std::max(w.max_turn_s, running)},

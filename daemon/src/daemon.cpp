@@ -226,6 +226,7 @@ int run_daemon(const DaemonArgs& args) {
     case DirectoryLock::Acquire::in_use: spdlog::critical("{}", why); return kExitInUse;
     case DirectoryLock::Acquire::failed: spdlog::critical("{}", why); return kExitFailure;
   }
+  std::vector<std::string> start_notes;  // what this start moved aside or found missing: logged, and in status
   if (args.reset_state) {
     std::string note;
     if (!discard_state(state_dir, &note, &why)) {
@@ -233,6 +234,7 @@ int run_daemon(const DaemonArgs& args) {
       return kExitFailure;
     }
     spdlog::warn("{}", note);
+    start_notes.push_back(note);
   }
   auto store = std::make_unique<StateStore>(state_dir, options.fsync);
   store->guard(&lock);
@@ -320,6 +322,7 @@ int run_daemon(const DaemonArgs& args) {
     return kExitFailure;
   }
   for (const auto& n : notes) spdlog::warn("{}", n);
+  start_notes.insert(start_notes.end(), notes.begin(), notes.end());
 
   // ---- plant --------------------------------------------------------------------------------------------
   std::unique_ptr<SimulatedRelay> sim;
@@ -470,6 +473,7 @@ int run_daemon(const DaemonArgs& args) {
     ss.state_store = std::move(store);
     ss.history = std::move(history);
     ss.recent = std::move(recent);
+    ss.start_notes = std::move(start_notes);
     ss.committed = state;
     nlohmann::json greeting = {{"r2rd", R2R_VERSION_STRING},
                                {"protocol", kControlProtocol},

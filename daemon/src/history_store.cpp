@@ -239,6 +239,7 @@ bool HistoryStore::quarantine(const std::string& name, std::int64_t first_k, con
   else if (scan.gaps > 0)
     what = "operations missing inside it (" +
             std::to_string(scan.gaps) + " gap" + (scan.gaps == 1 ? "" : "s") + ")";
+  quarantined_.push_back({name, aside.string(), what, static_cast<std::int64_t>(scan.good.size())});
   notes->push_back("history: " + name + " had " + what + "; the file as it was is kept as " + aside.string() +
                    ", and its " + std::to_string(scan.good.size()) + " intact records stay in the history" +
                    (scan.torn_tail ? " (its torn last line is cut as after a crash)" : ""));

@@ -87,6 +87,15 @@ class HistoryStore {
   // Segment files present, oldest first.
   std::vector<std::string> segments() const;
 
+  // A segment this r2rd's start found damaged and kept aside (status.history.quarantined).
+  struct Quarantined {
+    std::string file;     // the segment's name in the history
+    std::string kept_as;  // the copy as it was, history/quarantine/<name>.<unix time>
+    std::string what;     // what was wrong with it
+    std::int64_t intact = 0;  // its intact records, which stay in the history
+  };
+  const std::vector<Quarantined>& quarantined() const { return quarantined_; }
+
  private:
   bool start_segment(std::int64_t first_k, std::string* why);
   // A segment with damaged lines or a gap inside: copied to history/quarantine/<name>.<unix time>, and its
@@ -103,6 +112,7 @@ class HistoryStore {
   int keep_segments_;
   bool fsync_;
   const DirectoryLock* lock_ = nullptr;
+  std::vector<Quarantined> quarantined_;
   std::string segment_;               // the segment appended to ("" until the first append or a gap)
   std::uint64_t segment_bytes_ = 0;   // its length up to the last whole, synced line
   int lines_in_segment_ = 0;

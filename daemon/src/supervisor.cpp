@@ -424,6 +424,13 @@ json Supervisor::persistence_status() const {
           {"state_dir", s_.state_dir}};
 }
 
+json Supervisor::history_status() const {
+  json quarantined = json::array();
+  for (const auto& q : s_.history->quarantined())
+    quarantined.push_back({{"file", q.file}, {"kept_as", q.kept_as}, {"what", q.what}, {"intact_records", q.intact}});
+  return {{"dir", s_.history->dir()}, {"quarantined", quarantined}, {"notes", s_.start_notes}};
+}
+
 void Supervisor::committed_record(WorkerOutput& o) {
   s_.committed = std::move(o.state);
   shared_.last_durable.store(o.operation, std::memory_order_release);

@@ -33,6 +33,7 @@ struct SupervisorSetup {
   std::unique_ptr<StateStore> state_store;
   std::unique_ptr<HistoryStore> history;
   std::deque<nlohmann::json> recent;  // the newest records, oldest first
+  std::vector<std::string> start_notes;  // the start's warnings about the state directory (status.history.notes)
   PersistedState committed;           // what the state file holds now
   std::unique_ptr<ControlServer> control;
   int signal_fd = -1;
@@ -72,6 +73,8 @@ class Supervisor final : public RequestHandler {
   bool save_pause();  // the state file with the current pause; false when it could not be written now
   void committed_record(WorkerOutput& o);
   nlohmann::json persistence_status() const;
+  // What this start kept aside (quarantined segments) and its other warnings about the state directory.
+  nlohmann::json history_status() const;
   void progress(const nlohmann::json& record);
   // Per-operation log lines (daemon.log.operations; auto: not when stderr is the journal), else a summary
   // line every daemon.log.summary_interval seconds (and at the stop).

@@ -222,6 +222,21 @@ TEST(Lifecycle, AHistoryLineDamagedInTheMiddleIsQuarantinedNotCut) {
   for (const auto& e : fs::directory_iterator(daemon.state() / "history" / "quarantine")) aside.push_back(e.path());
   ASSERT_EQ(aside.size(), 1u);
   EXPECT_EQ(read_text(aside[0]), damaged);
+  // status says it too (it was only in the journal): which file, where it is kept, what was wrong, what stays.
+  const json st = c2.result("status");
+  ASSERT_TRUE(st["history"]["quarantined"].is_array()) << st.dump();
+  ASSERT_EQ(st["history"]["quarantined"].size(), 1u) << st["history"].dump();
+  const json& q0 = st["history"]["quarantined"][0];
+  EXPECT_EQ(q0["file"], "000000000001.jsonl") << q0.dump();
+  EXPECT_EQ(fs::path(q0["kept_as"].get<std::string>()), aside[0]) << q0.dump();
+  EXPECT_NE(q0["what"].get<std::string>().find("1 unreadable line"), std::string::npos) << q0.dump();
+  EXPECT_EQ(q0["intact_records"], 29) << q0.dump();
+  ASSERT_FALSE(st["history"]["notes"].empty()) << st["history"].dump();
+  EXPECT_NE(st["history"]["notes"][0].get<std::string>().find("kept as"), std::string::npos);
+  const Finished shown = run({exe("r2rctl"), "--socket", daemon.control().string(), "status"}, d.path());
+  ASSERT_EQ(shown.code, 0) << shown.err;
+  EXPECT_NE(shown.out.find("QUARANTINED 000000000001.jsonl"), std::string::npos) << shown.out;
+  EXPECT_NE(shown.out.find("kept as " + aside[0].string()), std::string::npos) << shown.out;
   // New operations continue after 30, and what is on disk is what `history` said (plus them).
   ASSERT_TRUE(c2.call("operate", {{"n", 2}}, 60).contains("result"));
   daemon.process.signal(SIGTERM);
