@@ -125,7 +125,8 @@ std::string render_status(json s) {
                        mi["ratio"].get<double>() > mi["factor"].get<double>();
     row(o, "model_inadequate",
         on      ? "YES since operation " + text(mi, "since") + ", residual correlates with " + text(mi, "structure") +
-                      " (" + num(mi["correlation"], "%.2f") + ")"
+                      " (" + num(mi["correlation"], "%.2f") + ")" +
+                      (text(mi, "structure") == "theta" ? ": a change of θ̂ would lower J, not converged" : "")
         : above && mi.value("converging", false)
             ? std::string("no: not converged yet (the lowest J is still falling; judged once it stops)")
         : above ? "no: warming up (judged only after the first " +

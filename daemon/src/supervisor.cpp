@@ -275,6 +275,12 @@ bool log_adequacy_event(const std::string& name, const json& data) {
   const std::string op = data.contains("operation") ? data["operation"].dump() : "?";
   if (name == "model_inadequate" && !data.value("active", false))
     spdlog::info("model adequate again after operation {}: J/J_noise = {:.3g}", op, number_or_nan(data, "ratio"));
+  else if (name == "model_inadequate" && data.value("structure", std::string()) == "theta")
+    spdlog::warn("model inadequate after operation {}: J/J_noise = {:.3g}; the residual correlates with theta "
+                 "({:.2f}): a change of theta_hat would still lower J, so the strategy has not converged (or a theta "
+                 "its mapping does not adapt is off); until it does, a matching current does not mean a tracking "
+                 "armature",
+                 op, number_or_nan(data, "ratio"), number_or_nan(data, "correlation"));
   else if (name == "model_inadequate")
     spdlog::warn("model inadequate after operation {}: J/J_noise = {:.3g}; the residual correlates with {} "
                  "({:.2f}): the plant is outside the model class (or the strategy has not converged), a matching "

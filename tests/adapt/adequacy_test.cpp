@@ -79,6 +79,45 @@ TEST(Adequacy, ResidualStructureNamesTheCause) {
   EXPECT_STREQ(residual_structure(i, y2, u, 50.0).regressor, "none");
 }
 
+TEST(Adequacy, AResidualThatAChangeOfThetaRemovesIsLabelledTheta) {
+  // The model's own directions ∂ŷ2/∂θ̂ (two made-up columns here). A residual in their span is what the strategy
+  // could still remove, a strategy that has not converged on an in-class plant: "theta", whatever else it
+  // resembles (here the flux rate, as it was labelled before). An eddy loop's residual at a converged compromise
+  // is orthogonal to them: still flux_rate.
+  std::vector<double> y2(kN), u(kN), i(kN), dirs(2 * kN);
+  for (int k = 0; k < kN; ++k) {
+    const auto s = static_cast<std::size_t>(k);
+    const double t = k / kFs;
+    y2[s] = 0.3 * smoothstep(t / 8e-3)[0] + 0.05 * std::sin(2000 * t);
+    u[s] = 50.0 * y2[s] + 20.0 * std::cos(900 * t);
+    dirs[s] = std::sin(3100 * t);
+    dirs[kN + s] = 20.0 * std::cos(900 * t) + 30.0 * std::sin(5000 * t);
+  }
+  for (int k = 0; k < kN; ++k) {
+    const auto s = static_cast<std::size_t>(k);
+    i[s] = y2[s] + 1e-3 * dirs[s] + 1e-4 * dirs[kN + s];
+  }
+  ResidualStructure r = residual_structure(i, y2, u, 50.0);
+  EXPECT_STREQ(r.regressor, "flux_rate") << r.correlation;  // without the directions, as it was labelled
+  r = residual_structure(i, y2, u, 50.0, dirs);
+  EXPECT_STREQ(r.regressor, "theta");
+  EXPECT_NEAR(r.correlation, 1.0, 1e-9);
+  // The eddy loop's residual with the directions' share of it removed (what a converged strategy leaves).
+  const std::size_t n = i.size();
+  std::vector<double> e(n);
+  for (std::size_t k = 0; k < n; ++k) e[k] = 1e-3 * (u[k] - 50.0 * y2[k]);
+  for (std::size_t c = 0; c < 2; ++c) {  // Gram–Schmidt against each column (they are nearly orthogonal)
+    double dot = 0, norm = 0;
+    for (std::size_t k = 0; k < n; ++k) dot += e[k] * dirs[c * n + k], norm += dirs[c * n + k] * dirs[c * n + k];
+    for (std::size_t k = 0; k < n; ++k) e[k] -= dot / norm * dirs[c * n + k];
+  }
+  for (std::size_t s = 0; s < i.size(); ++s) i[s] = y2[s] + e[s];
+  r = residual_structure(i, y2, u, 50.0, dirs);
+  EXPECT_STREQ(r.regressor, "flux_rate") << r.correlation;
+  // Directions of another length, or not finite: ignored.
+  EXPECT_STRNE(residual_structure(i, y2, u, 50.0, std::vector<double>(kN + 1, 1.0)).regressor, "theta");
+}
+
 struct Feed {
   std::vector<double> i = smooth_preflux(kN), y2 = smooth_preflux(kN), u = std::vector<double>(kN, 1.0);
 };

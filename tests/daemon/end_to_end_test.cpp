@@ -211,6 +211,20 @@ TEST(EndToEnd, ModelInadequateIsRaisedOnceOnAPlantBeyondTheModel) {
   EXPECT_EQ(count(o.log, "model inadequate after operation"), 1u) << o.log;
 }
 
+TEST(EndToEnd, AnInClassAlarmOfAStrategyThatHasNotConvergedIsLabelledTheta) {
+  // The plant of §2 under Nelder–Mead, which is still far from the noise-free floor after 20 operations
+  // (docs/strategies.md): the condition is raised, and its residual is what a change of θ̂ would remove. It was
+  // labelled by the regressor it resembled most (offset, flux_rate: an eddy loop this plant does not have).
+  TempDir d;
+  const AdequacyOutcome o = adequacy_run(d, "nelder_mead", "{}");
+  const json& mi = o.status["model_inadequate"];
+  ASSERT_TRUE(mi.is_object()) << o.status.dump();
+  ASSERT_EQ(mi["active"], true) << mi.dump();
+  EXPECT_EQ(mi["structure"], "theta") << mi.dump();
+  EXPECT_GT(mi["correlation"].get<double>(), 0.9) << mi.dump();
+  EXPECT_EQ(count(o.log, "the residual correlates with theta"), 1u) << o.log;
+}
+
 TEST(EndToEnd, ADriverAddingNoiseToItsPrefluxSamplesDoesNotClearTheCondition) {
   // σ is estimated from the driver's pre-flux samples. The eddy plant's condition is raised by operation ~30;
   // from operation 35 the driver adds 50 mA of white noise to those samples only (J_noise × ~1e8). Before, the

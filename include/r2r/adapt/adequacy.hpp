@@ -9,7 +9,9 @@
 // condition is raised (once; cleared when it falls below half the threshold again), with the ratio and the
 // residual's strongest structure: its correlation with regressors that point at a cause (the flux rate u − R̂ î,
 // which an eddy loop adds to the current; the predicted current itself, a gain error; a constant, an offset; the
-// current's rate, a delay or filter).
+// current's rate, a delay or filter), or, when the model's own directions ∂ŷ2/∂θ̂ explain more of it, "theta":
+// a change of θ̂ would lower J, so the strategy has not converged (or a θ it does not adapt is off). At a
+// converged compromise the residual is orthogonal to those directions, so a cause outside the model shows.
 //
 // σ: the configured sensor noise when there is one; otherwise estimated from the pre-flux samples, where the
 // current of a held-open armature follows the smooth flux build-up s(t/t_p) exactly: the second difference
@@ -26,9 +28,11 @@
 
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <limits>
 #include <span>
 #include <string>
+#include <vector>
 
 namespace r2r {
 
@@ -64,13 +68,21 @@ double hold_floor(std::span<const double> u, double theta10, double R_hat, doubl
 // (E[(Δ²n)²] = 6σ²); NaN when fewer than 3 samples or any is not finite.
 double estimate_sigma(std::span<const double> i, int first, int count);
 
-// The regressor the residual e = i − î correlates with most (|Pearson correlation|), over one operation.
+// The regressor the residual e = i − î correlates with most (|Pearson correlation|), over one operation; with
+// `directions` (the model's ∂ŷ2/∂θ̂_j, column-major, a multiple of the samples long) also "theta", whose
+// "correlation" is √ of the share of Σe² their least-squares fit explains, when that is larger.
 struct ResidualStructure {
-  const char* regressor = "none";  // "flux_rate" (eddy loop), "current" (gain), "offset", "current_rate" (delay)
+  const char* regressor = "none";  // "theta" (not converged), "flux_rate" (eddy loop), "current" (gain),
+                                   // "offset", "current_rate" (delay)
   double correlation = 0.0;        // signed, in [−1, 1]; 0 when nothing could be computed
 };
 ResidualStructure residual_structure(std::span<const double> i, std::span<const double> y2_hat,
-                                     std::span<const double> u, double R_hat);
+                                     std::span<const double> u, double R_hat,
+                                     std::span<const double> directions = {});
+
+// The model's own directions at an operation's θ̂ (∂ŷ2/∂θ̂_j, column-major), made only when the residual's
+// structure is computed; empty when not known.
+using ModelDirections = std::function<std::vector<double>()>;
 
 struct AdequacyState {
   bool inadequate = false;     // the condition is raised
@@ -99,10 +111,11 @@ class AdequacyMonitor {
  public:
   AdequacyMonitor(const AdequacyOptions& options, double f_s, int preflux_samples);
   // One performed operation: its J, its samples (current, prediction, applied voltage), R̂ and the θ̂10 of its
-  // profile (0 for the model of §3). Returns the new state.
+  // profile (0 for the model of §3), and the model's directions at its θ̂ (for the residual's structure).
+  // Returns the new state.
   const AdequacyState& observe(std::int64_t operation, double J, std::span<const double> i,
                                std::span<const double> y2_hat, std::span<const double> u, double R_hat,
-                               double theta10);
+                               double theta10, const ModelDirections& directions = {});
   const AdequacyState& state() const { return state_; }
   const AdequacyOptions& options() const { return options_; }
 

@@ -7,6 +7,8 @@
 #include <string_view>
 #include <vector>
 
+#include <Eigen/Dense>
+
 namespace r2r {
 
 namespace {
@@ -33,6 +35,24 @@ double pearson(std::span<const double> a, const std::vector<double>& b) {
   if (!(saa > 0 && sbb > 0)) return 0.0;
   const double r = sab / std::sqrt(saa * sbb);
   return std::isfinite(r) ? r : 0.0;
+}
+
+// √ of the share of Σe² that a least-squares fit on the columns of `directions` explains (0..1); 0 when there are
+// none or nothing finite. Each column is scaled to unit length first (θ's units differ by orders of magnitude).
+double explained_by(const std::vector<double>& e, std::span<const double> directions) {
+  const auto n = static_cast<Eigen::Index>(e.size());
+  if (n == 0 || directions.empty() || directions.size() % e.size() != 0) return 0.0;
+  const Eigen::Index m = static_cast<Eigen::Index>(directions.size() / e.size());
+  Eigen::MatrixXd a = Eigen::Map<const Eigen::MatrixXd>(directions.data(), n, m);
+  if (!a.allFinite()) return 0.0;
+  for (Eigen::Index j = 0; j < m; ++j)
+    if (const double norm = a.col(j).norm(); norm > 0.0) a.col(j) /= norm;
+  const Eigen::Map<const Eigen::VectorXd> r(e.data(), n);
+  const double total = r.squaredNorm();
+  if (!(total > 0.0)) return 0.0;
+  const Eigen::VectorXd fit = a * a.colPivHouseholderQr().solve(r);
+  const double share = fit.squaredNorm() / total;
+  return std::isfinite(share) ? std::sqrt(std::min(share, 1.0)) : 0.0;
 }
 
 }  // namespace
@@ -93,7 +113,7 @@ double estimate_sigma(std::span<const double> i, int first, int count) {
 }
 
 ResidualStructure residual_structure(std::span<const double> i, std::span<const double> y2_hat,
-                                     std::span<const double> u, double R_hat) {
+                                     std::span<const double> u, double R_hat, std::span<const double> directions) {
   ResidualStructure best;
   const std::size_t n = std::min({i.size(), y2_hat.size(), u.size()});
   if (n < 3 || !std::isfinite(R_hat)) return best;
@@ -122,6 +142,9 @@ ResidualStructure residual_structure(std::span<const double> i, std::span<const 
   mean /= static_cast<double>(n), ms /= static_cast<double>(n);
   const double offset = ms > 0 ? mean / std::sqrt(ms) : 0.0;
   if (std::isfinite(offset) && std::abs(offset) > std::abs(best.correlation)) best = {"offset", offset};
+  // What a change of θ̂ would remove: on an in-class plant whose strategy has not converged, nearly all of it
+  // (labelled flux_rate or offset before, which pointed at an eddy loop that was not there).
+  if (const double t = explained_by(e, directions); t > std::abs(best.correlation)) best = {"theta", t};
   return best;
 }
 
@@ -169,7 +192,7 @@ void AdequacyMonitor::judge_sigma(int samples) {
 
 const AdequacyState& AdequacyMonitor::observe(std::int64_t operation, double J, std::span<const double> i,
                                               std::span<const double> y2_hat, std::span<const double> u,
-                                              double R_hat, double theta10) {
+                                              double R_hat, double theta10, const ModelDirections& directions) {
   state_.raised = state_.cleared = state_.sigma_suspect_raised = state_.sigma_suspect_cleared = false;
   ++seen_;
   update_sigma(i);
@@ -206,7 +229,7 @@ const AdequacyState& AdequacyMonitor::observe(std::int64_t operation, double J, 
   const bool inadequate = state_.inadequate ? state_.ratio >= 0.5 * options_.factor
                                             : state_.ratio > options_.factor && !state_.converging;
   if (inadequate && fresh && (J <= low->J || state_.structure.regressor == std::string_view("none")))
-    state_.structure = residual_structure(i, y2_hat, u, R_hat);
+    state_.structure = residual_structure(i, y2_hat, u, R_hat, directions ? directions() : std::vector<double>{});
   if (!state_.inadequate && inadequate) {
     state_.inadequate = state_.raised = true;
     state_.since = operation;

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "r2r/adapt/cost.hpp"
+#include "r2r/control/flat_controller.hpp"
 #include "r2r/experiment/device_record.hpp"
 
 namespace r2r {
@@ -16,6 +17,20 @@ int preflux_samples(const Timeline& tl) { return static_cast<int>(std::lround(tl
 // The voltage the coil was given: the flux loop's (Capture::u) under flux actuation, else the profile.
 std::span<const double> applied_voltage(const PlannedOperation& planned, const Capture& capture) {
   return capture.u.empty() ? std::span<const double>(planned.profile.u) : std::span<const double>(capture.u);
+}
+
+// ∂ŷ2/∂θ̂_j at θ̂ for every θ of the model, column-major: what a change of θ̂ can do to the prediction (θ7 does
+// not enter ŷ2; θ10 only under the extended model, where its column is the flux rate). Empty when not computable.
+std::vector<double> model_directions(const Timeline& tl, const Theta& theta) {
+  Eigen::MatrixXd s;
+  if (!FlatController(tl, SupplyLimits{}).sensitivity(theta, &s).ok()) return {};
+  std::vector<double> out;
+  for (int j = 1; j <= Theta::kSize; ++j) {
+    if (j == 7 || (j == Theta::kEddy && theta(Theta::kEddy) == 0.0)) continue;
+    const auto column = s.col(j - 1);
+    out.insert(out.end(), column.data(), column.data() + column.size());
+  }
+  return out;
 }
 
 // The armature's gap as a fraction of its stroke, averaged over the closed detector's tail samples.
@@ -154,8 +169,10 @@ void OperationPipeline::judge(const CapturedOperation& op) {
   out_.judged = op.judged && op.predicted;
   if (!out_.judged) return;
   const PlannedOperation& planned = *op.planned;
+  const Timeline& tl = options_.timeline;
   adequacy_.observe(planned.operation, out_.metrics.J, op.capture->i, planned.profile.y2_hat,
-                    applied_voltage(planned, *op.capture), planned.used(7), planned.used(Theta::kEddy));
+                    applied_voltage(planned, *op.capture), planned.used(7), planned.used(Theta::kEddy),
+                    [&tl, &planned] { return model_directions(tl, planned.used); });
 }
 
 void OperationPipeline::verdicts(const CapturedOperation& op) {
