@@ -31,6 +31,31 @@ constexpr std::int64_t kRefusalReportMs = 10'000;
 constexpr double kRailSlack = 1e-9;
 // A driver's name as logged and quoted (sanitised: no terminal escapes from a peer reach the journal).
 using PeerText = Printable<160>;
+// A flux loop that acts keeps its estimate λ̂ within this share of the reference's peak: rebuilt from its applied
+// voltage and current, ≤ 0.6 % on the simulated driver (realistic bundle, devices 0..4 of seed 1; docs/
+// driver-protocol.md), while the feedforward alone is 28–51 % off there.
+constexpr double kFluxTrackingTolerance = 0.05;
+
+struct FluxTracking {
+  double error = 0.0;  // max_k |λ̂_k − x3_ref,k| / max_k |x3_ref,k|
+  std::size_t at = 0;  // the sample of the largest
+};
+
+// λ̂ as the loop integrates it (plant/flux_loop.hpp): Λ_k = Σ_{j<k} h (u_j − R̂ (i_j + i_{j+1})/2), λ̂_0 = 0,
+// against the reference. No allocation (the plant thread).
+FluxTracking flux_tracking(const std::vector<double>& u, const std::vector<double>& i, const std::vector<double>& x3,
+                           double R_hat, double f_s) {
+  FluxTracking t;
+  const std::size_t n = std::min({u.size(), i.size(), x3.size()});
+  double peak = 0.0, worst = 0.0, lambda = 0.0;
+  for (std::size_t k = 0; k < n; ++k) peak = std::max(peak, std::fabs(x3[k]));
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    lambda += (u[k] - R_hat * 0.5 * (i[k] + i[k + 1])) / f_s;
+    if (const double e = std::fabs(lambda - x3[k + 1]); e > worst) worst = e, t.at = k + 1;
+  }
+  t.error = peak > 0.0 && std::isfinite(worst) ? worst / peak : 0.0;
+  return t;
+}
 }  // namespace
 
 bool strategy_needs_impact_sensor(const std::string& id) { return id == "r2r_dm"; }
@@ -368,11 +393,25 @@ void DriverExecutor::check_loop_acted(const OpSlot& s) {
   // whose applied voltage is the feedforward in every sample was played without the loop the hello claimed.
   const std::vector<double>& u = s.capture.u;
   const std::vector<double>& u_ff = s.planned.profile.u;
-  if (u.empty() || u.size() != u_ff.size() || !std::equal(u.begin(), u.end(), u_ff.begin())) return;
+  if (u.empty() || u.size() != u_ff.size()) return;
+  if (std::equal(u.begin(), u.end(), u_ff.begin())) {
+    report(PlantEvent::Kind::error, s.operation,
+           "operation %lld: the driver claims a flux loop (tracks_flux) but applied exactly the feedforward in all "
+           "%zu samples: its loop did not act (gains of 0?); the capture is stored as played",
+           static_cast<long long>(s.operation), u.size());
+    return;
+  }
+  // Its voltage against the loop it claims: λ̂ rebuilt from u and i with the R̂ it was sent must follow x3_ref.
+  // A loop held at a rail cannot track, so a capture with clipped samples is not judged.
+  if (s.capture.clipped > 0) return;
+  const double R_hat = s.planned.used(7);
+  const FluxTracking t = flux_tracking(u, s.capture.i, s.planned.profile.x3_ref, R_hat, settings_.f_s);
+  if (t.error <= kFluxTrackingTolerance) return;
   report(PlantEvent::Kind::error, s.operation,
-         "operation %lld: the driver claims a flux loop (tracks_flux) but applied exactly the feedforward in all %zu "
-         "samples: its loop did not act (gains of 0?); the capture is stored as played",
-         static_cast<long long>(s.operation), u.size());
+         "operation %lld: the driver's applied voltage does not follow the flux loop it claims (tracks_flux): the "
+         "flux linkage rebuilt from it and the current (R_hat %.6g ohm) is %.1f %% of the reference's peak off "
+         "x3_ref at sample %zu (a loop that acts: below %.0f %%); the capture is stored as played",
+         static_cast<long long>(s.operation), R_hat, 100.0 * t.error, t.at, 100.0 * kFluxTrackingTolerance);
 }
 
 void DriverExecutor::reject(std::int64_t operation, const FixedText& why) {

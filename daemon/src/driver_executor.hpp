@@ -65,7 +65,8 @@ class DriverExecutor final : public Executor {
                     std::span<const std::uint8_t> applied, OpSlot* slot, bool flux_served, FixedText* why) const;
   // Whether operation `s` is served as a flux profile (flux actuation; the safe profile is always a voltage).
   bool served_flux(const OpSlot& s) const;
-  // Reports a plant error when a flux capture's applied voltage is the feedforward in every sample.
+  // Reports a plant error when a flux capture's applied voltage is the feedforward in every sample, or when the
+  // flux linkage rebuilt from it and the current leaves the reference (the loop it claims does not act).
   void check_loop_acted(const OpSlot& s);
   void reject(std::int64_t operation, const FixedText& why);
   void accepted(OpSlot* slot);

@@ -73,8 +73,10 @@ class Wire {
   bool welcome(proto::Welcome* w, proto::Fault* fault = nullptr) {
     return expect(proto::Type::welcome, &welcome_, fault) && proto::decode(welcome_, w);
   }
-  // Asks for a profile and returns its header (a profile or a flux profile).
-  bool profile(proto::ProfileHeader* h, bool flux = false, std::vector<double>* u_ff = nullptr) {
+  // Asks for a profile and returns its header (a profile or a flux profile; of a flux profile also u_ff, x3_ref and
+  // the R̂ to integrate with, when asked).
+  bool profile(proto::ProfileHeader* h, bool flux = false, std::vector<double>* u_ff = nullptr,
+               std::vector<double>* x3_ref = nullptr, double* R_hat = nullptr) {
     if (!send(writer.profile_request())) return false;
     std::vector<std::uint8_t> p;
     std::span<const std::uint8_t> a, b;
@@ -86,6 +88,11 @@ class Wire {
         u_ff->resize(fh.samples);
         proto::decode_samples(a, u_ff->data());
       }
+      if (x3_ref != nullptr) {
+        x3_ref->resize(fh.samples);
+        proto::decode_samples(b, x3_ref->data());
+      }
+      if (R_hat != nullptr) *R_hat = fh.R_hat;
       return true;
     }
     return expect(proto::Type::profile, &p) && proto::decode(p, h, &a);
@@ -330,6 +337,39 @@ TEST(DriverChecks, AFluxDriversAppliedVoltageMustStayWithinTheRailsAndComeFromIt
            st["plant"]["last_error"]["message"].get<std::string>().find("its loop did not act") != std::string::npos;
   };
   EXPECT_TRUE(wait_until(reported, 10)) << st["plant"].dump();
+
+  // The voltage against the loop it claims: the flux linkage rebuilt from the applied voltage and the current
+  // (trapezoid, with the R̂ sent) must follow x3_ref within 5 % of its peak. A driver whose current makes it
+  // follow (built here from x3_ref): not reported. One whose voltage is a millivolt off the feedforward (so not
+  // the feedforward exactly) on a coil that carries no current: far off (∫R̂ ŷ2); reported, stored as played.
+  std::vector<double> x3;
+  double R_sent = 0;
+  const int errors = s.plant_errors();
+  for (const bool tracks : {true, false}) {
+    ASSERT_TRUE(w.profile(&p, true, &u_ff, &x3, &R_sent));
+    GoodCapture t(p, welcome.samples);
+    t.h.flags |= proto::kAppliedVoltage;
+    t.u = u_ff;
+    for (double& v : t.u) v += 1e-3;
+    const double h = 1.0 / p.f_s;
+    t.i.assign(welcome.samples, 0.0);
+    if (tracks)
+      for (std::size_t k = 0; k + 1 < t.i.size(); ++k)
+        t.i[k + 1] = 2.0 * (t.u[k] - (x3[k + 1] - x3[k]) / h) / R_sent - t.i[k];
+    ASSERT_TRUE(w.capture(t.h, t.i, t.u, &a));
+    EXPECT_EQ(a.status, proto::AckStatus::durable) << a.reason;
+  }
+  const auto not_followed = [&] {
+    st = c.result("status");
+    return st["plant"]["last_error"].is_object() &&
+           st["plant"]["last_error"]["message"].get<std::string>().find("does not follow the flux loop") !=
+               std::string::npos;
+  };
+  ASSERT_TRUE(wait_until(not_followed, 10)) << st["plant"].dump();
+  EXPECT_EQ(st["plant"]["errors"].get<int>(), errors + 1) << "the tracking driver is not reported";
+  EXPECT_NE(st["plant"]["last_error"]["message"].get<std::string>().find("% of the reference's peak off x3_ref"),
+            std::string::npos)
+      << st["plant"]["last_error"].dump();
 }
 
 TEST(DriverChecks, R2rDmOnADriverWithoutAnImpactSensorIsRefusedAtTheHello) {

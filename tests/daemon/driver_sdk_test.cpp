@@ -134,5 +134,7 @@ TEST(PythonDriver, PlaysItsOperationsAgainstR2rdInVoltageAndFluxActuation) {
     EXPECT_TRUE(contiguous(h));
     for (const auto& r : h) EXPECT_NEAR(r["R_hat"].get<double>(), 50.0, 1e-6) << r.dump();
     EXPECT_TRUE(fs::is_empty(d / "spool")) << "every capture acknowledged and forgotten";
+    // Its loop acts: the flux linkage rebuilt from its applied voltage follows the reference (driver-protocol.md).
+    EXPECT_EQ(daemon.process.err().find("does not follow the flux loop"), std::string::npos) << daemon.process.err();
   }
 }
