@@ -114,6 +114,7 @@ PipelineOptions AdaptationWorker::pipeline_options() const {
   // The safety alarm counts the readings: through the identified model, not the strategy's θ̂, once trusted.
   o.identified_reading = true;
   o.nominal = strategy_->problem().theta_nominal;
+  o.theta_directions = true;  // the structure is reported (status, journal): "theta" when not converged
   return o;
 }
 

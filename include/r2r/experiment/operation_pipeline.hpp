@@ -44,6 +44,10 @@ struct PipelineOptions {
   // (the Monte Carlo's records as they were).
   bool identified_reading = false;
   Theta nominal;                // θ_nom of the device geometry: where the reading model starts
+  // Label a raised condition's residual "theta" when the model's own directions ∂ŷ2/∂θ̂ explain it (a strategy
+  // that has not converged): r2rd, which reports the structure. Each costs a sensitivity of the profile; the
+  // Monte Carlo, which keeps only the flag, leaves it off.
+  bool theta_directions = false;
 };
 
 // One captured operation as a front end hands it over. The spans of the observation point into `planned` and

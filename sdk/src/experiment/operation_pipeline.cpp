@@ -170,9 +170,10 @@ void OperationPipeline::judge(const CapturedOperation& op) {
   if (!out_.judged) return;
   const PlannedOperation& planned = *op.planned;
   const Timeline& tl = options_.timeline;
+  ModelDirections directions;
+  if (options_.theta_directions) directions = [&tl, &planned] { return model_directions(tl, planned.used); };
   adequacy_.observe(planned.operation, out_.metrics.J, op.capture->i, planned.profile.y2_hat,
-                    applied_voltage(planned, *op.capture), planned.used(7), planned.used(Theta::kEddy),
-                    [&tl, &planned] { return model_directions(tl, planned.used); });
+                    applied_voltage(planned, *op.capture), planned.used(7), planned.used(Theta::kEddy), directions);
 }
 
 void OperationPipeline::verdicts(const CapturedOperation& op) {
