@@ -339,7 +339,7 @@ TEST(Lifecycle, RuntimeSelectionSurvivesARestart) {
   c.result("strategy.select", {{"id", "r2r_dm"}});
   c.result("operate", {{"n", 3}});
   ASSERT_EQ(c.result("status")["strategy"]["id"], "r2r_dm");
-  daemon.process.signal(SIGKILL);  // as a crash: systemd's Restart=on-failure brings it back
+  daemon.process.signal(SIGKILL);  // as a crash: systemd's Restart= brings it back
   daemon.process.wait(10);
   daemon.start({"--trigger", "manual"});
   Control c2;

@@ -445,7 +445,7 @@ TEST(PluginFaultCrash, RestartedDaemonResumesFromThePersistedState) {
   ASSERT_GE(before.size(), 4u);  // operation 5 was played, its record may not be durable: it is played again
   EXPECT_TRUE(contiguous(before));
 
-  // systemd's Restart=on-failure. 16 operations, then it stops by itself.
+  // systemd's Restart= (always). 16 operations, then it stops by itself.
   daemon.start({"--operations", "16"});
   ASSERT_EQ(daemon.process.wait(20), 0) << daemon.process.err();
   EXPECT_NE(daemon.process.err().find("restored fixture_faulty after operation " + std::to_string(before.size())),
