@@ -226,13 +226,13 @@ TEST(EndToEnd, AnInClassAlarmOfAStrategyThatHasNotConvergedIsLabelledTheta) {
 }
 
 TEST(EndToEnd, ADriverAddingNoiseToItsPrefluxSamplesDoesNotClearTheCondition) {
-  // σ is estimated from the driver's pre-flux samples. The eddy plant's condition is raised by operation ~30;
-  // from operation 35 the driver adds 50 mA of white noise to those samples only (J_noise × ~1e8). Before, the
+  // σ is estimated from the driver's pre-flux samples. The eddy plant's condition is raised at operation 31;
+  // from operation 40 the driver adds 50 mA of white noise to those samples only (J_noise × ~1e8). Before, the
   // condition cleared ("model adequate again"); now the estimate is bounded by adequacy.sigma_max, a raised
   // condition is judged with σ at its raising, and the noise warning is raised once (status, journal, r2rctl).
   TempDir d;
   const AdequacyOutcome o =
-      adequacy_run(d, "nelder_mead", "{eddy: {epsilon: 0.1}}", {"--preflux-noise-from", "35"}, 60);
+      adequacy_run(d, "nelder_mead", "{eddy: {epsilon: 0.1}}", {"--preflux-noise-from", "40"}, 60);
   const json& mi = o.status["model_inadequate"];
   ASSERT_TRUE(mi.is_object()) << o.status.dump();
   EXPECT_EQ(mi["active"], true) << mi.dump();
