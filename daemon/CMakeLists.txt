@@ -63,7 +63,9 @@ target_link_libraries(r2rctl PRIVATE r2rctl_core r2r_warnings CLI11::CLI11 nlohm
 target_compile_definitions(r2rctl PRIVATE R2R_VERSION_STRING="${PROJECT_VERSION}")
 
 add_executable(r2r-fake-driver fake_driver/main.cpp fake_driver/fake_driver.cpp)
-target_link_libraries(r2r-fake-driver PRIVATE r2rd_protocol r2r::r2r r2r_warnings CLI11::CLI11)
+# Built on libr2r-driver (the protocol) with its test-only hooks (driver/src/test_hooks.h: fault injection).
+target_link_libraries(r2r-fake-driver PRIVATE r2r-driver r2rd_protocol r2r::r2r r2r_warnings CLI11::CLI11)
+target_include_directories(r2r-fake-driver PRIVATE ${PROJECT_SOURCE_DIR}/driver/src)
 target_compile_definitions(r2r-fake-driver PRIVATE R2R_VERSION_STRING="${PROJECT_VERSION}")
 
 # Installed: binaries in bin (r2rd in sbin, it is a system daemon), the shipped configs in the configuration

@@ -1,19 +1,20 @@
-// r2r-fake-driver: a relay driver process built on the simulated relay, speaking the driver protocol
-// (docs/driver-protocol.md). It is the daemon's test partner across a real process boundary and the reference
-// for writers of real drivers: connect, hello, wait for the welcome, replay unacknowledged captures, then for
-// each switching: profile request → profile (+ pull-in request) → play → capture; keep every capture until
-// its ack. Fault injection flags break exactly one operation each (by the daemon's operation id).
+// r2r-fake-driver: a relay driver process built on the simulated relay and on libr2r-driver
+// (include/r2r/driver.h). It is the daemon's test partner across a real process boundary and the reference
+// for writers of real drivers: the library does the protocol (connect and reconnect, hello, welcome, profiles,
+// captures, the spool of unacknowledged captures and their replay, heartbeats, faults); this program keeps the
+// physics (r2r's simulated relay) and its fault injection, which breaks exactly one operation each (by the
+// daemon's operation id) through the library's test-only hooks (driver/src/test_hooks.h).
 #pragma once
 
 #include <cstdint>
-#include <deque>
-#include <optional>
 #include <set>
 #include <string>
 #include <vector>
 
 #include "driver_protocol.hpp"
 #include "frame_io.hpp"
+#include "r2r/driver.h"
+#include "test_hooks.h"
 #include "r2r/config/config.hpp"
 #include "r2r/plant/simulated_relay.hpp"
 
@@ -51,6 +52,7 @@ struct Options {
   double r_hat = 1e12;                // Ω
   std::int64_t preflux_noise_from = -1;  // from this operation on, add white noise to the pre-flux samples
   double preflux_noise = 0.05;        // A: its σ (a driver talking the adequacy alarm out of it)
+  double r_hat_scale = 1.0;           // every capture's R̂ times this (a driver whose R̂ is off, e.g. unsettled)
   std::uint32_t protocol_version = proto::kVersion;
   bool voltage_only = false;          // say no flux loop in the hello (a driver that cannot track flux)
   std::int64_t no_voltage_at = -1;    // flux actuation: send that capture without the applied voltage
@@ -66,57 +68,45 @@ struct Result {
 class FakeDriver {
  public:
   FakeDriver(Options options, const Config& config);
+  ~FakeDriver();
+  FakeDriver(const FakeDriver&) = delete;
+  FakeDriver& operator=(const FakeDriver&) = delete;
   Result run();
 
  private:
+  // The capture of the operation being played, as measured (the spool holds its frame; an injected fault
+  // changes only what its first send puts on the wire).
   struct Kept {
     proto::CaptureHeader header;
     std::vector<double> i;
     std::vector<double> u;  // flux actuation: what the loop applied (kAppliedVoltage)
   };
-  enum class Session { lost, refused, done, fatal };
 
-  bool connect_socket();
-  Session session();
-  bool send(std::span<const std::uint8_t> frame);
-  // Waits for the next frame up to timeout_ms; false on timeout (*lost = false) or a lost connection.
-  bool next_frame(proto::Frame* f, int timeout_ms, bool* lost);
-  // Handles a frame that is not the one being waited for (acks, heartbeats, faults, pull-in requests).
-  bool side_frame(const proto::Frame& f);
-  bool send_capture(const Kept& k, bool inject);
-  // A profile (voltage) or, with `flux`, a flux profile's feedforward, reference and R̂ (the loop of
-  // plant/flux_loop.hpp, as the simulator runs it).
-  struct Served {
-    std::int64_t operation = 0;
-    std::uint32_t samples = 0, profile_crc = 0;
-    std::span<const std::uint8_t> u;
-    bool flux = false;
-    std::span<const std::uint8_t> x3_ref;
-    double R_hat = 0;
-  };
-  bool play(const Served& p);
+  // Plays a profile (voltage) or a flux profile (the loop of plant/flux_loop.hpp, as the simulator runs it) and
+  // hands the capture to the library: its status.
+  int play(const r2r_driver_profile& p);
   bool once(std::int64_t at, std::int64_t op, const char* name);
-  // Reads (and drops) whatever comes until the daemon closes the connection or max_s pass; true if it closed.
-  bool wait_for_close(double max_s);
+  // --no-hello: the first connection says nothing until the daemon closes it (false: no daemon in time).
+  bool no_hello();
+  // The library's test hooks (test_hooks.h).
+  void tamper(r2r_driver_test_send* s);
+  void on_fault(std::uint32_t code, std::int64_t operation, std::string_view message, bool in_hello);
+  void on_ack(std::int64_t operation, std::uint32_t status, std::string_view reason);
   void log(const std::string& s) const;
 
   Options o_;
   Config config_;
   SimulatedRelay relay_;
-  proto::FrameWriter writer_;
-  proto::FrameReader reader_;
-  int fd_ = -1;
+  proto::FrameWriter writer_;  // the injected frames
+  r2r_driver* d_ = nullptr;
   int samples_;
-  std::deque<Kept> unacked_;
   std::set<std::string> fired_;
   std::vector<double> u_, x3_ref_;
   Capture capture_;
+  Kept current_;
+  std::vector<std::uint8_t> tampered_;
   Result result_;
-  std::uint32_t max_unacked_ = 1;
-  double capture_timeout_ = 1.0;
-  double heartbeat_interval_ = 1.0;
-  std::int64_t last_sent_ms_ = 0;
-  std::uint64_t heartbeat_seq_ = 0;
+  std::uint32_t refusal_ = 0;  // the fault code of the daemon's last refusal of the hello (0: none)
 };
 
 }  // namespace r2r::fake_driver

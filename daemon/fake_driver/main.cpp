@@ -9,10 +9,11 @@
 
 int main(int argc, char** argv) {
   using namespace r2r::fake_driver;
-  CLI::App app{"r2r-fake-driver: a relay driver process built on r2r's simulated relay. It attaches to r2rd's "
-               "driver socket, asks for a profile before each switching, plays it on the simulator and sends the "
-               "sampled current back, keeping each capture until r2rd acknowledges that its record is durable "
-               "(and replaying it after a reconnect). Fault-injection flags break one operation each.",
+  CLI::App app{"r2r-fake-driver: a relay driver process built on r2r's simulated relay and libr2r-driver. It "
+               "attaches to r2rd's driver socket, asks for a profile before each switching, plays it on the "
+               "simulator and sends the sampled current back, keeping each capture (in memory) until r2rd "
+               "acknowledges that its record is durable (and replaying it after a reconnect); the protocol is the "
+               "library's. Fault-injection flags break one operation each.",
                "r2r-fake-driver"};
   app.set_version_flag("--version", R2R_VERSION_STRING);
   Options o;
@@ -62,6 +63,10 @@ int main(int argc, char** argv) {
   faults->add_option("--preflux-noise-from", o.preflux_noise_from,
                      "From this operation on, add white noise of --preflux-noise to the pre-flux samples only");
   faults->add_option("--preflux-noise", o.preflux_noise, "A: the sigma of --preflux-noise-from (default 0.05)");
+  faults->add_option("--r-hat-scale", o.r_hat_scale,
+                     "Report every capture's R_hat times this factor (0.93: 7 % low, as a driver that takes R_hat "
+                     "on an unsettled current; r2rd disputes it against the capture)")
+      ->check(CLI::PositiveNumber);
   faults->add_option("--protocol-version", o.protocol_version, "Say this protocol version in the hello");
   faults->add_option("--no-voltage-at", o.no_voltage_at,
                      "Flux actuation: send that operation's capture without the voltage the loop applied");
@@ -70,8 +75,9 @@ int main(int argc, char** argv) {
   app.footer("Flux actuation: the driver advertises a flux loop; under r2rd's actuation: flux it plays each "
              "flux_profile with the simulated relay's flux loop (plant.flux_loop of the config: K_p, K_i) and "
              "returns the voltage it applied with the current.\n"
-             "Exit codes: 0 done (or the daemon went away without --operations); 1 error; 3 the daemon refused "
-             "the protocol version; 4 no daemon within --give-up seconds before --operations were done; 5 the "
+             "Exit codes: 0 done (or the daemon went away without --operations); 1 error (also a refusal for "
+             "another reason: an implausible power-up R_hat, another window); 3 the daemon refused the protocol "
+             "version; 4 no daemon within --give-up seconds before --operations were done; 5 the "
              "daemon refused the driver's capabilities (flux actuation and --voltage-only).");
   try {
     app.parse(argc, argv);

@@ -24,6 +24,7 @@
 
 #include "driver_protocol.hpp"
 #include "frame_io.hpp"
+#include "test_hooks.h"
 
 namespace proto = r2r::daemon::proto;
 
@@ -96,6 +97,7 @@ struct r2r_driver {
   std::size_t spooled = 0;
   r2r_driver_stats stats{};
   char error[600];
+  r2r_driver_test_hooks hooks{};  // test_hooks.h: all null unless r2r-fake-driver sets them
 
   int fail(int status, const char* format, ...) __attribute__((format(printf, 3, 4))) {
     va_list a;
@@ -161,6 +163,8 @@ struct r2r_driver {
         for (Spooled& s : spool) {
           if (!s.used || s.operation != a.operation) continue;
           unspool(&s);
+          if (hooks.on_ack != nullptr)
+            hooks.on_ack(hooks.ctx, a.operation, static_cast<std::uint32_t>(a.status), a.reason.data(), a.reason.size());
           if (a.status == proto::AckStatus::rejected) {
             ++stats.rejected;
             fail(R2R_DRIVER_OK, "r2rd rejected the capture of operation %lld: %.*s",
@@ -177,6 +181,9 @@ struct r2r_driver {
         proto::Fault fa;
         if (!proto::decode(f.payload, &fa)) return;
         ++stats.faults_received;
+        if (hooks.on_fault != nullptr)
+          hooks.on_fault(hooks.ctx, static_cast<std::uint32_t>(fa.code), fa.operation, fa.message.data(),
+                         fa.message.size(), 0);
         if (fa.code == proto::FaultCode::shutting_down) shutting_down = true;
         fail(R2R_DRIVER_OK, "r2rd fault %s (operation %lld): %.*s", proto::to_string(fa.code),
              static_cast<long long>(fa.operation), static_cast<int>(fa.message.size()), fa.message.data());
@@ -239,6 +246,7 @@ struct r2r_driver {
 
   int handshake() {
     proto::Hello h;
+    if (hooks.hello_version != 0) h.version = hooks.hello_version;
     h.flags = capabilities | proto::kReadsLimits;
     h.power_up_R_hat = power_up_R_hat;
     h.name = name;
@@ -258,6 +266,9 @@ struct r2r_driver {
       if (f.type == static_cast<std::uint16_t>(proto::Type::fault)) {
         proto::Fault fa;
         proto::decode(f.payload, &fa);
+        if (hooks.on_fault != nullptr)
+          hooks.on_fault(hooks.ctx, static_cast<std::uint32_t>(fa.code), fa.operation, fa.message.data(),
+                         fa.message.size(), 1);
         fail(R2R_DRIVER_DISCONNECTED, "r2rd refused the hello (%s): %.*s", proto::to_string(fa.code),
              static_cast<int>(fa.message.size()), fa.message.data());
         if (fa.code == proto::FaultCode::version || fa.code == proto::FaultCode::capability ||
@@ -525,8 +536,39 @@ struct r2r_driver {
       return st;
     }
     if (fd < 0 || !welcomed) return fail(R2R_DRIVER_DISCONNECTED, "not connected: the capture is spooled");
+    if (hooks.before_capture_send != nullptr) return send_tampered(*s);
     if (!send({s->frame.data(), s->size})) return R2R_DRIVER_DISCONNECTED;
     return R2R_DRIVER_OK;
+  }
+
+  // A capture's first send through the test hook (test_hooks.h): other bytes, twice, or cut off.
+  int send_tampered(const Spooled& s) {
+    r2r_driver_test_send t{s.operation, s.frame.data(), s.size, R2R_DRIVER_TEST_SEND};
+    hooks.before_capture_send(hooks.ctx, &t);
+    if (!send({t.frame, t.size})) return R2R_DRIVER_DISCONNECTED;
+    if (t.action == R2R_DRIVER_TEST_SEND_TWICE && !send({t.frame, t.size})) return R2R_DRIVER_DISCONNECTED;
+    if (t.action == R2R_DRIVER_TEST_SEND_THEN_DROP) {
+      drop();
+      return fail(R2R_DRIVER_DISCONNECTED, "the connection was dropped after the capture (test hook)");
+    }
+    return R2R_DRIVER_OK;
+  }
+
+  int wait_for_close(double max_s) {
+    if (fd < 0 || !welcomed) return R2R_DRIVER_DISCONNECTED;
+    const std::int64_t deadline = proto::monotonic_ms() + ms_of(std::max(0.0, max_s));
+    for (;;) {
+      const std::int64_t left = deadline - proto::monotonic_ms();
+      if (left <= 0) return R2R_DRIVER_TIMEOUT;
+      pollfd p{fd, POLLIN, 0};
+      if (::poll(&p, 1, static_cast<int>(std::min<std::int64_t>(left, 1 << 30))) <= 0) continue;
+      const auto r = reader.read_from(fd);
+      if (r == proto::FrameReader::Read::closed || r == proto::FrameReader::Read::error) {
+        drop();
+        return R2R_DRIVER_OK;
+      }
+      reader.clear();
+    }
   }
 
   int poll_for(double timeout_s) {
@@ -538,7 +580,9 @@ struct r2r_driver {
       if (proto::monotonic_ms() >= hb && !send(writer.heartbeat({++heartbeat_seq}))) return R2R_DRIVER_DISCONNECTED;
       const int st = next_frame(&f, std::min(deadline, last_sent_ms + ms_of(welcome.heartbeat_interval)));
       if (st == R2R_DRIVER_OK) {
+        const std::int64_t acks = stats.acknowledged + stats.rejected;
         side(f);
+        if (stats.acknowledged + stats.rejected != acks) return R2R_DRIVER_OK;  // room in the spool: return now
         continue;
       }
       if (st != R2R_DRIVER_TIMEOUT) return st;
@@ -613,6 +657,17 @@ int r2r_driver_get_welcome(const r2r_driver* d, r2r_driver_welcome* out) {
 
 void r2r_driver_get_stats(const r2r_driver* d, r2r_driver_stats* out) {
   if (d != nullptr && out != nullptr) *out = d->stats;
+}
+
+int r2r_driver_test_set_hooks(r2r_driver* d, const r2r_driver_test_hooks* hooks) {
+  if (d == nullptr) return R2R_DRIVER_ERROR;
+  d->hooks = hooks != nullptr ? *hooks : r2r_driver_test_hooks{};
+  return R2R_DRIVER_OK;
+}
+
+int r2r_driver_test_wait_for_close(r2r_driver* d, double max_s) {
+  if (d == nullptr) return R2R_DRIVER_ERROR;
+  return d->wait_for_close(max_s);
 }
 
 const char* r2r_driver_last_error(const r2r_driver* d) { return d != nullptr ? d->error : "no driver"; }

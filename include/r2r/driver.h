@@ -128,7 +128,8 @@ R2R_DRIVER_EXPORT int r2r_driver_capture(r2r_driver* d, const r2r_driver_profile
 R2R_DRIVER_EXPORT int r2r_driver_fault(r2r_driver* d, int64_t operation, const char* message);
 
 /* Handles what r2rd sent (acks, heartbeats, faults) for up to timeout_s, and sends a heartbeat when idle for the
- * welcome's heartbeat_interval. Connects (and replays) if needed. */
+ * welcome's heartbeat_interval; returns as soon as an ack freed a place in the spool (so a driver waiting for
+ * room asks for its next profile at once). Connects (and replays) if needed. */
 R2R_DRIVER_EXPORT int r2r_driver_poll(r2r_driver* d, double timeout_s);
 
 /* The welcome of the current connection; R2R_DRIVER_DISCONNECTED before the first. */
