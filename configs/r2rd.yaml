@@ -48,6 +48,7 @@ daemon:
     max_consecutive_failures: 50  # not closed in the window this many times in a row: safe profile + alarm
                                   # (learning from θ_nom misses the window up to ~30 times in a row, docs/daemon.md)
     R_hat_factor: 2.0             # a capture's R̂ beyond power-up R̂ ×/÷ this is implausible: the previous is kept
+    R_hat_tolerance: 0.05         # a capture's R̂ off the capture's own u_hold / i_inf by more (+ noise): disputed
     stop_timeout: 5.0             # s a stop waits for a strategy call still running before abandoning it
   history:
     segment_operations: 10000     # records per history file

@@ -111,6 +111,7 @@ PipelineOptions AdaptationWorker::pipeline_options() const {
   // says what it is.
   o.adequacy = options_.plant == PlantKind::sim ? c.adequacy_for_simulator() : c.adequacy;
   o.R_hat_factor = options_.R_hat_factor;
+  o.R_hat_tolerance = options_.R_hat_tolerance;
   // The safety alarm counts the readings: through the identified model, not the strategy's θ̂, once trusted.
   o.identified_reading = true;
   o.nominal = strategy_->problem().theta_nominal;
@@ -237,6 +238,9 @@ void AdaptationWorker::refresh_status() {
     if (c.kind == WorkerCommand::Kind::reload) st.pending.push_back("config reload");
   }
   st.waiting_for_R_hat = !have_R_hat_;
+  st.R_hat_dispute = last_R_hat_dispute_;
+  st.R_hat_disputing = R_hat_disputing_;
+  st.R_hat_tolerance = pipeline_.options().R_hat_tolerance;
   st.commands_seen = commands_seen_;
   st.budget_s = options_.budget;
   st.busy_since_ns = busy_since_ns_;
@@ -418,6 +422,21 @@ void AdaptationWorker::count_operation(const OpSlot& slot, const OperationOutcom
   } else if (outcome.R_hat_changed && state_.alarm) {
     publish_safe();  // the safe records carry the R̂ in effect
   }
+  if (outcome.R_hat_disputed) {
+    ++n.R_hat_disputed;
+    last_R_hat_dispute_ = {{"operation", slot.operation},
+                           {"R_hat", number(slot.capture.R_hat)},
+                           {"R_hat_capture", number(outcome.R_hat_capture)},
+                           {"message", outcome.R_hat_dispute}};
+    // Said once when captures start to disagree (the journal and subscribers), every time in the counter and
+    // the record.
+    if (!R_hat_disputing_)
+      event("plant", {{"kind", "R_hat_disputed"},
+                      {"operation", slot.operation},
+                      {"message", "capture of operation " + std::to_string(slot.operation) + ": " +
+                                      outcome.R_hat_dispute}});
+  }
+  if (std::isfinite(outcome.R_hat_capture)) R_hat_disputing_ = outcome.R_hat_disputed;
   plan_R_hat_ = outcome.R_hat;
   switch (slot.kind) {
     case PlayedKind::planned: n.fallbacks += slot.planned.fallback ? 1 : 0; break;
@@ -469,6 +488,8 @@ json AdaptationWorker::operation_record(const OpSlot& slot, const OperationOutco
   in.alarm = state_.alarm;
   in.consecutive_failures = state_.consecutive_failures;
   in.R_hat_rejected = outcome.R_hat_rejected;
+  in.R_hat_capture = outcome.R_hat_capture;
+  in.R_hat_disputed = outcome.R_hat_disputed;
   in.time = unix_now();
   json r = make_record(in);
   r["answer_late"] = answer.turn && !answer.in_time;

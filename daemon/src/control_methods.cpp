@@ -214,6 +214,11 @@ json Supervisor::status() const {
       {"late_answers", w.counters.late_answers},
       {"deadline_missed", w.counters.deadline_missed}};
   st["R_hat"] = number(w.R_hat);
+  // Each capture's R̂ against what the capture itself shows of R (docs/driver-protocol.md): disputed captures.
+  st["R_hat_check"] = {{"tolerance", w.R_hat_tolerance},
+                       {"disputed", w.counters.R_hat_disputed},
+                       {"disputing", w.R_hat_disputing},
+                       {"last", w.R_hat_dispute}};
   st["last"] = s_.recent.empty() ? json(nullptr) : s_.recent.back();
   // Capture → next profile ready, over the records in memory (planned operations only: the others plan nothing).
   std::vector<double> c;

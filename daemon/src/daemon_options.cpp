@@ -41,7 +41,8 @@ const std::vector<std::string> kDriver{"socket", "capture_timeout", "idle_timeou
                                        "pull_in", "max_unacked", "user",         "group",
                                        "max_impact_speed"};
 const std::vector<std::string> kAdaptation{"budget"};
-const std::vector<std::string> kSafety{"max_consecutive_failures", "R_hat_factor", "stop_timeout"};
+const std::vector<std::string> kSafety{"max_consecutive_failures", "R_hat_factor", "R_hat_tolerance",
+                                       "stop_timeout"};
 const std::vector<std::string> kHistory{"segment_operations", "keep_segments", "memory"};
 const std::vector<std::string> kPersist{"fsync"};
 const std::vector<std::string> kRealtime{"enabled", "priority", "required"};
@@ -166,6 +167,8 @@ std::string DaemonOptions::validate() const {
   need(std::isfinite(budget) && budget > 0.0 && budget <= 3600.0, "adaptation.budget", "must be in (0, 3600] s");
   need(max_consecutive_failures >= 1, "safety.max_consecutive_failures", "must be at least 1");
   need(R_hat_factor > 1.0 && R_hat_factor <= 1000.0, "safety.R_hat_factor", "must be in (1, 1000]");
+  need(R_hat_tolerance >= 0.0 && R_hat_tolerance <= 0.5, "safety.R_hat_tolerance",
+       "must be in [0, 0.5] (a share of the capture's own R estimate; 0: not checked)");
   need(stop_timeout > 0.0 && stop_timeout <= 3600.0, "safety.stop_timeout", "must be in (0, 3600] s");
   need(history_segment_operations >= 10, "history.segment_operations", "must be at least 10");
   need(history_keep_segments >= 1, "history.keep_segments", "must be at least 1");
@@ -256,6 +259,7 @@ DaemonOptionsLoad load_daemon_options(const Config& config) {
     const MapReader safety = d.child("safety", kSafety);
     safety.read("max_consecutive_failures", &o.max_consecutive_failures);
     safety.read("R_hat_factor", &o.R_hat_factor);
+    safety.read("R_hat_tolerance", &o.R_hat_tolerance);
     safety.read("stop_timeout", &o.stop_timeout);
 
     const MapReader h = d.child("history", kHistory);

@@ -63,6 +63,7 @@ struct DaemonOptions {
   // safety
   int max_consecutive_failures = 50;    // operations not closed in the window before the safe profile
   double R_hat_factor = 2.0;            // a capture's R̂ outside [R̂₀/f, R̂₀·f] (R̂₀: power-up) is implausible
+  double R_hat_tolerance = 0.05;        // a capture's R̂ this share (+ noise) off what the capture shows is disputed
   double stop_timeout = 5.0;            // s a stop waits for a strategy call in progress before abandoning it
 
   // history and persistence

@@ -48,6 +48,8 @@ json make_record(const RecordInput& in) {
   r["clipped"] = m.clipped_samples;
   r["R_hat"] = number(c.R_hat);
   r["R_hat_rejected"] = in.R_hat_rejected;
+  r["R_hat_capture"] = number(in.R_hat_capture);
+  r["R_hat_disputed"] = in.R_hat_disputed;
   r["theta"] = theta_json(s.planned.used);
   r["x"] = ratios(s.planned.used, *in.problem);
   r["fallback"] = s.planned.fallback;

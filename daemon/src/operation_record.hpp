@@ -28,6 +28,8 @@ struct RecordInput {
   bool alarm = false;
   int consecutive_failures = 0;
   bool R_hat_rejected = false;      // the capture's R̂ was implausible: the next operation keeps the previous
+  double R_hat_capture = std::nan("");  // Ω, what the capture itself shows of R (NaN: it cannot tell)
+  bool R_hat_disputed = false;      // the capture's R̂ disagrees with R_hat_capture (daemon.safety.R_hat_tolerance)
   double time = 0;                  // unix time of the capture, s
 };
 

@@ -69,6 +69,7 @@ json to_json(const Counters& c) {
           {"not_closed", c.not_closed},     {"failures", c.failures},
           {"strategy_errors", c.strategy_errors}, {"unknown_profile", c.unknown_profile},
           {"clipped_operations", c.clipped_operations}, {"R_hat_rejected", c.R_hat_rejected},
+          {"R_hat_disputed", c.R_hat_disputed},
           {"late_answers", c.late_answers},           {"deadline_missed", c.deadline_missed}};
 }
 
@@ -85,6 +86,7 @@ bool from_json(const json& j, Counters* c) {
     c->unknown_profile = j.at("unknown_profile").get<std::int64_t>();
     c->clipped_operations = j.at("clipped_operations").get<std::int64_t>();
     c->R_hat_rejected = j.value("R_hat_rejected", std::int64_t{0});  // absent in states of r2rd 0.1.0
+    c->R_hat_disputed = j.value("R_hat_disputed", std::int64_t{0});  // absent before the capture's R̂ check
     c->late_answers = j.value("late_answers", std::int64_t{0});      // absent before the adaptation budget
     c->deadline_missed = j.value("deadline_missed", std::int64_t{0});
   } catch (const json::exception&) {

@@ -38,6 +38,7 @@ struct Counters {
   std::int64_t unknown_profile = 0;  // replayed captures whose profile could not be identified
   std::int64_t clipped_operations = 0;
   std::int64_t R_hat_rejected = 0;   // captures whose R̂ was implausible (daemon.safety.R_hat_factor): not used
+  std::int64_t R_hat_disputed = 0;   // captures whose R̂ disagreed with what the capture shows of R (used)
 };
 nlohmann::json to_json(const Counters& c);
 bool from_json(const nlohmann::json& j, Counters* c);

@@ -140,6 +140,9 @@ struct WorkerStatus {
   std::vector<std::string> pending;  // changes waiting for the next boundary
   std::int64_t commands_seen = 0;    // commands taken from the queue so far
   bool waiting_for_R_hat = false;    // socket plant, first start: no power-up R̂ yet
+  nlohmann::json R_hat_dispute;      // the last capture whose R̂ disagreed with what it shows of R (null: none)
+  bool R_hat_disputing = false;      // the last capture that could tell disagreed
+  double R_hat_tolerance = 0;        // the share allowed (PipelineOptions::R_hat_tolerance)
   nlohmann::json last_error;         // the strategy's last PluginError (null: none this run)
   // The strategy's turns (tell, best, save_state, ask) this run, against daemon.adaptation.budget.
   double budget_s = 0;

@@ -297,6 +297,57 @@ TEST(FaultInjectionProtocol, AnImplausibleRHatIsCountedReportedAndNotUsed) {
   }
 }
 
+// R̂ is not taken on trust: a driver whose R̂ is 7 % low (taken on a current that had not settled, the case of a
+// driver written from the protocol document alone) is disputed against what the capture shows (u_hold / i_inf of
+// the held tail, daemon.safety.R_hat_tolerance 5 %), in every record that can tell, in the counter and in status;
+// a correct driver never is.
+TEST(FaultInjectionProtocol, AnRHatOffWhatTheCaptureShowsIsDisputed) {
+  for (const char* scale : {"1", "0.93"}) {
+    SCOPED_TRACE(scale);
+    const bool low = std::string(scale) != "1";
+    // The check asks only of an armature read closed (at rest: the hold's current is then a first-order decay).
+    // While learning from θ_nom the relay mostly misses the window; after 3 misses in a row the safe profile
+    // (the rated voltage for the whole window) closes it in every operation.
+    SocketDaemon s(Replace{{"max_consecutive_failures: 50", "max_consecutive_failures: 3 "}});
+    ASSERT_TRUE(s.ready) << s.daemon.process.err();
+    const Finished drv = s.driver({"--operations", "30", "--r-hat-scale", scale});
+    ASSERT_EQ(drv.code, 0) << drv.err;
+    Control c;
+    ASSERT_TRUE(c.connect(s.daemon.control()));
+    const json st = c.result("status");
+    const auto h = history_on_disk(s.daemon.state());
+    ASSERT_EQ(h.size(), 30u);
+    int told = 0, disputed = 0;
+    for (const auto& r : h) {
+      ASSERT_TRUE(r.contains("R_hat_capture") && r.contains("R_hat_disputed")) << r.dump();
+      if (!r["R_hat_capture"].is_number()) continue;
+      ++told;
+      const double off = r["R_hat"].get<double>() / r["R_hat_capture"].get<double>() - 1.0;
+      if (r["R_hat_disputed"].get<bool>()) ++disputed;
+      EXPECT_EQ(r["R_hat_disputed"].get<bool>(), low) << "R_hat " << 100 * off << " % off the capture's\n" << r.dump();
+      if (low) {
+        EXPECT_NEAR(off, -0.07, 0.01) << r.dump();
+      } else {
+        EXPECT_LT(std::fabs(off), 1e-3) << r.dump();
+      }
+    }
+    std::printf("[ info ] R_hat x %s: %d of 30 captures could tell, %d disputed\n", scale, told, disputed);
+    EXPECT_GE(told, 20) << "the capture could tell in most operations";
+    EXPECT_EQ(st["counters"]["R_hat_disputed"].get<int>(), disputed) << st["counters"].dump();
+    EXPECT_EQ(st["R_hat_check"]["disputed"].get<int>(), disputed) << st["R_hat_check"].dump();
+    if (low) {
+      ASSERT_TRUE(st["R_hat_check"]["last"].is_object()) << st["R_hat_check"].dump();
+      EXPECT_NE(st["R_hat_check"]["last"]["message"].get<std::string>().find("settled current"), std::string::npos)
+          << st["R_hat_check"].dump();
+      EXPECT_TRUE(st["R_hat_check"]["disputing"].get<bool>());
+    } else {
+      EXPECT_TRUE(st["R_hat_check"]["last"].is_null()) << st["R_hat_check"].dump();
+    }
+    s.daemon.process.signal(SIGTERM);
+    EXPECT_EQ(s.daemon.process.wait(10), 0);
+  }
+}
+
 TEST(FaultInjectionProtocol, SafeRecordsCarryTheRHatInEffect) {
   // A fresh state directory on the socket plant learns its first R̂ from the driver's hello: the safe profile
   // made before it must not stay without θ7. The relay never closes, so the alarm comes after 3 operations.

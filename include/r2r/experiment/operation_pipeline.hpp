@@ -8,7 +8,9 @@
 //   2. build the observation the strategy is told and hand it to the host, which tells it at once (r2r-sim) or
 //      starts the strategy's turn on another thread (r2rd);
 //   3. check the capture's R̂ against the power-up measurement: the R̂ (θ7) the next operation is planned with
-//      (§5); the host then plans the next operation (r2rd's deadline rule runs there);
+//      (§5); and against what the capture itself shows of R (capture_resistance.hpp), which a driver's R̂ taken
+//      on an unsettled current contradicts (disputed: said, not acted on); the host then plans the next
+//      operation (r2rd's deadline rule runs there);
 //   4. the operation's costs and metrics (§6): from the simulator's ground truth when there is one, else from
 //      what the capture carries;
 //   5. the model-adequacy monitor's update (§11), for operations whose profile the strategy planned;
@@ -21,6 +23,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 
@@ -39,6 +42,9 @@ struct PipelineOptions {
   ContactOptions contact;       // the simulator's contact rules (its metrics)
   AdequacyOptions adequacy;     // the model-adequacy monitor
   double R_hat_factor = 2.0;    // a capture's R̂ outside [R̂₀/f, R̂₀·f] (R̂₀: power-up) is implausible, > 1
+  // A capture's R̂ that differs from the capture's own estimate R_c (capture_resistance.hpp) by more than this
+  // share of R_c, plus that estimate's uncertainty from the sensor noise it saw, is disputed, 1 (0: not checked).
+  double R_hat_tolerance = 0.05;
   // Read the armature through the identified reading model (never the strategy's θ̂), "not known" until it is
   // trusted: r2rd, whose safety alarm counts the known readings. Off, every reading is through the profile's θ̂
   // (the Monte Carlo's records as they were).
@@ -73,6 +79,10 @@ struct OperationOutcome {
   bool R_hat_changed = false;   //    the capture's R̂ replaced the previous one (and differs from it)
   bool R_hat_rejected = false;  //    the capture's R̂ was implausible: the previous one is kept
   std::string R_hat_problem;    //    why, when rejected
+  double R_hat_capture = std::numeric_limits<double>::quiet_NaN();  // what the capture shows of R, Ω (NaN: it
+                                //    cannot tell: no held tail, a moving armature, a flux loop's voltage)
+  bool R_hat_disputed = false;  //    the capture's R̂ and R_hat_capture disagree beyond R_hat_tolerance
+  std::string R_hat_dispute;    //    how, when disputed
   OperationMetrics metrics;     // 4: NaN J for a profile without prediction
   bool judged = false;          // 5: the adequacy monitor observed this operation
   // 6: with a ground truth: held closed at t_f by the simulator's gap over the detector's tail samples (the
@@ -118,7 +128,8 @@ class OperationPipeline {
  private:
   ClosedDetection read_armature(const CapturedOperation& op);
   void identify_reading(const CapturedOperation& op);
-  void check_R_hat(const Capture& capture);
+  void check_R_hat(const CapturedOperation& op);
+  void cross_check_R_hat(const CapturedOperation& op);
   void measure(const CapturedOperation& op);
   void judge(const CapturedOperation& op);
   void verdicts(const CapturedOperation& op);

@@ -6,6 +6,7 @@
 
 #include "r2r/adapt/cost.hpp"
 #include "r2r/control/flat_controller.hpp"
+#include "r2r/experiment/capture_resistance.hpp"
 #include "r2r/experiment/device_record.hpp"
 
 namespace r2r {
@@ -80,7 +81,8 @@ const OperationOutcome& OperationPipeline::process(const CapturedOperation& op, 
   out_.closed = read_armature(op);
   out_.observation = observation_of(planned, capture, out_.closed, options_.timeline.f_s);
   host.tell(out_);
-  check_R_hat(capture);
+  check_R_hat(op);
+  cross_check_R_hat(op);
   host.plan_next(out_);
   measure(op);
   judge(op);
@@ -123,7 +125,8 @@ ClosedDetection OperationPipeline::read_armature(const CapturedOperation& op) {
 // §5: the next operation uses this operation's R̂. A failed measurement (NaN) keeps the previous one, and so does
 // an implausible one, which the host reports as a plant error: a resistance off by orders of magnitude would
 // otherwise clip the whole next profile at the supply limit, or become θ7 as it is.
-void OperationPipeline::check_R_hat(const Capture& capture) {
+void OperationPipeline::check_R_hat(const CapturedOperation& op) {
+  const Capture& capture = *op.capture;
   out_.R_hat_changed = out_.R_hat_rejected = false;
   out_.R_hat_problem.clear();
   const double R = capture.R_hat;
@@ -146,6 +149,36 @@ void OperationPipeline::check_R_hat(const Capture& capture) {
     if (out_.R_hat_rejected) out_.R_hat_problem = m;
   }
   out_.R_hat = R_hat_;
+}
+
+// R̂ is not taken on trust (docs/driver-protocol.md): the capture's tail, where the voltage is held, shows what the
+// current settles to. A driver's R̂ that disagrees is disputed (counted and reported by the host) but still used,
+// as the plausibility rule allows: the capture's own estimate is a check, not a measurement of the settled coil.
+// Before the host's plan_next (which counts it): a few hundred flops over the window's tail.
+void OperationPipeline::cross_check_R_hat(const CapturedOperation& op) {
+  out_.R_hat_capture = std::numeric_limits<double>::quiet_NaN();
+  out_.R_hat_disputed = false;
+  out_.R_hat_dispute.clear();
+  const double R = op.capture->R_hat;
+  if (!(options_.R_hat_tolerance > 0.0) || !op.profile_known || out_.R_hat_rejected || !(std::isfinite(R) && R > 0.0))
+    return;
+  // Only an armature read closed is at rest with a constant inductance: then the hold's current is a first-order
+  // decay. An open one may be moving (its motion's EMF is in the current), and the tail tells nothing certain.
+  const CaptureResistance c =
+      capture_resistance(applied_voltage(*op.planned, *op.capture), op.capture->i, options_.timeline.f_s);
+  if (!(out_.closed.known && out_.closed.closed)) return;
+  if (!c.known) return;
+  out_.R_hat_capture = c.R;
+  const double allowed = options_.R_hat_tolerance + c.uncertainty;
+  if (std::fabs(R - c.R) <= allowed * c.R) return;
+  out_.R_hat_disputed = true;
+  char m[320];
+  std::snprintf(m, sizeof m,
+                "R_hat %.6g ohm is %+.1f %% off what the capture shows (u_hold / i_inf = %.6g ohm, the current %s at "
+                "the end of the window; allowed %.1f %%): was it measured on a settled current?",
+                R, 100.0 * (R / c.R - 1.0), c.R, c.settled ? "settled" : "extrapolated from its decay",
+                100.0 * allowed);
+  out_.R_hat_dispute = m;
 }
 
 void OperationPipeline::measure(const CapturedOperation& op) {
