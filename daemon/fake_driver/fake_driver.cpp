@@ -277,6 +277,7 @@ Result FakeDriver::run() {
     result_.replayed = st.replayed;
   };
   const std::int64_t reconnects_before = result_.reconnects;
+  bool was_up = false;
   for (;;) {
     collect();
     result_.reconnects = reconnects_before + st.reconnects;
@@ -285,6 +286,17 @@ Result FakeDriver::run() {
     const bool up = r2r_driver_get_welcome(d_, &w) == R2R_DRIVER_OK;
     const std::int64_t now = proto::monotonic_ms();
     if (up) last_connected = now, refusal_ = 0;
+    if (up && !was_up) {
+      char m[240];
+      if (w.has_limits)
+        std::snprintf(m, sizeof m, "welcome: last durable operation %lld, rails %g .. %g V, pull-in %g V for %g s %s",
+                      static_cast<long long>(w.last_durable), w.u_min, w.u_max, w.pull_in_voltage, w.pull_in_duration,
+                      w.pull_in_follows ? "after every profile" : "never asked");
+      else
+        std::snprintf(m, sizeof m, "welcome: last durable operation %lld", static_cast<long long>(w.last_durable));
+      log(m);
+    }
+    was_up = up;
     if (stopping >= 0 && st.reconnects != stopping) stopping = -1;  // a new daemon (or the same, started again)
     const std::int64_t limit = std::min<std::int64_t>(o_.pipeline, up ? std::max<std::uint32_t>(1, w.max_unacked) : 1);
     const bool want_more = o_.operations < 0 || result_.acknowledged + st.unacked < o_.operations;

@@ -8,6 +8,7 @@
 #include <cstdio>
 
 #include "config_diff.hpp"
+#include "driver_executor.hpp"
 #include "driver_protocol.hpp"
 #include "frame_io.hpp"
 #include "operation_record.hpp"
@@ -271,6 +272,10 @@ void AdaptationWorker::apply_reload(const WorkerCommand& c, std::optional<Strate
   }
   auto* r = new ExecutorReconfig;
   r->settings = executor_settings(nc, c.options);
+  if (c.options.plant == PlantKind::socket) {
+    r->has_limits = true;
+    r->limits = make_driver_limits(nc, c.options);
+  }
   if (c.options.plant == PlantKind::sim && !same_sim_plant(nc, oc)) {
     r->plant = new SimulatedRelay(nc.device.resolve(), nc.timeline, nc.pull_in, nc.plant);
   }

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <utility>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -233,6 +234,7 @@ bool DriverExecutor::on_hello(const proto::Frame& f) {
   }
   hello_done_ = true;
   limits_told_ = (h.flags & proto::kReadsLimits) != 0;
+  hello_flags_ = h.flags;
   shared_.driver_connected.store(true);
   report(PlantEvent::Kind::connected, 0, "driver '%s' attached (power-up R_hat %.6g ohm)", name.c_str(),
          h.power_up_R_hat);
@@ -246,6 +248,28 @@ bool DriverExecutor::on_hello(const proto::Frame& f) {
   welcome_pending_ = true;
   try_welcome();
   return fd_ >= 0;
+}
+
+void DriverExecutor::apply_reconfig() {
+  const bool follows = settings_.pull_in_always;
+  const double pull_v = settings_.pull_in_voltage, pull_s = settings_.pull_in_duration;
+  ExecutorReconfig* r = take_reconfig();  // the new settings_
+  if (r == nullptr) return;
+  if (r->has_limits) {
+    const DriverLimits& n = r->limits;
+    const bool told = limits_told_ && (n.u_min != limits_.u_min || n.u_max != limits_.u_max ||
+                                       n.max_impact_speed != limits_.max_impact_speed ||
+                                       pull_v != settings_.pull_in_voltage || pull_s != settings_.pull_in_duration);
+    const bool lacks = n.needs_impact_sensor && (hello_flags_ & proto::kHasImpactSensor) == 0;
+    std::swap(limits_, r->limits);
+    if (fd_ >= 0 && hello_done_ && (told || lacks || follows != settings_.pull_in_always)) {
+      send(writer_.fault({proto::FaultCode::not_ready, 0,
+                          "r2rd's config was reloaded and changes what this driver's welcome said (rails, pull-in, "
+                          "impact-speed bound or a capability the strategy needs): reconnect"}));
+      disconnect("config reloaded: the driver reconnects for the new welcome");
+    }
+  }
+  give_back(r);
 }
 
 void DriverExecutor::try_welcome() {
@@ -700,9 +724,7 @@ void DriverExecutor::run() {
     beat();
     collect();
     send_acks();
-    if (in_flight_ == nullptr) {
-      if (ExecutorReconfig* r = take_reconfig()) give_back(r);
-    }
+    if (in_flight_ == nullptr) apply_reconfig();
     const std::int64_t now = proto::monotonic_ms();
     if (replay_ != nullptr) try_replay();
     try_welcome();

@@ -22,16 +22,6 @@ namespace r2r::daemon {
 
 struct DaemonOptions;
 
-// What the driver side checks a driver's values and capabilities against (docs/driver-protocol.md, "What r2rd
-// checks"), taken from the config at start.
-struct DriverLimits {
-  double u_min = -30.0, u_max = 30.0;  // V, `supply`: the rails told in the welcome; applied voltages within them
-  double max_impact_speed = 10.0;      // m/s, daemon.driver.max_impact_speed
-  double R_nominal = 0.0;              // Ω, the configured device's R (the power-up R̂ must be near it)
-  double R_hat_factor = 2.0;           // daemon.safety.R_hat_factor: how near
-  bool needs_impact_sensor = false;    // the strategy reads v_c (r2r_dm): a driver without a sensor is refused
-  std::string strategy_id;             // named in that refusal
-};
 DriverLimits make_driver_limits(const Config& config, const DaemonOptions& options);
 // Whether strategy `id` cannot work without a measured impact speed (it is its cost: R2R-DM).
 bool strategy_needs_impact_sensor(const std::string& id);
@@ -73,11 +63,16 @@ class DriverExecutor final : public Executor {
   bool stopping_done(std::int64_t now_ms) const;
   // Refuses the hello with `code` and message `m` (logged as a plant error) and closes: false.
   bool refuse_hello(proto::FaultCode code, const char* m);
+  // A reload's settings and limits, between operations. What the attached driver was told in its welcome (rails,
+  // pull-in, impact-speed bound) or a capability the strategy now needs: it is told to reconnect (fault
+  // not_ready, closed), so its next welcome, or refusal, is the new config's.
+  void apply_reconfig();
 
   int listen_fd_;
   const std::string config_path_;
-  const DriverLimits limits_;
+  DriverLimits limits_;       // swapped with a reload's (apply_reconfig)
   bool limits_told_ = false;  // this connection's hello asked for the welcome's limits
+  std::uint32_t hello_flags_ = 0;  // this connection's hello's capabilities
   int fd_ = -1;
   proto::FrameReader reader_;
   proto::FrameWriter writer_;

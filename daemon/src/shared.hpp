@@ -13,6 +13,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <string>
 
 #include "operation_slots.hpp"
 #include "r2r/plant/simulated_relay.hpp"
@@ -63,6 +64,17 @@ struct Ack {
   std::int64_t operation = 0;
 };
 
+// What the driver side checks a driver's values and capabilities against (docs/driver-protocol.md, "What r2rd
+// checks"), taken from the config at start and again at each reload (ExecutorReconfig).
+struct DriverLimits {
+  double u_min = -30.0, u_max = 30.0;  // V, `supply`: the rails told in the welcome; applied voltages within them
+  double max_impact_speed = 10.0;      // m/s, daemon.driver.max_impact_speed
+  double R_nominal = 0.0;              // Ω, the configured device's R (the power-up R̂ must be near it)
+  double R_hat_factor = 2.0;           // daemon.safety.R_hat_factor: how near
+  bool needs_impact_sensor = false;    // the strategy reads v_c (r2r_dm): a driver without a sensor is refused
+  std::string strategy_id;             // named in that refusal
+};
+
 // Executor-side changes decided by the worker at an operation boundary (reload): applied by the plant thread
 // when no operation is in flight, then handed back for the worker to free.
 struct ExecutorSettings {
@@ -86,6 +98,8 @@ struct ExecutorSettings {
 struct ExecutorReconfig {
   ExecutorSettings settings;
   SimulatedRelay* plant = nullptr;  // sim: the new plant (the executor hands back the old one in its place)
+  bool has_limits = false;          // socket: the driver limits of the new config (swapped with the executor's,
+  DriverLimits limits;              // so the plant thread neither allocates nor frees)
 };
 
 struct ExecutorMessage {

@@ -348,6 +348,37 @@ TEST(FaultInjectionProtocol, AnRHatOffWhatTheCaptureShowsIsDisputed) {
   }
 }
 
+// The driver's limits follow a SIGHUP reload: the new rails are told in a new welcome (the attached driver is
+// asked to reconnect between two operations), and the count goes on without a gap or a repeat.
+TEST(FaultInjectionProtocol, AReloadThatChangesTheRailsTellsTheDriverInANewWelcome) {
+  SocketDaemon s;
+  ASSERT_TRUE(s.ready) << s.daemon.process.err();
+  Process drv;
+  drv.start({exe("r2r-fake-driver"), "--socket", s.daemon.driver().string(), "--config", s.daemon.config,
+             "--reconnect-delay", "0.05", "--period", "0.02", "--give-up", "0.5", "--verbose"},
+            s.d / "drv.out", s.d / "drv.err");
+  Control c;
+  ASSERT_TRUE(c.connect(s.daemon.control()));
+  ASSERT_TRUE(wait_until([&] { return c.result("status")["operations"]["durable"].get<int>() >= 5; }, 20))
+      << drv.err();
+  EXPECT_NE(drv.err().find("rails -48 .. 48 V"), std::string::npos) << drv.err();
+  write_text(s.daemon.config, read_text(s.daemon.config) + "\nsupply:\n  u_min: -40.0\n  u_max: 40.0\n");
+  s.daemon.process.signal(SIGHUP);
+  ASSERT_TRUE(wait_until([&] { return drv.err().find("rails -40 .. 40 V") != std::string::npos; }, 20))
+      << drv.err() << s.daemon.process.err();
+  const int after = c.result("status")["operations"]["durable"].get<int>();
+  ASSERT_TRUE(wait_until([&] { return c.result("status")["operations"]["durable"].get<int>() >= after + 3; }, 20))
+      << drv.err();
+  EXPECT_NE(s.daemon.process.err().find("config reloaded: the driver reconnects"), std::string::npos)
+      << s.daemon.process.err();
+  s.daemon.process.signal(SIGTERM);
+  EXPECT_EQ(s.daemon.process.wait(10), 0);
+  EXPECT_EQ(drv.wait(30), 0) << drv.err();  // the daemon went away (no --operations)
+  const auto h = history_on_disk(s.daemon.state());
+  EXPECT_GE(h.size(), static_cast<std::size_t>(after + 3));
+  EXPECT_TRUE(contiguous(h));
+}
+
 TEST(FaultInjectionProtocol, SafeRecordsCarryTheRHatInEffect) {
   // A fresh state directory on the socket plant learns its first R̂ from the driver's hello: the safe profile
   // made before it must not stay without θ7. The relay never closes, so the alarm comes after 3 operations.
