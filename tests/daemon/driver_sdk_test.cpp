@@ -113,6 +113,18 @@ INSTANTIATE_TEST_SUITE_P(
         Seeded{"r_hat", {"--r-hat-at", "1", "--r-hat", "1e12"}, "R_hat 1e+12 ohm is not within a factor 2"}),
     [](const ::testing::TestParamInfo<Seeded>& i) { return std::string(i.param.name); });
 
+// A flux driver whose loop does not act (r2r-fake-driver with K_p = K_i = 0: the feedforward alone) is off the
+// reference by ~27 % rms of its peak, a working one by 0.4 %: the checker's 5 % fails the first.
+TEST(DriverCheck, FailsAFluxLoopThatDoesNotTrack) {
+  TempDir d;
+  const fs::path config = d / "no-loop.yaml";
+  write_text(config, "plant:\n  flux_loop:\n    kp: 0.0\n    ki: 0.0\n");
+  const Finished r = check(d, fake_driver({"--config", config.string()}));
+  EXPECT_EQ(r.code, 1) << r.out << r.err;
+  EXPECT_NE(r.out.find("FAIL"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("the flux loop does not track"), std::string::npos) << r.out;
+}
+
 TEST(PythonDriver, PlaysItsOperationsAgainstR2rdInVoltageAndFluxActuation) {
   SKIP_PYTHON_UNDER_SANITIZERS();
   for (const bool flux : {false, true}) {

@@ -322,9 +322,7 @@ class Checker {
     const std::vector<double> u = profile_of(op);
     const std::uint32_t crc = proto::profile_crc(u);
     if (flux) {
-      std::vector<double> x3(o_.samples);
-      for (std::uint32_t k = 0; k < o_.samples; ++k) x3[k] = 0.02 * static_cast<double>(k) / o_.samples;
-      conn_->send(conn_->w().flux_profile({op, o_.f_s, o_.samples, crc, std::isnan(R0_) ? 50.0 : R0_}, u, x3));
+      conn_->send(conn_->w().flux_profile({op, o_.f_s, o_.samples, crc, flux_R_hat()}, u, flux_reference()));
     } else {
       conn_->send(conn_->w().profile({op, o_.f_s, o_.samples, crc}, u));
     }
@@ -495,6 +493,42 @@ class Checker {
     ack(6, proto::AckStatus::durable);
   }
 
+  // The flux profile's reference (Wb at t_k) and the R̂ it says to integrate λ̂ with (Ω).
+  std::vector<double> flux_reference() const {
+    std::vector<double> x3(o_.samples);
+    for (std::uint32_t k = 0; k < o_.samples; ++k) x3[k] = 0.02 * static_cast<double>(k) / o_.samples;
+    return x3;
+  }
+  double flux_R_hat() const { return std::isnan(R0_) ? 50.0 : R0_; }
+
+  // How far the flux the capture shows strays from the reference: λ̂ from the capture's applied voltage and current
+  // with the protocol's integrator (docs/driver-protocol.md, "The flux estimate's integrator") and the profile's
+  // R̂, as the driver's loop closes on it; the rms of λ̂ − x3_ref over the window's second half (the loop's start
+  // transient left out) as a share of the reference's largest value.
+  double flux_tracking_error(const Got& g) const {
+    proto::CaptureHeader h;
+    std::span<const std::uint8_t> ib, ub;
+    proto::decode(g.payload, &h, &ib, &ub);
+    std::vector<double> i(h.samples), v(h.samples);
+    proto::decode_samples(ib, i.data());
+    proto::decode_samples(ub, v.data());
+    const std::vector<double> x3 = flux_reference();
+    const double dt = 1.0 / o_.f_s, R = flux_R_hat();
+    double Lambda = 0.0, sum = 0.0, peak = 0.0;
+    int n = 0;
+    for (std::uint32_t k = 1; k < h.samples; ++k) {
+      const double i2 = k >= 2 ? i[k - 2] : i[0];
+      const double lambda = Lambda + dt * v[k - 1] - R * dt * (3.0 * i[k - 1] - i2) / 2.0;  // λ̂_k
+      Lambda += dt * v[k - 1] - R * dt * (i[k - 1] + i[k]) / 2.0;                          // Λ_k
+      peak = std::max(peak, std::fabs(x3[k]));
+      if (k >= h.samples / 2) {
+        sum += (lambda - x3[k]) * (lambda - x3[k]);
+        ++n;
+      }
+    }
+    return n > 0 && peak > 0.0 ? std::sqrt(sum / n) / peak : 0.0;
+  }
+
   void case_flux() {
     if ((flags_ & proto::kTracksFlux) == 0) {
       skipped_ = "the hello lacks tracks_flux";
@@ -502,7 +536,16 @@ class Checker {
     }
     conn_->close();
     connect_and_welcome(true);
-    play(7, true);
+    expect_request("asking for a flux profile");
+    const std::uint32_t crc = serve(7, true);
+    const Got g = expect_capture(7, crc, true, "after a flux profile");
+    const double e = flux_tracking_error(g);
+    if (o_.verbose) std::printf("  flux: rms(lambda_hat - x3_ref) over the window's second half %.3g of the peak\n", e);
+    if (!(e <= o_.flux_tolerance))
+      throw Violation(format("the flux loop does not track: the capture's flux (lambda_hat from its u and i, the "
+                             "protocol's integrator, R_hat %.6g ohm) is off the reference by %.1f %% rms of its "
+                             "peak over the window's second half (allowed %.1f %%)",
+                             flux_R_hat(), 100.0 * e, 100.0 * o_.flux_tolerance));
     ack(7, proto::AckStatus::durable);
   }
 

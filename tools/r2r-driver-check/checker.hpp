@@ -18,6 +18,7 @@ struct Options {
   double frame_timeout = 10.0;       // s the checker waits for the driver's next frame where one is due
   double max_impact_speed = 10.0;    // m/s
   double R_hat_factor = 2.0;         // a capture's R̂ within this of the hello's power-up R̂
+  double flux_tolerance = 0.05;      // a flux capture's λ̂ within this share (rms, of the reference's peak) of x3_ref
   bool verbose = false;
 };
 

@@ -29,6 +29,11 @@ int main(int argc, char** argv) {
   app.add_option("--frame-timeout", o.frame_timeout, "Seconds to wait for a frame the driver owes")
       ->check(CLI::PositiveNumber);
   app.add_flag("-v,--verbose", o.verbose, "Log each case as it passes");
+  app.add_option("--flux-tolerance", o.flux_tolerance,
+                 "A flux driver's capture fails when its flux (lambda_hat from its u and i by the protocol's "
+                 "integrator) is off the served reference by more than this share of the reference's peak, rms over "
+                 "the window's second half")
+      ->check(CLI::PositiveNumber);
   app.add_option("command", o.command, "The driver command (after --)")->required();
   app.footer("Exit codes: 0 the driver passed every case; 1 it broke a rule (the case and the problem are "
              "printed); 2 usage or the checker itself failed (socket, spawning the driver).");
