@@ -242,6 +242,8 @@ void AdaptationWorker::refresh_status() {
   st.R_hat_dispute = last_R_hat_dispute_;
   st.R_hat_disputing = R_hat_disputing_;
   st.R_hat_tolerance = pipeline_.options().R_hat_tolerance;
+  st.R_capture = last_R_capture_;
+  st.power_up_R_hat = pipeline_.power_up_R_hat();
   st.commands_seen = commands_seen_;
   st.budget_s = options_.budget;
   st.busy_since_ns = busy_since_ns_;
@@ -441,7 +443,10 @@ void AdaptationWorker::count_operation(const OpSlot& slot, const OperationOutcom
                       {"message", "capture of operation " + std::to_string(slot.operation) + ": " +
                                       outcome.R_hat_dispute}});
   }
-  if (std::isfinite(outcome.R_hat_capture)) R_hat_disputing_ = outcome.R_hat_disputed;
+  if (std::isfinite(outcome.R_hat_capture)) {
+    R_hat_disputing_ = outcome.R_hat_disputed;
+    last_R_capture_ = outcome.R_hat_capture;
+  }
   plan_R_hat_ = outcome.R_hat;
   switch (slot.kind) {
     case PlayedKind::planned: n.fallbacks += slot.planned.fallback ? 1 : 0; break;

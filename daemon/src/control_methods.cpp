@@ -218,7 +218,12 @@ json Supervisor::status() const {
   st["R_hat_check"] = {{"tolerance", w.R_hat_tolerance},
                        {"disputed", w.counters.R_hat_disputed},
                        {"disputing", w.R_hat_disputing},
-                       {"last", w.R_hat_dispute}};
+                       {"last", w.R_hat_dispute},
+                       // The hello's power-up R̂ against the last capture that could tell: not a verdict (a coil
+                       // that warms moves R), but a power-up R̂ measured on an unsettled current shows here.
+                       {"power_up", {{"R_hat", number(w.power_up_R_hat)},
+                                     {"capture", number(w.R_capture)},
+                                     {"off", number(w.power_up_R_hat / w.R_capture - 1.0)}}}};
   st["last"] = s_.recent.empty() ? json(nullptr) : s_.recent.back();
   // Capture → next profile ready, over the records in memory (planned operations only: the others plan nothing).
   std::vector<double> c;

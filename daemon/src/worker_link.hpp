@@ -143,6 +143,8 @@ struct WorkerStatus {
   nlohmann::json R_hat_dispute;      // the last capture whose R̂ disagreed with what it shows of R (null: none)
   bool R_hat_disputing = false;      // the last capture that could tell disagreed
   double R_hat_tolerance = 0;        // the share allowed (PipelineOptions::R_hat_tolerance)
+  double R_capture = 0;              // Ω, what the last capture that could tell showed of R (NaN: none yet)
+  double power_up_R_hat = 0;         // Ω, the hello's (or the simulator's) power-up R̂ of the state directory
   nlohmann::json last_error;         // the strategy's last PluginError (null: none this run)
   // The strategy's turns (tell, best, save_state, ask) this run, against daemon.adaptation.budget.
   double budget_s = 0;

@@ -335,6 +335,9 @@ TEST(FaultInjectionProtocol, AnRHatOffWhatTheCaptureShowsIsDisputed) {
     EXPECT_GE(told, 20) << "the capture could tell in most operations";
     EXPECT_EQ(st["counters"]["R_hat_disputed"].get<int>(), disputed) << st["counters"].dump();
     EXPECT_EQ(st["R_hat_check"]["disputed"].get<int>(), disputed) << st["R_hat_check"].dump();
+    // The hello's power-up R̂ (right in both runs: only the captures' are scaled) against the last capture's R_c.
+    ASSERT_TRUE(st["R_hat_check"]["power_up"]["off"].is_number()) << st["R_hat_check"].dump();
+    EXPECT_LT(std::fabs(st["R_hat_check"]["power_up"]["off"].get<double>()), 1e-3) << st["R_hat_check"].dump();
     if (low) {
       ASSERT_TRUE(st["R_hat_check"]["last"].is_object()) << st["R_hat_check"].dump();
       EXPECT_NE(st["R_hat_check"]["last"]["message"].get<std::string>().find("settled current"), std::string::npos)
