@@ -2,11 +2,13 @@
 // with each integrator. Run: build/bin/r2r_bench (see docs/performance.md for recorded numbers).
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <memory>
 #include <span>
 #include <vector>
 
 #include "r2r/control/flat_controller.hpp"
+#include "r2r/experiment/capture_resistance.hpp"
 #include "r2r/experiment/metrics.hpp"
 #include "r2r/identify/reading_model.hpp"
 #include "r2r/model/device.hpp"
@@ -152,6 +154,21 @@ void BM_PlantLanes(benchmark::State& state) {
 BENCHMARK(BM_PlantLanes)
     ->ArgsProduct({{0, 1, 2}, {0, 1}})
     ->Unit(benchmark::kMicrosecond);
+
+// The pipeline's cross-check of a driver's R̂ (experiment/capture_resistance.hpp), on r2rd's capture → profile
+// path before the next plan: an 800-sample window whose 1 ms hold is still settling (τ = 1.6 ms).
+void BM_CaptureResistance(benchmark::State& state) {
+  std::vector<double> u(800, 12.0), i(800, 0.2);
+  for (int k = 700; k < 800; ++k) {
+    u[k] = 6.0;
+    i[k] = 0.12 + 0.0084 * std::exp(-(k - 700) / 160.0);
+  }
+  for (auto _ : state) {
+    const CaptureResistance c = capture_resistance(u, i, 100e3);
+    benchmark::DoNotOptimize(c.R);
+  }
+}
+BENCHMARK(BM_CaptureResistance)->Unit(benchmark::kNanosecond);
 
 }  // namespace
 }  // namespace r2r
