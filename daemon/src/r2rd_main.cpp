@@ -7,6 +7,7 @@
 #include <string>
 
 #include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
 
 #include "daemon.hpp"
 
@@ -109,6 +110,9 @@ int main(int argc, char** argv) {
   if (!trigger.empty())
     a.trigger = trigger == "periodic" ? Trigger::periodic : trigger == "manual" ? Trigger::manual : Trigger::continuous;
   if (rate > 0) a.rate = rate;
+  // The logging registry first: atexit runs its handlers in reverse order, so the handler registered after it
+  // ends the process before the registry's destructor could run under the threads still logging.
+  (void)spdlog::default_logger();
   std::atexit(exit_not_from_main);
   std::at_quick_exit(exit_not_from_main);
   const int rc = run_daemon(a);

@@ -146,7 +146,8 @@ TEST(FaultInjectionProtocol, ASecondDriverIsRefusedWhileOneIsAttached) {
   daemon.start({"--plant", "socket"});
   ASSERT_TRUE(daemon.ready()) << daemon.process.err();
   // Attached for 5 s: the second driver must find it there even when starting it takes a second (a loaded
-  // machine, a sanitizer build); otherwise it is refused, retries, and gets in once this one is done.
+  // machine, a sanitizer build); otherwise it is refused, retries, and gets in once this one is done. It gives up
+  // after 2 s, time for a ThreadSanitizer r2rd to answer its hello with the refusal.
   Process slow;
   slow.start({exe("r2r-fake-driver"), "--socket", daemon.driver().string(), "--config", daemon.config, "--period",
               "0.2", "--operations", "25"},
@@ -155,7 +156,7 @@ TEST(FaultInjectionProtocol, ASecondDriverIsRefusedWhileOneIsAttached) {
   ASSERT_TRUE(c.connect(daemon.control()));
   ASSERT_TRUE(wait_until([&] { return c.result("status")["plant"]["connected"].get<bool>(); }, 5));
   const Finished second = run({exe("r2r-fake-driver"), "--socket", daemon.driver().string(), "--config", daemon.config,
-                          "--operations", "1", "--give-up", "0.3"},
+                          "--operations", "1", "--give-up", "2"},
                          d.path());
   EXPECT_NE(second.code, 0);
   EXPECT_NE(second.err.find("another driver is attached"), std::string::npos) << second.err;
