@@ -420,7 +420,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"adequacy:\n  sigma_min: 0.02\n  sigma_max: 0.01\n", 3, "adequacy.sigma_max",
                 "must be >= sigma_min (0.02 A), got 0.01"},
         BadCase{"adequacy:\n  sigma_min: 0.02\n", 2, "adequacy.sigma_max", "must be >= sigma_min"},
-        BadCase{"adequacy:\n  sigma_jump: 1\n", 2, "adequacy.sigma_jump", "must be > 1"}));
+        BadCase{"adequacy:\n  sigma_jump: 1\n", 2, "adequacy.sigma_jump", "must be > 1"},
+        BadCase{"adequacy:\n  converging_factor: 1\n", 2, "adequacy.converging_factor", "must be > 1"}));
 
 INSTANTIATE_TEST_SUITE_P(
     Document, ConfigErrors,
