@@ -125,6 +125,15 @@ std::vector<ConfigError> check_config(const DaemonArgs& args, ConfigLoad* load, 
                       "default: write the sections you mean (docs/config.md, configs/r2rd.yaml)"});
     return errors;
   }
+  if (const auto at = load->config.positions.find("reading");
+      at != load->config.positions.end() && load->config.reading != ReadingSource::identified) {
+    // The safety alarm counts the readings: a reading through the strategy's θ̂ latched R2R-DM into the safe
+    // profile (docs/strategies.md, "The armature reading").
+    errors.push_back({args.config_path, at->second.line, at->second.column, "reading",
+                      "r2rd reads the armature only through the identified model (`identified`, its default); "
+                      "`profile` is for the experiment tools (r2r-sim)"});
+    return errors;
+  }
   *options = dload.options;
   apply(args, options);
   if (const std::string p = options->validate(); !p.empty()) {

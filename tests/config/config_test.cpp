@@ -173,6 +173,7 @@ adequacy: {factor: 5, window: 30, warmup: 40, sigma: 1.0e-3, numerical_floor: 2.
 supply: {u_min: -24, u_max: 36}
 pull_in: {rated_voltage: 24, max_duration: 15.0e-3, driver_pulse: 5.0e-3}
 actuation: flux
+reading: identified
 plant:
   integrator: cvode
   substeps: 4
@@ -251,6 +252,7 @@ TEST(ConfigKeys, EveryKeyIsReadIntoItsField) {
   EXPECT_FALSE(c.plant.sensor.impact_sensor);
   EXPECT_EQ(c.plant.noise_seed, 77u);
   EXPECT_EQ(c.actuation, Actuation::flux);
+  EXPECT_EQ(c.reading, ReadingSource::identified);
   EXPECT_EQ(c.plant.flux_loop.kp, 1.0e4);
   EXPECT_EQ(c.plant.flux_loop.ki, 2.0e6);
   EXPECT_EQ(c.strategy.id, "ceres");
@@ -326,6 +328,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"supply:\n  u_min: 5\n", 2, "supply.u_min", "must be <= 0 V"},
         BadCase{"supply: {u_max: x}\n", 1, "supply.u_max", "expected a number, got 'x'"},
         BadCase{"pull_in:\n  rated_voltage: 0\n", 2, "pull_in.rated_voltage", "must be > 0 V, got 0"},
+        BadCase{"mapping: stops\nreading: strategy\n", 2, "reading",
+                "expected one of profile, identified, got 'strategy'"},
         BadCase{"pull_in:\n  max_duration: -1\n", 2, "pull_in.max_duration", "must be > 0 s"},
         BadCase{"pull_in:\n  driver_pulse: .inf\n", 2, "pull_in.driver_pulse", "finite"},
         BadCase{"supply:\n  u_max: 24\npull_in:\n  rated_voltage: 30\n", 4, "pull_in.rated_voltage",
@@ -723,6 +727,7 @@ TEST(ConfigDocs, DocumentedDefaultsAreThoseOfDefaultsHpp) {
   EXPECT_FALSE(ModelOptions{}.eddy);
   EXPECT_EQ(doc.at("mapping"), to_string(Config{}.mapping));
   EXPECT_EQ(doc.at("actuation"), to_string(Config{}.actuation));
+  EXPECT_EQ(doc.at("reading"), to_string(Config{}.reading));
   EXPECT_EQ(doc.at("plant.integrator"), to_string(SimOptions{}.integrator));
   EXPECT_EQ(doc.at("strategy.id"), StrategySpec{}.id);
 }

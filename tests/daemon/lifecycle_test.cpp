@@ -78,7 +78,9 @@ TEST(Lifecycle, CheckRefusesWhatTheStartRefuses) {
       {"unknown strategy", {{"  id: nelder_mead", "  id: no_such_strategy"}}, "strategy.id"},
       {"refused options", {{"  id: nelder_mead", "  id: nelder_mead\n  options: {no_such_option: 1}\n  #"}},
        "strategy.options"},
-      {"unknown group", {{"    # group: r2r ", "    group: no_such_group_r2r "}}, "daemon.control.group"}};
+      {"unknown group", {{"    # group: r2r ", "    group: no_such_group_r2r "}}, "daemon.control.group"},
+      // The safety alarm counts the readings: never through the strategy's θ̂.
+      {"profile reading", {{"mapping: stops ", "reading: profile\nmapping: stops "}}, "reading"}};
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
     const std::string file = "case.yaml";
@@ -97,6 +99,10 @@ TEST(Lifecycle, CheckRefusesWhatTheStartRefuses) {
     EXPECT_NE(start.err.find(lines[0].substr(lines[0].find(file))), std::string::npos) << start.err;
     EXPECT_FALSE(fs::exists(d / "state")) << "the state directory was touched";
   }
+  const std::string identified = config_from(source("configs/r2rd.yaml"), d / "identified.yaml",
+                                             {{"mapping: stops ", "reading: identified\nmapping: stops "}});
+  const Finished ok = run({exe("r2rd"), "--config", identified, "--check"}, d.path());
+  EXPECT_EQ(ok.code, 0) << ok.err;
 }
 
 TEST(Lifecycle, ConfigErrorsComeInOnePassSortedByLine) {

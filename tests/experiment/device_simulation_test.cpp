@@ -157,5 +157,46 @@ TEST(DeviceSimulation, DevicesInLockStepGetTheRecordsOfEachAlone) {
   }
 }
 
+
+// `reading: identified` gives the Monte Carlo r2rd's armature reading: through the model identified from the
+// held-open samples, not through the θ̂ R2R-DM chose for v_c. Read through its own θ̂, armatures the simulator
+// holds closed at t_f are read open (the safe profile's latch in r2rd); through the identified model none is.
+// The remaining wrong verdicts are armatures near the stop but not held (hovering, bouncing), whose tail gap is
+// within a few per cent of the detector's threshold (0.1 of the stroke) either way.
+TEST(DeviceSimulation, AnIdentifiedReadingIsRightWhereR2rDmsOwnThetaIsNot) {
+  const StrategyPlugin p = plugin("r2r_dm");
+  StrategySpec spec;
+  spec.id = "r2r_dm";
+  constexpr int K = 120;
+  int held_read_open[2] = {0, 0}, wrong[2] = {0, 0}, unread[2] = {0, 0}, held = 0;
+  for (ReadingSource reading : {ReadingSource::profile, ReadingSource::identified}) {
+    Config c;
+    c.mapping = Mapping::stops;
+    c.reading = reading;
+    const int r = reading == ReadingSource::identified;
+    const DeviceJob job{&c, &p, &spec, 1, record_layout(c, spec, K)};
+    for (std::uint64_t device : {0, 1, 2}) {
+      DeviceRecord rec;
+      ASSERT_EQ(simulate_device(job, device, &rec), "");
+      for (std::uint8_t f : rec.flags) {
+        const bool held_closed = (f & record_flag::kClosedInWindow) != 0;
+        held += r == 0 && held_closed;
+        held_read_open[r] += held_closed && (f & record_flag::kMissedClosed) != 0;
+        wrong[r] += (f & (record_flag::kFalseClosed | record_flag::kMissedClosed)) != 0;
+        unread[r] += (f & record_flag::kClosedUnread) != 0;
+      }
+    }
+  }
+  RecordProperty("held_read_open_profile", held_read_open[0]);
+  RecordProperty("wrong_profile", wrong[0]);
+  RecordProperty("wrong_identified", wrong[1]);
+  RecordProperty("unread_identified", unread[1]);
+  EXPECT_GT(held, 3 * K / 2);                 // R2R-DM lands: most armatures are held closed at t_f
+  EXPECT_GT(held_read_open[0], 3 * K / 5);     // its own θ̂ reads many of them open
+  EXPECT_EQ(held_read_open[1], 0);            // the identified model none
+  EXPECT_LE(wrong[1], 3 * K / 20);            // near-stop ambiguities: at most 5 % of the operations
+  EXPECT_LE(unread[1], 3 * K / 20);           // not known: at most 5 % (a noise-free sensor)
+}
+
 }  // namespace
 }  // namespace r2r

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "r2r/adapt/adequacy.hpp"
+#include "r2r/control/closed_detector.hpp"
 #include "r2r/control/timeline.hpp"
 #include "r2r/model/rho.hpp"
 #include "r2r/model/theta.hpp"
@@ -64,6 +65,8 @@ struct Config {
   SupplyLimits supply;
   PullIn pull_in;
   Actuation actuation = Actuation::voltage;  // what the driver is handed: the voltage, or u_ff and x3_ref
+  // The armature reading's model in the experiment tools (r2rd always reads through the identified one).
+  ReadingSource reading = ReadingSource::profile;
   SimOptions plant;            // integrator, contact, sensor, noise keys
   StrategySpec strategy;
   std::vector<StrategySpec> strategies;  // experiment: several strategies side by side (may be empty)

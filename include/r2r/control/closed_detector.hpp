@@ -9,6 +9,7 @@
 #pragma once
 
 #include <span>
+#include <string>
 
 #include "r2r/model/theta.hpp"
 
@@ -22,6 +23,14 @@ struct ClosedDetection {
   double x1 = 0.0;          // the reluctance x1 = R_g0 + k_g z those give, H⁻¹
   double gap = 0.0;         // (x1 − θ9)/(θ8 − θ9): the gap as a fraction of the model's stroke, 1
 };
+
+// Which magnetic model the armature reading at t_f goes through (config key `reading`, docs/strategies.md "The
+// armature reading"): `identified`, the model identified from the held-open segments (ReadingModel), "not known"
+// until it is trusted, whatever strategy runs (r2rd always reads so); `profile`, the θ̂ the profile was computed
+// from (the experiment tools' default: the records of the case study's runs as they were).
+enum class ReadingSource { profile, identified };
+const char* to_string(ReadingSource r);
+bool parse_reading_source(const std::string& s, ReadingSource* out);
 
 struct ClosedDetectorOptions {
   int tail = 32;                 // λ̂ and i averaged over the last `tail` samples (the held phase)

@@ -403,6 +403,7 @@ void read_config(const YAML::Node& root, const std::string& yaml, YamlContext& c
   read_model(top, &c->model);
   read_limits(top, &c->supply, &c->pull_in);
   top.read_enum("actuation", {"voltage", "flux"}, parse_actuation, &c->actuation);
+  top.read_enum("reading", {"profile", "identified"}, parse_reading_source, &c->reading);
   read_plant(top, c->device, &c->plant);
   c->plant.supply = c->supply;  // the driver stage clips to the same rails
   read_strategy(top.child("strategy", schema().strategy), &c->strategy);

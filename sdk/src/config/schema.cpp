@@ -12,7 +12,7 @@ namespace {
 Schema make_schema() {
   Schema s;
   s.top = {"device", "timeline", "mapping", "model", "supply", "pull_in", "actuation", "plant", "strategy", "strategies",
-           "adequacy"};
+           "adequacy", "reading"};
   for (const auto& e : extension_sections()) s.top.push_back(e);
   s.device = {"nominal", "rho", "seed", "index", "z_min", "z_max"};
   for (const char* n : Rho::names()) s.rho.emplace_back(n);

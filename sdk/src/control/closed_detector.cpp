@@ -5,6 +5,14 @@
 
 namespace r2r {
 
+const char* to_string(ReadingSource r) { return r == ReadingSource::identified ? "identified" : "profile"; }
+
+bool parse_reading_source(const std::string& s, ReadingSource* out) {
+  if (s == "profile") return *out = ReadingSource::profile, true;
+  if (s == "identified") return *out = ReadingSource::identified, true;
+  return false;
+}
+
 ClosedDetection detect_closed(std::span<const double> u, std::span<const double> i, double R_hat, double f_s,
                               const Theta& theta, const ClosedDetectorOptions& options) {
   ClosedDetection d;

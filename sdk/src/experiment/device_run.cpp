@@ -19,6 +19,10 @@ PipelineOptions pipeline_options(const Config& config) {
   o.contact = config.plant.contact;
   // The model-adequacy alarm on this plant's configured sensor noise (§11), as r2rd runs it.
   o.adequacy = config.adequacy_for_simulator();
+  // `reading: identified`: r2rd's reading (the model identified from the held-open segments, never the
+  // strategy's θ̂), at the cost of one refit of that model per operation (docs/performance.md).
+  o.identified_reading = config.reading == ReadingSource::identified;
+  o.nominal = strategy_problem(config, config.strategy, 0).theta_nominal;
   return o;
 }
 
