@@ -198,5 +198,35 @@ TEST(DeviceSimulation, AnIdentifiedReadingIsRightWhereR2rDmsOwnThetaIsNot) {
   EXPECT_LE(unread[1], 3 * K / 20);           // not known: at most 5 % (a noise-free sensor)
 }
 
+// A driver's drop V_d that the config does not describe. The R̂ a driver forms with its command (§5: u_hold/i_ss)
+// holds the drop at the hold current only, so λ̂ is biased wherever the current is not i_ss, and the reading
+// must say "not known" rather than guess. Before, a free V_d was searched with λ = λ̂ − V_d t and not applied in
+// the reading: 9 of 20 unclosed armatures read closed at K on the robustness sweep's 0.5 V drop cell (gaps down
+// to −11 of the stroke), the direction that hides a relay that does not close.
+TEST(DeviceSimulation, UnderAnUndescribedDriverDropTheReadingIsNotKnownRatherThanWrong) {
+  const StrategyPlugin p = plugin("nelder_mead");
+  StrategySpec spec;
+  Config c;
+  c.mapping = Mapping::stops;
+  c.plant.effects.driver.drop = 0.5;  // V
+  constexpr int K = 60;
+  const DeviceJob job{&c, &p, &spec, 1, record_layout(c, spec, K)};
+  int wrong = 0, known = 0, open = 0;
+  for (std::uint64_t device : {0, 2, 3}) {
+    DeviceRecord rec;
+    ASSERT_EQ(simulate_device(job, device, &rec), "");
+    for (std::uint8_t f : rec.flags) {
+      wrong += (f & (record_flag::kFalseClosed | record_flag::kMissedClosed)) != 0;
+      known += (f & record_flag::kClosedUnread) == 0;
+      open += (f & record_flag::kClosedInWindow) == 0;
+    }
+  }
+  RecordProperty("wrong", wrong);
+  RecordProperty("known", known);
+  EXPECT_GT(open, 0);   // some armatures were not closed at t_f: "closed" could have been misread
+  EXPECT_GT(known, 0);  // and some readings were made
+  EXPECT_EQ(wrong, 0);
+}
+
 }  // namespace
 }  // namespace r2r

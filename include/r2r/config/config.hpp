@@ -65,8 +65,9 @@ struct Config {
   SupplyLimits supply;
   PullIn pull_in;
   Actuation actuation = Actuation::voltage;  // what the driver is handed: the voltage, or u_ff and x3_ref
-  // The armature reading's model in the experiment tools (r2rd always reads through the identified one).
-  ReadingSource reading = ReadingSource::profile;
+  // The armature reading's model: the identified one (r2rd always), or the profile's θ̂ (the experiment tools'
+  // records as they were before the identified reading).
+  ReadingSource reading = ReadingSource::identified;
   SimOptions plant;            // integrator, contact, sensor, noise keys
   StrategySpec strategy;
   std::vector<StrategySpec> strategies;  // experiment: several strategies side by side (may be empty)

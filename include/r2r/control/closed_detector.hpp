@@ -26,8 +26,8 @@ struct ClosedDetection {
 
 // Which magnetic model the armature reading at t_f goes through (config key `reading`, docs/strategies.md "The
 // armature reading"): `identified`, the model identified from the held-open segments (ReadingModel), "not known"
-// until it is trusted, whatever strategy runs (r2rd always reads so); `profile`, the θ̂ the profile was computed
-// from (the experiment tools' default: the records of the case study's runs as they were).
+// until it is trusted, whatever strategy runs (the default; r2rd always reads so); `profile`, the θ̂ the profile
+// was computed from (the experiment tools' records as they were before: R2R-DM's soft landings read open).
 enum class ReadingSource { profile, identified };
 const char* to_string(ReadingSource r);
 bool parse_reading_source(const std::string& s, ReadingSource* out);

@@ -4,19 +4,20 @@
 //
 // θ9 is the nominal model's (a device within ±5 % of nominal moves the reading of a closed armature by up to
 // ~2.5 % of the stroke, against a decision threshold of 10 %). θ8 (the open stop's reluctance), θ5 and θ6 (the
-// core's saturation), θ10 (the extended model's eddy conductance) and the driver's drop V_d are identified at
-// every operation from the samples where the armature is held open whatever was played: from rest until the flux
-// estimate λ̂ = ∫ (u − R̂ i) dt reaches `max_flux_share` of the nominal open balance flux x3_bal,open(θ_nom), the
-// magnetic force is below max_flux_share² of the spring's preload (0.49 at 0.7; devices vary by ±10 %), so the
-// armature cannot have moved. There i = λ (θ8 + θ5/(1 − λ/θ6)) + θ10 λ̇ with λ = λ̂ − V_d t: least squares,
-// linear in (θ8, θ5, θ10) for given (θ6, V_d), which nested golden sections choose. The model is the median of
-// the last `history` operations' estimates; until one operation has been identified it is not known.
+// core's saturation) and θ10 (the extended model's eddy conductance) are identified at every operation from the
+// samples where the armature is held open whatever was played: from rest until the flux estimate
+// λ̂ = ∫ (u − R̂ i) dt reaches `max_flux_share` of the nominal open balance flux x3_bal,open(θ_nom), the magnetic
+// force is below max_flux_share² of the spring's preload (0.49 at 0.7; devices vary by ±10 %), so the armature
+// cannot have moved. There i = λ (θ8 + θ5/(1 − λ/θ6)) + θ10 λ̇: least squares, linear in (θ8, θ5, θ10) for
+// given θ6, which a golden section chooses. A driver's drop V_d is not searched by default (`max_drop`): the R̂
+// formed with the command holds it. The model is the median of the last `history` operations' estimates; until
+// one operation has been identified it is not known.
 //
 // Measured (tests/identify/reading_model_test.cpp, docs/strategies.md): on the plant of §2, with eddy currents,
 // gap curvature, a sensor gain or filter and a 0.3 V drop, θ5, θ6, θ8 within 1–5 % and the gap read within 0.026
 // of the stroke. Under 1 mA of current noise one pre-flux does not decide θ5 and θ6: the fit then takes priors,
 // and read() is known only where the model's remaining uncertainty cannot change the verdict (an open armature
-// always, a closed one at the hold's flux rarely). One refit costs about a millisecond (the nested searches).
+// always, a closed one at the hold's flux rarely).
 #pragma once
 
 #include <array>
@@ -24,6 +25,7 @@
 #include <deque>
 #include <limits>
 #include <span>
+#include <vector>
 
 #include "r2r/control/closed_detector.hpp"
 #include "r2r/model/theta.hpp"
@@ -35,7 +37,10 @@ struct ReadingModelOptions {
   double min_flux_share = 0.2;  // and above this one (below it i/λ̂ is dominated by noise and offset), 1
   int min_samples = 8;          // an operation with fewer such samples identifies nothing
   int history = 9;              // the model is the median of this many last operations' estimates
-  double max_drop = 1.0;        // |V_d| searched, V
+  // |V_d| searched, V; 0: none. A driver forms R̂ with its command (u_hold/i_ss, §5), so R̂ already holds a
+  // drop at the hold current: under a constant voltage a drop is then exactly a scaling of λ̂ (θ5, θ8 by c, θ6
+  // by 1/c, c = 1 − V_d/u_hold), which one held-open segment cannot tell from the iron (docs/strategies.md).
+  double max_drop = 0.0;
   // The model is trusted for the reading when its last fit explains the held-open current to this rms above
   // the sensor's own noise, A: max_residual + noise_factor·σ̂, σ̂ estimated from the same samples (their second
   // differences). On a sensor without noise the fit's residual is the integrator's (~1e-9 A); under white noise
@@ -47,10 +52,17 @@ struct ReadingModelOptions {
   // they change nothing on a quiet sensor.
   double prior_spread = 0.1;
   double prior_drop = 0.5;
-  double prior_noise = 1e-6;  // A: below this noise the priors are not used (a quiet sensor's fit is exact)
+  // A: below this noise the priors are not used and the spread has no floor: a quiet sensor, whose fit is exact
+  // in class and within a few µA on the effects the model lacks (a driver's drop: 7 µA rms), against 0.14 mA of
+  // a 12-bit ADC's quantisation and 1 mA of the realistic bundle's noise.
+  double prior_noise = 5e-5;
   // Under noise the reading allows for at least this relative error of θ5, θ6, θ8: the median of 9 estimates
   // was off by up to 5 % under 1 mA (tests/identify/reading_model_test.cpp), biased as well as scattered.
   double noisy_spread = 0.03;
+  // A verdict is known only for a gap within [−outside, 1 + outside] of the stroke: beyond, the model does not
+  // describe what it sees (λ̂ driven toward saturation by a driver's drop on a bouncing armature read −1.8 of the
+  // stroke), and "closed" there would hide a relay that did not close.
+  double outside = 0.25;
 };
 
 class ReadingModel {
@@ -96,6 +108,7 @@ class ReadingModel {
   double last_ = 0.0;
   double residual_rms_ = std::numeric_limits<double>::infinity();
   double sigma_ = 0.0;
+  mutable std::vector<double> u_coil_;  // read()'s command less the drop (kept: no allocation per reading)
 };
 
 }  // namespace r2r

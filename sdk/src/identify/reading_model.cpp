@@ -30,6 +30,12 @@ double noise_of(const std::vector<double>& x) {
   return 1.4826 * median(std::move(d2)) / std::sqrt(6.0);
 }
 
+// R̂/u_hold: what a drop of 1 V adds to the R̂ a driver forms with its command u_hold (the profile's last
+// sample) after the hold, Ω/V; 0 without a positive hold voltage (nothing absorbed).
+double absorbed_per_volt(std::span<const double> u, double R_hat) {
+  return !u.empty() && u.back() > 0.0 && std::isfinite(u.back()) ? R_hat / u.back() : 0.0;
+}
+
 }  // namespace
 
 ReadingModel::ReadingModel(const Theta& nominal, const ReadingModelOptions& options)
@@ -45,18 +51,21 @@ bool ReadingModel::identify(std::span<const double> u, std::span<const double> i
   const double lo = options_.min_flux_share * x3_bal_open_, hi = options_.max_flux_share * x3_bal_open_;
   const double dt = 1.0 / f_s;
   // The samples of the rise from rest, with λ̂ from the command (the drop V_d is not in it yet).
-  std::vector<double> t, lam_cmd, cur, cur_prev, u_next;
+  std::vector<double> t, lam_cmd, charge, cur, cur_prev, u_next;
   double lambda = 0.0;  // at rest before the profile: no flux
+  double q = 0.0;       // ∫ i dt, the same quadrature, A·s
   // λ̂ as the closed detector integrates it (the current linear between samples); sample k+1 pairs with λ̂ at
   // t_{k+1}. Only the rise from rest counts: once λ̂ has passed the held-open bound the armature may move.
   for (std::size_t k = 0; k + 2 < n; ++k) {
     if (!std::isfinite(u[k]) || !std::isfinite(i[k]) || !std::isfinite(i[k + 1]) || !std::isfinite(u[k + 1]))
       return false;
     lambda += (u[k] - R_hat * 0.5 * (i[k] + i[k + 1])) * dt;
+    q += 0.5 * (i[k] + i[k + 1]) * dt;
     if (lambda >= hi) break;
     if (lambda <= lo || !(i[k + 1] > 0.0)) continue;
     t.push_back(static_cast<double>(k + 1) * dt);
     lam_cmd.push_back(lambda);
+    charge.push_back(q);
     cur.push_back(i[k + 1]);
     cur_prev.push_back(i[k]);
     u_next.push_back(u[k + 1]);
@@ -65,7 +74,10 @@ bool ReadingModel::identify(std::span<const double> u, std::span<const double> i
   sigma_ = noise_of(cur);
   // The priors' weights (see below), none in the first pass.
   double w5 = 0.0, w6 = 0.0, wd = 0.0;
-  // There, with the drop V_d: λ = λ̂ − V_d t and i = λ (θ8 + θ5/(1 − λ/θ6)) + θ10 λ̇, λ̇ = u − V_d − R̂ i (the
+  // A driver forms R̂ with its command (u_hold / i_ss after the hold, §5), so under a drop V_d the R̂ it reports
+  // is R u_hold/(u_hold − V_d): the coil's R is R̂ (1 − V_d/u_hold), and λ = λ̂ − V_d t + V_d (R̂/u_hold) ∫ i dt.
+  const double absorbed = absorbed_per_volt(u, R_hat);
+  // There, with the drop V_d: λ as above and i = λ (θ8 + θ5/(1 − λ/θ6)) + θ10 λ̇, λ̇ = u − V_d − R i (the
   // extended model's eddy share, the sample taken just after its voltage is applied; λ̇ from the previous sample's
   // current, whose noise is not the target's). For given (V_d, θ6) it is
   // linear in (θ8, θ5, θ10): least squares on the current; θ6 and V_d by nested golden sections on the residual
@@ -80,10 +92,11 @@ bool ReadingModel::identify(std::span<const double> u, std::span<const double> i
     Eigen::Vector3d b = Eigen::Vector3d::Zero();
     Fit f;
     f.drop = drop, f.theta6 = theta6;
+    const double R = R_hat - drop * absorbed;
     for (std::size_t k = 0; k < t.size(); ++k) {
-      const double l = lam_cmd[k] - drop * t[k];
+      const double l = lam_cmd[k] - drop * t[k] + drop * absorbed * charge[k];
       if (!(l > 0.0) || !(l < theta6)) return f;
-      const Eigen::Vector3d r(l, l / (1.0 - l / theta6), u_next[k] - drop - R_hat * cur_prev[k]);
+      const Eigen::Vector3d r(l, l / (1.0 - l / theta6), u_next[k] - drop - R * cur_prev[k]);
       A += r * r.transpose();
       b += r * cur[k];
     }
@@ -94,8 +107,8 @@ bool ReadingModel::identify(std::span<const double> u, std::span<const double> i
     const Eigen::Vector3d x = ldlt.solve(b);
     f.theta8 = x(0), f.theta5 = x(1), f.theta10 = x(2), f.sse = 0.0;
     for (std::size_t k = 0; k < t.size(); ++k) {
-      const double l = lam_cmd[k] - drop * t[k];
-      const double e = cur[k] - l * (x(0) + x(1) / (1.0 - l / theta6)) - x(2) * (u_next[k] - drop - R_hat * cur_prev[k]);
+      const double l = lam_cmd[k] - drop * t[k] + drop * absorbed * charge[k];
+      const double e = cur[k] - l * (x(0) + x(1) / (1.0 - l / theta6)) - x(2) * (u_next[k] - drop - R * cur_prev[k]);
       f.sse += e * e;
     }
     f.cost = f.sse + w5 * std::pow(x(1) - nominal5_, 2) + w6 * std::pow(theta6 - nominal6_, 2) + wd * drop * drop;
@@ -124,9 +137,10 @@ bool ReadingModel::identify(std::span<const double> u, std::span<const double> i
     const double edge = 1e-3 * nominal6_;
     return std::isfinite(f.sse) && std::isfinite(f.theta8) && f.theta8 > theta_(9) && f.theta5 > 0.0 &&
            f.theta10 >= -1e-3 && f.theta6 > a6 + edge && f.theta6 < b6 - edge &&
-           std::abs(f.drop) < options_.max_drop - 1e-3;
+           (f.drop == 0.0 || std::abs(f.drop) < options_.max_drop - 1e-3);
   };
   auto search = [&] {
+    if (!(options_.max_drop > 0.0)) return best_theta6(0.0);
     Fit f = golden(-options_.max_drop, options_.max_drop, best_theta6, 1e-3);
     // Noise can leave the drop undecided within one operation: the fit without it then.
     return usable(f) ? f : best_theta6(0.0);
@@ -184,8 +198,25 @@ std::array<double, 3> ReadingModel::spread() const {
 ClosedDetection ReadingModel::read(std::span<const double> u, std::span<const double> i, double R_hat, double f_s,
                                    const ClosedDetectorOptions& options) const {
   if (!trusted()) return {};
-  ClosedDetection d = detect_closed(u, i, R_hat, f_s, theta_, options);
+  // The coil received the command less the identified drop, over the whole operation as in identify(): without
+  // it λ̂ gains V_d·t (0.5 V over 8 ms: a fifth of the hold flux), which drives the relation of §3 into
+  // saturation and reads an armature that never closed as closed (the robustness sweep's drop cell).
+  // The coil's R as in identify(): R̂ formed with the command holds the drop at the hold current.
+  std::span<const double> coil = u;
+  double R = R_hat;
+  if (drop_ != 0.0) {
+    u_coil_.assign(u.begin(), u.end());
+    for (double& v : u_coil_) v -= drop_;
+    coil = u_coil_;
+    R = R_hat - drop_ * absorbed_per_volt(u, R_hat);
+  }
+  ClosedDetection d = detect_closed(coil, i, R, f_s, theta_, options);
   if (!d.known) return d;
+  if (!(d.gap >= -options_.outside && d.gap <= 1.0 + options_.outside)) {
+    d.known = false;
+    d.closed = false;
+    return d;
+  }
   const std::array<double, 3> h = spread();
   for (int corner = 0; corner < 8; ++corner) {
     const double t5 = theta_(5) + ((corner & 1) ? h[0] : -h[0]);
