@@ -76,5 +76,23 @@ void BM_ModelJacobianCentral(benchmark::State& state) {
 }
 BENCHMARK(BM_ModelJacobianCentral)->Unit(benchmark::kMicrosecond);
 
+// One call of the fit from θ_nom (the first fit of a run, four stages) on that operation with an iteration budget
+// of range(0) (0: none): what a turn with iterations_per_operation costs; the counter is the iterations spent.
+void BM_FitFromNominal(benchmark::State& state) {
+  const Case c = make_case();
+  const std::vector<plugins::FitData> window{c.data};
+  const std::vector<double> start(c.x.size(), 1.0);
+  plugins::FitLimits limits;
+  limits.iterations = static_cast<int>(state.range(0));
+  int iterations = 0;
+  for (auto _ : state) {
+    const plugins::FitResult r = plugins::fit_current(c.model, plugins::FitSettings{}, window, start, 0.0, limits);
+    iterations = r.iterations;
+    benchmark::DoNotOptimize(r.x.data());
+  }
+  state.counters["iterations"] = iterations;
+}
+BENCHMARK(BM_FitFromNominal)->Arg(0)->Arg(20)->Arg(10)->Unit(benchmark::kMillisecond);
+
 }  // namespace
 }  // namespace r2r

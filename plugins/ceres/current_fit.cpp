@@ -162,9 +162,10 @@ bool model_current(const FitModel& model, const std::vector<double>& x, const Fi
 namespace {
 
 // One Levenberg–Marquardt solve over the first `horizon` samples of every operation of the window, from *x.
-// `seconds`: the time left for this solve (Ceres stops at its next iteration past it).
+// `seconds`: the time left for this solve (Ceres stops at its next iteration past it); at most `iterations`
+// iterations.
 ceres::Solver::Summary solve_stage(const FitModel& model, const FitSettings& settings,
-                                   const std::vector<FitData>& window, int horizon, double seconds,
+                                   const std::vector<FitData>& window, int horizon, double seconds, int iterations,
                                    std::vector<double>* x) {
   const std::size_t n = model.free.size();
   FitModel staged = model;
@@ -198,7 +199,12 @@ ceres::Solver::Summary solve_stage(const FitModel& model, const FitSettings& set
 
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_QR;  // (horizon·M) × 8: small and dense
-  options.max_num_iterations = settings.max_iterations;
+  options.max_num_iterations = iterations;
+  // No projected line search on a step the bounds cut (Ceres' default for a constrained problem): each of its
+  // up to 20 trial sizes costs a Jacobian, so an iteration cost 1 to 21 of them (~3 on the fits from θ_nom: half
+  // the time of a fit) and an iteration count bounded nothing. Without it an iteration is at most one simulation
+  // and one Jacobian, which is what iterations_per_operation counts.
+  options.max_num_line_search_step_size_iterations = 0;
   options.num_threads = 1;                       // determinism, and the Monte Carlo owns the cores
   options.logging_type = ceres::SILENT;
   options.minimizer_progress_to_stdout = false;
@@ -218,23 +224,116 @@ ceres::Solver::Summary solve_stage(const FitModel& model, const FitSettings& set
   return summary;
 }
 
+enum class Advance { finished, suspended, failed };
+
+// Runs the stages of *p from where it stands on `window`, until the last ends, the budget or the deadline ends
+// the fit (suspended), or a solve fails; counts into r->iterations, sets r->converged when the last stage ends.
+Advance advance(const FitModel& model, const FitSettings& settings, const std::vector<FitData>& window,
+                const FitLimits& limits, FitProgress* p, FitResult* r) {
+  using Clock = FitLimits::Clock;
+  const Timeline& tl = model.timeline;
+  const int samples = static_cast<int>(window.front().i.size());
+  const bool limited = limits.deadline != Clock::time_point::max();
+  const std::string of = " of " + std::to_string(p->stages);
+  while (p->stage <= p->stages) {
+    if (p->stage_iterations >= settings.max_iterations) {  // this stage's iterations are spent: the next horizon
+      r->converged = false;
+      ++p->stage;
+      p->stage_iterations = 0;
+      continue;
+    }
+    const double seconds = limited ? std::chrono::duration<double>(limits.deadline - Clock::now()).count() : 1e9;
+    if (seconds <= 0.0) {
+      r->timed_out = true;
+      r->message = "time limit in stage " + std::to_string(p->stage) + of;
+      return Advance::suspended;
+    }
+    const int left = limits.iterations > 0 ? limits.iterations - r->iterations : std::numeric_limits<int>::max();
+    if (left < 2) {  // a solve's first linearisation and one step
+      r->message = "iteration budget spent in stage " + std::to_string(p->stage) + of;
+      return Advance::suspended;
+    }
+    const double t_h = tl.t_p + (tl.t_f - tl.t_p) * p->stage / p->stages;
+    const int horizon = p->stage == p->stages
+                            ? samples
+                            : std::clamp(static_cast<int>(std::lround(t_h * tl.f_s)), 2, samples);
+    const int allowed = std::min(settings.max_iterations - p->stage_iterations, left - 1);
+    const ceres::Solver::Summary summary = solve_stage(model, settings, window, horizon, seconds, allowed, &p->x);
+    const int steps = std::max(static_cast<int>(summary.iterations.size()) - 1, 0);
+    r->iterations += steps + 1;
+    p->stage_iterations += steps;
+    r->message = summary.BriefReport();
+    // NO_CONVERGENCE (iteration budget spent, or the time) still returns the best point found; FAILURE means the
+    // start was outside the model's domain or the evaluation failed there.
+    if (summary.termination_type == ceres::FAILURE || summary.termination_type == ceres::USER_FAILURE) {
+      r->message = "stage " + std::to_string(p->stage) + ": " + r->message;
+      return Advance::failed;
+    }
+    const bool converged =
+        summary.termination_type == ceres::CONVERGENCE || summary.termination_type == ceres::USER_SUCCESS;
+    if (!converged && p->stage_iterations < settings.max_iterations) {
+      // Ended by this call's budget or by the time, not by the stage's own iterations: resumed later.
+      r->timed_out = steps < allowed;
+      r->message = std::string(r->timed_out ? "time limit" : "iteration budget spent") + " in stage " +
+                   std::to_string(p->stage) + of + ": " + r->message;
+      return Advance::suspended;
+    }
+    r->converged = converged;
+    ++p->stage;
+    p->stage_iterations = 0;
+  }
+  return Advance::finished;
+}
+
+// The fit's answer once `advance` returned: x is the better on the whole window of the fit's point and
+// `fallback` (relative residual `fallback_residual`); a suspended fit keeps its own point in r->progress.
+FitResult conclude(const FitModel& model, const FitSettings& settings, const std::vector<FitData>& window,
+                   const FitProgress& p, Advance a, const std::vector<double>& fallback, double fallback_residual,
+                   FitResult r) {
+  r.x = fallback;
+  if (a == Advance::failed) return r;
+  for (double v : p.x)
+    if (!std::isfinite(v)) {  // never hand back a non-finite point: the fallback is the best one known
+      r.message = "the solver returned a non-finite point";
+      return r;
+    }
+  r.refitted = r.iterations > 0;
+  r.suspended = a == Advance::suspended;
+  if (r.suspended) {
+    r.converged = false;
+    r.progress = p;
+  } else {
+    r.timed_out = false;
+  }
+  r.relative_residual = relative_residual(model, window, p.x, settings.substeps);
+  // A fit cut short (the time, the budget, or a partial horizon) may be worse on the whole window than its
+  // fallback: the better of the two is the fit.
+  if (r.relative_residual <= fallback_residual) {
+    r.x = p.x;
+  } else {
+    r.relative_residual = fallback_residual;
+  }
+  r.ok = std::isfinite(r.relative_residual);
+  return r;
+}
+
+std::vector<double> clamped(const FitModel& model, std::vector<double> x) {
+  for (std::size_t k = 0; k < x.size() && k < model.lower.size(); ++k)
+    x[k] = std::clamp(x[k], model.lower[k], model.upper[k]);
+  return x;
+}
+
 }  // namespace
 
 FitResult fit_current(const FitModel& model, const FitSettings& settings, const std::vector<FitData>& window,
                       const std::vector<double>& start, double near_residual, const FitLimits& limits) {
-  using Clock = FitLimits::Clock;
-  const std::size_t n = model.free.size();
   FitResult result;
-  result.x = start;
-  for (std::size_t k = 0; k < n; ++k) result.x[k] = std::clamp(result.x[k], model.lower[k], model.upper[k]);
+  result.x = clamped(model, start);
   const std::vector<double> clamped_start = result.x;
   if (window.empty()) {
     result.message = "no data";
     return result;
   }
-
-  const Timeline& tl = model.timeline;
-  const int samples = static_cast<int>(window.front().i.size());
   // A start that already explains the data (the previous fit, once identified) is in the right basin: the
   // continuation would only repeat the last stage's answer at four times the cost.
   const double start_residual = relative_residual(model, window, result.x, settings.substeps);
@@ -247,56 +346,28 @@ FitResult fit_current(const FitModel& model, const FitSettings& settings, const 
     return result;
   }
   const bool near = start_residual <= std::max(settings.near_residual, near_residual);
-  const bool limited = limits.deadline != Clock::time_point::max();
-  bool solved = false;
-  for (int s = near ? settings.stages : 1; s <= settings.stages; ++s) {
-    const double seconds = limited ? std::chrono::duration<double>(limits.deadline - Clock::now()).count() : 1e9;
-    if (seconds <= 0.0) {
-      result.timed_out = true;
-      result.message = "time limit before stage " + std::to_string(s) + " of " + std::to_string(settings.stages);
-      break;
-    }
-    const double t_h = tl.t_p + (tl.t_f - tl.t_p) * s / settings.stages;
-    const int horizon = s == settings.stages ? samples : std::clamp(static_cast<int>(std::lround(t_h * tl.f_s)), 2, samples);
-    const ceres::Solver::Summary summary = solve_stage(model, settings, window, horizon, seconds, &result.x);
-    solved = true;
-      result.iterations += static_cast<int>(summary.iterations.size());
-    result.message = summary.BriefReport();
-    // NO_CONVERGENCE (iteration budget spent, or the time) still returns the best point found; FAILURE means the
-    // start was outside the model's domain or the evaluation failed there.
-    if (summary.termination_type == ceres::FAILURE || summary.termination_type == ceres::USER_FAILURE) {
-      result.x = clamped_start;
-      result.message = "stage " + std::to_string(s) + ": " + result.message;
-      return result;
-    }
-    if (limited && Clock::now() >= limits.deadline) {
-      result.timed_out = s < settings.stages || summary.termination_type == ceres::NO_CONVERGENCE;
-      if (result.timed_out) {
-        result.message = "time limit in stage " + std::to_string(s) + " of " + std::to_string(settings.stages) +
-                         ": " + result.message;
-        break;
-      }
-    }
-    result.converged = summary.termination_type == ceres::CONVERGENCE ||
-                       summary.termination_type == ceres::USER_SUCCESS;
+  FitProgress p;
+  p.x = clamped_start;
+  p.stages = settings.stages;
+  p.stage = near ? settings.stages : 1;
+  const Advance a = advance(model, settings, window, limits, &p, &result);
+  return conclude(model, settings, window, p, a, clamped_start, start_residual, std::move(result));
+}
+
+FitResult resume_fit(const FitModel& model, const FitSettings& settings, const std::vector<FitData>& window,
+                     const FitProgress& progress, const std::vector<double>& fallback, const FitLimits& limits) {
+  FitResult result;
+  result.x = clamped(model, fallback);
+  if (window.empty() || progress.x.size() != model.free.size() || progress.stages < 1 || progress.stage < 1) {
+    result.message = window.empty() ? "no data" : "no fit under way";
+    return result;
   }
-  if (result.timed_out) result.converged = false;
-  for (double v : result.x)
-    if (!std::isfinite(v)) {  // never hand back a non-finite point: the start is the best one known
-      result.x = clamped_start;
-      result.message = "the solver returned a non-finite point";
-      return result;
-    }
-  result.refitted = solved;
-  result.relative_residual = relative_residual(model, window, result.x, settings.substeps);
-  // A fit cut short (the time, or a partial horizon) may be worse on the whole window than where it began: the
-  // better of the two is the fit.
-  if (!(result.relative_residual <= start_residual)) {
-    result.x = clamped_start;
-    result.relative_residual = start_residual;
-  }
-  result.ok = std::isfinite(result.relative_residual);
-  return result;
+  const std::vector<double> kept = result.x;
+  const double kept_residual = relative_residual(model, window, kept, settings.substeps);
+  FitProgress p = progress;
+  p.x = clamped(model, p.x);
+  const Advance a = advance(model, settings, window, limits, &p, &result);
+  return conclude(model, settings, window, p, a, kept, kept_residual, std::move(result));
 }
 
 }  // namespace r2r::plugins

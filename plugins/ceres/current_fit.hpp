@@ -63,14 +63,27 @@ struct FitModel {
   std::vector<double> lower, upper;  // bounds on x, one per free component
 };
 
+// A fit the iteration budget (or the deadline) ended before its last stage: where its continuation stands, so
+// that it can go on at the next operation, on that operation's window (resume_fit). Part of a saved state.
+struct FitProgress {
+  std::vector<double> x;     // the point the fit has reached (over FitModel::free)
+  int stages = 1;            // horizons of this fit
+  int stage = 1;             // the stage that runs next, 1..stages
+  int stage_iterations = 0;  // Levenberg–Marquardt iterations that stage has spent (of max_iterations)
+};
+
 struct FitResult {
   bool ok = false;                    // the solver ran from a valid start and returned a usable point
   std::vector<double> x;              // the fitted x (the start when !ok)
   double relative_residual = 0.0;     // sqrt(Σ e² / Σ i²) over the window at x, 1
-  int iterations = 0;
+  int iterations = 0;                 // linearisations: each solve's iterations plus its first (the cost unit)
   bool converged = false;             // the last stage ended on a tolerance (not on its iteration budget or time)
   bool refitted = false;              // false: the start was kept without a solve (it explained the data)
   bool timed_out = false;             // the deadline ended the fit: x is the better of the start and the fit so far
+  // The iteration budget or the deadline ended the fit before its last stage did: x is the better of the start
+  // (resume_fit: the caller's fallback) and the fit so far, `progress` where the continuation stands.
+  bool suspended = false;
+  FitProgress progress;
   std::string message;                // Ceres' summary line, or why no fit was possible
 };
 
@@ -82,6 +95,9 @@ struct FitLimits {
   double keep_residual = 0.0;
   // The solve stops here and keeps the better of its start and its best point so far.
   Clock::time_point deadline = Clock::time_point::max();
+  // The most iterations the call may spend (0: no limit), counted as FitResult::iterations counts them: every
+  // linearisation, the first of each solve included. A solve needs 2 to start; with fewer the fit is suspended.
+  int iterations = 0;
 };
 
 // θ of a point x: nominal everywhere, θ_nom·x on the free components, θ7 = R.
@@ -97,6 +113,12 @@ bool model_current(const FitModel& model, const std::vector<double>& x, const Fi
 // reached).
 FitResult fit_current(const FitModel& model, const FitSettings& settings, const std::vector<FitData>& window,
                       const std::vector<double>& start, double near_residual = 0.0, const FitLimits& limits = {});
+
+// Goes on with a suspended fit on `window` (the newest data) from progress.x, within `limits` (keep_residual is
+// not used: a fit under way is not kept). `fallback` (the caller's best point) is what x is when the fit is worse
+// on this window. A fit still not finished is suspended again.
+FitResult resume_fit(const FitModel& model, const FitSettings& settings, const std::vector<FitData>& window,
+                     const FitProgress& progress, const std::vector<double>& fallback, const FitLimits& limits = {});
 
 // The relative residual sqrt(Σ e²/Σ i²) of x over the window (+∞ when x is not a device).
 double relative_residual(const FitModel& model, const std::vector<FitData>& window, const std::vector<double>& x,
