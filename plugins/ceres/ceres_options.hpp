@@ -31,6 +31,10 @@ struct CeresOptions {
   double refit_above = 1.1;
   // Seconds one tell may spend fitting (0: no limit); past it the strategy keeps its best θ̂ (fit_status).
   double time_limit = 0.0;
+  // Levenberg–Marquardt iterations (linearisations) one tell may spend on its fits (0: no limit); a fit that has
+  // not finished goes on at the next operation, on that operation's data, and the ask meanwhile is the best θ̂
+  // known. Deterministic, unlike time_limit.
+  int iterations_per_operation = 20;
 
   Fnv1a fingerprint() const {
     Fnv1a h;
@@ -88,6 +92,10 @@ inline CeresOptions read_ceres_options(const std::string& yaml) {
   o.time_limit = opts.number("time_limit", o.time_limit);
   opts.check(std::isfinite(o.time_limit) && o.time_limit >= 0.0, "time_limit",
              "must be a duration >= 0 s (0: no limit)");
+  const std::int64_t budget = opts.integer("iterations_per_operation", o.iterations_per_operation);
+  opts.check(budget == 0 || (budget >= 2 && budget <= 100000), "iterations_per_operation",
+             "must be 0 (no limit) or an integer in 2..100000 (a solve needs 2: its first linearisation and a step)");
+  o.iterations_per_operation = static_cast<int>(budget);
   o.nelder_mead = read_nelder_mead_options(opts);
   opts.finish();
   return o;

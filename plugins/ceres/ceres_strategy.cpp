@@ -54,8 +54,9 @@ using r2r::plugins::StateWriter;
 
 constexpr const char* kId = "ceres";
 // Format 2 adds the restart state (fit_floor, restart_backoff, restart_wait, restarts); format 3 the refit's
-// status (keep_reference, fit_status, time_limited, failed_fits). Formats 1 and 2 still load.
-constexpr int kFormat = 3;
+// status (keep_reference, fit_status, time_limited, failed_fits); format 4 the fit under way (job, ...,
+// budget_limited). Formats 1 to 3 still load (with no fit under way).
+constexpr int kFormat = 4;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 // A fitted point within this distance (max-norm in x) of a point the host refused is that point again.
 constexpr double kRefusedRadius = 1e-6;
@@ -82,6 +83,14 @@ enum class FitStatus : int {
   kept = 2,        // the start explained the new data as well as the last fit: kept without a solve
   time_limit = 3,  // the time limit ended the fit: the better of the start and the fit so far is kept
   failed = 4,      // the fit failed (diverged, left the model's domain, non-finite): the last fit is kept
+  in_progress = 5,  // iterations_per_operation ended the turn: the fit goes on at the next tell, the best θ̂ is kept
+};
+
+// The fit under way across tells (iterations_per_operation, time_limit); values are part of the saved state.
+enum class Job : int {
+  none = 0,     // no fit under way: the next tell starts one from the last fit
+  fit = 1,      // the fit from the last fit, under way (progress_)
+  restart = 2,  // the restarts: start restart_start_ begun (running_, progress_) or next
 };
 
 // The model the fits simulate: the problem's geometry, θ_nom, the adapted components plus θ8, θ9.
@@ -186,42 +195,12 @@ class CeresStrategy final : public r2r::sdk::Strategy {
     // changes what the model explains: fit mode stays, unless its point was refused.
     const bool fresh = absorb(obs);
     fit_status_ = FitStatus::none;
+    turn_iterations_ = 0;
     bool trusted = !fresh && mode_ == Mode::fit;
     if (fresh && fit_wait_ > 0) {
       --fit_wait_;  // the model did not explain the last data: retry later, not after every operation
     } else if (fresh) {
-      // Under sensor noise the residual never falls below the noise: a start within twice the last fit's residual
-      // is as near as a start can be, and needs no continuation; one within refit_above × the last converged
-      // solve's explains the new data as well as that solve explained its own, and is kept without a solve. The
-      // reference is the solve's residual, not a kept start's: a slow drift cannot ratchet it up unrefitted.
-      r2r::plugins::FitLimits limits;
-      if (options_.refit_above > 0.0) limits.keep_residual = options_.refit_above * keep_reference_;
-      if (options_.time_limit > 0.0)
-        limits.deadline = r2r::plugins::FitLimits::Clock::now() +
-                          std::chrono::duration_cast<r2r::plugins::FitLimits::Clock::duration>(
-                              std::chrono::duration<double>(options_.time_limit));
-      FitResult fit = r2r::plugins::fit_current(model_, options_.fit, window_, x_fit_, 2.0 * fit_residual_, limits);
-      if (!fit.timed_out && wants_restart(fit, fit_refused)) fit = restart(std::move(fit), limits);
-      if (fit.ok) {
-        x_fit_ = fit.x;
-        fit_residual_ = fit.relative_residual;
-        fit_floor_ = std::min(fit_floor_, fit.relative_residual);
-        if (fit.refitted || fit.timed_out) keep_reference_ = fit.converged ? fit.relative_residual : 0.0;
-      }
-      fit_status_ = !fit.ok ? FitStatus::failed
-                    : fit.timed_out ? FitStatus::time_limit
-                    : fit.refitted ? FitStatus::fitted : FitStatus::kept;
-      if (fit_status_ == FitStatus::failed) ++failed_fits_;
-      if (fit_status_ == FitStatus::time_limit) ++time_limited_;
-      if (fit_status_ == FitStatus::time_limit) {
-        // Cut short, the fit says nothing about whether the model explains the data: the mode stays, and the
-        // ask is the best θ̂ the fit knows (the better of its start and its point so far).
-        trusted = mode_ == Mode::fit;
-      } else {
-        trusted = fit.ok && fit.relative_residual <= options_.model_tolerance;
-        fit_backoff_ = trusted ? 1 : std::min<std::int64_t>(2 * fit_backoff_, kMaxFitBackoff);
-        fit_wait_ = trusted ? 0 : fit_backoff_ - 1;
-      }
+      trusted = fit_turn(fit_refused);
     }
     std::vector<double> candidate = proposal_of(x_fit_);
     if (options_.twin && trusted) candidate = twin_proposal(candidate);
@@ -272,6 +251,19 @@ class CeresStrategy final : public r2r::sdk::Strategy {
     w.integer("fit_status", static_cast<int>(fit_status_));
     w.integer("time_limited", time_limited_);
     w.integer("failed_fits", failed_fits_);
+    w.integer("budget_limited", budget_limited_);
+    w.integer("turn_iterations", turn_iterations_);
+    w.integer("job", static_cast<int>(job_));
+    w.numbers("job_base", job_ == Job::none ? std::vector<double>{} : job_base_);
+    w.integer("job_ok", job_ok_ ? 1 : 0);
+    w.integer("job_refitted", job_refitted_ ? 1 : 0);
+    w.integer("restart_start", restart_start_);
+    w.number("restart_goal", restart_goal_);
+    w.integer("running", running_ ? 1 : 0);
+    w.numbers("progress_x", running_ ? progress_.x : std::vector<double>{});
+    w.integer("progress_stages", running_ ? progress_.stages : 0);
+    w.integer("progress_stage", running_ ? progress_.stage : 0);
+    w.integer("progress_stage_iterations", running_ ? progress_.stage_iterations : 0);
     w.integer("has_twin", has_twin_ ? 1 : 0);
     w.number("twin_R", twin_R_);
     w.numbers("twin_fit", twin_fit_);
@@ -289,9 +281,11 @@ class CeresStrategy final : public r2r::sdk::Strategy {
     // Format 1 (before restarts) has the same fields but the restart state: it loads as a fresh restart state;
     // format 2 (before the refit's status) loads with no status and no reference for a kept start (the next tell
     // refits).
-    const std::string_view format1 = "r2r-strategy-state ceres 1\n", format2 = "r2r-strategy-state ceres 2\n";
+    const std::string_view format1 = "r2r-strategy-state ceres 1\n", format2 = "r2r-strategy-state ceres 2\n",
+                           format3 = "r2r-strategy-state ceres 3\n";
     const int format = bytes.substr(0, format1.size()) == format1   ? 1
                        : bytes.substr(0, format2.size()) == format2 ? 2
+                       : bytes.substr(0, format3.size()) == format3 ? 3
                                                                     : kFormat;
     StateReader r(bytes, kId, format, fingerprint_);
     const std::size_t n = space_.dimension();
@@ -330,8 +324,43 @@ class CeresStrategy final : public r2r::sdk::Strategy {
       failed_fits = r.integer("failed_fits");
     }
     if (!(keep_reference >= 0.0 && std::isfinite(keep_reference))) r.fail("keep_reference is not a residual >= 0");
-    if (fit_status < 0 || fit_status > static_cast<int>(FitStatus::failed)) r.fail("unknown fit_status");
+    if (fit_status < 0 || fit_status > static_cast<int>(FitStatus::in_progress)) r.fail("unknown fit_status");
     if (time_limited < 0 || failed_fits < 0) r.fail("negative fit counts");
+    // The fit under way (format 4).
+    std::int64_t budget_limited = 0, turn_iterations = 0, job = 0, job_ok = 0, job_refitted = 0, restart_start = 0,
+                 running = 0;
+    double restart_goal = 0.0;
+    std::vector<double> job_base;
+    r2r::plugins::FitProgress progress;
+    if (format >= 4) {
+      budget_limited = r.integer("budget_limited");
+      turn_iterations = r.integer("turn_iterations");
+      job = r.integer("job");
+      job_base = r.numbers("job_base", job == 0 ? 0 : model_.free.size());
+      job_ok = r.integer("job_ok");
+      job_refitted = r.integer("job_refitted");
+      restart_start = r.integer("restart_start");
+      restart_goal = r.number("restart_goal");
+      running = r.integer("running");
+      progress.x = r.numbers("progress_x", running == 1 ? model_.free.size() : 0);
+      const std::int64_t stages = r.integer("progress_stages"), stage = r.integer("progress_stage"),
+                         stage_iterations = r.integer("progress_stage_iterations");
+      if (running == 1 && (stages < 1 || stages > 2 * options_.fit.stages || stage < 1 || stage > stages ||
+                           stage_iterations < 0 || stage_iterations >= options_.fit.max_iterations))
+        r.fail("inconsistent progress of the fit under way");
+      progress.stages = static_cast<int>(stages);
+      progress.stage = static_cast<int>(stage);
+      progress.stage_iterations = static_cast<int>(stage_iterations);
+    }
+    if (budget_limited < 0 || turn_iterations < 0) r.fail("negative fit counts");
+    if (job < 0 || job > static_cast<int>(Job::restart)) r.fail("unknown job");
+    if (job_ok < 0 || job_ok > 1 || job_refitted < 0 || job_refitted > 1 || running < 0 || running > 1)
+      r.fail("job_ok, job_refitted or running is not 0 or 1");
+    if (restart_start < 0 || restart_start > 3 || (running == 1 && job == 0)) r.fail("inconsistent fit under way");
+    if (std::isnan(restart_goal) || restart_goal < 0.0) r.fail("restart_goal is not a residual >= 0");
+    for (const std::vector<double>* v : {&job_base, &progress.x})
+      for (double x : *v)
+        if (!std::isfinite(x)) r.fail("non-finite point of the fit under way");
     const std::int64_t has_twin = r.integer("has_twin");
     const double twin_R = r.number("twin_R");
     std::vector<double> twin_fit = r.numbers("twin_fit", has_twin == 1 ? model_.free.size() : 0);
@@ -378,6 +407,16 @@ class CeresStrategy final : public r2r::sdk::Strategy {
     fit_status_ = static_cast<FitStatus>(fit_status);
     time_limited_ = time_limited;
     failed_fits_ = failed_fits;
+    budget_limited_ = budget_limited;
+    turn_iterations_ = turn_iterations;
+    job_ = static_cast<Job>(job);
+    job_base_ = std::move(job_base);
+    job_ok_ = job_ok == 1;
+    job_refitted_ = job_refitted == 1;
+    restart_start_ = restart_start;
+    restart_goal_ = restart_goal;
+    running_ = running == 1;
+    progress_ = std::move(progress);
   }
 
  private:
@@ -410,43 +449,117 @@ class CeresStrategy final : public r2r::sdk::Strategy {
     return true;
   }
 
-  // The fit repeated from x9 displaced by ±restart_shift from the last fit (the start the fit began on), then from
-  // θ_nom with `stages` and with twice as many horizons, in that order, until one is restart_factor below the fit
-  // (resolved); the lowest residual found is kept.
-  FitResult restart(FitResult fit, const r2r::plugins::FitLimits& turn) {
-    ++restarts_;
-    const double goal = fit.ok ? fit.relative_residual / options_.restart_factor : kInf;
+  // One tell's fitting (plugins/ceres/README.md, "The refit"): the fit under way goes on, or a new one starts from
+  // the last fit; a fit that ends may start the restarts. At most iterations_per_operation iterations in all (and
+  // the time limit): what is not finished goes on at the next tell, on its data. Returns whether the model is
+  // trusted; sets fit_status_.
+  bool fit_turn(bool fit_refused) {
+    // Under sensor noise the residual never falls below the noise: a start within twice the last fit's residual
+    // is as near as a start can be, and needs no continuation; one within refit_above × the last converged
+    // solve's explains the new data as well as that solve explained its own, and is kept without a solve. The
+    // reference is the solve's residual, not a kept start's: a slow drift cannot ratchet it up unrefitted.
+    r2r::plugins::FitLimits turn;
+    if (options_.time_limit > 0.0)
+      turn.deadline = r2r::plugins::FitLimits::Clock::now() +
+                      std::chrono::duration_cast<r2r::plugins::FitLimits::Clock::duration>(
+                          std::chrono::duration<double>(options_.time_limit));
+    const int budget = options_.iterations_per_operation;
+    int spent = 0;
+    bool timed_out = false, done = false;
+    while (true) {
+      r2r::plugins::FitLimits limits = turn;
+      if (budget > 0) {
+        limits.iterations = budget - spent;
+        if (limits.iterations < 2 && job_ != Job::none) break;  // not even one step left: the next tell goes on
+      }
+      FitResult fit;
+      if (job_ == Job::none) {  // a new fit from the last one
+        if (options_.refit_above > 0.0) limits.keep_residual = options_.refit_above * keep_reference_;
+        job_base_ = x_fit_;
+        job_ok_ = false;
+        job_refitted_ = false;
+        job_ = Job::fit;
+        fit = r2r::plugins::fit_current(model_, options_.fit, window_, x_fit_, 2.0 * fit_residual_, limits);
+      } else if (job_ == Job::fit) {
+        fit = r2r::plugins::resume_fit(model_, options_.fit, window_, progress_, x_fit_, limits);
+      } else {  // a restart's start: begun, or under way
+        r2r::plugins::FitSettings settings = options_.fit;
+        settings.stages = restart_start_ == 3 ? 2 * options_.fit.stages : options_.fit.stages;
+        fit = running_ ? r2r::plugins::resume_fit(model_, settings, window_, progress_, x_fit_, limits)
+                       : r2r::plugins::fit_current(model_, settings, window_, restart_point(), 0.0, limits);
+      }
+      spent += fit.iterations;
+      turn_iterations_ = spent;
+      running_ = fit.suspended;
+      if (fit.suspended) progress_ = fit.progress;
+      timed_out = fit.timed_out;
+      job_refitted_ = job_refitted_ || fit.refitted;
+      accept(fit);
+      if (fit.suspended) break;
+      if (job_ == Job::fit) {
+        if (!wants_restart(fit, fit_refused)) {
+          done = true;
+          break;
+        }
+        ++restarts_;
+        job_ = Job::restart;
+        restart_start_ = 0;
+        restart_goal_ = fit.ok ? fit.relative_residual / options_.restart_factor : kInf;
+        continue;
+      }
+      // A restart's start ended: resolved once the fit is restart_factor below the one that triggered it.
+      const bool resolved = job_ok_ && fit_residual_ <= restart_goal_;
+      if (resolved || ++restart_start_ == 4) {
+        restart_backoff_ = resolved ? 1 : std::min<std::int64_t>(2 * restart_backoff_, kMaxRestartBackoff);
+        restart_wait_ = resolved ? 0 : restart_backoff_ - 1;
+        done = true;
+        break;
+      }
+    }
+    if (!done) {
+      // Cut short, the fit says nothing yet about whether the model explains the data: the fit mode stays, and
+      // the ask is the best θ̂ the fits know; the fit goes on at the next tell. While the safeguard searches, a
+      // best θ̂ that explains the data (and was not refused) is asked again rather than waiting for the fit to end
+      // (the restarts can take tens of operations at a small budget).
+      fit_status_ = timed_out ? FitStatus::time_limit : FitStatus::in_progress;
+      ++(timed_out ? time_limited_ : budget_limited_);
+      return mode_ == Mode::fit || (job_ok_ && fit_residual_ <= options_.model_tolerance);
+    }
+    job_ = Job::none;
+    running_ = false;
+    restart_start_ = 0;
+    fit_status_ = !job_ok_ ? FitStatus::failed : job_refitted_ ? FitStatus::fitted : FitStatus::kept;
+    if (fit_status_ == FitStatus::failed) ++failed_fits_;
+    const bool trusted = job_ok_ && fit_residual_ <= options_.model_tolerance;
+    fit_backoff_ = trusted ? 1 : std::min<std::int64_t>(2 * fit_backoff_, kMaxFitBackoff);
+    fit_wait_ = trusted ? 0 : fit_backoff_ - 1;
+    return trusted;
+  }
+
+  // A fit's answer becomes the last fit (the ask, the next warm start) when it is usable and, in a restart or
+  // while a fit is under way, lower on this window than the last fit.
+  void accept(const FitResult& fit) {
+    if (!fit.ok) return;
+    if (job_ == Job::restart && job_ok_) {
+      const double now = r2r::plugins::relative_residual(model_, window_, x_fit_, options_.fit.substeps);
+      if (!(fit.relative_residual < now)) return;
+    }
+    job_ok_ = true;
+    x_fit_ = fit.x;
+    fit_residual_ = fit.relative_residual;
+    fit_floor_ = std::min(fit_floor_, fit.relative_residual);
+    if (fit.refitted || fit.suspended) keep_reference_ = fit.converged ? fit.relative_residual : 0.0;
+  }
+
+  // The start of restart start `restart_start_`: x9 of the fit's start displaced by −shift, +shift, then θ_nom
+  // (with `stages`, then twice as many horizons).
+  std::vector<double> restart_point() const {
+    if (restart_start_ >= 2) return std::vector<double>(model_.free.size(), 1.0);
     const std::size_t k9 =
         static_cast<std::size_t>(std::find(model_.free.begin(), model_.free.end(), 9) - model_.free.begin());
-    std::vector<std::pair<std::vector<double>, int>> starts;
-    for (double side : {-1.0, 1.0}) {
-      std::vector<double> x = x_fit_;
-      x[k9] += side * options_.restart_shift;
-      starts.emplace_back(std::move(x), options_.fit.stages);
-    }
-    const std::vector<double> nominal(model_.free.size(), 1.0);
-    starts.emplace_back(nominal, options_.fit.stages);
-    starts.emplace_back(nominal, 2 * options_.fit.stages);
-    bool resolved = false;
-    r2r::plugins::FitLimits limits;  // every start is fitted (none is kept), within the turn's time
-    limits.deadline = turn.deadline;
-    for (const auto& [start, stages] : starts) {
-      if (r2r::plugins::FitLimits::Clock::now() >= limits.deadline) {
-        fit.timed_out = true;
-        break;
-      }
-      r2r::plugins::FitSettings settings = options_.fit;
-      settings.stages = stages;
-      FitResult again = r2r::plugins::fit_current(model_, settings, window_, start, 0.0, limits);
-      if (again.ok && (!fit.ok || again.relative_residual < fit.relative_residual)) fit = std::move(again);
-      if (fit.ok && fit.relative_residual <= goal) {
-        resolved = true;
-        break;
-      }
-    }
-    restart_backoff_ = resolved ? 1 : std::min<std::int64_t>(2 * restart_backoff_, kMaxRestartBackoff);
-    restart_wait_ = resolved ? 0 : restart_backoff_ - 1;
-    return fit;
+    std::vector<double> x = job_base_;
+    x[k9] += (restart_start_ == 0 ? -1.0 : 1.0) * options_.restart_shift;
+    return x;
   }
 
   // `propose: twin`: the minimiser of J_IM on the fitted model, solved again only when the fit (or R̂) changed.
@@ -537,6 +650,19 @@ class CeresStrategy final : public r2r::sdk::Strategy {
   FitStatus fit_status_ = FitStatus::none;  // what the last tell's fit did (saved: fit_status)
   std::int64_t time_limited_ = 0;     // fits the time limit ended (saved)
   std::int64_t failed_fits_ = 0;      // fits that failed or returned a non-finite point (saved)
+  // The fit under way (iterations_per_operation, time_limit): which, where its continuation stands, the start
+  // it began from (the restarts displace x9 from it), whether any of its fits gave a usable point and refitted;
+  // the restart start under way or next (0..3) and the residual that resolves the restarts.
+  Job job_ = Job::none;
+  bool running_ = false;          // progress_ holds a suspended fit of job_
+  r2r::plugins::FitProgress progress_;
+  std::vector<double> job_base_;
+  bool job_ok_ = false;
+  bool job_refitted_ = false;
+  std::int64_t restart_start_ = 0;
+  double restart_goal_ = 0.0;
+  std::int64_t budget_limited_ = 0;  // tells the iteration budget ended with a fit under way (saved)
+  std::int64_t turn_iterations_ = 0;  // iterations the last tell's fits spent (saved)
   r2r::SupplyLimits supply_;      // propose: twin computes profiles
   bool has_twin_ = false;         // propose: twin — the last twin solve: for which fit and R̂, and its answer
   double twin_R_ = 0.0;

@@ -28,7 +28,9 @@ TEST(Ceres, StopsMappingTracksWithinThirtyOperations) {
 }
 
 TEST(Ceres, IdentifiesTheDeviceUnderStops) {
-  const Config c = test::device_config(2, Mapping::stops, "ceres");
+  // Without the iteration budget: the fits of the first operations run to their end in one tell (the budgeted
+  // fit takes more operations to the same point: tests/plugins/ceres_refit_test.cpp).
+  const Config c = test::device_config(2, Mapping::stops, "ceres", "iterations_per_operation: 0\n");
   const std::vector<OperationRecord> r = test::run_device(c, 10);
   const Theta truth = theta_of(c.device.resolve());
   for (int j : {1, 3, 4, 5, 6, 8, 9})  // θ2 (damping) is barely visible and not checked
@@ -120,9 +122,12 @@ TEST(Ceres, RestartLeavesASpuriousMinimumOfTheFit) {
   // raised on the in-class plant): 48 and 147 (operation 1 did not show θ9; the fit of operation 2, started on the
   // kink where the model's closed stop is the reference's end, stayed there with θ2 on its bound: J 5e-11 A²·s,
   // NRMSE_z 0.9 %), 193 (the continuation from θ_nom ended at the bounds, relative residual 4.4e-2; its point was
-  // infeasible, and so were the 590 fits that followed). With restarts each tracks to the floor within 10.
+  // infeasible, and so were the 590 fits that followed). With restarts each tracks to the floor within 10, when
+  // every tell may finish its fits (without the iteration budget: the restarts cost 300–700 iterations here,
+  // 15–35 operations at the default 20; plugins/ceres/README.md).
   for (std::uint64_t d : {48, 147, 193}) {
-    const std::vector<OperationRecord> r = test::run_device(test::device_config(d, Mapping::stops, "ceres"), 10);
+    const std::vector<OperationRecord> r =
+        test::run_device(test::device_config(d, Mapping::stops, "ceres", "iterations_per_operation: 0\n"), 10);
     std::printf("device %llu: J at operation 10 %.3e A^2*s, NRMSE_z %.2e\n", static_cast<unsigned long long>(d),
                 r.back().metrics.J, r.back().metrics.nrmse_z);
     EXPECT_LE(test::ranked(r.back().metrics.J), 10 * kFloorJ) << "device " << d;
@@ -131,7 +136,8 @@ TEST(Ceres, RestartLeavesASpuriousMinimumOfTheFit) {
   }
   // Without restarts device 147 stays in the minimum: what the restart is for.
   const std::vector<OperationRecord> r =
-      test::run_device(test::device_config(147, Mapping::stops, "ceres", "restart: false\n"), 10);
+      test::run_device(
+          test::device_config(147, Mapping::stops, "ceres", "{restart: false, iterations_per_operation: 0}"), 10);
   std::printf("device 147 without restarts: J at operation 10 %.3e A^2*s\n", r.back().metrics.J);
   EXPECT_GT(test::ranked(r.back().metrics.J), 10 * kFloorJ);
 }
@@ -161,12 +167,17 @@ TEST(Ceres, StateOfTheFormatBeforeRestartsStillLoads) {
   for (int k = 0; k < 3; ++k) ASSERT_TRUE(run->step(&rec).ok());
   std::string state;
   ASSERT_TRUE(run->strategy().save_state(&state).ok());
-  const std::string header3 = "r2r-strategy-state ceres 3\n";
-  ASSERT_EQ(state.substr(0, header3.size()), header3);
-  std::string old = "r2r-strategy-state ceres 1\n" + state.substr(header3.size(), state.rfind("checksum ") - header3.size());
-  // Format 3 added the refit's status to format 2, which added the restart state to format 1.
-  for (const char* key : {"keep_reference ", "fit_status ", "time_limited ", "failed_fits ", "fit_floor ",
-                          "restart_backoff ", "restart_wait ", "restarts "}) {
+  const std::string header4 = "r2r-strategy-state ceres 4\n";
+  ASSERT_EQ(state.substr(0, header4.size()), header4);
+  std::string old =
+      "r2r-strategy-state ceres 1\n" + state.substr(header4.size(), state.rfind("checksum ") - header4.size());
+  // Format 4 added the fit under way to format 3, which added the refit's status to format 2, which added the
+  // restart state to format 1.
+  for (const char* key : {"budget_limited ", "turn_iterations ", "job ", "job_base ", "job_ok ", "job_refitted ",
+                          "restart_start ", "restart_goal ", "running ", "progress_x ", "progress_stages ",
+                          "progress_stage ", "progress_stage_iterations ", "keep_reference ", "fit_status ",
+                          "time_limited ", "failed_fits ", "fit_floor ", "restart_backoff ", "restart_wait ",
+                          "restarts "}) {
     const std::size_t at = old.find(std::string("\n") + key);
     ASSERT_NE(at, std::string::npos) << key;
     old.erase(at + 1, old.find('\n', at + 1) - at);
