@@ -203,7 +203,15 @@ class CeresStrategy final : public r2r::sdk::Strategy {
       trusted = fit_turn(fit_refused);
     }
     std::vector<double> candidate = proposal_of(x_fit_);
-    if (options_.twin && trusted) candidate = twin_proposal(candidate);
+    if (options_.twin && trusted) {
+      // The twin is minimised for a finished fit: while one is under way the last twin's answer stands (a fit
+      // that moves every operation would re-solve the twin every operation, 0.1–0.6 s each).
+      if (job_ == Job::none) {
+        candidate = twin_proposal(candidate);
+      } else if (has_twin_) {
+        candidate = twin_x_;
+      }
+    }
     if (!all_finite(candidate)) {  // no NaN ever leaves ask(): the best point told stands in
       candidate = best_;
       trusted = false;
