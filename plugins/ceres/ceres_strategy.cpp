@@ -364,7 +364,10 @@ class CeresStrategy final : public r2r::sdk::Strategy {
     if (job < 0 || job > static_cast<int>(Job::restart)) r.fail("unknown job");
     if (job_ok < 0 || job_ok > 1 || job_refitted < 0 || job_refitted > 1 || running < 0 || running > 1)
       r.fail("job_ok, job_refitted or running is not 0 or 1");
-    if (restart_start < 0 || restart_start > 3 || (running == 1 && job == 0)) r.fail("inconsistent fit under way");
+    // A fit under way is suspended in its solve (running) unless it is the restarts between two starts.
+    if (restart_start < 0 || restart_start > 3 || (running == 1 && job == 0) ||
+        (running == 0 && job == static_cast<int>(Job::fit)))
+      r.fail("inconsistent fit under way");
     if (std::isnan(restart_goal) || restart_goal < 0.0) r.fail("restart_goal is not a residual >= 0");
     for (const std::vector<double>* v : {&job_base, &progress.x})
       for (double x : *v)

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <string>
 
+#include "../../plugins/common/state_codec.hpp"  // Fnv1a: to re-sign an edited state
 #include "../strategies/device_loop.hpp"
 #include "r2r/experiment/operation_cycle.hpp"
 #include "r2r/plant/simulated_relay.hpp"
@@ -203,6 +204,31 @@ TEST(CeresRefit, ARunRestoredInTheMiddleOfAFitAsksWhatTheOriginalAsks) {
   EXPECT_EQ(restored_run_matches(extended(0, "iterations_per_operation: 6\n"), 1, 5), 5);
   EXPECT_EQ(restored_run_matches(extended(0, "iterations_per_operation: 6\n"), 3, 4), 5);
   EXPECT_EQ(restored_run_matches(extended(147, "iterations_per_operation: 6\n"), 4, 4), 5);
+}
+
+TEST(CeresRefit, AStateWhoseFitUnderWayIsInconsistentIsRefused) {
+  // A fit under way (job 1) without its suspended solve is no state a strategy writes: refused, naming it.
+  const Config c = extended(0, "iterations_per_operation: 6\n");
+  std::unique_ptr<DeviceRun> run = test::device_run(c, test::make_strategy(c));
+  OperationRecord rec;
+  ASSERT_TRUE(run->step(&rec).ok());
+  ASSERT_EQ(state_integer(run->strategy(), "job"), 1);
+  std::string state;
+  ASSERT_TRUE(run->strategy().save_state(&state).ok());
+  StrategyInstance good = test::make_strategy(c);
+  ASSERT_TRUE(good.load_state(state).ok());
+  std::string bad = state.substr(0, state.rfind("checksum "));
+  const std::size_t at = bad.find("\nrunning 1\n");
+  ASSERT_NE(at, std::string::npos);
+  bad.replace(at, 11, "\nrunning 0\n");
+  bad += "checksum " + plugins::hex64(plugins::Fnv1a().bytes(bad.data(), bad.size()).value()) + "\n";
+  StrategyInstance restored = test::make_strategy(c);
+  const StrategyStatus loaded = restored.load_state(bad);
+  EXPECT_FALSE(loaded.ok());
+  std::printf("refused: %s\n", loaded.message.c_str());
+  EXPECT_TRUE(loaded.message.find("progress_x") != std::string::npos ||
+              loaded.message.find("fit under way") != std::string::npos)
+      << loaded.message;
 }
 
 TEST(CeresRefit, NaNSamplesAndADivergingFitNeverPutNaNInAnAsk) {
