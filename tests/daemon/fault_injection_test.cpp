@@ -145,22 +145,31 @@ TEST(FaultInjectionProtocol, ASecondDriverIsRefusedWhileOneIsAttached) {
   Daemon daemon{d, quick_config(d)};
   daemon.start({"--plant", "socket"});
   ASSERT_TRUE(daemon.ready()) << daemon.process.err();
-  // Attached for 5 s: the second driver must find it there even when starting it takes a second (a loaded
-  // machine, a sanitizer build); otherwise it is refused, retries, and gets in once this one is done. It gives up
-  // after 2 s, time for a ThreadSanitizer r2rd to answer its hello with the refusal.
+  // The first driver stays attached until the test ends it, and the second one retries until the test has seen
+  // it refused: no window of time decides the verdict however long either takes to start (a loaded machine, a
+  // sanitizer build). The waits only bound an r2rd that never answers.
   Process slow;
   slow.start({exe("r2r-fake-driver"), "--socket", daemon.driver().string(), "--config", daemon.config, "--period",
-              "0.2", "--operations", "25"},
+              "0.05"},
              d / "slow.out", d / "slow.err");
   Control c;
   ASSERT_TRUE(c.connect(daemon.control()));
-  ASSERT_TRUE(wait_until([&] { return c.result("status")["plant"]["connected"].get<bool>(); }, 5));
-  const Finished second = run({exe("r2r-fake-driver"), "--socket", daemon.driver().string(), "--config", daemon.config,
-                          "--operations", "1", "--give-up", "2"},
-                         d.path());
-  EXPECT_NE(second.code, 0);
-  EXPECT_NE(second.err.find("another driver is attached"), std::string::npos) << second.err;
-  EXPECT_EQ(slow.wait(20), 0) << slow.err();
+  ASSERT_TRUE(wait_until([&] { return c.result("status")["plant"]["connected"].get<bool>(); }, 30));
+  Process second;
+  second.start({exe("r2r-fake-driver"), "--socket", daemon.driver().string(), "--config", daemon.config,
+                "--operations", "1", "--give-up", "600"},
+               d / "second.out", d / "second.err");
+  EXPECT_TRUE(wait_until([&] { return second.err().find("another driver is attached") != std::string::npos; }, 60))
+      << second.err();
+  EXPECT_TRUE(second.alive()) << "a refused driver retries: " << second.err();
+  ASSERT_TRUE(slow.alive()) << "the first driver left before the second was refused:\n" << slow.err();
+  // The attached driver's operations went on meanwhile.
+  const int before = c.result("status")["operations"]["durable"].get<int>();
+  EXPECT_TRUE(wait_until([&] { return c.result("status")["operations"]["durable"].get<int>() > before + 2; }, 30));
+  second.signal(SIGTERM);
+  slow.signal(SIGTERM);
+  EXPECT_EQ(slow.wait(20), 128 + SIGTERM) << slow.err();
+  EXPECT_EQ(second.wait(20), 128 + SIGTERM) << second.err();
   EXPECT_TRUE(contiguous(history_on_disk(daemon.state())));
 }
 
