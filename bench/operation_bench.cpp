@@ -2,15 +2,18 @@
 // with each integrator. Run: build/bin/r2r_bench (see docs/performance.md for recorded numbers).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <span>
 #include <vector>
 
 #include "r2r/control/flat_controller.hpp"
+#include "r2r/control/measurement_chain.hpp"
 #include "r2r/experiment/capture_resistance.hpp"
 #include "r2r/experiment/metrics.hpp"
 #include "r2r/identify/reading_model.hpp"
+#include "r2r/identify/sensor_offset.hpp"
 #include "r2r/model/device.hpp"
 #include "r2r/plant/relay_batch.hpp"
 #include "r2r/plant/simulated_relay.hpp"
@@ -54,6 +57,40 @@ void BM_ReadingModelRefit(benchmark::State& state) {
   state.SetLabel(state.range(0) == 0 ? "quiet sensor" : "1 mA + 12-bit ADC");
 }
 BENCHMARK(BM_ReadingModelRefit)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+// The measurement chain in the model (control/measurement_chain.hpp) on one profile of the nominal device: what
+// OperationCycle adds to every plan with every stage configured (a second-order filter, a fractional delay,
+// gain, offset; the driver's gain, drop and lag pre-compensated).
+void BM_MeasurementChain(benchmark::State& state) {
+  const Timeline tl;
+  FlatController fc(tl, SupplyLimits{});
+  Profile p;
+  fc.compute(theta_of(Rho::nominal()), &p);
+  MeasurementChainOptions o;
+  o.current_sensor = {1.01, 2e-3, 20e3, 2, 0.7071067811865476, 1.5};
+  o.driver = {0.98, 0.5, 5e-6};
+  const MeasurementChain chain(o, tl, SupplyLimits{});
+  std::vector<double> y(p.y2_hat.size()), command(p.u.size());
+  for (auto _ : state) {
+    std::copy(p.y2_hat.begin(), p.y2_hat.end(), y.begin());
+    benchmark::DoNotOptimize(chain.precompensate(p.u, p.y2_hat, command));
+    chain.sense(y);
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_MeasurementChain)->Unit(benchmark::kMicrosecond);
+
+// The sensor offset's identification (identify/sensor_offset.hpp): one operation's update, the pipeline's stage 7.
+void BM_SensorOffsetObserve(benchmark::State& state) {
+  std::vector<double> i(800, 2e-3);
+  SensorOffsetEstimate e;
+  for (auto _ : state) {
+    i[0] += 1e-9;
+    benchmark::DoNotOptimize(e.observe(i, 0.0));
+    benchmark::DoNotOptimize(e.uncertainty());
+  }
+}
+BENCHMARK(BM_SensorOffsetObserve);
 
 void BM_Sensitivity(benchmark::State& state) {
   FlatController fc(Timeline{}, SupplyLimits{});

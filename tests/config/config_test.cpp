@@ -167,7 +167,15 @@ const char* const kEveryKey = R"(device:
   z_max: 0.9e-3
 timeline: {t_p: 1.5e-3, T: 5.0e-3, t_f: 9.0e-3, f_s: 200000, margin: 0.3, margin_ramp: 0.4e-3}
 mapping: stops
-model: {eddy: true, theta10_nominal: 5.0e-4, theta10_scale: 2.0e-3, theta10_bounds: [0, 3], theta10_step: 0.5}
+model:
+  eddy: true
+  theta10_nominal: 5.0e-4
+  theta10_scale: 2.0e-3
+  theta10_bounds: [0, 3]
+  theta10_step: 0.5
+  chain:
+    current_sensor: {gain: 1.01, offset: 2.0e-3, cutoff: 50000, order: 2, q: 0.5, delay: 1.5}
+    driver: {gain: 0.98, drop: 0.3, lag: 5.0e-6}
 adequacy: {factor: 5, window: 30, warmup: 40, sigma: 1.0e-3, numerical_floor: 2.0e-12, converging_factor: 3,
            sigma_min: 1.0e-4, sigma_max: 0.05, sigma_jump: 3}
 supply: {u_min: -24, u_max: 36}
@@ -223,6 +231,9 @@ TEST(ConfigKeys, EveryKeyIsReadIntoItsField) {
   EXPECT_EQ(c.model.theta10_lower, 0.0);
   EXPECT_EQ(c.model.theta10_upper, 3.0);
   EXPECT_EQ(c.model.theta10_step, 0.5);
+  EXPECT_EQ(c.chain.current_sensor.order, 2);
+  EXPECT_EQ(c.chain.current_sensor.delay, 1.5);
+  EXPECT_EQ(c.chain.driver.lag, 5.0e-6);
   EXPECT_EQ(c.adequacy.factor, 5);
   EXPECT_EQ(c.adequacy.window, 30);
   EXPECT_EQ(c.adequacy.warmup, 40);

@@ -4,6 +4,7 @@ r2r_add_test(montecarlo_library_test
   SOURCES percentiles_test.cpp montecarlo_settings_test.cpp record_store_test.cpp sensitivity_test.cpp
           montecarlo_summary_test.cpp capture_resistance_test.cpp
           device_simulation_test.cpp metrics_reference_test.cpp robustness_plan_test.cpp
+          measurement_chain_test.cpp
   LIBS yaml-cpp)
 target_compile_definitions(montecarlo_library_test PRIVATE
   R2R_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

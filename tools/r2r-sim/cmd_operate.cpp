@@ -1,11 +1,13 @@
 // r2r-sim operate: one controlled operation (case study §5) at a given θ̂ on one device, with its metrics (§6).
 #include <cstdio>
 #include <memory>
+#include <vector>
 
 #include "cli_values.hpp"
 #include "command.hpp"
 #include "operation_output.hpp"
 #include "r2r/control/flat_controller.hpp"
+#include "r2r/control/measurement_chain.hpp"
 #include "r2r/experiment/operation_cycle.hpp"
 #include "r2r/experiment/metrics.hpp"
 #include "r2r/plant/simulated_relay.hpp"
@@ -83,6 +85,14 @@ Status run_operate(const OperateOptions& o) {
                 "infeasible theta-hat: " + f.reason + where + "; nothing written to " + o.out_dir);
   }
 
+  // The measurement chain in the model (model.chain), as OperationCycle applies it to every plan.
+  const MeasurementChain chain(cfg.chain, cfg.timeline, cfg.supply);
+  if (chain.drives() && cfg.actuation == Actuation::voltage) {
+    const std::vector<double> coil = profile.u;
+    profile.clipped += chain.precompensate(coil, profile.y2_hat, profile.u);
+  }
+  chain.sense(profile.y2_hat);
+
   Capture capture;
   if (const PlantFault fault = actuate(plant, cfg.actuation, profile, theta_hat(7), kOperationId, &capture); !fault.ok)
     return fail(ExitCode::internal, "the simulated relay refused the profile: " + fault.reason);
@@ -97,6 +107,7 @@ Status run_operate(const OperateOptions& o) {
   summary["integrator"] = to_string(cfg.plant.integrator);
   summary["actuation"] = to_string(cfg.actuation);
   summary["effects"] = nlohmann::json::parse(effects_json(cfg.plant));  // §11: "none" or the effects
+  summary["chain"] = cfg.chain.text();  // the measurement chain in the model: "none" or its stages
   summary["theta_hat"] = theta_json(theta_hat);
   summary["theta_true"] = theta_json(plant_theta(rho, cfg.plant.effects));
   summary["device"] = rho_json(rho);

@@ -206,6 +206,7 @@ Status run_strategy(const RunOptions& o, const Config& cfg, std::uint64_t K, con
   summary["mapping"] = to_string(cfg.mapping);
   summary["integrator"] = to_string(cfg.plant.integrator);
   summary["effects"] = nlohmann::json::parse(effects_json(cfg.plant));  // §11: "none" or the effects
+  summary["chain"] = cfg.chain.text();  // the measurement chain in the model: "none" or its stages
   summary["actuation"] = to_string(cfg.actuation);
   summary["device"] = rho_json(rho);
   summary["device_spec"] = device_spec_json(cfg.device);

@@ -334,6 +334,7 @@ nlohmann::json summary_json(const ReportInput& in) {
   return {{"config", job.config_source},
           {"mapping", to_string(job.config.mapping)},
           {"effects", nlohmann::json::parse(effects_json(job.config.plant))},
+          {"chain", job.config.chain.text()},  // the measurement chain in the model: "none" or its stages
           {"actuation", to_string(job.config.actuation)},
           {"devices", devices_in_results(job)},
           {"device_index", job.device_index.empty() ? nlohmann::json(nullptr) : nlohmann::json(job.device_index)},

@@ -8,6 +8,7 @@
 
 #include "r2r/adapt/adequacy.hpp"
 #include "r2r/control/closed_detector.hpp"
+#include "r2r/control/measurement_chain.hpp"
 #include "r2r/control/timeline.hpp"
 #include "r2r/model/rho.hpp"
 #include "r2r/model/theta.hpp"
@@ -62,6 +63,7 @@ struct Config {
   Timeline timeline;
   Mapping mapping = Mapping::paper;
   ModelOptions model;          // the controller's model: §3, or extended with the eddy loop θ10 (§11)
+  MeasurementChainOptions chain;  // model.chain: the sensor and driver stages in the model (off: §3 bit for bit)
   SupplyLimits supply;
   PullIn pull_in;
   Actuation actuation = Actuation::voltage;  // what the driver is handed: the voltage, or u_ff and x3_ref

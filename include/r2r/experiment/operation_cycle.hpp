@@ -11,6 +11,7 @@
 #include "r2r/adapt/strategy_instance.hpp"
 #include "r2r/control/closed_detector.hpp"
 #include "r2r/control/flat_controller.hpp"
+#include "r2r/control/measurement_chain.hpp"
 #include "r2r/plant/flux_loop.hpp"
 #include "r2r/plant/plant.hpp"
 
@@ -25,8 +26,17 @@ struct PlannedOperation {
   bool asked_in_bounds = true;
   bool asked_feasible = true;
   std::string fallback_reason; // why the ask was not used ("" when it was)
+  // With a measurement chain in the model (control/measurement_chain.hpp): profile.u is the command played
+  // (the driver's stages pre-compensated), profile.y2_hat what the sensor reports of î.
   Profile profile;
+  // The voltage the coil is to receive over [t_k, t_k+1) (the flat model's), when it differs from profile.u
+  // (the driver's stages pre-compensated); empty: profile.u itself. What the coil was given (coil_voltage()).
+  std::vector<double> u_coil;
 };
+
+// The voltage the coil was given: the flux loop's (Capture::u) under flux actuation, else the flat model's
+// voltage the command was pre-compensated for (PlannedOperation::u_coil), else the profile.
+std::span<const double> coil_voltage(const PlannedOperation& planned, const Capture& capture);
 
 // Plays `profile` on `plant` as `actuation` says: its voltage u, or (flux) u as the feedforward u_ff with the
 // flux reference x3_ref and R_hat (θ̂7 of the profile) as the driver's R̂.
@@ -46,7 +56,10 @@ Observation observation_of(const PlannedOperation& planned, const Capture& captu
 
 class OperationCycle {
  public:
-  OperationCycle(const Timeline& timeline, const SupplyLimits& supply);
+  // `chain`: the measurement chain in the model (valid; default: none, the model of §3). `actuation`: under
+  // flux actuation the driver's loop closes around its own stages, and only the sensor's are in the model.
+  OperationCycle(const Timeline& timeline, const SupplyLimits& supply, const MeasurementChainOptions& chain = {},
+                 Actuation actuation = Actuation::voltage);
 
   // Fills `out` for operation `operation` with θ7 = R_hat. A strategy error in ask is returned (and the
   // operation falls back like a failed ask); a failure of best() falls back to the last θ̂ used.
@@ -70,6 +83,8 @@ class OperationCycle {
                           const ClosedDetection& closed) const;
 
   const FlatController& controller() const { return controller_; }
+  const MeasurementChain& chain() const { return chain_; }
+  Actuation actuation() const { return actuation_; }
   // The θ̂ that fallbacks use when the strategy's best() cannot be had: the last θ̂ actually played.
   const Theta& last_used() const { return last_used_; }
   void set_last_used(const Theta& theta) { last_used_ = theta, have_last_ = true; }
@@ -77,8 +92,13 @@ class OperationCycle {
  private:
   // Non-adapted components nominal, θ7 = R̂.
   static Theta normalised(const StrategyProblem& problem, Theta theta, double R_hat);
+  // The chain on a computed profile: the command pre-compensated, ŷ2 sensed.
+  void apply_chain(PlannedOperation* out) const;
 
   FlatController controller_;
+  MeasurementChain chain_;
+  Actuation actuation_;
+  bool precompensate_;
   Theta last_used_{};
   bool have_last_ = false;
 };

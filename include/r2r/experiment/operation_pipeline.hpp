@@ -8,14 +8,16 @@
 //   2. build the observation the strategy is told and hand it to the host, which tells it at once (r2r-sim) or
 //      starts the strategy's turn on another thread (r2rd);
 //   3. check the capture's R̂ against the power-up measurement: the R̂ (θ7) the next operation is planned with
-//      (§5); and against what the capture itself shows of R (capture_resistance.hpp), which a driver's R̂ taken
+//      (§5; with a measurement chain in the model, the coil's: through the chain's known stages); and against what the capture itself shows of R (capture_resistance.hpp), which a driver's R̂ taken
 //      on an unsettled current contradicts (disputed: said, not acted on); the host then plans the next
 //      operation (r2rd's deadline rule runs there);
 //   4. the operation's costs and metrics (§6): from the simulator's ground truth when there is one, else from
 //      what the capture carries;
 //   5. the model-adequacy monitor's update (§11), for operations whose profile the strategy planned;
 //   6. the record's verdicts: the reading against the ground truth (false closed, missed), the adequacy flag;
-//   7. (identified_reading) the reading model's refit with this operation's held-open samples, for the next
+//   7. the chain's identification from the current alone (identify/sensor_offset.hpp): the sensor's offset from
+//      the samples before any current flowed, with its uncertainty, against the configured chain's;
+//   8. (identified_reading) the reading model's refit with this operation's held-open samples, for the next
 //      reading: off the capture → profile path (it costs about a millisecond). Until the model is known, the
 //      refit runs before stage 1 instead, so that the first operation is read too.
 // The stages run in this order because each front end needs the observation as early as possible (the
@@ -30,9 +32,11 @@
 #include "r2r/adapt/adequacy.hpp"
 #include "r2r/adapt/observation.hpp"
 #include "r2r/control/closed_detector.hpp"
+#include "r2r/control/measurement_chain.hpp"
 #include "r2r/experiment/metrics.hpp"
 #include "r2r/experiment/operation_cycle.hpp"
 #include "r2r/identify/reading_model.hpp"
+#include "r2r/identify/sensor_offset.hpp"
 #include "r2r/plant/relay_state.hpp"
 
 namespace r2r {
@@ -54,6 +58,8 @@ struct PipelineOptions {
   // that has not converged): r2rd, which reports the structure. Each costs a sensitivity of the profile; the
   // Monte Carlo, which keeps only the flag, leaves it off.
   bool theta_directions = false;
+  // The measurement chain in the model (the plan's, OperationCycle): its sensor stages enter the directions.
+  MeasurementChainOptions chain;
 };
 
 // One captured operation as a front end hands it over. The spans of the observation point into `planned` and
@@ -89,6 +95,11 @@ struct OperationOutcome {
   //    detector's own criterion), and the record flags of the Monte Carlo (record_flag::).
   bool truth_closed = false;
   std::uint8_t flags = 0;
+  // 7: the sensor's offset as the captures so far show it, A, and its 1σ (NaN: not known yet), and how the
+  //    configured chain's offset contradicts it ("" when it does not).
+  double sensor_offset = std::numeric_limits<double>::quiet_NaN();
+  double sensor_offset_uncertainty = std::numeric_limits<double>::quiet_NaN();
+  std::string chain_contradiction;
 };
 
 // The front end's part of the sequence.
@@ -122,23 +133,29 @@ class OperationPipeline {
   const PipelineOptions& options() const { return options_; }
   // The plausibility factor (daemon.safety.R_hat_factor), which a reload may change.
   void set_R_hat_factor(double f) { options_.R_hat_factor = f; }
+  // The measurement chain the plans now use (a driver's hello, a reload).
+  void set_chain(const MeasurementChainOptions& chain);
   const OperationOutcome& last() const { return out_; }
   const ReadingModel& reading_model() const { return reading_; }
+  const SensorOffsetEstimate& sensor_offset() const { return offset_; }
 
  private:
   ClosedDetection read_armature(const CapturedOperation& op);
   void identify_reading(const CapturedOperation& op);
   void check_R_hat(const CapturedOperation& op);
+  double coil_R_hat(const CapturedOperation& op) const;  // the capture's R̂ through the chain's stages
   void cross_check_R_hat(const CapturedOperation& op);
   void measure(const CapturedOperation& op);
   void judge(const CapturedOperation& op);
   void verdicts(const CapturedOperation& op);
+  void identify_chain(const CapturedOperation& op);
 
   PipelineOptions options_;
   double R_hat_;
   double power_up_R_hat_;
   AdequacyMonitor adequacy_;
   ReadingModel reading_;
+  SensorOffsetEstimate offset_;
   std::optional<MetricsReference> reference_;  // of the last truth's stops (recomputed when they change)
   double reference_z_min_ = 0.0, reference_z_max_ = 0.0;
   OperationOutcome out_;

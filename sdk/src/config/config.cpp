@@ -190,6 +190,7 @@ std::vector<ConfigError> Config::validate() const {
   add("pull_in", pull_in.validate());
   add("plant", plant.validate());
   add("model", model.validate());
+  add("model.chain", chain.validate());
   add("adequacy", adequacy.validate());
   add("strategy", strategy.validate(mapping, model));
   for (std::size_t i = 0; i < strategies.size(); ++i)
@@ -204,6 +205,15 @@ std::vector<ConfigError> Config::validate() const {
     add("plant.effects.current_sensor", "delay: " + std::to_string(fx.current_sensor.delay) +
                                             " samples must be shorter than the window of " +
                                             std::to_string(timeline.samples()) + " samples");
+  // The model's delay, too, is shorter than the window; its pre-compensated drop leaves the supply some room.
+  if (timeline.validate().empty() && chain.current_sensor.validate().empty() &&
+      chain.current_sensor.delay >= timeline.samples())
+    add("model.chain.current_sensor", "delay: " + format_number(chain.current_sensor.delay) +
+                                          " samples must be shorter than the window of " +
+                                          std::to_string(timeline.samples()) + " samples");
+  if (supply.validate().empty() && chain.driver.validate().empty() && chain.driver.drop >= supply.u_max)
+    add("model.chain.driver", "drop: " + format_number(chain.driver.drop) + " V must be below supply.u_max = " +
+                                  format_number(supply.u_max) + " V");
   if (device.validate().empty() && fx.drift.validate().empty()) {
     // Every device the drift schedule makes must be physical: check it where each change starts.
     const Rho base = device.resolve();

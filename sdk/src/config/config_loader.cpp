@@ -158,8 +158,25 @@ void read_timeline(const MapReader& top, Timeline* t) {
   r.read("margin_ramp", &t->margin_ramp);
 }
 
-void read_model(const MapReader& top, ModelOptions* m) {
+// model.chain: the same leaf names as the plant's plant.effects.current_sensor and plant.effects.driver.
+void read_chain(const MapReader& model, MeasurementChainOptions* c) {
+  const MapReader r = model.child("chain", schema().chain);
+  const MapReader sensor = r.child("current_sensor", schema().chain_sensor);
+  sensor.read("gain", &c->current_sensor.gain);
+  sensor.read("offset", &c->current_sensor.offset);
+  sensor.read("cutoff", &c->current_sensor.cutoff);
+  sensor.read("order", &c->current_sensor.order);
+  sensor.read("q", &c->current_sensor.q);
+  sensor.read("delay", &c->current_sensor.delay);
+  const MapReader driver = r.child("driver", schema().chain_driver);
+  driver.read("gain", &c->driver.gain);
+  driver.read("drop", &c->driver.drop);
+  driver.read("lag", &c->driver.lag);
+}
+
+void read_model(const MapReader& top, ModelOptions* m, MeasurementChainOptions* chain) {
   const MapReader r = top.child("model", schema().model);
+  read_chain(r, chain);
   r.read("eddy", &m->eddy);
   r.read("theta10_nominal", &m->theta10_nominal);
   r.read("theta10_scale", &m->theta10_scale);
@@ -400,7 +417,7 @@ void read_config(const YAML::Node& root, const std::string& yaml, YamlContext& c
   read_device(top, &c->device);
   read_timeline(top, &c->timeline);
   top.read_enum("mapping", {"paper", "stops"}, parse_mapping, &c->mapping);
-  read_model(top, &c->model);
+  read_model(top, &c->model, &c->chain);
   read_limits(top, &c->supply, &c->pull_in);
   top.read_enum("actuation", {"voltage", "flux"}, parse_actuation, &c->actuation);
   top.read_enum("reading", {"profile", "identified"}, parse_reading_source, &c->reading);

@@ -32,7 +32,10 @@ Schema make_schema() {
   s.current_sensor = {"gain", "offset", "cutoff", "delay"};
   s.impact_sensor = {"sigma_r", "sigma_f"};
   s.strategy = {"id", "adapted", "bounds", "initial_step", "options"};
-  s.model = {"eddy", "theta10_nominal", "theta10_scale", "theta10_bounds", "theta10_step"};
+  s.model = {"eddy", "theta10_nominal", "theta10_scale", "theta10_bounds", "theta10_step", "chain"};
+  s.chain = {"current_sensor", "driver"};
+  s.chain_sensor = {"gain", "offset", "cutoff", "order", "q", "delay"};
+  s.chain_driver = {"gain", "drop", "lag"};
   s.adequacy = {"factor", "window", "warmup", "sigma", "numerical_floor", "converging_factor", "sigma_min",
                 "sigma_max", "sigma_jump"};
   return s;
@@ -64,6 +67,9 @@ const std::vector<std::string>& config_keys() {
     config_detail::add_section(&k, "device.rho", s.rho);
     config_detail::add_section(&k, "timeline", s.timeline);
     config_detail::add_section(&k, "model", s.model);
+    config_detail::add_section(&k, "model.chain", s.chain);
+    config_detail::add_section(&k, "model.chain.current_sensor", s.chain_sensor);
+    config_detail::add_section(&k, "model.chain.driver", s.chain_driver);
     config_detail::add_section(&k, "adequacy", s.adequacy);
     config_detail::add_section(&k, "supply", s.supply);
     config_detail::add_section(&k, "pull_in", s.pull_in);

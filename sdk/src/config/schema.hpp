@@ -23,6 +23,8 @@ struct Schema {
   std::vector<std::string> drift_step;  // every element of plant.effects.drift.steps
   std::vector<std::string> strategy;  // also every element of `strategies`
   std::vector<std::string> model;     // the controller's model (§3, §11 extended model)
+  std::vector<std::string> chain;     // model.chain
+  std::vector<std::string> chain_sensor, chain_driver;  // model.chain.current_sensor, model.chain.driver
   std::vector<std::string> adequacy;  // the model-adequacy alarm (§11)
 };
 

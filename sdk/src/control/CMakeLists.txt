@@ -1,4 +1,5 @@
 target_sources(r2r PRIVATE smoothstep.cpp timeline.cpp flat_inversion.cpp flat_controller.cpp closed_detector.cpp
+                           measurement_chain.cpp
                            inversion_phase_sse2.cpp)
 # The profile's vector evaluation must do FlatInversion::at's IEEE operations: no contraction into FMA (which GCC
 # does under -march with FMA), so that both give the same bits whatever the target.

@@ -23,6 +23,7 @@ PipelineOptions pipeline_options(const Config& config) {
   // strategy's θ̂), at the cost of one refit of that model per operation (docs/performance.md).
   o.identified_reading = config.reading == ReadingSource::identified;
   o.nominal = strategy_problem(config, config.strategy, 0).theta_nominal;
+  o.chain = config.chain;
   return o;
 }
 
@@ -40,7 +41,7 @@ DeviceRun::DeviceRun(const Config& config, const Rho& rho, std::uint64_t noise_s
     : config_(config),
       plant_(rho, config.timeline, config.pull_in, keyed(config.plant, config, noise_seed, device_index)),
       strategy_(std::move(strategy)),
-      cycle_(config.timeline, config.supply),
+      cycle_(config.timeline, config.supply, config.chain, config.actuation),
       pipeline_(pipeline_options(config), std::nan(""), std::nan("")) {
   const double R_hat = plant_.power_up_resistance();
   pipeline_.set_R_hat(R_hat);

@@ -59,6 +59,14 @@ std::string run_description(const Config& c, const MonteCarloSettings& s, const 
   if (c.model.eddy)  // the extended model (§11); absent, the description is the one of the §3 model
     d += "model eddy " + exact(c.model.theta10_nominal) + " " + exact(c.model.theta10_scale) + " " +
          exact(c.model.theta10_lower) + " " + exact(c.model.theta10_upper) + " " + exact(c.model.theta10_step) + "\n";
+  // The measurement chain in the model (only when there is one, for the same reason), every value exact.
+  if (c.chain.active()) {
+    const ChainSensorOptions& cs = c.chain.current_sensor;
+    const ChainDriverOptions& cd = c.chain.driver;
+    d += "model chain " + exact(cs.gain) + " " + exact(cs.offset) + " " + exact(cs.cutoff) + " " +
+         std::to_string(cs.order) + " " + exact(cs.q) + " " + exact(cs.delay) + " " + exact(cd.gain) + " " +
+         exact(cd.drop) + " " + exact(cd.lag) + "\n";
+  }
   d += "stops " + exact(geometry.z_min) + " " + exact(geometry.z_max) + "\n";
   d += "supply " + exact(c.supply.u_min) + " " + exact(c.supply.u_max) + "\n";
   d += "pull_in " + exact(c.pull_in.rated_voltage) + " " + exact(c.pull_in.max_duration) + "\n";

@@ -5,7 +5,30 @@
 
 namespace r2r {
 
-OperationCycle::OperationCycle(const Timeline& timeline, const SupplyLimits& supply) : controller_(timeline, supply) {}
+OperationCycle::OperationCycle(const Timeline& timeline, const SupplyLimits& supply,
+                               const MeasurementChainOptions& chain, Actuation actuation)
+    : controller_(timeline, supply),
+      chain_(chain, timeline, supply),
+      actuation_(actuation),
+      precompensate_(actuation == Actuation::voltage && chain.driver.active()) {}
+
+std::span<const double> coil_voltage(const PlannedOperation& planned, const Capture& capture) {
+  if (!capture.u.empty()) return capture.u;
+  if (!planned.u_coil.empty()) return planned.u_coil;
+  return planned.profile.u;
+}
+
+void OperationCycle::apply_chain(PlannedOperation* out) const {
+  Profile& p = out->profile;
+  if (precompensate_) {
+    // The flat model's voltage stays what the coil receives; the command is what makes the driver give it.
+    out->u_coil.assign(p.u.begin(), p.u.end());
+    p.clipped += chain_.precompensate(out->u_coil, p.y2_hat, p.u);
+  } else {
+    out->u_coil.clear();
+  }
+  chain_.sense(p.y2_hat);
+}
 
 Theta OperationCycle::normalised(const StrategyProblem& problem, Theta theta, double R_hat) {
   // The host owns what the strategy does not adapt: a plugin cannot move θ7 (measured) or a fixed stop.
@@ -67,6 +90,7 @@ bool OperationCycle::accept(const StrategyProblem& problem, const Theta& asked, 
     out->fallback_reason = "infeasible: " + f.reason;
     return false;
   }
+  apply_chain(out);
   out->used = out->asked;
   set_last_used(out->used);
   return true;
@@ -88,6 +112,7 @@ void OperationCycle::fall_back(const StrategyProblem& problem, const Theta* best
                               have_last_ ? normalised(problem, last_used_, R_hat) : nominal, nominal};
   for (const Theta& c : candidates) {
     if (problem.in_bounds(c) && controller_.compute(c, &out->profile).ok()) {
+      apply_chain(out);
       out->used = c;
       set_last_used(c);
       return;
@@ -96,6 +121,7 @@ void OperationCycle::fall_back(const StrategyProblem& problem, const Theta* best
   // Even the nominal model is infeasible with this R̂: nothing can be played; the caller skips the plant.
   out->used = nominal;
   out->profile.clipped = 0;
+  out->u_coil.clear();
   std::fill(out->profile.u.begin(), out->profile.u.end(), 0.0);
   std::fill(out->profile.y2_hat.begin(), out->profile.y2_hat.end(), 0.0);
   std::fill(out->profile.x3_ref.begin(), out->profile.x3_ref.end(), 0.0);  // flux actuation: no flux either
@@ -103,8 +129,7 @@ void OperationCycle::fall_back(const StrategyProblem& problem, const Theta* best
 }
 
 ClosedDetection read_closed(const PlannedOperation& planned, const Capture& capture, double f_s) {
-  const std::span<const double> u =
-      capture.u.empty() ? std::span<const double>(planned.profile.u) : std::span<const double>(capture.u);
+  const std::span<const double> u = coil_voltage(planned, capture);
   if (!(std::isfinite(capture.R_hat) && capture.R_hat > 0.0)) return {};
   return detect_closed(u, capture.i, capture.R_hat, f_s, planned.used);
 }
@@ -122,8 +147,9 @@ Observation observation_of(const PlannedOperation& planned, const Capture& captu
   obs.failure = capture.failure;
   obs.i = capture.i;
   obs.y2_hat = planned.profile.y2_hat;
-  // Under flux actuation the driver's loop formed the voltage: the strategy is told what was applied.
-  obs.u = capture.u.empty() ? std::span<const double>(planned.profile.u) : std::span<const double>(capture.u);
+  // Under flux actuation the driver's loop formed the voltage: the strategy is told what was applied; with the
+  // driver's stages pre-compensated, the voltage the command was made for.
+  obs.u = coil_voltage(planned, capture);
   obs.f_s = f_s;
   obs.impact_measured = capture.impact_measured;
   obs.v_c = capture.v_c;

@@ -15,21 +15,26 @@ namespace {
 
 int preflux_samples(const Timeline& tl) { return static_cast<int>(std::lround(tl.t_p * tl.f_s)); }
 
-// The voltage the coil was given: the flux loop's (Capture::u) under flux actuation, else the profile.
+// The voltage the coil was given: the flux loop's (Capture::u) under flux actuation, else the flat model's
+// voltage the command was pre-compensated for, else the profile.
 std::span<const double> applied_voltage(const PlannedOperation& planned, const Capture& capture) {
-  return capture.u.empty() ? std::span<const double>(planned.profile.u) : std::span<const double>(capture.u);
+  return coil_voltage(planned, capture);
 }
 
 // ∂ŷ2/∂θ̂_j at θ̂ for every θ of the model, column-major: what a change of θ̂ can do to the prediction (θ7 does
 // not enter ŷ2; θ10 only under the extended model, where its column is the flux rate). Empty when not computable.
-std::vector<double> model_directions(const Timeline& tl, const Theta& theta) {
+// With a sensor chain in the model, through its linear part (a change of î seen by the sensor).
+std::vector<double> model_directions(const Timeline& tl, const Theta& theta, const MeasurementChainOptions& chain) {
   Eigen::MatrixXd s;
   if (!FlatController(tl, SupplyLimits{}).sensitivity(theta, &s).ok()) return {};
+  const MeasurementChain sensor(chain, tl, SupplyLimits{});
   std::vector<double> out;
   for (int j = 1; j <= Theta::kSize; ++j) {
     if (j == 7 || (j == Theta::kEddy && theta(Theta::kEddy) == 0.0)) continue;
     const auto column = s.col(j - 1);
+    const std::size_t at = out.size();
     out.insert(out.end(), column.data(), column.data() + column.size());
+    sensor.sense(std::span<double>(out).subspan(at), false);
   }
   return out;
 }
@@ -62,7 +67,17 @@ OperationPipeline::OperationPipeline(const PipelineOptions& options, double R_ha
       R_hat_(R_hat),
       power_up_R_hat_(power_up_R_hat),
       adequacy_(options.adequacy, options.timeline.f_s, preflux_samples(options.timeline)),
-      reading_(options.nominal) {}
+      reading_(options.nominal) {
+  set_chain(options.chain);
+}
+
+// A known delay keeps its whole samples at the reading of no current too.
+void OperationPipeline::set_chain(const MeasurementChainOptions& chain) {
+  options_.chain = chain;
+  SensorOffsetOptions o;
+  o.zero_samples = 1 + static_cast<int>(std::floor(chain.current_sensor.delay));
+  offset_ = SensorOffsetEstimate(o);
+}
 
 void OperationPipeline::reset_adequacy(const AdequacyOptions& options) {
   options_.adequacy = options;
@@ -87,6 +102,7 @@ const OperationOutcome& OperationPipeline::process(const CapturedOperation& op, 
   measure(op);
   judge(op);
   verdicts(op);
+  identify_chain(op);
   // The next reading's model, from this operation's held-open samples.
   if (options_.identified_reading && op.profile_known && !identify_now) identify_reading(op);
   return out_;
@@ -125,11 +141,28 @@ ClosedDetection OperationPipeline::read_armature(const CapturedOperation& op) {
 // §5: the next operation uses this operation's R̂. A failed measurement (NaN) keeps the previous one, and so does
 // an implausible one, which the host reports as a plant error: a resistance off by orders of magnitude would
 // otherwise clip the whole next profile at the supply limit, or become θ7 as it is.
+//
+// A driver forms R̂ = u_hold / i_read from its command and its sensor's reading (docs/driver-protocol.md). With a
+// chain in the model that is not the coil's: the coil got the voltage the command was pre-compensated for (the
+// last sample's u_coil), and the sensor read g_s i + offset. So R̂ is taken as u_coil / ((u_hold/R̂ − offset)/g_s),
+// the resistance the model's θ7 means; without a chain, as it is (bit for bit).
+double OperationPipeline::coil_R_hat(const CapturedOperation& op) const {
+  const double R = op.capture->R_hat;
+  const MeasurementChainOptions& c = options_.chain;
+  if (!c.active() || !op.profile_known || !(std::isfinite(R) && R > 0.0)) return R;
+  const std::span<const double> coil = applied_voltage(*op.planned, *op.capture);
+  const std::span<const double> command =
+      op.capture->u.empty() ? std::span<const double>(op.planned->profile.u) : std::span<const double>(op.capture->u);
+  if (coil.empty() || command.empty()) return R;
+  const double i_read = command.back() / R;
+  const double i = (i_read - c.current_sensor.offset) / c.current_sensor.gain;
+  return i > 0.0 ? coil.back() / i : R;
+}
+
 void OperationPipeline::check_R_hat(const CapturedOperation& op) {
-  const Capture& capture = *op.capture;
   out_.R_hat_changed = out_.R_hat_rejected = false;
   out_.R_hat_problem.clear();
-  const double R = capture.R_hat;
+  const double R = coil_R_hat(op);
   if (!std::isnan(R)) {
     const double f = options_.R_hat_factor;
     char m[240];
@@ -204,9 +237,22 @@ void OperationPipeline::judge(const CapturedOperation& op) {
   const PlannedOperation& planned = *op.planned;
   const Timeline& tl = options_.timeline;
   ModelDirections directions;
-  if (options_.theta_directions) directions = [&tl, &planned] { return model_directions(tl, planned.used); };
+  if (options_.theta_directions)
+    directions = [this, &tl, &planned] { return model_directions(tl, planned.used, options_.chain); };
   adequacy_.observe(planned.operation, out_.metrics.J, op.capture->i, planned.profile.y2_hat,
                     applied_voltage(planned, *op.capture), planned.used(7), planned.used(Theta::kEddy), directions);
+}
+
+// What the current alone shows of the chain: the offset from the samples before any current flowed (a capture
+// whose profile is not known has no known first voltage, and says nothing).
+void OperationPipeline::identify_chain(const CapturedOperation& op) {
+  if (op.profile_known && !op.capture->i.empty()) {
+    const std::span<const double> u = applied_voltage(*op.planned, *op.capture);
+    if (!u.empty()) offset_.observe(op.capture->i, u[0]);
+  }
+  out_.sensor_offset = offset_.known() ? offset_.offset() : std::numeric_limits<double>::quiet_NaN();
+  out_.sensor_offset_uncertainty = offset_.uncertainty();
+  out_.chain_contradiction = offset_.contradiction(options_.chain.current_sensor.offset);
 }
 
 void OperationPipeline::verdicts(const CapturedOperation& op) {
