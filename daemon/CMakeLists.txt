@@ -37,6 +37,7 @@ add_library(r2rd_core STATIC
   src/executor.cpp
   src/sim_executor.cpp
   src/driver_executor.cpp
+  src/driver_chain.cpp
   src/control_server.cpp
   src/control_methods.cpp
   src/supervisor.cpp

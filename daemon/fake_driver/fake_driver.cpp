@@ -247,6 +247,18 @@ Result FakeDriver::run() {
   c.reconnect_delay = o_.reconnect_delay;
   c.io_timeout = 2.0;
   c.welcome_timeout = 10.0;
+  // What a datasheet says of this plant's chain: the simulator's own stages (a first-order filter).
+  const PlantEffects& fx = config_.plant.effects;
+  const r2r_driver_chain chain{fx.current_sensor.gain,
+                               fx.current_sensor.offset,
+                               std::isnan(o_.hello_cutoff) ? fx.current_sensor.cutoff : o_.hello_cutoff,
+                               1.0,
+                               std::nan(""),
+                               static_cast<double>(fx.current_sensor.delay),
+                               fx.driver.gain,
+                               fx.driver.drop,
+                               fx.driver.lag};
+  if (o_.report_chain) c.chain = &chain;
   char err[600];
   d_ = r2r_driver_open(&c, err, sizeof err);
   if (d_ == nullptr) {

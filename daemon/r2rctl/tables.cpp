@@ -149,6 +149,24 @@ std::string render_status(json s) {
             : "not known: the held-open fit does not explain the current (residual " + milli("residual") +
                   ", noise " + milli("noise") + ")");
   }
+  if (s.contains("chain") && s["chain"].is_object()) {
+    // The sensor and driver stages in the model (model.chain, or the driver's hello where the config is silent).
+    const json& ch = s["chain"];
+    const std::string sources = ch.value("sources", std::string());
+    row(o, "measurement chain", ch.value("in_use", std::string("none")) + (sources.empty() ? "" : " [" + sources + "]"));
+    if (ch.contains("identified") && ch["identified"].is_object()) {
+      const json& id = ch["identified"];
+      const bool known = id.contains("sensor_offset") && id["sensor_offset"].is_number() &&
+                         id.contains("sensor_offset_uncertainty") && id["sensor_offset_uncertainty"].is_number();
+      row(o, "sensor offset (identified)",
+          known ? num(json(id["sensor_offset"].get<double>() * 1e3), "%.3g") + " +- " +
+                      num(json(id["sensor_offset_uncertainty"].get<double>() * 1e3), "%.2g") + " mA (" +
+                      text(id, "samples") + " samples at zero current)"
+                : std::string("not known yet"));
+    }
+    if (ch.contains("contradiction") && ch["contradiction"].is_string())
+      row(o, "chain contradicted", ch["contradiction"].get<std::string>());
+  }
   json& al = s["alarm"];
   o << "alarm\n";
   row(o, "active", al["active"].get<bool>() ? "YES: " + text(al, "reason") : "no");

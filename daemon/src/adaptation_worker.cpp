@@ -8,6 +8,7 @@
 #include <cstdio>
 
 #include "config_diff.hpp"
+#include "driver_chain.hpp"
 #include "driver_executor.hpp"
 #include "driver_protocol.hpp"
 #include "frame_io.hpp"
@@ -73,7 +74,7 @@ AdaptationWorker::AdaptationWorker(Shared& shared, OutputQueue& out, CommandQueu
       config_spec_(std::move(setup.config_spec)),
       fingerprint_(std::move(setup.strategy.fingerprint)),
       version_(std::move(setup.strategy.version)),
-      cycle_(std::make_unique<OperationCycle>(config_->timeline, config_->supply)),
+      cycle_(std::make_unique<OperationCycle>(config_->timeline, config_->supply, config_->chain, config_->actuation)),
       samples_(config_->timeline.samples()),
       planned_R_hat_(setup.state.planned_R_hat),
       have_R_hat_(std::isfinite(setup.state.R_hat) && setup.state.R_hat > 0.0),
@@ -92,6 +93,7 @@ AdaptationWorker::AdaptationWorker(Shared& shared, OutputQueue& out, CommandQueu
   pipeline_.set_R_hat(R_hat);
   pipeline_.set_power_up_R_hat(power_up);
   if (state_.last_used) cycle_->set_last_used(*state_.last_used);
+  chain_in_use(*config_, hello_chain_, &chain_sources_);
   shared_.safe_mode.store(state_.alarm);
   // Before any turn: the best θ̂ for the plans made before the first answer (the runner's thread is idle).
   Theta best;
@@ -101,6 +103,16 @@ AdaptationWorker::AdaptationWorker(Shared& shared, OutputQueue& out, CommandQueu
     best_ = best, best_cost_ = cost;
   else
     plugin_error("best", st.message, st.code, state_.operations);
+}
+
+void AdaptationWorker::use_chain(const Config& config) {
+  const MeasurementChainOptions chain = chain_in_use(config, hello_chain_, &chain_sources_);
+  if (chain.text() == cycle_->chain().options().text() && config.actuation == cycle_->actuation()) return;
+  const Theta last = cycle_->last_used();
+  cycle_ = std::make_unique<OperationCycle>(config.timeline, config.supply, chain, config.actuation);
+  if (last.all_finite() && last(1) != 0.0) cycle_->set_last_used(last);
+  pipeline_.set_chain(chain);
+  event("chain", {{"in_use", chain.text()}, {"sources", chain_sources_}});
 }
 
 PipelineOptions AdaptationWorker::pipeline_options() const {
@@ -117,6 +129,7 @@ PipelineOptions AdaptationWorker::pipeline_options() const {
   o.identified_reading = true;
   o.nominal = strategy_->problem().theta_nominal;
   o.theta_directions = true;  // the structure is reported (status, journal): "theta" when not converged
+  o.chain = chain_in_use(c, hello_chain_, nullptr);
   return o;
 }
 
@@ -244,6 +257,13 @@ void AdaptationWorker::refresh_status() {
   st.R_hat_tolerance = pipeline_.options().R_hat_tolerance;
   st.R_capture = last_R_capture_;
   st.power_up_R_hat = pipeline_.power_up_R_hat();
+  st.chain = cycle_->chain().options().text();
+  st.chain_sources = chain_sources_;
+  const SensorOffsetEstimate& offset = pipeline_.sensor_offset();
+  st.sensor_offset = offset.known() ? offset.offset() : std::nan("");
+  st.sensor_offset_uncertainty = offset.uncertainty();
+  st.sensor_offset_samples = offset.samples();
+  st.chain_contradiction = pipeline_.last().chain_contradiction;
   st.commands_seen = commands_seen_;
   st.budget_s = options_.budget;
   st.busy_since_ns = busy_since_ns_;
@@ -269,9 +289,11 @@ void AdaptationWorker::apply_reload(const WorkerCommand& c, std::optional<Strate
   config_spec_ = nc.strategy;
   if (!same_timeline(nc.timeline, oc.timeline) || !same_supply(nc.supply, oc.supply)) {
     const Theta last = cycle_->last_used();
-    cycle_ = std::make_unique<OperationCycle>(nc.timeline, nc.supply);
+    cycle_ = std::make_unique<OperationCycle>(nc.timeline, nc.supply, chain_in_use(nc, hello_chain_, nullptr),
+                                              nc.actuation);
     if (last.all_finite() && last(1) != 0.0) cycle_->set_last_used(last);
   }
+  use_chain(nc);
   auto* r = new ExecutorReconfig;
   r->settings = executor_settings(nc, c.options);
   if (c.options.plant == PlantKind::socket) {
@@ -592,7 +614,10 @@ void AdaptationWorker::run() {
     bool did = take_commands();
     while (shared_.to_worker.pop(&m)) {
       did = true;
-      if (m.kind == ExecutorMessage::Kind::power_up_resistance) {
+      if (m.kind == ExecutorMessage::Kind::driver_chain) {
+        hello_chain_ = m.chain;
+        use_chain(*config_);
+      } else if (m.kind == ExecutorMessage::Kind::power_up_resistance) {
         if (!have_R_hat_) {
           planned_R_hat_ = plan_R_hat_ = m.R_hat;
           pipeline_.set_R_hat(m.R_hat);

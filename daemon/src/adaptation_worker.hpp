@@ -141,6 +141,10 @@ class AdaptationWorker {
   DaemonOptions options_;
   std::optional<StrategyInstance> strategy_;  // plans the next operations
   std::optional<StrategyInstance> retired_;   // replaced at a boundary: kept until its last tell is done
+  // The measurement chain in the model: the config's model.chain, with what the attached driver's hello reports
+  // where the config does not set a value (driver_chain.hpp). Before pipeline_, whose options read it.
+  proto::HelloChain hello_chain_;
+  std::string chain_sources_;
   // The post-capture stages: the armature reading, R̂ (θ7 of the next plans: pipeline_.R_hat()) and its
   // plausibility, the metrics and the model-adequacy alarm (§11), restarted with every strategy and config change
   // (the strategy converges anew; not persisted: after a restart it warms up again).
@@ -156,6 +160,8 @@ class AdaptationWorker {
   StrategySpec spec_, config_spec_;
   std::string fingerprint_, version_;
   std::unique_ptr<OperationCycle> cycle_;
+  // The chain of `config` and the hello in the plan and the pipeline; a new OperationCycle when it changed.
+  void use_chain(const Config& config);
   int samples_;
   std::vector<std::unique_ptr<PlanSlot>> plans_;
   std::vector<PlanSlot*> free_plans_;

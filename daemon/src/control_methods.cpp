@@ -195,6 +195,14 @@ json Supervisor::status() const {
     st["reading"]["strategy_ratio"] = {{"5", number(t(5) / rd.theta5)}, {"6", number(t(6) / rd.theta6)},
                                        {"8", number(t(8) / rd.theta8)}};
   }
+  // The measurement chain in the model (docs/model.md): the config's model.chain, and what the driver's hello
+  // reported where the config sets nothing.
+  st["chain"] = {{"in_use", w.chain},
+                 {"sources", w.chain_sources},
+                 {"identified", {{"sensor_offset", number(w.sensor_offset)},
+                                 {"sensor_offset_uncertainty", number(w.sensor_offset_uncertainty)},
+                                 {"samples", w.sensor_offset_samples}}},
+                 {"contradiction", w.chain_contradiction.empty() ? json(nullptr) : json(w.chain_contradiction)}};
   st["counters"] = to_json(w.counters);
   // The deadline (docs/daemon.md): how the strategy's turns keep up with daemon.adaptation.budget.
   // A turn still running counts as long as it has run so far: a hung strategy's turn is the longest.

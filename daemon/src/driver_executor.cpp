@@ -11,6 +11,7 @@
 #include <cstring>
 
 #include "daemon_options.hpp"
+#include "driver_chain.hpp"
 #include "printable.hpp"
 #include "r2r/config/config.hpp"
 #include "unix_socket.hpp"
@@ -232,12 +233,32 @@ bool DriverExecutor::on_hello(const proto::Frame& f) {
                   config_path_.c_str(), limits_.strategy_id.c_str(), name.c_str());
     return refuse_hello(proto::FaultCode::capability, m);
   }
+  // A chain the driver reports becomes the model's where the config does not set it: a value that is not physics
+  // would shape every profile and prediction.
+  const bool reports_chain = (h.flags & proto::kReportsChain) != 0;
+  if (reports_chain) {
+    const std::string bad = check_hello_chain(h.chain, samples_);
+    if (!bad.empty()) {
+      std::snprintf(m, sizeof m, "driver '%s' reported in its hello's chain %.300s", name.c_str(), bad.c_str());
+      return refuse_hello(proto::FaultCode::implausible, m);
+    }
+  }
   hello_done_ = true;
   limits_told_ = (h.flags & proto::kReadsLimits) != 0;
   hello_flags_ = h.flags;
   shared_.driver_connected.store(true);
   report(PlantEvent::Kind::connected, 0, "driver '%s' attached (power-up R_hat %.6g ohm)", name.c_str(),
          h.power_up_R_hat);
+  {
+    // Every hello says what it knows of its chain (nothing, without the flag): a driver replaced by one that
+    // reports less does not leave the first one's chain in the model. Before the power-up R̂, which starts the
+    // first plan: that plan is made with this chain.
+    ExecutorMessage m;
+    m.kind = ExecutorMessage::Kind::driver_chain;
+    m.chain = h.chain;
+    shared_.to_worker.push(m);
+    shared_.wake_worker.signal();
+  }
   if (std::isfinite(h.power_up_R_hat) && h.power_up_R_hat > 0.0) {
     ExecutorMessage m;
     m.kind = ExecutorMessage::Kind::power_up_resistance;

@@ -133,7 +133,21 @@ std::span<const std::uint8_t> FrameWriter::hello(const Hello& m) {
   u32(m.flags);
   f64(m.power_up_R_hat);
   text(m.name);
+  if ((m.flags & kReportsChain) != 0)
+    for (double x : m.chain.v) f64(x);
   return finish();
+}
+
+const std::array<const char*, kChainFields>& HelloChain::names() {
+  static const std::array<const char*, kChainFields> n{
+      "current_sensor.gain",  "current_sensor.offset", "current_sensor.cutoff", "current_sensor.order",
+      "current_sensor.q",     "current_sensor.delay",  "driver.gain",           "driver.drop", "driver.lag"};
+  return n;
+}
+
+const std::array<const char*, kChainFields>& HelloChain::units() {
+  static const std::array<const char*, kChainFields> u{"", "A", "Hz", "", "", "samples", "", "V", "s"};
+  return u;
 }
 
 std::span<const std::uint8_t> FrameWriter::welcome(const Welcome& m) {
@@ -299,6 +313,9 @@ bool decode(std::span<const std::uint8_t> p, Hello* out) {
   out->flags = r.u32();
   out->power_up_R_hat = r.f64();
   out->name = r.text();
+  out->chain = HelloChain{};
+  if ((out->flags & kReportsChain) != 0)
+    for (double& x : out->chain.v) x = r.f64();
   return r.ok() && r.at_end();
 }
 

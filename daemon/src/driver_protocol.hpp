@@ -4,8 +4,10 @@
 // the writer is sized, so the daemon's plant thread can use them.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <string_view>
 #include <vector>
@@ -49,6 +51,7 @@ inline constexpr std::uint32_t kHasImpactSensor = 1u << 0;
 inline constexpr std::uint32_t kSensesClosed = 1u << 1;
 inline constexpr std::uint32_t kTracksFlux = 1u << 2;      // runs a flux loop: can play flux_profile frames
 inline constexpr std::uint32_t kReadsLimits = 1u << 3;     // reads the welcome's limits (WelcomeLimits)
+inline constexpr std::uint32_t kReportsChain = 1u << 4;    // the hello's name is followed by its chain (HelloChain)
 
 // Welcome flags.
 inline constexpr std::uint32_t kFluxActuation = 1u << 0;   // this r2rd sends flux_profile frames (actuation: flux)
@@ -78,11 +81,22 @@ enum class FaultCode : std::uint32_t {
 };
 const char* to_string(FaultCode c);
 
+// What a driver knows of its own measurement chain (docs/driver-protocol.md, "The driver's chain"), in this
+// order after the hello's name with kReportsChain; each NaN when not known. The names are the model.chain keys.
+inline constexpr std::size_t kChainFields = 9;
+struct HelloChain {
+  static const std::array<const char*, kChainFields>& names();  // "current_sensor.gain", ..., "driver.lag"
+  static const std::array<const char*, kChainFields>& units();  // "", "A", "Hz", "", "", "samples", "", "V", "s"
+  std::array<double, kChainFields> v{};
+  HelloChain() { v.fill(std::numeric_limits<double>::quiet_NaN()); }
+};
+
 struct Hello {
   std::uint32_t version = kVersion;
   std::uint32_t flags = 0;
   double power_up_R_hat = 0;  // Ω, the coil resistance measured at power-up; NaN if the driver cannot
   std::string_view name;      // e.g. "r2r-fake-driver 0.1.0"
+  HelloChain chain = {};      // with kReportsChain
 };
 
 // What a welcome with kWelcomeLimits carries after its name: what the driver needs for clipping, anti-windup

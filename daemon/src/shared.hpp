@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <string>
 
+#include "driver_protocol.hpp"
 #include "operation_slots.hpp"
 #include "r2r/plant/simulated_relay.hpp"
 #include "spsc_ring.hpp"
@@ -103,10 +104,11 @@ struct ExecutorReconfig {
 };
 
 struct ExecutorMessage {
-  enum class Kind : std::uint8_t { operation, power_up_resistance };
+  enum class Kind : std::uint8_t { operation, power_up_resistance, driver_chain };
   Kind kind = Kind::operation;
   OpSlot* slot = nullptr;
   double R_hat = 0;
+  proto::HelloChain chain = {};  // driver_chain: what the attached driver's hello said of its chain (NaN: not known)
 };
 
 struct Shared {

@@ -145,6 +145,11 @@ struct WorkerStatus {
   double R_hat_tolerance = 0;        // the share allowed (PipelineOptions::R_hat_tolerance)
   double R_capture = 0;              // Ω, what the last capture that could tell showed of R (NaN: none yet)
   double power_up_R_hat = 0;         // Ω, the hello's (or the simulator's) power-up R̂ of the state directory
+  std::string chain = "none";        // the measurement chain in the model (MeasurementChainOptions::text())
+  std::string chain_sources;         // where each of its values came from: "current_sensor.cutoff=driver ..."
+  double sensor_offset = 0, sensor_offset_uncertainty = 0;  // A, identified from the captures (NaN: not yet)
+  std::int64_t sensor_offset_samples = 0;
+  std::string chain_contradiction;   // the configured chain against the identified ("" when they agree)
   nlohmann::json last_error;         // the strategy's last PluginError (null: none this run)
   // The strategy's turns (tell, best, save_state, ask) this run, against daemon.adaptation.budget.
   double budget_s = 0;

@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstddef>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
@@ -64,12 +65,18 @@ struct r2r_driver {
         reconnect_ms(ms_of(c.reconnect_delay > 0 ? c.reconnect_delay : 0.2)),
         io_ms(std::max<std::int64_t>(1, ms_of(c.io_timeout > 0 ? c.io_timeout : 1.0))),
         welcome_ms(ms_of(c.welcome_timeout > 0 ? c.welcome_timeout : 60.0)),
+        reports_chain(c.struct_size >= offsetof(r2r_driver_config, chain) + sizeof c.chain && c.chain != nullptr),
         writer(c.samples),
         reader(16 * static_cast<std::size_t>(c.samples) + 4096),
         u(c.samples),
         x3(c.samples) {
     for (Spooled& s : spool) s.frame.resize(proto::kHeaderBytes + proto::kTrailerBytes + 128 + 16 * c.samples);
     error[0] = '\0';
+    if (reports_chain) {
+      const r2r_driver_chain& k = *c.chain;
+      chain.v = {k.sensor_gain, k.sensor_offset, k.sensor_cutoff, k.sensor_order, k.sensor_q,
+                 k.sensor_delay, k.driver_gain, k.driver_drop, k.driver_lag};
+    }
   }
 
   // ---- configuration
@@ -78,6 +85,8 @@ struct r2r_driver {
   double power_up_R_hat, f_s;
   std::uint32_t samples;
   std::int64_t reconnect_ms, io_ms, welcome_ms;
+  bool reports_chain;
+  proto::HelloChain chain;  // what the hello says of the driver's chain (with reports_chain)
 
   // ---- connection
   int fd = -1;
@@ -247,9 +256,10 @@ struct r2r_driver {
   int handshake() {
     proto::Hello h;
     if (hooks.hello_version != 0) h.version = hooks.hello_version;
-    h.flags = capabilities | proto::kReadsLimits;
+    h.flags = capabilities | proto::kReadsLimits | (reports_chain ? proto::kReportsChain : 0u);
     h.power_up_R_hat = power_up_R_hat;
     h.name = name;
+    h.chain = chain;
     if (!send(writer.hello(h))) return R2R_DRIVER_DISCONNECTED;
     const std::int64_t deadline = proto::monotonic_ms() + welcome_ms;
     proto::Frame f;
@@ -598,7 +608,9 @@ r2r_driver* r2r_driver_open(const r2r_driver_config* c, char* err, size_t err_si
     if (err != nullptr && err_size > 0) std::snprintf(err, err_size, "%s", m);
     return nullptr;
   };
-  if (c == nullptr || c->struct_size < sizeof(r2r_driver_config)) return say("r2r_driver_open: no config (or an older struct_size)");
+  // A config of the first layout ends before `chain` (the appended field is then not read).
+  if (c == nullptr || c->struct_size < offsetof(r2r_driver_config, chain))
+    return say("r2r_driver_open: no config (or a struct_size older than any layout)");
   if (c->socket_path == nullptr || c->socket_path[0] == '\0') return say("r2r_driver_open: socket_path is empty");
   if (!(c->f_s > 0 && std::isfinite(c->f_s))) return say("r2r_driver_open: f_s must be a positive rate in Hz");
   if (c->samples == 0 || c->samples > proto::kMaxPayload / 16)

@@ -53,6 +53,21 @@ extern "C" {
 
 typedef struct r2r_driver r2r_driver;
 
+/* What the driver knows of its own measurement chain (docs/driver-protocol.md, "The driver's chain"): a
+   datasheet or calibration value, or NaN when not known. r2rd's model uses each known value where its config
+   does not set model.chain.* itself; a value outside model.chain's ranges gets the hello refused (implausible). */
+typedef struct r2r_driver_chain {
+  double sensor_gain;    /* current sensor: reading / current, 1 */
+  double sensor_offset;  /* reading at zero current, A */
+  double sensor_cutoff;  /* anti-alias filter's f_c, Hz (0: none) */
+  double sensor_order;   /* its order: 1 or 2 */
+  double sensor_q;       /* second order: its quality factor Q */
+  double sensor_delay;   /* samples between a current and its reading, whole and fractional */
+  double driver_gain;    /* bridge: coil voltage / command, 1 */
+  double driver_drop;    /* V_d, the drop in the direction of the coil current, V */
+  double driver_lag;     /* tau_u of the output's first-order lag, s (0: none) */
+} r2r_driver_chain;
+
 typedef struct r2r_driver_config {
   uint32_t struct_size;     /* sizeof(r2r_driver_config): later versions append fields */
   const char* socket_path;  /* r2rd's driver socket (daemon.driver.socket) */
@@ -66,6 +81,8 @@ typedef struct r2r_driver_config {
   double reconnect_delay;   /* s between connection attempts (0: 0.2) */
   double io_timeout;        /* s, the longest a write to r2rd may block (0: 1.0) */
   double welcome_timeout;   /* s to wait for the welcome before reconnecting (0: 60) */
+  /* Appended (a struct_size that ends before it: NULL). */
+  const r2r_driver_chain* chain; /* what the driver knows of its chain, sent in the hello; NULL: nothing */
 } r2r_driver_config;
 
 /* What the welcome said. */

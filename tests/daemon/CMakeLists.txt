@@ -7,6 +7,7 @@ set(_r2rd_test_defs R2R_BINARY_DIR="${PROJECT_BINARY_DIR}" R2R_SOURCE_DIR="${PRO
 r2r_add_test(r2rd_protocol_test SOURCES driver_protocol_test.cpp LIBS r2rd_protocol LABELS daemon)
 r2r_add_test(r2rd_unit_test
   SOURCES state_store_test.cpp history_store_test.cpp history_integrity_test.cpp daemon_options_test.cpp
+          driver_chain_test.cpp
   LIBS r2rd_core nlohmann_json::nlohmann_json LABELS daemon)
 target_compile_definitions(r2rd_unit_test PRIVATE ${_r2rd_test_defs})
 

@@ -192,6 +192,45 @@ TEST(DriverChecks, AHelloWhosePowerUpRHatIsNotAResistanceIsRefused) {
   }
 }
 
+// The chain a driver reports in its hello (docs/driver-protocol.md, "The driver's chain"): a value that is not
+// physics is refused naming the field and the value; a plausible one becomes the model's where the config is
+// silent, and status says so.
+TEST(DriverChecks, AHellosChainIsRefusedWhenNotPhysicsAndUsedWhereTheConfigIsSilent) {
+  SocketDaemon s;
+  ASSERT_TRUE(s.ready) << s.daemon.process.err();
+  proto::Hello h{proto::kVersion, proto::kSensesClosed | proto::kReportsChain, 50.0, "chain test"};
+  h.chain.v[2] = -5.0;  // current_sensor.cutoff
+  {
+    Wire w(s.daemon.driver());
+    ASSERT_TRUE(w.send(w.writer.hello(h)));
+    proto::Welcome welcome;
+    proto::Fault fault;
+    EXPECT_FALSE(w.welcome(&welcome, &fault)) << "welcomed";
+    EXPECT_EQ(fault.code, proto::FaultCode::implausible);
+    EXPECT_NE(std::string(fault.message).find("current_sensor.cutoff = -5 Hz: must be in [0, 1e7] Hz, got -5"),
+              std::string::npos)
+        << fault.message;
+  }
+  ASSERT_TRUE(s.wait_disconnected());
+  h.chain.v[2] = 50e3;
+  h.chain.v[7] = 0.3;  // driver.drop
+  Wire w(s.daemon.driver());
+  ASSERT_TRUE(w.send(w.writer.hello(h)));
+  proto::Welcome welcome;
+  ASSERT_TRUE(w.welcome(&welcome));
+  Control c;
+  ASSERT_TRUE(c.connect(s.daemon.control()));
+  nlohmann::json chain;
+  EXPECT_TRUE(wait_until(
+      [&] {
+        chain = c.result("status")["chain"];
+        return chain["in_use"] == "current_sensor(cutoff=50000 Hz) driver(drop=0.3 V)";
+      },
+      10))
+      << chain.dump();
+  EXPECT_EQ(chain["sources"], "current_sensor.cutoff=driver driver.drop=driver");
+}
+
 TEST(DriverChecks, TheWelcomeTellsRailsAndPullInToADriverThatAsksAndKeepsTheOldLayoutOtherwise) {
   SocketDaemon s;
   ASSERT_TRUE(s.ready) << s.daemon.process.err();
