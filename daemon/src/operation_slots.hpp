@@ -51,7 +51,10 @@ struct PlanSlot {
   FixedText reason;          // why the asked θ̂ was not used ("" when it was)
   std::int64_t planned_ns = 0;
 
-  explicit PlanSlot(int samples) { planned.profile.resize(samples); }
+  explicit PlanSlot(int samples) {
+    planned.profile.resize(samples);
+    planned.u_coil.reserve(static_cast<std::size_t>(samples));  // a chain's pre-compensation: no allocation
+  }
 };
 
 struct OpSlot {
@@ -71,6 +74,7 @@ struct OpSlot {
 
   explicit OpSlot(int samples) {
     planned.profile.resize(samples);
+    planned.u_coil.reserve(static_cast<std::size_t>(samples));
     capture.i.resize(static_cast<std::size_t>(samples));
     // The ground truth is copied in on the plant thread: room for it now, not there (and for the voltage a
     // flux loop applied).
@@ -98,6 +102,7 @@ inline void copy_plan(const PlanSlot& from, OpSlot* to) {
   std::copy(a.profile.y1_hat.begin(), a.profile.y1_hat.end(), b.profile.y1_hat.begin());
   std::copy(a.profile.y2_hat.begin(), a.profile.y2_hat.end(), b.profile.y2_hat.begin());
   std::copy(a.profile.x3_ref.begin(), a.profile.x3_ref.end(), b.profile.x3_ref.begin());
+  b.u_coil.assign(a.u_coil.begin(), a.u_coil.end());  // reserved: empty (no chain's driver) or the window's
   b.profile.clipped = a.profile.clipped;
   to->crc = from.crc;
   to->reason = from.reason;

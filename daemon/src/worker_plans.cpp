@@ -65,6 +65,7 @@ std::int64_t AdaptationWorker::publish_best() {
   candidates.push_back(nominal);
   for (const Theta& c : candidates) {
     if (problem.in_bounds(c) && cycle_->controller().compute(c, &p->planned.profile).ok()) {
+      cycle_->apply_chain(&p->planned);  // the measurement chain in the model, as every plan has it
       p->kind = PlanKind::best;
       p->planned.asked = p->planned.used = c;
       p->planned.fallback = false;
@@ -96,6 +97,7 @@ void AdaptationWorker::publish_safe() {
   std::fill(pr.y2_hat.begin(), pr.y2_hat.end(), std::nan(""));
   std::fill(pr.x3_ref.begin(), pr.x3_ref.end(), std::nan(""));  // no flux reference: a voltage in either actuation
   pr.clipped = 0;
+  p->planned.u_coil.clear();  // the rated voltage as it is: the coil's voltage is the driver's (no pre-compensation)
   const Theta nominal = normalised(strategy_->problem().theta_nominal, pipeline_.R_hat());
   p->kind = PlanKind::safe;
   p->planned.asked = p->planned.used = nominal;

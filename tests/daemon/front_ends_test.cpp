@@ -53,3 +53,42 @@ TEST(FrontEnds, R2rdAndR2rSimRunWriteTheSameOperationsUnderR2rIm) {
 TEST(FrontEnds, R2rdAndR2rSimRunWriteTheSameOperationsUnderR2rDm) {
   expect_front_ends_agree("configs/r2rd-dm.yaml", "dm.yaml");
 }
+
+// The measurement chain through both front ends (docs/driver-protocol.md, "The driver's chain"): r2r-fake-driver
+// on a plant with a 0.5 V drop, a 2 mA offset and a 50 kHz filter reports them in its hello, r2rd's config
+// writes no model.chain; `r2r-sim run` has them in model.chain. The same chain in the model: the same records.
+TEST(FrontEnds, AChainReportedInTheHelloIsTheConfiguredChainOfR2rSimRun) {
+  TempDir d;
+  constexpr int kChained = 20;
+  const char* plant = "plant:\n  effects:\n    driver: {drop: 0.5}\n    current_sensor: {offset: 2.0e-3, cutoff: 50000}\n";
+  const std::string driver_config =
+      config_from(source("configs/r2rd.yaml"), d / "drv.yaml",
+                  {kPatient, {"mapping: stops ", std::string(plant) + "mapping: stops "}, {"fsync: true ", "fsync: false"}});
+  const std::string sim_config = config_from(
+      source("configs/r2rd.yaml"), d / "sim.yaml",
+      {kPatient,
+       {"mapping: stops ", std::string(plant) +
+                               "model:\n  chain:\n    driver: {drop: 0.5}\n"
+                               "    current_sensor: {offset: 2.0e-3, cutoff: 50000}\nmapping: stops "},
+       {"fsync: true ", "fsync: false"}});
+  Daemon daemon{d, driver_config};
+  daemon.start({"--plant", "socket"});
+  ASSERT_TRUE(daemon.ready()) << daemon.process.err();
+  const Finished drv = run({exe("r2r-fake-driver"), "--socket", daemon.driver().string(), "--config", driver_config,
+                            "--operations", std::to_string(kChained), "--report-chain"},
+                           d.path(), 120);
+  ASSERT_EQ(drv.code, 0) << drv.err;
+  Control c;
+  ASSERT_TRUE(c.connect(daemon.control()));
+  const json status = c.result("status");
+  EXPECT_EQ(status["chain"]["in_use"], "current_sensor(offset=0.002 A, cutoff=50000 Hz) driver(drop=0.5 V)")
+      << status["chain"].dump();
+  EXPECT_EQ(status["chain"]["sources"],
+            "current_sensor.offset=driver current_sensor.cutoff=driver driver.drop=driver");
+  daemon.process.signal(SIGTERM);
+  ASSERT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
+  const std::vector<json> h = history_on_disk(daemon.state());
+  ASSERT_EQ(h.size(), static_cast<std::size_t>(kChained));
+  const auto rows = r2r_sim_run(d, sim_config, kChained, "voltage");
+  expect_records_match(h, rows, {"J", "R_hat"});
+}

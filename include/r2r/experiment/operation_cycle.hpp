@@ -84,6 +84,9 @@ class OperationCycle {
 
   const FlatController& controller() const { return controller_; }
   const MeasurementChain& chain() const { return chain_; }
+  // The chain on a profile computed by controller() for `out` (plan() and the fallbacks do it themselves): the
+  // command pre-compensated (u_coil kept), ŷ2 sensed.
+  void apply_chain(PlannedOperation* out) const;
   Actuation actuation() const { return actuation_; }
   // The θ̂ that fallbacks use when the strategy's best() cannot be had: the last θ̂ actually played.
   const Theta& last_used() const { return last_used_; }
@@ -92,8 +95,6 @@ class OperationCycle {
  private:
   // Non-adapted components nominal, θ7 = R̂.
   static Theta normalised(const StrategyProblem& problem, Theta theta, double R_hat);
-  // The chain on a computed profile: the command pre-compensated, ŷ2 sensed.
-  void apply_chain(PlannedOperation* out) const;
 
   FlatController controller_;
   MeasurementChain chain_;
