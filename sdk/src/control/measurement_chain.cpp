@@ -84,20 +84,27 @@ void MeasurementChain::sense(std::span<double> y, bool offset) const {
   const std::size_t n = y.size();
   if (n_ > 0 && n > 0) {
     // At rest before t_0: the reading of t_0 is of no current (the filter has not seen any yet).
-    double x[2] = {0.0, 0.0};
     double previous = y[0];
     y[0] = 0.0;
-    for (std::size_t k = 1; k < n; ++k) {
-      const double u0 = previous, rise = y[k] - previous;
-      previous = y[k];
-      double next[2];
-      for (int r = 0; r < n_; ++r) {
-        double v = g0_[r] * u0 + g1_[r] * rise;
-        for (int c = 0; c < n_; ++c) v += phi_[r][c] * x[c];
-        next[r] = v;
+    if (n_ == 1) {
+      const double a = phi_[0][0], b0 = g0_[0], b1 = g1_[0];
+      double x = 0.0;
+      for (std::size_t k = 1; k < n; ++k) {
+        const double u0 = previous;
+        previous = y[k];
+        x = a * x + b0 * u0 + b1 * (previous - u0);
+        y[k] = x;
       }
-      x[0] = next[0], x[1] = next[1];
-      y[k] = x[0];
+    } else {
+      double x0 = 0.0, x1 = 0.0;
+      for (std::size_t k = 1; k < n; ++k) {
+        const double u0 = previous, rise = y[k] - previous;
+        previous = y[k];
+        const double n0 = phi_[0][0] * x0 + phi_[0][1] * x1 + g0_[0] * u0 + g1_[0] * rise;
+        const double n1 = phi_[1][0] * x0 + phi_[1][1] * x1 + g0_[1] * u0 + g1_[1] * rise;
+        x0 = n0, x1 = n1;
+        y[k] = x0;
+      }
     }
   }
   if (s.gain != 1.0)
