@@ -11,6 +11,7 @@
 #include "r2r/config/config.hpp"
 #include "r2r/control/flat_controller.hpp"
 #include "r2r/control/measurement_chain.hpp"
+#include "r2r/experiment/device_record.hpp"
 #include "r2r/experiment/device_run.hpp"
 #include "r2r/experiment/device_simulation.hpp"
 #include "r2r/experiment/operation_pipeline.hpp"
@@ -295,6 +296,43 @@ TEST(MeasurementChain, TheNextOperationsRHatIsTheCoilsThroughTheChain) {
     else
       EXPECT_GT(std::fabs(off), 0.01) << off;  // −1.4 %
   }
+}
+
+// The closed detector models the coil: with a chain in the model it is given the coil's voltage, the current
+// through the sensor's inverse and the coil's R̂. On a plant with a 0.5 V drop, a 2 mA offset and a sensor gain
+// of 1.02, with that chain configured, it misreads the armature no more often than on the plant of §2 without
+// a chain (before: every armature held closed was read open, the sweep's drop_chain cell).
+TEST(MeasurementChain, TheClosedDetectorReadsTheCoilThroughTheChain) {
+  const StrategyPlugin p = plugin("nelder_mead");
+  const auto misreads = [&](const std::string& yaml, int* closed) {
+    const ConfigLoad l = load_config_string("mapping: stops\n" + yaml);
+    EXPECT_TRUE(l.ok()) << l.message();
+    const Rho rho = montecarlo_device(l.config, 1, 3);
+    StrategySpec spec;
+    StrategyCreate made =
+        StrategyInstance::create(p, strategy_problem(l.config, spec, montecarlo_strategy_seed(1, 3)));
+    EXPECT_TRUE(made.ok());
+    DeviceRun run(l.config, rho, 1, 3, std::move(*made.instance));
+    OperationRecord r;
+    int wrong = 0;
+    *closed = 0;
+    for (int k = 0; k < 30; ++k) {
+      EXPECT_TRUE(run.step(&r).ok());
+      const OperationOutcome& out = run.last_outcome();
+      *closed += out.truth_closed ? 1 : 0;
+      wrong += (out.flags & (record_flag::kMissedClosed | record_flag::kFalseClosed)) != 0 ? 1 : 0;
+    }
+    return wrong;
+  };
+  int closed_plain = 0, closed_chain = 0;
+  const int plain = misreads("", &closed_plain);
+  const int chained = misreads(
+      "plant: {effects: {current_sensor: {gain: 1.02, offset: 2.0e-3}, driver: {drop: 0.5}}}\n"
+      "model: {chain: {current_sensor: {gain: 1.02, offset: 2.0e-3}, driver: {drop: 0.5}}}\n",
+      &closed_chain);
+  EXPECT_GT(closed_chain, 0);
+  EXPECT_LE(chained, plain) << "plain " << plain << " of " << closed_plain << " closed, chained " << chained
+                                << " of " << closed_chain;
 }
 
 TEST(MeasurementChain, BadValuesNameTheFileLineKeyValueAndRange) {

@@ -144,6 +144,7 @@ class OperationPipeline {
   void identify_reading(const CapturedOperation& op);
   void check_R_hat(const CapturedOperation& op);
   double coil_R_hat(const CapturedOperation& op) const;  // the capture's R̂ through the chain's stages
+  const CapturedOperation& coil_view(const CapturedOperation& op);  // the capture as the coil saw it
   void cross_check_R_hat(const CapturedOperation& op);
   void measure(const CapturedOperation& op);
   void judge(const CapturedOperation& op);
@@ -156,6 +157,8 @@ class OperationPipeline {
   AdequacyMonitor adequacy_;
   ReadingModel reading_;
   SensorOffsetEstimate offset_;
+  Capture coil_capture_;        // coil_view(): the capture through the chain's inverse (with a chain only)
+  CapturedOperation coil_op_;
   std::optional<MetricsReference> reference_;  // of the last truth's stops (recomputed when they change)
   double reference_z_min_ = 0.0, reference_z_max_ = 0.0;
   OperationOutcome out_;

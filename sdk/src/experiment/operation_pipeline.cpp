@@ -91,20 +91,22 @@ const OperationOutcome& OperationPipeline::process(const CapturedOperation& op, 
   // Until the reading model is known, this operation's own held-open samples identify it before the reading
   // (the first operation is read too, at the cost of one refit on the capture → profile path, once); later
   // readings use the model of the operations before (stage 7, off that path).
+  // What models the coil (the armature reading, its model, the R̂ cross-check) sees the coil's current and R̂.
+  const CapturedOperation& coil = coil_view(op);
   const bool identify_now = options_.identified_reading && op.profile_known && !reading_.known();
-  if (identify_now) identify_reading(op);
-  out_.closed = read_armature(op);
+  if (identify_now) identify_reading(coil);
+  out_.closed = read_armature(coil);
   out_.observation = observation_of(planned, capture, out_.closed, options_.timeline.f_s);
   host.tell(out_);
   check_R_hat(op);
-  cross_check_R_hat(op);
+  cross_check_R_hat(coil);
   host.plan_next(out_);
   measure(op);
   judge(op);
   verdicts(op);
   identify_chain(op);
   // The next reading's model, from this operation's held-open samples.
-  if (options_.identified_reading && op.profile_known && !identify_now) identify_reading(op);
+  if (options_.identified_reading && op.profile_known && !identify_now) identify_reading(coil);
   return out_;
 }
 
@@ -157,6 +159,22 @@ double OperationPipeline::coil_R_hat(const CapturedOperation& op) const {
   const double i_read = command.back() / R;
   const double i = (i_read - c.current_sensor.offset) / c.current_sensor.gain;
   return i > 0.0 ? coil.back() / i : R;
+}
+
+// With a sensor chain in the model, the capture as the coil saw it: the reading's static stages undone (offset
+// removed, gain divided; the filter and the delay, which move the settled tail and the slow pre-flux little, are
+// not) and R̂ the coil's (coil_R_hat), so that the closed detector's λ̂ = ∫ (u − R̂ i) dt, the reading model and
+// the R̂ cross-check, which model the coil, see a consistent u, i and R̂. Without a chain: `op` itself.
+const CapturedOperation& OperationPipeline::coil_view(const CapturedOperation& op) {
+  const ChainSensorOptions& s = options_.chain.current_sensor;
+  if (!options_.chain.active() || !op.profile_known) return op;
+  coil_capture_ = *op.capture;
+  if (s.gain != 1.0 || s.offset != 0.0)
+    for (double& x : coil_capture_.i) x = (x - s.offset) / s.gain;
+  coil_capture_.R_hat = coil_R_hat(op);
+  coil_op_ = op;
+  coil_op_.capture = &coil_capture_;
+  return coil_op_;
 }
 
 void OperationPipeline::check_R_hat(const CapturedOperation& op) {
