@@ -18,6 +18,11 @@ plant:
     # drift:
     #   steps: [{operation: 300, parameter: k_s, relative: -0.03}]
 
+model:
+  chain:                   # the bundle's sensor and driver as a datasheet gives them (docs/model.md, "The chain
+    current_sensor: {gain: 1.01, cutoff: 50000}   # in the model"): N = 200, K = 600, v_c p50 14.0 -> 6.6 %,
+    driver: {drop: 0.3}    # p90 18.3 -> 10.9 % of the uncontrolled (docs/results/chain.md); remove to compare
+
 strategy:
   id: nelder_mead          # R2R-IM; r2r_dm for R2R-DM (it sees the impact sensor's reading, not the exact v_c)
 
