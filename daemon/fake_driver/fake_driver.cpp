@@ -251,7 +251,7 @@ Result FakeDriver::run() {
   const PlantEffects& fx = config_.plant.effects;
   const r2r_driver_chain chain{fx.current_sensor.gain,
                                fx.current_sensor.offset,
-                               std::isnan(o_.hello_cutoff) ? fx.current_sensor.cutoff : o_.hello_cutoff,
+                               fx.current_sensor.cutoff,
                                1.0,
                                std::nan(""),
                                static_cast<double>(fx.current_sensor.delay),

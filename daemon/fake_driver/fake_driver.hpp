@@ -8,7 +8,6 @@
 
 #include <cstdint>
 #include <set>
-#include <limits>
 #include <string>
 #include <vector>
 
@@ -57,7 +56,6 @@ struct Options {
   std::uint32_t protocol_version = proto::kVersion;
   bool voltage_only = false;          // say no flux loop in the hello (a driver that cannot track flux)
   bool report_chain = false;          // say the plant's sensor and driver stages in the hello (a datasheet)
-  double hello_cutoff = std::numeric_limits<double>::quiet_NaN();  // with report_chain: this cutoff instead, Hz
   std::int64_t no_voltage_at = -1;    // flux actuation: send that capture without the applied voltage
 };
 

@@ -72,7 +72,6 @@ int main(int argc, char** argv) {
                      "Flux actuation: send that operation's capture without the voltage the loop applied");
   app.add_flag("--report-chain", o.report_chain,
                "Report the plant's current sensor and driver stages (plant.effects) in the hello, as a datasheet");
-  faults->add_option("--hello-cutoff", o.hello_cutoff, "With --report-chain: report this filter cutoff (Hz) instead");
   faults->add_flag("--voltage-only", o.voltage_only,
                    "Say in the hello that this driver has no flux loop (r2rd under actuation: flux refuses it)");
   app.footer("Flux actuation: the driver advertises a flux loop; under r2rd's actuation: flux it plays each "
