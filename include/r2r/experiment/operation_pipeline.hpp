@@ -15,7 +15,9 @@
 //      what the capture carries;
 //   5. the model-adequacy monitor's update (§11), for operations whose profile the strategy planned;
 //   6. the record's verdicts: the reading against the ground truth (false closed, missed), the adequacy flag;
-//   7. (identified_reading) the reading model's refit with this operation's held-open samples, for the next
+//   5b. (held check) the held-segment adequacy check (adapt/held_adequacy.hpp): the parametric model against a
+//      generic description of the held-open current, and the played θ̂ against the reading model;
+//   7. (identified_reading or held check) the reading model's refit with this operation's held-open samples, for the next
 //      reading: off the capture → profile path (it costs about a millisecond). Until the model is known, the
 //      refit runs before stage 1 instead, so that the first operation is read too.
 // The stages run in this order because each front end needs the observation as early as possible (the
@@ -28,6 +30,7 @@
 #include <string>
 
 #include "r2r/adapt/adequacy.hpp"
+#include "r2r/adapt/held_adequacy.hpp"
 #include "r2r/adapt/observation.hpp"
 #include "r2r/control/closed_detector.hpp"
 #include "r2r/experiment/metrics.hpp"
@@ -54,6 +57,9 @@ struct PipelineOptions {
   // that has not converged): r2rd, which reports the structure. Each costs a sensitivity of the profile; the
   // Monte Carlo, which keeps only the flag, leaves it off.
   bool theta_directions = false;
+  // The held-segment check (`model_unexplained`) under adequacy.held: with identified_reading always (r2rd);
+  // without it only when this is set (a Monte Carlo that asks for it: it costs the reading model's refit, ~1 ms).
+  bool held_check = false;
 };
 
 // One captured operation as a front end hands it over. The spans of the observation point into `planned` and
@@ -119,6 +125,11 @@ class OperationPipeline {
   // A new strategy or config converges anew: the adequacy monitor starts over with `options`.
   void reset_adequacy(const AdequacyOptions& options);
   const AdequacyMonitor& adequacy() const { return adequacy_; }
+  const HeldAdequacyMonitor& held_adequacy() const { return held_; }
+  // The held-segment check runs (adequacy.held, and identified_reading or held_check).
+  bool held_enabled() const {
+    return options_.adequacy.held && (options_.identified_reading || options_.held_check);
+  }
   const PipelineOptions& options() const { return options_; }
   // The plausibility factor (daemon.safety.R_hat_factor), which a reload may change.
   void set_R_hat_factor(double f) { options_.R_hat_factor = f; }
@@ -132,12 +143,15 @@ class OperationPipeline {
   void cross_check_R_hat(const CapturedOperation& op);
   void measure(const CapturedOperation& op);
   void judge(const CapturedOperation& op);
+  void judge_held(const CapturedOperation& op);
   void verdicts(const CapturedOperation& op);
 
   PipelineOptions options_;
   double R_hat_;
   double power_up_R_hat_;
   AdequacyMonitor adequacy_;
+  HeldAdequacyMonitor held_;
+  double x3_bal_open_;  // the nominal open balance flux: the held-open bound of the held check
   ReadingModel reading_;
   std::optional<MetricsReference> reference_;  // of the last truth's stops (recomputed when they change)
   double reference_z_min_ = 0.0, reference_z_max_ = 0.0;

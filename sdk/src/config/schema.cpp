@@ -34,7 +34,8 @@ Schema make_schema() {
   s.strategy = {"id", "adapted", "bounds", "initial_step", "options"};
   s.model = {"eddy", "theta10_nominal", "theta10_scale", "theta10_bounds", "theta10_step"};
   s.adequacy = {"factor", "window", "warmup", "sigma", "numerical_floor", "converging_factor", "sigma_min",
-                "sigma_max", "sigma_jump"};
+                "sigma_max", "sigma_jump", "held", "held_order", "held_factor",
+                "held_noise", "held_theta_floor", "held_spreads", "held_run"};
   return s;
 }
 
