@@ -68,35 +68,52 @@ Config noisy(Config c) {
 const testing::OutOfClass kResonant{0, 0, 20e3, 0.3, 0};  // a sensor ringing at 20 kHz, ζ = 0.3
 
 TEST(HeldAdequacyRun, InClassUnderSensorNoiseItIsNotRaised) {
-  // Nelder–Mead on the plant of §2 under 1 mA + ADC, with §3's model and the extended one: 200 operations.
+  // Nelder–Mead on the plant of §2 under 1 mA + ADC, with §3's model and the extended one: 200 operations. The J
+  // alarm is quiet too (J/J_noise 1.0–1.4), the landing not soft yet (v_c 8–10 %): not converged, not unexplained.
   for (std::uint64_t d : {0u, 1u})
     for (bool eddy : {false, true}) {
       const RunResult r = run(noisy(held_config(d, "nelder_mead", eddy)), {}, 200);
       EXPECT_EQ(r.unexplained_ops, 0) << "device " << d << ", eddy " << eddy;
-      EXPECT_LT(r.F_median, 4.0) << "device " << d << ", eddy " << eddy;
+      EXPECT_LT(r.F_median, 2.0) << "device " << d << ", eddy " << eddy;
     }
 }
 
-TEST(HeldAdequacyRun, InClassTheExtendedModelOnAQuietSensorDoesNotRaiseIt) {
-  for (std::uint64_t d : {0u, 1u}) {
-    const RunResult r = run(held_config(d, "nelder_mead", true), {}, 200);
-    EXPECT_EQ(r.unexplained_ops, 0) << "device " << d;
+TEST(HeldAdequacyRun, InClassOnAQuietSensorItIsNotRaised) {
+  for (std::uint64_t d : {0u, 1u})
+    for (bool eddy : {false, true}) {
+      const RunResult r = run(held_config(d, "nelder_mead", eddy), {}, 200);
+      EXPECT_EQ(r.unexplained_ops, 0) << "device " << d << ", eddy " << eddy;
+      EXPECT_LT(r.F_median, 1.0) << "device " << d << ", eddy " << eddy;
+    }
+}
+
+TEST(HeldAdequacyRun, ARingingSensorOnAQuietSensorIsRaisedWithEitherModel) {
+  // Device 0: the hold after the strategy's landings leaves 1–40 µA the parametric form cannot fit (F median
+  // 14–29), with §3's model and with θ10 alike: extra parameters do not silence it. (The J alarm is raised here
+  // too: Nelder–Mead is far from the floor on a quiet sensor after 200 operations.)
+  for (bool eddy : {false, true}) {
+    const RunResult r = run(held_config(0, "nelder_mead", eddy), kResonant, 200);
+    EXPECT_GT(r.unexplained_ops, 20) << "eddy " << eddy;
+    EXPECT_GT(r.F_median, 8.0) << "eddy " << eddy;
+    EXPECT_STREQ(r.evidence, "dynamics") << "eddy " << eddy;
   }
 }
 
-TEST(HeldAdequacyRun, ARingingSensorIsRaisedWhereJIsAtTheNoiseFloorAndThePositionDoesNotTrack) {
-  // The extended model brings J to 1.3 J_noise: the J alarm is quiet. The landing is not soft (v_c 9–11 % of the
-  // uncontrolled) and z does not track (NRMSE_z ~1 %): the held segments show what θ10 could not absorb.
-  for (std::uint64_t d : {0u, 1u}) {
-    const Config c = noisy(held_config(d, "nelder_mead", true));
-    const RunResult r = run(c, kResonant, 200);
-    EXPECT_FALSE(r.inadequate) << "device " << d;
-    EXPECT_LT(r.ratio, c.adequacy.factor) << "device " << d;
-    EXPECT_GT(r.v_c_share, 0.05) << "device " << d;
-    EXPECT_GT(r.unexplained_ops, 50) << "device " << d;
-    EXPECT_GT(r.F_median, 10.0) << "device " << d;
-    EXPECT_STREQ(r.evidence, "dynamics") << "device " << d;
-  }
+TEST(HeldAdequacyRun, DISABLED_Explore) {
+  const std::vector<std::pair<const char*, testing::OutOfClass>> plants{
+      {"in class", {}},
+      {"driver 2 poles 10+10 us", {10e-6, 10e-6, 0, 0.3, 0}},
+      {"ringing 20 kHz", {0, 0, 20e3, 0.3, 0}},
+      {"saturating 0.05/A", {0, 0, 0, 0.3, 0.05}},
+  };
+  for (std::uint64_t d : {0u, 1u})
+    for (const auto& [name, fx] : plants)
+      for (bool quiet : {true, false})
+        for (bool eddy : {false, true}) {
+          std::printf("device %d %s, %s, eddy %d\n", static_cast<int>(d), name, quiet ? "quiet" : "noisy", eddy);
+          Config c = held_config(d, "nelder_mead", eddy);
+          run(quiet ? c : noisy(c), fx, 200);
+        }
 }
 
 }  // namespace

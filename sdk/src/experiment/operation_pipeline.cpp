@@ -245,13 +245,28 @@ void OperationPipeline::judge_held(const CapturedOperation& op) {
       if (k + 1 >= start && l > 0.0 && l < held(6))
         gap[k + 1] = (i[k + 1] / l - held(5) / (1.0 - l / held(6)) - held(9)) / stroke;
     }
-    // At rest the reading is constant up to its model's error; a bounce moves it. The tail's mean is the rest.
-    double rest = 0.0;
+    // At rest the reading is constant up to its model's error and the sensor's noise; a bounce moves it. The
+    // tail's mean is the rest; each sample's reading is averaged over 8 (the noise), and allowed kRestGap plus
+    // three of its noise's standard deviations (from the second differences of the readings, robustly).
     const std::size_t tail = std::min<std::size_t>(32, n);
+    double rest = 0.0;
     for (std::size_t k = n - tail; k < n; ++k) rest += gap[k] / static_cast<double>(tail);
+    std::vector<double> d2;
+    for (std::size_t k = start + 1; k + 1 < n; ++k)
+      if (std::isfinite(gap[k - 1] + gap[k] + gap[k + 1])) d2.push_back(std::abs(gap[k + 1] - 2.0 * gap[k] + gap[k - 1]));
+    double spread = 0.0;
+    if (!d2.empty()) {
+      std::nth_element(d2.begin(), d2.begin() + static_cast<std::ptrdiff_t>(d2.size() / 2), d2.end());
+      spread = 1.4826 * d2[d2.size() / 2] / std::sqrt(6.0);
+    }
+    constexpr std::size_t kAverage = 8;
+    const double allowed = kRestGap + 3.0 * spread / std::sqrt(static_cast<double>(kAverage));
     std::size_t last_open = start;
-    for (std::size_t k = start; k < n; ++k)
-      if (!(std::abs(gap[k] - rest) < kRestGap)) last_open = k;
+    for (std::size_t k = start; k + kAverage <= n; ++k) {
+      double mean = 0.0;
+      for (std::size_t j = k; j < k + kAverage; ++j) mean += gap[j] / static_cast<double>(kAverage);
+      if (!(std::abs(mean - rest) < allowed)) last_open = k + kAverage;
+    }
     hold_from = static_cast<int>(last_open) + 10;
   }
   const HeldComparison c = compare_held(applied_voltage(planned, *op.capture), op.capture->i, op.capture->R_hat,
