@@ -92,9 +92,9 @@ TEST(HeldAdequacyRun, InClassOnAQuietSensorItIsNotRaised) {
 
 TEST(HeldAdequacyRun, ARingingSensorOnAQuietSensorIsRaisedWithEitherModel) {
   // Device 0: the hold after the strategy's landings leaves 1–40 µA the parametric form cannot fit (F median
-  // 14–29), with §3's model and with θ10 alike: extra parameters do not silence it. (The J alarm is raised here
+  // 14–29; device 1: never), with §3's model and with θ10 alike: extra parameters do not silence it. (The J alarm is raised here
   // too: Nelder–Mead is far from the floor on a quiet sensor after 200 operations.)
-  // Raised from operation 162 (§3) and 168 (θ10) on: it takes the strategy's later landings to excite it.
+  // Raised from operation 163 (§3) and 168 (θ10) on: it takes the strategy's later landings to excite it.
   for (bool eddy : {false, true}) {
     Config c = held_config(0, "nelder_mead", eddy);
     c.adequacy.warmup = AdequacyOptions{}.warmup;
