@@ -44,7 +44,6 @@ int main(int argc, char** argv) {
   }
   Config config = load.config;
   config.adequacy.held = true;
-  config.positions["adequacy.held"] = {};
   const int devices = std::atoi(argv[2]), operations = std::atoi(argv[3]);
   const std::string label = argc > 4 ? argv[4] : argv[1];
   const char* dir = std::getenv("R2R_BENCH_PLUGIN_DIR");

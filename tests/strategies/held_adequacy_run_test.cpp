@@ -26,8 +26,7 @@ struct RunResult {
 Config held_config(std::uint64_t device, const std::string& strategy, bool eddy) {
   Config c = test::device_config(device, Mapping::stops, strategy);
   c.model.eddy = eddy;
-  c.adequacy.held = true;
-  c.positions["adequacy.held"] = {};  // the Monte Carlo runs the check only where the config asks for it
+  c.adequacy.held = true;  // off by default
   c.adequacy.warmup = 50;             // small runs: judged from operation 51
   return c;
 }
