@@ -169,7 +169,8 @@ timeline: {t_p: 1.5e-3, T: 5.0e-3, t_f: 9.0e-3, f_s: 200000, margin: 0.3, margin
 mapping: stops
 model: {eddy: true, theta10_nominal: 5.0e-4, theta10_scale: 2.0e-3, theta10_bounds: [0, 3], theta10_step: 0.5}
 adequacy: {factor: 5, window: 30, warmup: 40, sigma: 1.0e-3, numerical_floor: 2.0e-12, converging_factor: 3,
-           sigma_min: 1.0e-4, sigma_max: 0.05, sigma_jump: 3}
+           sigma_min: 1.0e-4, sigma_max: 0.05, sigma_jump: 3, held: true, held_order: 3, held_factor: 6,
+           held_noise: 1.0e-5, held_theta_floor: 0.04, held_spreads: 2, held_run: 10}
 supply: {u_min: -24, u_max: 36}
 pull_in: {rated_voltage: 24, max_duration: 15.0e-3, driver_pulse: 5.0e-3}
 actuation: flux
@@ -232,6 +233,13 @@ TEST(ConfigKeys, EveryKeyIsReadIntoItsField) {
   EXPECT_EQ(c.adequacy.sigma_min, 1.0e-4);
   EXPECT_EQ(c.adequacy.sigma_max, 0.05);
   EXPECT_EQ(c.adequacy.sigma_jump, 3);
+  EXPECT_TRUE(c.adequacy.held);
+  EXPECT_EQ(c.adequacy.held_order, 3);
+  EXPECT_EQ(c.adequacy.held_factor, 6);
+  EXPECT_EQ(c.adequacy.held_noise, 1.0e-5);
+  EXPECT_EQ(c.adequacy.held_theta_floor, 0.04);
+  EXPECT_EQ(c.adequacy.held_spreads, 2);
+  EXPECT_EQ(c.adequacy.held_run, 10);
   EXPECT_EQ(c.supply.u_min, -24);
   EXPECT_EQ(c.supply.u_max, 36);
   EXPECT_EQ(c.pull_in.rated_voltage, 24);
@@ -425,6 +433,8 @@ INSTANTIATE_TEST_SUITE_P(
                 "must be >= sigma_min (0.02 A), got 0.01"},
         BadCase{"adequacy:\n  sigma_min: 0.02\n", 2, "adequacy.sigma_max", "must be >= sigma_min"},
         BadCase{"adequacy:\n  sigma_jump: 1\n", 2, "adequacy.sigma_jump", "must be > 1"},
+        BadCase{"adequacy:\n  held_order: 4\n", 2, "adequacy.held_order", "must be 1, 2 or 3"},
+        BadCase{"adequacy:\n  held_run: 0\n", 2, "adequacy.held_run", "at least 1 operation"},
         BadCase{"adequacy:\n  converging_factor: 1\n", 2, "adequacy.converging_factor", "must be > 1"}));
 
 INSTANTIATE_TEST_SUITE_P(
@@ -703,6 +713,12 @@ TEST(ConfigDocs, DocumentedDefaultsAreThoseOfDefaultsHpp) {
       {"adequacy.sigma_min", AdequacyOptions{}.sigma_min},
       {"adequacy.sigma_max", AdequacyOptions{}.sigma_max},
       {"adequacy.sigma_jump", AdequacyOptions{}.sigma_jump},
+      {"adequacy.held_order", static_cast<double>(AdequacyOptions{}.held_order)},
+      {"adequacy.held_factor", AdequacyOptions{}.held_factor},
+      {"adequacy.held_noise", AdequacyOptions{}.held_noise},
+      {"adequacy.held_theta_floor", AdequacyOptions{}.held_theta_floor},
+      {"adequacy.held_spreads", AdequacyOptions{}.held_spreads},
+      {"adequacy.held_run", static_cast<double>(AdequacyOptions{}.held_run)},
       {"device.z_min", nom.z_min},
       {"device.z_max", nom.z_max},
   };
