@@ -15,9 +15,3 @@ if(TARGET r2r_ceres_fit)
   target_link_libraries(r2r_ceres_model_bench PRIVATE r2r_ceres_fit r2r_warnings benchmark::benchmark
                                                       benchmark::benchmark_main)
 endif()
-
-# The held-segment check per plant (docs/results/robustness/held-check.md): an ordinary program, not a benchmark.
-add_executable(r2r_held_cells held_check_cells.cpp)
-target_link_libraries(r2r_held_cells PRIVATE r2r::r2r r2r_warnings)
-target_compile_definitions(r2r_held_cells PRIVATE R2R_BENCH_PLUGIN_DIR="${R2R_PLUGIN_OUTPUT_DIRECTORY}")
-add_dependencies(r2r_held_cells r2r_strategy_nelder_mead)

@@ -172,7 +172,6 @@ std::string check_result(const std::string& method, const json& r) {
             {"reading.trusted", kBool},
             {"reading.residual", kNumOrNull, false},
             {"reading.noise", kNumOrNull, false},
-            {"model_unexplained", kObj | kNull, false},
             {"model_inadequate.sigma", kNumOrNull, false},
             {"model_inadequate.sigma_estimated", kBool, false},
             {"model_inadequate.sigma_estimate", kNumOrNull, false},

@@ -135,16 +135,6 @@ std::string render_status(json s) {
                 : std::string("no"));
     if (mi.contains("sigma")) noise_rows(o, mi);
   }
-  if (s.contains("model_unexplained") && s["model_unexplained"].is_object()) {
-    // The held-segment check: a verdict of its own (docs/strategies.md "Model adequacy").
-    const json& mu = s["model_unexplained"];
-    row(o, "model_unexplained",
-        mu.value("active", false)
-            ? "YES since operation " + text(mu, "since") + " (" + text(mu, "evidence") + "), held-segment F " +
-                  num(mu["F"], "%.3g") + " (above " + num(mu["factor"], "%.3g") +
-                  "): a J at the floor does not mean a tracking armature"
-            : "no (held-segment F " + num(mu["F"], "%.3g") + ", raised above " + num(mu["factor"], "%.3g") + ")");
-  }
   if (s.contains("reading") && s["reading"].is_object()) {
     // The model the armature is read through: identified where it is held open, never the strategy's θ̂.
     const json& rd = s["reading"];

@@ -149,7 +149,6 @@ void AdaptationWorker::adequacy_event(const OperationOutcome& outcome) {
                              {"sigma_max", number(o.sigma_max)},
                              {"sigma_jump", o.sigma_jump}});
   }
-  held_event(outcome);
   if (!a.raised && !a.cleared) return;
   // Once per transition: the event stream and the journal (the supervisor logs every event once).
   event("model_inadequate", {{"active", a.inadequate},
@@ -161,19 +160,6 @@ void AdaptationWorker::adequacy_event(const OperationOutcome& outcome) {
                              {"sigma_estimated", a.sigma_estimated},
                              {"structure", a.structure.regressor},
                              {"correlation", number(a.structure.correlation)}});
-}
-
-// The held-segment check's transitions (`model_unexplained`): a verdict of its own, not the J alarm's.
-void AdaptationWorker::held_event(const OperationOutcome& outcome) {
-  const HeldAdequacyState& h = pipeline_.held_adequacy().state();
-  if (!h.raised && !h.cleared) return;
-  event("model_unexplained", {{"active", h.unexplained},
-                              {"operation", outcome.operation},
-                              {"evidence", h.evidence},
-                              {"F", number(h.F_median)},
-                              {"factor", pipeline_.adequacy().options().held_factor},
-                              {"deviation", {{"5", number(h.deviation[0])}, {"6", number(h.deviation[1])},
-                                             {"8", number(h.deviation[2])}}}});
 }
 
 AdaptationWorker::~AdaptationWorker() {
@@ -253,7 +239,6 @@ void AdaptationWorker::refresh_status() {
   st.alarm = state_.alarm;
   st.alarm_reason = state_.alarm_reason;
   st.adequacy = pipeline_.adequacy().state(), st.adequacy_factor = pipeline_.adequacy().options().factor;
-  st.held = pipeline_.held_adequacy().state(), st.held_enabled = pipeline_.held_enabled();
   const ReadingModel& rm = pipeline_.reading_model();
   const std::array<double, 3> spread = rm.spread();
   st.reading = {rm.known(),    rm.trusted(), rm.residual_rms(), rm.noise(), rm.theta()(5), rm.theta()(6),
@@ -534,7 +519,6 @@ json AdaptationWorker::operation_record(const OpSlot& slot, const OperationOutco
   in.strategy_error = answer.end.tell_error;
   in.alarm = state_.alarm;
   in.consecutive_failures = state_.consecutive_failures;
-  if (pipeline_.held_enabled()) in.model_unexplained = pipeline_.held_adequacy().state().unexplained;
   in.R_hat_rejected = outcome.R_hat_rejected;
   in.R_hat_capture = outcome.R_hat_capture;
   in.R_hat_disputed = outcome.R_hat_disputed;

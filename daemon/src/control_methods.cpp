@@ -175,29 +175,6 @@ json Supervisor::status() const {
                             {"sigma_reason", a.sigma_suspect ? json(a.sigma_reason) : json(nullptr)},
                             {"structure", a.inadequate ? json(a.structure.regressor) : json(nullptr)},
                             {"correlation", a.inadequate ? number(a.structure.correlation) : json(nullptr)}};
-  // The held-segment check (docs/strategies.md "Model adequacy"): a verdict of its own, which neither a J at the
-  // floor nor "not converged" silences. null where it does not run (adequacy.held off).
-  if (w.held_enabled) {
-    const HeldAdequacyState& h = w.held;
-    const AdequacyOptions& ao = s_.config->adequacy;
-    st["model_unexplained"] = {
-        {"active", h.unexplained},
-        {"since", h.unexplained ? json(h.since) : json(nullptr)},
-        {"evidence", h.unexplained ? json(h.evidence) : json(nullptr)},
-        {"F", number(h.F_median)},
-        {"factor", ao.held_factor},
-        {"F_last", number(h.last.F)},
-        {"rms_parametric", number(h.last.rms_parametric)},
-        {"rms_generic", number(h.last.rms_generic)},
-        {"samples_open", h.last.samples_open},
-        {"samples_closed", h.last.samples_closed},
-        {"deviation", {{"5", number(h.deviation[0])}, {"6", number(h.deviation[1])}, {"8", number(h.deviation[2])}}},
-        {"allowed", {{"5", number(h.allowed[0])}, {"6", number(h.allowed[1])}, {"8", number(h.allowed[2])}}},
-        {"claims_floor", h.claims_floor},
-        {"judged", h.judged}};
-  } else {
-    st["model_unexplained"] = nullptr;
-  }
   // The model the armature is read through (never the strategy's θ̂): until it is trusted, readings are not known.
   const ReadingStatus& rd = w.reading;
   st["reading"] = {{"known", rd.known},

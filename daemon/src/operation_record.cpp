@@ -70,7 +70,6 @@ json make_record(const RecordInput& in) {
   r["woke_us"] = nullptr;      // the worker sets it: capture → its wake-up (null: it was busy, not asleep)
   r["alarm"] = in.alarm;
   r["consecutive_failures"] = in.consecutive_failures;
-  r["model_unexplained"] = in.model_unexplained;
   return r;
 }
 

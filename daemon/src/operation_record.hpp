@@ -27,8 +27,6 @@ struct RecordInput {
                                      // metrics come after the next profile, so it can exceed compute_us), µs
   bool alarm = false;
   int consecutive_failures = 0;
-  // The held-segment check after this operation: true/false, or null where it does not run (adequacy.held off).
-  nlohmann::json model_unexplained = nullptr;
   bool R_hat_rejected = false;      // the capture's R̂ was implausible: the next operation keeps the previous
   double R_hat_capture = std::nan("");  // Ω, what the capture itself shows of R (NaN: it cannot tell)
   bool R_hat_disputed = false;      // the capture's R̂ disagrees with R_hat_capture (daemon.safety.R_hat_tolerance)

@@ -289,14 +289,6 @@ bool log_adequacy_event(const std::string& name, const json& data) {
                  "current no longer means a tracking armature",
                  op, number_or_nan(data, "ratio"), data.value("structure", std::string("?")),
                  number_or_nan(data, "correlation"));
-  else if (name == "model_unexplained" && !data.value("active", false))
-    spdlog::info("held segments explained again after operation {}: F = {:.3g}", op, number_or_nan(data, "F"));
-  else if (name == "model_unexplained")
-    spdlog::warn("model unexplained after operation {} ({}): the held segments' current, where the armature sits at "
-                 "a stop, is explained by a generic description F = {:.3g} times better than by the model (factor "
-                 "{:.3g}), or the played theta_hat contradicts the held-open identification; no choice of theta_hat "
-                 "changes this, so a J at the noise floor does not mean a tracking armature",
-                 op, data.value("evidence", std::string("?")), number_or_nan(data, "F"), number_or_nan(data, "factor"));
   else if (name == "noise_estimate" && data.value("suspect", false))
     spdlog::warn("noise estimate suspect after operation {}: sigma {:.3g} A from the driver's pre-flux samples is {} "
                  "(reference {:.3g} A, bounds {:.3g}..{:.3g} A); J_noise uses it within the bounds, and a raised "

@@ -15,7 +15,6 @@
 
 #include "daemon_options.hpp"
 #include "r2r/adapt/adequacy.hpp"
-#include "r2r/adapt/held_adequacy.hpp"
 #include "r2r/adapt/strategy_host.hpp"
 #include "shared.hpp"
 #include "state_store.hpp"
@@ -133,8 +132,6 @@ struct WorkerStatus {
   bool alarm = false;
   std::string alarm_reason;
   AdequacyState adequacy;            // the model-adequacy condition (§11)
-  HeldAdequacyState held;            // the held-segment check (`model_unexplained`)
-  bool held_enabled = false;         // it runs (adequacy.held)
   ReadingStatus reading;             // the armature reading's identified model
   double adequacy_factor = 0;        // its k
   int consecutive_failures = 0;

@@ -5,4 +5,4 @@ r2r_add_test(strategy_problem_test SOURCES strategy_problem_test.cpp)
 # One id rule for the loader, the config and the docs.
 r2r_add_test(strategy_id_test SOURCES strategy_id_test.cpp)
 target_compile_definitions(strategy_id_test PRIVATE R2R_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-r2r_add_test(adequacy_test SOURCES adequacy_test.cpp held_adequacy_test.cpp)
+r2r_add_test(adequacy_test SOURCES adequacy_test.cpp)

@@ -177,8 +177,7 @@ model:
     current_sensor: {gain: 1.01, offset: 2.0e-3, cutoff: 50000, order: 2, q: 0.5, delay: 1.5}
     driver: {gain: 0.98, drop: 0.3, lag: 5.0e-6}
 adequacy: {factor: 5, window: 30, warmup: 40, sigma: 1.0e-3, numerical_floor: 2.0e-12, converging_factor: 3,
-           sigma_min: 1.0e-4, sigma_max: 0.05, sigma_jump: 3, held: true, held_order: 3, held_factor: 6,
-           held_noise: 1.0e-5, held_theta_floor: 0.04, held_spreads: 2, held_run: 10}
+           sigma_min: 1.0e-4, sigma_max: 0.05, sigma_jump: 3}
 supply: {u_min: -24, u_max: 36}
 pull_in: {rated_voltage: 24, max_duration: 15.0e-3, driver_pulse: 5.0e-3}
 actuation: flux
@@ -244,13 +243,6 @@ TEST(ConfigKeys, EveryKeyIsReadIntoItsField) {
   EXPECT_EQ(c.adequacy.sigma_min, 1.0e-4);
   EXPECT_EQ(c.adequacy.sigma_max, 0.05);
   EXPECT_EQ(c.adequacy.sigma_jump, 3);
-  EXPECT_TRUE(c.adequacy.held);
-  EXPECT_EQ(c.adequacy.held_order, 3);
-  EXPECT_EQ(c.adequacy.held_factor, 6);
-  EXPECT_EQ(c.adequacy.held_noise, 1.0e-5);
-  EXPECT_EQ(c.adequacy.held_theta_floor, 0.04);
-  EXPECT_EQ(c.adequacy.held_spreads, 2);
-  EXPECT_EQ(c.adequacy.held_run, 10);
   EXPECT_EQ(c.supply.u_min, -24);
   EXPECT_EQ(c.supply.u_max, 36);
   EXPECT_EQ(c.pull_in.rated_voltage, 24);
@@ -444,8 +436,6 @@ INSTANTIATE_TEST_SUITE_P(
                 "must be >= sigma_min (0.02 A), got 0.01"},
         BadCase{"adequacy:\n  sigma_min: 0.02\n", 2, "adequacy.sigma_max", "must be >= sigma_min"},
         BadCase{"adequacy:\n  sigma_jump: 1\n", 2, "adequacy.sigma_jump", "must be > 1"},
-        BadCase{"adequacy:\n  held_order: 4\n", 2, "adequacy.held_order", "must be 1, 2 or 3"},
-        BadCase{"adequacy:\n  held_run: 0\n", 2, "adequacy.held_run", "at least 1 operation"},
         BadCase{"adequacy:\n  converging_factor: 1\n", 2, "adequacy.converging_factor", "must be > 1"}));
 
 INSTANTIATE_TEST_SUITE_P(
@@ -724,12 +714,6 @@ TEST(ConfigDocs, DocumentedDefaultsAreThoseOfDefaultsHpp) {
       {"adequacy.sigma_min", AdequacyOptions{}.sigma_min},
       {"adequacy.sigma_max", AdequacyOptions{}.sigma_max},
       {"adequacy.sigma_jump", AdequacyOptions{}.sigma_jump},
-      {"adequacy.held_order", static_cast<double>(AdequacyOptions{}.held_order)},
-      {"adequacy.held_factor", AdequacyOptions{}.held_factor},
-      {"adequacy.held_noise", AdequacyOptions{}.held_noise},
-      {"adequacy.held_theta_floor", AdequacyOptions{}.held_theta_floor},
-      {"adequacy.held_spreads", AdequacyOptions{}.held_spreads},
-      {"adequacy.held_run", static_cast<double>(AdequacyOptions{}.held_run)},
       {"device.z_min", nom.z_min},
       {"device.z_max", nom.z_max},
   };

@@ -249,34 +249,3 @@ INSTANTIATE_TEST_SUITE_P(Configs, ClosedReadingShipped,
                            return std::string(i.index == 1 ? "R2rIm" : "R2rDm") +
                                   (std::get<1>(i.param) ? "NoisySensor" : "");
                          });
-
-TEST(ClosedReading, TheHeldSegmentCheckIsAVerdictOfItsOwnInStatusAndRecords) {
-  // adequacy.held off (the default): status `model_unexplained` null, the records' field null. On: judged from
-  // the first operation with a known reading model, an object in status, a boolean in every record; on this
-  // in-class plant it is not raised.
-  {
-    TempDir d;
-    const std::vector<json> h = operate_sim(d, sim_config(d), 3);
-    ASSERT_EQ(h.size(), 3u);
-    for (const json& r : h) EXPECT_TRUE(r.contains("model_unexplained") && r["model_unexplained"].is_null()) << r.dump();
-  }
-  TempDir d;
-  Daemon daemon{d, sim_config(d, {{"mapping: stops ", "adequacy: {held: true, warmup: 3, held_run: 3}\nmapping: stops "}})};
-  daemon.start();
-  ASSERT_TRUE(daemon.ready()) << daemon.process.err();
-  Control c;
-  ASSERT_TRUE(c.connect(daemon.control()));
-  ASSERT_TRUE(c.call("operate", {{"n", 8}}, 120).contains("result"));
-  const json st = c.result("status");
-  ASSERT_TRUE(st["model_unexplained"].is_object()) << st.dump();
-  const json& mu = st["model_unexplained"];
-  EXPECT_EQ(mu["active"], false) << mu.dump();
-  EXPECT_GE(mu["judged"].get<int>(), 6) << mu.dump();
-  EXPECT_LT(number_of(mu["F"]), 1.0) << mu.dump();
-  EXPECT_TRUE(mu["since"].is_null()) << mu.dump();
-  daemon.process.signal(SIGTERM);
-  ASSERT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
-  const std::vector<json> h = history_on_disk(daemon.state());
-  ASSERT_EQ(h.size(), 8u);
-  for (const json& r : h) EXPECT_EQ(r["model_unexplained"], false) << r.dump();
-}

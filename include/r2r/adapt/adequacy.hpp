@@ -51,16 +51,6 @@ struct AdequacyOptions {
   double sigma_min = 0.0;    // A: an estimated σ is used no lower than this (a warning below it)
   double sigma_max = 0.01;   // A: ... and no higher than this (a warning above it); +inf: no ceiling
   double sigma_jump = 2.0;   // an estimate this factor above or below the reference raises the warning, > 1
-  // The held-segment check (adapt/held_adequacy.hpp, docs/strategies.md "Model adequacy"): evidence that the
-  // adapted θ̂ cannot absorb, judged where the reading model is identified from the held-open samples. Its verdict,
-  // `model_unexplained`, is separate from `model_inadequate` and from "not converged".
-  bool held = false;           // judge it (r2rd; the Monte Carlo only where its config sets it); off: experimental
-  int held_order = 2;          // order of the generic description (1..3)
-  double held_factor = 4.0;    // (r_p² − r_g²)/σ² above this: the generic one explains the held current better, > 0
-  double held_noise = 2e-5;    // A: σ of that comparison never below this (a quiet sensor's σ̂ is ~1e-5 A), > 0
-  double held_theta_floor = 0.05;  // |θ̂_j/θ_j,held − 1| for j = 5, 6, 8 above max(this, held_spreads·spread_j/θ_j)
-  double held_spreads = 3.0;       //   while J claims the noise floor: θ̂ compensates with other parameters, >= 0
-  int held_run = 20;           // operations in a row of either evidence before raised (as many without: cleared)
   // "" when usable; else one "key: message" per line (keys "factor", "window", "warmup", ...).
   std::string validate() const;
 };

@@ -56,8 +56,6 @@ class DeviceRun {
   // adequacy verdict and record flags.
   const OperationOutcome& last_outcome() const { return pipeline_.last(); }
   const ClosedDetection& last_closed() const { return pipeline_.last().closed; }
-  // Its monitors (the adequacy alarm, the held-segment check, the reading model).
-  const OperationPipeline& pipeline() const { return pipeline_; }
   StrategyInstance& strategy() { return strategy_; }
   const Rho& rho() const { return plant_.rho(); }
   double R_hat() const { return pipeline_.R_hat(); }

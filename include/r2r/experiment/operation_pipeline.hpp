@@ -15,11 +15,9 @@
 //      what the capture carries;
 //   5. the model-adequacy monitor's update (§11), for operations whose profile the strategy planned;
 //   6. the record's verdicts: the reading against the ground truth (false closed, missed), the adequacy flag;
-//   5b. (held check) the held-segment adequacy check (adapt/held_adequacy.hpp): the parametric model against a
-//      generic description of the held-open current, and the played θ̂ against the reading model;
 //   7. the chain's identification from the current alone (identify/sensor_offset.hpp): the sensor's offset from
 //      the samples before any current flowed, with its uncertainty, against the configured chain's;
-//   8. (identified_reading or held check) the reading model's refit with this operation's held-open samples, for the next
+//   8. (identified_reading) the reading model's refit with this operation's held-open samples, for the next
 //      reading: off the capture → profile path (it costs about a millisecond). Until the model is known, the
 //      refit runs before stage 1 instead, so that the first operation is read too.
 // The stages run in this order because each front end needs the observation as early as possible (the
@@ -32,7 +30,6 @@
 #include <string>
 
 #include "r2r/adapt/adequacy.hpp"
-#include "r2r/adapt/held_adequacy.hpp"
 #include "r2r/adapt/observation.hpp"
 #include "r2r/control/closed_detector.hpp"
 #include "r2r/control/measurement_chain.hpp"
@@ -63,9 +60,6 @@ struct PipelineOptions {
   bool theta_directions = false;
   // The measurement chain in the model (the plan's, OperationCycle): its sensor stages enter the directions.
   MeasurementChainOptions chain;
-  // The held-segment check (`model_unexplained`) under adequacy.held: with identified_reading always (r2rd);
-  // without it only when this is set (a Monte Carlo that asks for it: it costs the reading model's refit, ~1 ms).
-  bool held_check = false;
 };
 
 // One captured operation as a front end hands it over. The spans of the observation point into `planned` and
@@ -136,11 +130,6 @@ class OperationPipeline {
   // A new strategy or config converges anew: the adequacy monitor starts over with `options`.
   void reset_adequacy(const AdequacyOptions& options);
   const AdequacyMonitor& adequacy() const { return adequacy_; }
-  const HeldAdequacyMonitor& held_adequacy() const { return held_; }
-  // The held-segment check runs (adequacy.held, and identified_reading or held_check).
-  bool held_enabled() const {
-    return options_.adequacy.held && (options_.identified_reading || options_.held_check);
-  }
   const PipelineOptions& options() const { return options_; }
   // The plausibility factor (daemon.safety.R_hat_factor), which a reload may change.
   void set_R_hat_factor(double f) { options_.R_hat_factor = f; }
@@ -159,7 +148,6 @@ class OperationPipeline {
   void cross_check_R_hat(const CapturedOperation& op);
   void measure(const CapturedOperation& op);
   void judge(const CapturedOperation& op);
-  void judge_held(const CapturedOperation& op);
   void verdicts(const CapturedOperation& op);
   void identify_chain(const CapturedOperation& op);
 
@@ -167,8 +155,6 @@ class OperationPipeline {
   double R_hat_;
   double power_up_R_hat_;
   AdequacyMonitor adequacy_;
-  HeldAdequacyMonitor held_;
-  double x3_bal_open_;  // the nominal open balance flux: the held-open bound of the held check
   ReadingModel reading_;
   SensorOffsetEstimate offset_;
   Capture coil_capture_;        // coil_view(): the capture through the chain's inverse (with a chain only)

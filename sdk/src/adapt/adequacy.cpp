@@ -80,18 +80,6 @@ std::string AdequacyOptions::validate() const {
     add("sigma_max", "must be >= sigma_min (" + num(sigma_min) + " A), got " + num(sigma_max));
   if (!(std::isfinite(sigma_jump) && sigma_jump > 1.0))
     add("sigma_jump", "must be > 1 (an estimate this factor from the reference is suspect), got " + num(sigma_jump));
-  if (held_order < 1 || held_order > 3)
-    add("held_order", "must be 1, 2 or 3 (the generic description's order), got " + std::to_string(held_order));
-  if (!(std::isfinite(held_factor) && held_factor > 0.0))
-    add("held_factor", "must be > 0 (the generic description's gain over the parametric one, in sigma^2), got " +
-                           num(held_factor));
-  if (!(std::isfinite(held_noise) && held_noise > 0.0))
-    add("held_noise", "must be > 0 A (the lowest sigma of the held-segment comparison), got " + num(held_noise));
-  if (!(held_theta_floor > 0.0))
-    add("held_theta_floor", "must be > 0 (relative; .inf: no consistency check), got " + num(held_theta_floor));
-  if (!(std::isfinite(held_spreads) && held_spreads >= 0.0))
-    add("held_spreads", "must be >= 0 (spreads of the held-open estimates), got " + num(held_spreads));
-  if (held_run < 1) add("held_run", "must be at least 1 operation, got " + std::to_string(held_run));
   return out;
 }
 

@@ -199,13 +199,6 @@ void read_adequacy(const MapReader& top, AdequacyOptions* a) {
   r.read("sigma_min", &a->sigma_min);
   r.read("sigma_max", &a->sigma_max);
   r.read("sigma_jump", &a->sigma_jump);
-  r.read("held", &a->held);
-  r.read("held_order", &a->held_order);
-  r.read("held_factor", &a->held_factor);
-  r.read("held_noise", &a->held_noise);
-  r.read("held_theta_floor", &a->held_theta_floor);
-  r.read("held_spreads", &a->held_spreads);
-  r.read("held_run", &a->held_run);
 }
 
 void read_limits(const MapReader& top, SupplyLimits* s, PullIn* p) {

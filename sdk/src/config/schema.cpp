@@ -37,8 +37,7 @@ Schema make_schema() {
   s.chain_sensor = {"gain", "offset", "cutoff", "order", "q", "delay"};
   s.chain_driver = {"gain", "drop", "lag"};
   s.adequacy = {"factor", "window", "warmup", "sigma", "numerical_floor", "converging_factor", "sigma_min",
-                "sigma_max", "sigma_jump", "held", "held_order", "held_factor",
-                "held_noise", "held_theta_floor", "held_spreads", "held_run"};
+                "sigma_max", "sigma_jump"};
   return s;
 }
 

@@ -22,9 +22,6 @@ PipelineOptions pipeline_options(const Config& config) {
   // `reading: identified`: r2rd's reading (the model identified from the held-open segments, never the
   // strategy's θ̂), at the cost of one refit of that model per operation (docs/performance.md).
   o.identified_reading = config.reading == ReadingSource::identified;
-  // The held-segment check (adequacy.held, off by default) costs the reading model's refit (~1 ms an operation)
-  // where the reading does not.
-  o.held_check = config.adequacy.held;
   o.nominal = strategy_problem(config, config.strategy, 0).theta_nominal;
   o.chain = config.chain;
   return o;

@@ -13,9 +13,6 @@ namespace r2r {
 
 namespace {
 
-// A held-closed armature's gap reading moves by less than this share of the stroke (a bounce moves it more).
-constexpr double kRestGap = 0.005;
-
 int preflux_samples(const Timeline& tl) { return static_cast<int>(std::lround(tl.t_p * tl.f_s)); }
 
 // The voltage the coil was given: the flux loop's (Capture::u) under flux actuation, else the flat model's
@@ -70,8 +67,6 @@ OperationPipeline::OperationPipeline(const PipelineOptions& options, double R_ha
       R_hat_(R_hat),
       power_up_R_hat_(power_up_R_hat),
       adequacy_(options.adequacy, options.timeline.f_s, preflux_samples(options.timeline)),
-      held_(options.adequacy),
-      x3_bal_open_(open_balance_flux(options.nominal)),
       reading_(options.nominal) {
   set_chain(options.chain);
 }
@@ -87,7 +82,6 @@ void OperationPipeline::set_chain(const MeasurementChainOptions& chain) {
 void OperationPipeline::reset_adequacy(const AdequacyOptions& options) {
   options_.adequacy = options;
   adequacy_ = AdequacyMonitor(options, options_.timeline.f_s, preflux_samples(options_.timeline));
-  held_ = HeldAdequacyMonitor(options);
 }
 
 const OperationOutcome& OperationPipeline::process(const CapturedOperation& op, PipelineHost& host) {
@@ -111,8 +105,8 @@ const OperationOutcome& OperationPipeline::process(const CapturedOperation& op, 
   judge(op);
   verdicts(op);
   identify_chain(op);
-  // The next reading's model, from this operation's held-open samples (also the held check's).
-  if ((options_.identified_reading || held_enabled()) && op.profile_known && !identify_now) identify_reading(coil);
+  // The next reading's model, from this operation's held-open samples.
+  if (options_.identified_reading && op.profile_known && !identify_now) identify_reading(coil);
   return out_;
 }
 
@@ -265,69 +259,6 @@ void OperationPipeline::judge(const CapturedOperation& op) {
     directions = [this, &tl, &planned] { return model_directions(tl, planned.used, options_.chain); };
   adequacy_.observe(planned.operation, out_.metrics.J, op.capture->i, planned.profile.y2_hat,
                     applied_voltage(planned, *op.capture), planned.used(7), planned.used(Theta::kEddy), directions);
-  if (held_enabled()) judge_held(op);
-}
-
-// The held-segment check: this operation's held-open current against the parametric form (θ6 and V_d of the
-// reading model of the operations before) and the generic description; the played θ̂ against that model.
-void OperationPipeline::judge_held(const CapturedOperation& op) {
-  if (!reading_.known()) return;
-  const PlannedOperation& planned = *op.planned;
-  const Theta& held = reading_.theta();
-  HeldDescriptionOptions ho;
-  ho.order = options_.adequacy.held_order;
-  // An armature read closed sits at its closed stop from its last bounce on: 10 samples after the last one
-  // (from the landing's reference instant) whose gap through the reading model is more than
-  // kRestGap of the stroke from the tail's, to the end of the window. There the hold's flux ramp excites
-  // what lies between the voltage and the reading.
-  const Timeline& tl = options_.timeline;
-  int hold_from = -1;
-  if (out_.closed.known && out_.closed.closed) {
-    const std::span<const double> u = applied_voltage(planned, *op.capture);
-    const std::vector<double>& i = op.capture->i;
-    const std::size_t n = std::min(u.size(), i.size());
-    const auto start = static_cast<std::size_t>(std::lround(tl.t_ref() * tl.f_s));
-    const double R = op.capture->R_hat, stroke = held(8) - held(9);
-    // The gap through the reading model at each sample from the landing's reference instant on.
-    std::vector<double> gap(n, std::nan(""));
-    double lambda = 0.0;
-    for (std::size_t k = 0; k + 1 < n; ++k) {
-      lambda += (u[k] - R * 0.5 * (i[k] + i[k + 1])) * (1.0 / tl.f_s);
-      const double l = lambda - reading_.drop() * static_cast<double>(k + 1) / tl.f_s;
-      if (k + 1 >= start && l > 0.0 && l < held(6))
-        gap[k + 1] = (i[k + 1] / l - held(5) / (1.0 - l / held(6)) - held(9)) / stroke;
-    }
-    // At rest the reading is constant up to its model's error and the sensor's noise; a bounce moves it. The
-    // tail's mean is the rest; each sample's reading is averaged over 8 (the noise), and allowed kRestGap plus
-    // three of its noise's standard deviations (from the second differences of the readings, robustly).
-    const std::size_t tail = std::min<std::size_t>(32, n);
-    double rest = 0.0;
-    for (std::size_t k = n - tail; k < n; ++k) rest += gap[k] / static_cast<double>(tail);
-    std::vector<double> d2;
-    for (std::size_t k = start + 1; k + 1 < n; ++k)
-      if (std::isfinite(gap[k - 1] + gap[k] + gap[k + 1])) d2.push_back(std::abs(gap[k + 1] - 2.0 * gap[k] + gap[k - 1]));
-    double spread = 0.0;
-    if (!d2.empty()) {
-      std::nth_element(d2.begin(), d2.begin() + static_cast<std::ptrdiff_t>(d2.size() / 2), d2.end());
-      spread = 1.4826 * d2[d2.size() / 2] / std::sqrt(6.0);
-    }
-    constexpr std::size_t kAverage = 8;
-    const double allowed = kRestGap + 3.0 * spread / std::sqrt(static_cast<double>(kAverage));
-    std::size_t last_open = start;
-    for (std::size_t k = start; k + kAverage <= n; ++k) {
-      double mean = 0.0;
-      for (std::size_t j = k; j < k + kAverage; ++j) mean += gap[j] / static_cast<double>(kAverage);
-      if (!(std::abs(mean - rest) < allowed)) last_open = k + kAverage;
-    }
-    hold_from = static_cast<int>(last_open) + 10;
-  }
-  const HeldComparison c = compare_held(applied_voltage(planned, *op.capture), op.capture->i, op.capture->R_hat,
-                                        tl.f_s, x3_bal_open_, held(6), reading_.drop(), options_.adequacy.held_noise,
-                                        hold_from, ho);
-  const AdequacyState& a = adequacy_.state();
-  const bool claims_floor = std::isfinite(a.ratio) && a.ratio <= options_.adequacy.factor && !a.converging &&
-                            !a.inadequate;
-  held_.observe(planned.operation, c, planned.used, {held(5), held(6), held(8)}, reading_.spread(), claims_floor);
 }
 
 // What the current alone shows of the chain: the offset from the samples before any current flowed (a capture
