@@ -1,7 +1,9 @@
 # Combinations of the realistic bundle's effects (case study §11), two at a time, for R2R-IM with the extended
 # model (`ceres` + θ10) against R2R-DM with the §11.6 impact sensor: which interaction costs what. Each effect
 # alone, then every pair of {eddy ε = 0.03, gap curvature κ = 0.02, 1 mA noise + 12-bit ADC, the §11.3 temperature
-# path, the bundle's chain stages (sensor gain 1.01, 50 kHz filter, 0.3 V drop)}, at the bundle's magnitudes.
+# path, the bundle's chain stages (sensor gain 1.01, 50 kHz filter, 0.3 V drop)}, at the bundle's magnitudes;
+# the cells with the chain once more with the chain in the model (`model.chain`, the datasheet case; ceres' own
+# model plant does not take the chain, so only Nelder-Mead's and R2R-DM's profiles use it).
 #   build/bin/r2r-sim robustness --config configs/robustness-pairs.yaml --out OUT
 # Results: docs/results/robustness/pairs. Keys: docs/config.md ("robustness"); the design: docs/robustness.md.
 
@@ -41,6 +43,11 @@ robustness:
     - {name: noise_temp, title: "1 mA + 12-bit ADC + temperature path", read: [30], set: {plant: {sensor: {current_sigma: 1.0e-3, adc: true, adc_bits: 12, adc_range: 1.0}, effects: {drift: {temperature: [[1, 0], [200, 40], [400, 40], [600, 0]]}}}}}
     - {name: noise_chain, title: "1 mA + 12-bit ADC + the bundle's chain (gain 1.01, 50 kHz, 0.3 V drop)", read: [30], set: {plant: {sensor: {current_sigma: 1.0e-3, adc: true, adc_bits: 12, adc_range: 1.0}, effects: {current_sensor: {gain: 1.01, cutoff: 50000}, driver: {drop: 0.3}}}}}
     - {name: temp_chain, title: "temperature path + the bundle's chain (gain 1.01, 50 kHz, 0.3 V drop)", read: [30], set: {plant: {effects: {drift: {temperature: [[1, 0], [200, 40], [400, 40], [600, 0]]}, current_sensor: {gain: 1.01, cutoff: 50000}, driver: {drop: 0.3}}}}}
+    - {name: chain_modelled, title: "the bundle's chain (gain 1.01, 50 kHz, 0.3 V drop), the chain in the model", read: [30], set: {model: {chain: {current_sensor: {gain: 1.01, cutoff: 50000}, driver: {drop: 0.3}}}, plant: {effects: {current_sensor: {gain: 1.01, cutoff: 50000}, driver: {drop: 0.3}}}}}
+    - {name: eddy_chain_modelled, title: "eddy 0.03 + the bundle's chain (gain 1.01, 50 kHz, 0.3 V drop), the chain in the model", read: [30], set: {model: {chain: {current_sensor: {gain: 1.01, cutoff: 50000}, driver: {drop: 0.3}}}, plant: {effects: {eddy: {epsilon: 0.03}, current_sensor: {gain: 1.01, cutoff: 50000}, driver: {drop: 0.3}}}}}
+    - {name: gap_chain_modelled, title: "curvature 0.02 + the bundle's chain (gain 1.01, 50 kHz, 0.3 V drop), the chain in the model", read: [30], set: {model: {chain: {current_sensor: {gain: 1.01, cutoff: 50000}, driver: {drop: 0.3}}}, plant: {effects: {gap: {kappa: 0.02}, current_sensor: {gain: 1.01, cutoff: 50000}, driver: {drop: 0.3}}}}}
+    - {name: noise_chain_modelled, title: "1 mA + 12-bit ADC + the bundle's chain (gain 1.01, 50 kHz, 0.3 V drop), the chain in the model", read: [30], set: {model: {chain: {current_sensor: {gain: 1.01, cutoff: 50000}, driver: {drop: 0.3}}}, plant: {sensor: {current_sigma: 1.0e-3, adc: true, adc_bits: 12, adc_range: 1.0}, effects: {current_sensor: {gain: 1.01, cutoff: 50000}, driver: {drop: 0.3}}}}}
+    - {name: temp_chain_modelled, title: "temperature path + the bundle's chain (gain 1.01, 50 kHz, 0.3 V drop), the chain in the model", read: [30], set: {model: {chain: {current_sensor: {gain: 1.01, cutoff: 50000}, driver: {drop: 0.3}}}, plant: {effects: {drift: {temperature: [[1, 0], [200, 40], [400, 40], [600, 0]]}, current_sensor: {gain: 1.01, cutoff: 50000}, driver: {drop: 0.3}}}}}
 
   strategies:
     - label: ceres         # R2R-IM with θ10 (model.eddy above)
