@@ -30,51 +30,42 @@ constexpr double kMaxAlpha = 1e-2;        // α, 1/K
 constexpr double kMinDeltaT = -100.0, kMaxDeltaT = 200.0;  // ΔT, K
 constexpr double kMaxRelativeStep = 0.5;  // |relative| of a step change, 1
 
-// Adds "must be in [lo, hi]<unit>, got v" unless lo <= v <= hi (and finite).
-bool in_interval(Problems* p, const std::string& key, double v, double lo, double hi, const char* unit) {
-  if (!p->finite(key, v)) return false;
-  if (lo <= v && v <= hi) return true;
-  p->add(key, "must be in [" + format_number(lo) + ", " + format_number(hi) + "]" + config_detail::with_unit(unit) +
-                  ", got " + format_number(v));
-  return false;
-}
-
 }  // namespace
 
 std::string DriverOptions::validate() const {
   Problems p;
-  in_interval(&p, "gain", gain, kMinGain, kMaxGain, "");
-  in_interval(&p, "drop", drop, 0.0, kMaxDrop, "V");
-  in_interval(&p, "lag", lag, 0.0, kMaxLag, "s");
+  p.in_interval("gain", gain, kMinGain, kMaxGain, "");
+  p.in_interval("drop", drop, 0.0, kMaxDrop, "V");
+  p.in_interval("lag", lag, 0.0, kMaxLag, "s");
   return p.str();
 }
 
 std::string DynamicsOptions::validate() const {
   Problems p;
-  in_interval(&p, "eddy.epsilon", eddy_epsilon, 0.0, kMaxEpsilon, "");
-  in_interval(&p, "gap.kappa", gap_kappa, 0.0, kMaxKappa, "");
+  p.in_interval("eddy.epsilon", eddy_epsilon, 0.0, kMaxEpsilon, "");
+  p.in_interval("gap.kappa", gap_kappa, 0.0, kMaxKappa, "");
   return p.str();
 }
 
 std::string CurrentSensorOptions::validate() const {
   Problems p;
-  in_interval(&p, "gain", gain, kMinGain, kMaxGain, "");
-  in_interval(&p, "offset", offset, -kMaxOffset, kMaxOffset, "A");
-  in_interval(&p, "cutoff", cutoff, 0.0, kMaxCutoff, "Hz");
+  p.in_interval("gain", gain, kMinGain, kMaxGain, "");
+  p.in_interval("offset", offset, -kMaxOffset, kMaxOffset, "A");
+  p.in_interval("cutoff", cutoff, 0.0, kMaxCutoff, "Hz");
   p.in_range("delay", delay, 0, kMaxDelay);
   return p.str();
 }
 
 std::string ImpactSensorOptions::validate() const {
   Problems p;
-  in_interval(&p, "sigma_r", sigma_r, 0.0, kMaxSigmaR, "");
-  in_interval(&p, "sigma_f", sigma_f, 0.0, kMaxSigmaF, "m/s");
+  p.in_interval("sigma_r", sigma_r, 0.0, kMaxSigmaR, "");
+  p.in_interval("sigma_f", sigma_f, 0.0, kMaxSigmaF, "m/s");
   return p.str();
 }
 
 std::string DriftOptions::validate() const {
   Problems p;
-  in_interval(&p, "alpha_cu", alpha_cu, 0.0, kMaxAlpha, "1/K");
+  p.in_interval("alpha_cu", alpha_cu, 0.0, kMaxAlpha, "1/K");
   for (std::size_t j = 0; j < temperature.size(); ++j) {
     const std::string key = "temperature[" + std::to_string(j) + "]";
     const TemperaturePoint& t = temperature[j];
@@ -83,7 +74,7 @@ std::string DriftOptions::validate() const {
     else if (j > 0 && t.operation <= temperature[j - 1].operation)
       p.add(key, "operations must increase: " + std::to_string(t.operation) + " after " +
                      std::to_string(temperature[j - 1].operation));
-    in_interval(&p, key, t.delta_T, kMinDeltaT, kMaxDeltaT, "K");
+    p.in_interval(key, t.delta_T, kMinDeltaT, kMaxDeltaT, "K");
     if (std::isfinite(alpha_cu) && std::isfinite(t.delta_T) && !(1.0 + alpha_cu * t.delta_T > 0.0))
       p.add(key, "1 + alpha_cu * delta_T must be > 0 (a positive resistance), got " +
                      format_number(1.0 + alpha_cu * t.delta_T));
@@ -94,7 +85,7 @@ std::string DriftOptions::validate() const {
     if (s.operation < 1) p.add(key + ".operation", "must be >= 1, got " + std::to_string(s.operation));
     if (s.component < 0 || s.component >= Rho::kDrawn)
       p.add(key + ".parameter", "must be a component of rho (m, k_s, z_s, c, k_g, R_g0, R_c0, lambda_sat, R)");
-    if (in_interval(&p, key + ".relative", s.relative, -kMaxRelativeStep, kMaxRelativeStep, "") && s.relative == 0.0)
+    if (p.in_interval(key + ".relative", s.relative, -kMaxRelativeStep, kMaxRelativeStep, "") && s.relative == 0.0)
       p.add(key + ".relative", "must not be 0 (a step that changes nothing)");
   }
   return p.str();

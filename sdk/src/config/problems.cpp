@@ -82,4 +82,12 @@ bool Problems::in_range(std::string_view key, long long value, long long lo, lon
   return false;
 }
 
+bool Problems::in_interval(std::string_view key, double value, double lo, double hi, std::string_view unit) {
+  if (!finite(key, value)) return false;
+  if (lo <= value && value <= hi) return true;
+  add(key, "must be in [" + format_number(lo) + ", " + format_number(hi) + "]" + with_unit(unit) + ", got " +
+               format_number(value));
+  return false;
+}
+
 }  // namespace r2r::config_detail

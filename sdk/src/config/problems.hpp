@@ -22,6 +22,8 @@ class Problems {
   bool positive(std::string_view key, double value, std::string_view unit);       // finite and > 0
   bool non_negative(std::string_view key, double value, std::string_view unit);   // finite and >= 0
   bool in_range(std::string_view key, long long value, long long lo, long long hi);  // lo <= value <= hi
+  // finite and lo <= value <= hi: "must be in [lo, hi]<unit>, got v"
+  bool in_interval(std::string_view key, double value, double lo, double hi, std::string_view unit);
 
   bool empty() const { return text_.empty(); }
   const std::string& str() const { return text_; }
