@@ -198,10 +198,9 @@ std::array<double, 3> ReadingModel::spread() const {
 ClosedDetection ReadingModel::read(std::span<const double> u, std::span<const double> i, double R_hat, double f_s,
                                    const ClosedDetectorOptions& options) const {
   if (!trusted()) return {};
-  // The coil received the command less the identified drop, over the whole operation as in identify(): without
-  // it λ̂ gains V_d·t (0.5 V over 8 ms: a fifth of the hold flux), which drives the relation of §3 into
-  // saturation and reads an armature that never closed as closed (the robustness sweep's drop cell).
-  // The coil's R as in identify(): R̂ formed with the command holds the drop at the hold current.
+  // A searched drop (max_drop > 0) is applied as identify() fitted it: the coil received the command less V_d,
+  // and R̂, formed with the command, holds the drop at the hold current. A drop fitted and not applied here read
+  // unclosed armatures as closed (λ̂ driven into saturation: the robustness sweep's drop cell).
   std::span<const double> coil = u;
   double R = R_hat;
   if (drop_ != 0.0) {
