@@ -112,7 +112,11 @@ void AdaptationWorker::use_chain(const Config& config) {
   cycle_ = std::make_unique<OperationCycle>(config.timeline, config.supply, chain, config.actuation);
   if (last.all_finite() && last(1) != 0.0) cycle_->set_last_used(last);
   pipeline_.set_chain(chain);
-  event("chain", {{"in_use", chain.text()}, {"sources", chain_sources_}});
+  // A strategy that predicts the current itself (ceres) reads it through its problem's sensor, which the config
+  // made: a sensor only the driver's hello reports reaches the plans and the pipeline, not that strategy.
+  MeasurementChainOptions told;
+  told.current_sensor = strategy_->problem().sensor;
+  event("chain", {{"in_use", chain.text()}, {"sources", chain_sources_}, {"strategy_sensor", told.text()}});
 }
 
 PipelineOptions AdaptationWorker::pipeline_options() const {

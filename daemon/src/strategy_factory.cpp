@@ -33,6 +33,9 @@ std::string problem_fingerprint(const StrategyProblem& p) {
                    p.timeline.margin_ramp};
   j["supply"] = {p.supply.u_min, p.supply.u_max};
   j["stops"] = {p.z_min, p.z_max};
+  // The sensor only when the model has one: states saved before it was part of the problem keep their fingerprint.
+  if (p.sensor.active())
+    j["sensor"] = {p.sensor.gain, p.sensor.offset, p.sensor.cutoff, p.sensor.order, p.sensor.q, p.sensor.delay};
   const std::string text = j.dump();
   char hex[9];
   std::snprintf(hex, sizeof hex, "%08x", crc32_of(text.data(), text.size()));

@@ -100,6 +100,12 @@ FitModel fit_model(const r2r::sdk::Problem& p, const AdaptedSpace& space) {
   m.timeline = r2r::Timeline{g.t_p, g.T, g.t_f, g.f_s, g.margin, g.margin_ramp};
   m.z_min = g.z_min;
   m.z_max = g.z_max;
+  if (p.sensor.active()) {
+    r2r::MeasurementChainOptions chain;
+    chain.current_sensor = {p.sensor.gain, p.sensor.offset, p.sensor.cutoff, p.sensor.order, p.sensor.q,
+                            p.sensor.delay};
+    m.sensor.emplace(chain, m.timeline, r2r::SupplyLimits{g.u_min, g.u_max});
+  }
   for (int j = 1; j <= r2r::Theta::kSize; ++j) {
     m.theta_nominal(j) = p.theta_nominal[static_cast<std::size_t>(j - 1)];
     m.scale(j) = p.scale(j);

@@ -156,7 +156,19 @@ bool model_current(const FitModel& model, const std::vector<double>& x, const Fi
   for (double v : i)
     if (!std::isfinite(v)) return false;
   i_out->assign(i.begin(), i.end());
+  if (model.sensor)
+    model.sensor->sense(*i_out, true, current_jumps(data, theta(Theta::kEddy), static_cast<int>(i.size())));
   return true;
+}
+
+std::vector<double> current_jumps(const FitData& data, double theta10, int samples, bool d_theta10) {
+  if (theta10 == 0.0) return {};
+  const double one_plus_eps = 1.0 + theta10 * data.R;
+  const double factor = d_theta10 ? 1.0 / (one_plus_eps * one_plus_eps) : theta10 / one_plus_eps;
+  std::vector<double> jumps(static_cast<std::size_t>(samples));
+  for (std::size_t k = 0; k < jumps.size() && k < data.u.size(); ++k)
+    jumps[k] = factor * (data.u[k] - (k > 0 ? data.u[k - 1] : 0.0));
+  return jumps;
 }
 
 namespace {

@@ -17,9 +17,11 @@
 
 #include <chrono>
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "r2r/control/measurement_chain.hpp"
 #include "r2r/control/timeline.hpp"
 #include "r2r/model/theta.hpp"
 
@@ -61,6 +63,9 @@ struct FitModel {
   Theta scale;                       // θ_j = scale_j x_j on the free components: θ_nom,j; θ10: theta10_scale
   std::vector<int> free;             // 1-based θ indices of x, sorted
   std::vector<double> lower, upper;  // bounds on x, one per free component
+  // The current sensor between the coil and the samples (the problem's, ABI 1.2): the model's current is
+  // compared with the data as it would read it. None: the coil current itself.
+  std::optional<MeasurementChain> sensor;
 };
 
 // A fit the iteration budget (or the deadline) ended before its last stage: where its continuation stands, so
@@ -103,9 +108,16 @@ struct FitLimits {
 // θ of a point x: nominal everywhere, θ_nom·x on the free components, θ7 = R.
 Theta theta_of_fit(const FitModel& model, const std::vector<double>& x, double R);
 
-// The noise-free current of the model at x under data.u (N samples), with data.R; false if x is not a device.
+// The noise-free current of the model at x under data.u (N samples), with data.R, as model.sensor reads it;
+// false if x is not a device.
 bool model_current(const FitModel& model, const std::vector<double>& x, const FitData& data, int substeps,
                    std::vector<double>* i_out);
+
+// Where the model's current steps with the held voltage at t_k, i(t_k⁺) − i(t_k⁻) for the first `samples` samples
+// (the eddy loop's θ10 Δu_k/(1 + ε), ε = θ10 R, §11.1; Δu_0 from no voltage), or with `d_theta10` its derivative
+// with respect to θ10, Δu_k/(1 + ε)². What the sensor's filter needs (MeasurementChain::sense); empty when θ10
+// is 0.
+std::vector<double> current_jumps(const FitData& data, double theta10, int samples, bool d_theta10 = false);
 
 // Fits x to every operation of `window`, starting from `start` (clamped into the bounds). Deterministic: the same
 // inputs give the same bits (one thread, no randomness).

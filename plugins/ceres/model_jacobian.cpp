@@ -272,10 +272,30 @@ bool model_jacobian(const FitModel& model, const std::vector<double>& x, const F
   if (!rho_of(theta_of_fit(model, x, data.R), model.z_min, model.z_max).validate().empty()) return false;
   // One instantiation per width: the dual numbers carry exactly p derivatives for the usual fits (8: θ1..θ6 and
   // the stops; 9: with θ10), at most 10.
-  if (n <= 8) return jacobian_with<8>(model, x, data, samples, substeps, jacobian, current);
-  if (n == 9) return jacobian_with<9>(model, x, data, samples, substeps, jacobian, current);
-  if (n == 10) return jacobian_with<10>(model, x, data, samples, substeps, jacobian, current);
-  return false;
+  bool ok = false;
+  if (n <= 8) ok = jacobian_with<8>(model, x, data, samples, substeps, jacobian, current);
+  else if (n == 9) ok = jacobian_with<9>(model, x, data, samples, substeps, jacobian, current);
+  else if (n == 10) ok = jacobian_with<10>(model, x, data, samples, substeps, jacobian, current);
+  if (!ok || !model.sensor) return ok;
+  // The sensor is linear (affine with its offset): the sensed current's derivative is the sensor's linear part
+  // applied to the coil current's, column by column. Causal, so the first `samples` samples need no later ones.
+  // The eddy loop's jumps at the sample instants depend on θ10 alone (R is the operation's): the θ10 column's
+  // own jumps are their derivative.
+  const double theta10 = theta_of_fit(model, x, data.R)(Theta::kEddy);
+  std::vector<double> column(static_cast<std::size_t>(samples));
+  for (std::size_t j = 0; j < n; ++j) {
+    const auto at = [&](int k) { return static_cast<std::size_t>(k) * n + j; };
+    for (int k = 0; k < samples; ++k) column[static_cast<std::size_t>(k)] = jacobian[at(k)];
+    std::vector<double> d_jumps;
+    if (model.free[j] == Theta::kEddy) {
+      d_jumps = current_jumps(data, theta10, samples, true);
+      for (double& v : d_jumps) v *= model.scale(Theta::kEddy);
+    }
+    model.sensor->sense(column, false, d_jumps);
+    for (int k = 0; k < samples; ++k) jacobian[at(k)] = column[static_cast<std::size_t>(k)];
+  }
+  if (current != nullptr) model.sensor->sense(*current, true, current_jumps(data, theta10, samples));
+  return true;
 }
 
 }  // namespace r2r::plugins

@@ -22,8 +22,9 @@
 
 namespace r2r::plugins {
 
-// ∂i_k/∂x_j of the model at x under data.u, data.R for the first `samples` samples, row-major into `jacobian`
-// (samples × model.free.size()); the current itself (the dual numbers' values) into *current when not null.
+// ∂i_k/∂x_j of the model at x under data.u, data.R for the first `samples` samples (i as model.sensor reads it),
+// row-major into `jacobian` (samples × model.free.size()); the current itself (the dual numbers' values, read
+// by the sensor too) into *current when not null.
 // False if x is not a device, the model leaves its domain (flux at saturation, non-finite) or `samples` exceeds
 // the data.
 bool model_jacobian(const FitModel& model, const std::vector<double>& x, const FitData& data, int samples,

@@ -155,5 +155,41 @@ TEST(SdkAdapter, ProblemIsCopiedIntoStdTypes) {
   EXPECT_THROW(Problem::from_c(bad), Error);
 }
 
+// ABI 1.2's sensor: copied when the host's struct has it; a 1.1 host's struct (it ends where the sensor begins)
+// and a zero-filled block are no sensor; values that are no sensor are refused by name.
+TEST(SdkAdapter, TheSensorOfABI12IsReadOnlyWhereTheHostsStructHasIt) {
+  r2r_problem p = problem("");
+  p.sensor_gain = 1.01, p.sensor_offset = 2e-3, p.sensor_cutoff = 5e4, p.sensor_q = 0.5, p.sensor_delay = 1.25;
+  p.sensor_order = 2;
+  const Problem q = Problem::from_c(p);
+  EXPECT_EQ(q.sensor.gain, 1.01);
+  EXPECT_EQ(q.sensor.offset, 2e-3);
+  EXPECT_EQ(q.sensor.cutoff, 5e4);
+  EXPECT_EQ(q.sensor.order, 2);
+  EXPECT_EQ(q.sensor.q, 0.5);
+  EXPECT_EQ(q.sensor.delay, 1.25);
+  EXPECT_TRUE(q.sensor.active());
+
+  r2r_problem older = p;  // the same bytes from a 1.1 host: its struct_size stops before them
+  older.struct_size = static_cast<std::uint32_t>(kProblemSize_1_1);
+  EXPECT_FALSE(Problem::from_c(older).sensor.active());
+  EXPECT_EQ(Problem::from_c(problem("")).sensor.gain, 1.0);  // zero-filled
+
+  for (int field = 0; field < 4; ++field) {
+    r2r_problem bad = p;
+    if (field == 0) bad.sensor_gain = 0.0;
+    if (field == 1) bad.sensor_cutoff = -1.0;
+    if (field == 2) bad.sensor_order = 3;
+    if (field == 3) bad.sensor_delay = std::nan("");
+    try {
+      (void)Problem::from_c(bad);
+      ADD_FAILURE() << "field " << field << " was accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), R2R_ERR_INVALID_ARGUMENT);
+      EXPECT_NE(std::string(e.what()).find("sensor_"), std::string::npos) << e.what();
+    }
+  }
+}
+
 }  // namespace
 }  // namespace r2r::sdk

@@ -157,6 +157,39 @@ TEST(MeasurementChain, SensedPredictionMatchesTheSimulatedSensor) {
   EXPECT_GT(max_abs_diff(flat.y2_hat, c.i), 1e-3) << "A";
 }
 
+// With the eddy loop (§11.1) the coil current steps where the held voltage does, by ε Δu/(R (1 + ε)): told those
+// jumps, the filter reads the plant's own current (its trace, i(t_k⁺)) as the plant's sensor does, to rounding;
+// without them it smears each step over the interval before it.
+TEST(MeasurementChain, ACurrentThatStepsWithTheVoltageIsReadAsThePlantsSensorReadsIt) {
+  const Rho rho = device_rho(1, 3);
+  const Timeline tl;
+  const double epsilon = 0.05;
+  MeasurementChainOptions o;
+  o.current_sensor.cutoff = 20e3;
+  o.current_sensor.gain = 0.98;
+  o.current_sensor.delay = 1;
+  const MeasurementChain chain(o, tl, SupplyLimits{});
+  Profile flat;
+  ASSERT_TRUE(FlatController(tl, SupplyLimits{}).compute(plant_theta(rho, PlantEffects{}), &flat).ok());
+  SimOptions so;
+  so.effects.current_sensor = {0.98, 0.0, 20e3, 1};
+  so.effects.dynamics.eddy_epsilon = epsilon;
+  PullIn window_only;
+  window_only.max_duration = 0.0;
+  SimulatedRelay plant(rho, tl, window_only, so);
+  Capture c;
+  ASSERT_TRUE(plant.execute(flat.u, 1, &c).ok);
+  const std::vector<double>& u = plant.trace().u;
+  std::vector<double> jumps(u.size());
+  for (std::size_t k = 0; k < u.size(); ++k)
+    jumps[k] = epsilon * (u[k] - (k > 0 ? u[k - 1] : 0.0)) / (rho.R * (1.0 + epsilon));
+  std::vector<double> with = plant.trace().i, without = plant.trace().i;
+  chain.sense(with, true, jumps);
+  chain.sense(without);
+  EXPECT_LT(max_abs_diff(with, c.i), 1e-12) << "A";
+  EXPECT_GT(max_abs_diff(without, c.i), 1e-4) << "A";
+}
+
 // The filter against a fine integration of the same continuous filter on the same piecewise-linear current, the
 // second order (Butterworth and two coincident poles) as the first; a fractional delay of a ramp is exact.
 TEST(MeasurementChain, FilterAndFractionalDelayAreExactForAPiecewiseLinearCurrent) {

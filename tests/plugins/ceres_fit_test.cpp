@@ -12,6 +12,7 @@
 #include "current_fit.hpp"
 #include "model_jacobian.hpp"
 #include "r2r/control/flat_controller.hpp"
+#include "r2r/control/measurement_chain.hpp"
 #include "r2r/model/device.hpp"
 #include "r2r/plant/simulated_relay.hpp"
 
@@ -153,6 +154,89 @@ TEST(CeresFit, TangentFitFindsTheDeviceAsTheCentralFitDoes) {
       if (m.free[k] == 2 || m.free[k] == 9) continue;
       EXPECT_NEAR(a.x[k] / truth[k], 1.0, 1e-4) << "device " << d << ", theta" << m.free[k];
     }
+  }
+}
+
+// With a current sensor between the coil and the samples (the plant's own, plant/current_sensor.hpp: a separate
+// implementation of the same stages), the model read through the problem's sensor (measurement_chain.hpp) finds
+// the device as it does on the coil's current, and its Jacobian is still the derivative of what it returns; the
+// same fit with the sensor left out of the model does not find it.
+TEST(CeresFit, ThroughTheSensorTheFitFindsTheDeviceTheSensorWouldHide) {
+  CurrentSensorOptions plant_sensor;
+  plant_sensor.gain = 0.98;
+  plant_sensor.offset = 2e-3;  // A
+  plant_sensor.cutoff = 20e3;  // Hz
+  plant_sensor.delay = 1;      // samples
+  MeasurementChainOptions chain;
+  chain.current_sensor = {plant_sensor.gain, plant_sensor.offset, plant_sensor.cutoff, 1, 0.7071067811865476, 1.0};
+  FitModel sensed = stops_model();
+  sensed.sensor.emplace(chain, Timeline{}, SupplyLimits{});
+  const FitModel coil = stops_model();
+  const double epsilon = 0.05;
+  for (std::uint64_t d : {0, 2}) {
+    const Rho rho = device_rho(1, d);
+    Profile profile;
+    FlatController(Timeline{}, SupplyLimits{}).compute(theta_of(Rho::nominal()), &profile);
+    SimOptions o;
+    o.effects.dynamics.eddy_epsilon = epsilon;
+    o.effects.current_sensor = plant_sensor;
+    SimulatedRelay plant(rho, Timeline{}, PullIn{}, o);
+    Capture c;
+    ASSERT_TRUE(plant.execute(profile.u, 1, &c).ok);
+    const FitData data{profile.u, c.i, rho.R};  // the coil's R (the pipeline's R̂ through the chain)
+    const std::vector<double> truth = truth_of(sensed, d, epsilon);
+
+    // The model at the truth reads what the plant's sensor read, to the integrators' agreement.
+    std::vector<double> at_truth;
+    ASSERT_TRUE(plugins::model_current(sensed, truth, data, 1, &at_truth));
+    double e2 = 0.0, i2 = 0.0;
+    for (std::size_t k = 0; k < at_truth.size(); ++k) {
+      e2 += (at_truth[k] - c.i[k]) * (at_truth[k] - c.i[k]);
+      i2 += c.i[k] * c.i[k];
+    }
+    EXPECT_LE(std::sqrt(e2 / i2), 1e-6) << "device " << d;
+
+    // The tangent Jacobian through the sensor against central differences of the sensed current (θ1, θ3, θ10),
+    // off the truth as in TangentJacobianMatchesCentralDifferencesOfTheSimulator.
+    const int N = static_cast<int>(data.i.size()), n = static_cast<int>(sensed.free.size());
+    std::vector<double> x = truth;
+    for (int k = 0; k < n; ++k) x[static_cast<std::size_t>(k)] *= 1.0 + 0.01 * ((k % 3) - 1);
+    std::vector<double> J(static_cast<std::size_t>(N * n)), current;
+    ASSERT_TRUE(plugins::model_jacobian(sensed, x, data, N, 1, J.data(), &current));
+    for (int j : {0, 2, 8}) {
+      const double h = 1e-6 * std::max(1.0, std::abs(x[static_cast<std::size_t>(j)]));
+      std::vector<double> xp = x, xm = x, ip, im;
+      xp[static_cast<std::size_t>(j)] += h;
+      xm[static_cast<std::size_t>(j)] -= h;
+      ASSERT_TRUE(plugins::model_current(sensed, xp, data, 1, &ip));
+      ASSERT_TRUE(plugins::model_current(sensed, xm, data, 1, &im));
+      double diff2 = 0.0, col2 = 0.0;
+      for (int k = 0; k < N; ++k) {
+        const double f = (ip[static_cast<std::size_t>(k)] - im[static_cast<std::size_t>(k)]) / (2.0 * h);
+        const double t = J[static_cast<std::size_t>(k * n + j)];
+        diff2 += (t - f) * (t - f);
+        col2 += f * f;
+      }
+      EXPECT_LE(std::sqrt(diff2 / col2), 1e-4) << "device " << d << ", theta" << sensed.free[static_cast<std::size_t>(j)];
+    }
+
+    const std::vector<double> start(sensed.free.size(), 1.0);
+    const FitResult with = plugins::fit_current(sensed, FitSettings{}, {data}, start);
+    const FitResult without = plugins::fit_current(coil, FitSettings{}, {data}, start);
+    ASSERT_TRUE(with.ok) << with.message;
+    ASSERT_TRUE(without.ok) << without.message;
+    double worst_with = 0.0, worst_without = 0.0;
+    for (std::size_t k = 0; k < sensed.free.size(); ++k) {
+      if (sensed.free[k] == 2 || sensed.free[k] == 9) continue;  // barely visible in one operation (above)
+      worst_with = std::max(worst_with, std::abs(with.x[k] / truth[k] - 1.0));
+      worst_without = std::max(worst_without, std::abs(without.x[k] / truth[k] - 1.0));
+    }
+    std::printf("device %llu: residual with the sensor %.2e, without %.2e; worst relative error of x %.2e / %.2e\n",
+                static_cast<unsigned long long>(d), with.relative_residual, without.relative_residual, worst_with,
+                worst_without);
+    EXPECT_LE(with.relative_residual, 1e-6) << "device " << d;
+    EXPECT_LE(worst_with, 1e-4) << "device " << d;
+    EXPECT_GE(worst_without, 1e-2) << "device " << d;
   }
 }
 

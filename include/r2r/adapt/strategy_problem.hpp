@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "r2r/control/measurement_chain.hpp"
 #include "r2r/control/timeline.hpp"
 #include "r2r/defaults.hpp"
 #include "r2r/model/theta.hpp"
@@ -29,6 +30,9 @@ struct StrategyProblem {
   SupplyLimits supply;
   double z_min = 0.0;                 // nominal stops, m
   double z_max = 1.0e-3;
+  // The model's current sensor (model.chain.current_sensor): the stages the observation's i and ŷ2 are seen
+  // through, for a strategy that predicts the current itself (ABI 1.2). Identity: none.
+  ChainSensorOptions sensor;
 
   double scale(int j) const { return j == Theta::kEddy ? theta10_scale : theta_nominal(j); }
   bool adapts(int j) const;

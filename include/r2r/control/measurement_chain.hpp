@@ -62,7 +62,10 @@ class MeasurementChain {
   // samples, at rest before t_0), the gain, the delay (linear between the delayed samples; before t_0 the
   // reading of no current) and, with `offset`, the offset. Without `offset` it is the chain's linear part, the
   // map of a change of î to a change of ŷ2 (the model's sensitivities ∂ŷ2/∂θ). Does not allocate once sized.
-  void sense(std::span<double> y, bool offset = true) const;
+  // `jumps` (empty, or one per sample): a current that steps where the voltage does, y[k] = i(t_k⁺) and
+  // jumps[k] = i(t_k⁺) − i(t_k⁻) (the eddy loop's ε Δu/(R (1 + ε)) under a held voltage, §11.1): the filter
+  // then sees the line from i(t_{k−1}⁺) to i(t_k⁻) over each interval, as the plant's sensor does.
+  void sense(std::span<double> y, bool offset = true, std::span<const double> jumps = {}) const;
 
   // The command that puts the flat model's voltage v (held over [t_k, t_k+1)) on the coil: the lag's target
   // chosen so that its output's mean over the interval is v_k (the lag at rest at t_0), the drop added in the

@@ -41,8 +41,9 @@ inline constexpr int kEddy = 10;  // the 1-based index of θ10
 using ThetaOut = std::span<double, kThetaSize>;
 using ThetaIn = std::span<const double, kThetaSize>;
 
-// The structs as a 1.0 host fills them end where the 1.1 fields begin.
+// The structs as a 1.0 host fills them end where the 1.1 fields begin; a 1.1 host's problem where 1.2's do.
 inline constexpr std::size_t kProblemSize_1_0 = offsetof(r2r_problem, theta10_nominal);
+inline constexpr std::size_t kProblemSize_1_1 = offsetof(r2r_problem, sensor_gain);
 inline constexpr std::size_t kObservationSize_1_0 = offsetof(r2r_observation, theta10_asked);
 
 // What a strategy throws to fail a call; the trampoline returns code() and what() to the host.
@@ -59,6 +60,18 @@ class Error : public std::runtime_error {
 struct Geometry {
   double t_p = 0, T = 0, t_f = 0, f_s = 0, margin = 0, margin_ramp = 0;
   double u_min = 0, u_max = 0, z_min = 0, z_max = 0;
+};
+
+// The current sensor between the coil current and the samples (ABI 1.2; r2r_problem's sensor_* fields): what
+// the observation's i and y2_hat are, seen from the coil. At identity from a host of 1.1 or older.
+struct Sensor {
+  double gain = 1.0;      // reading / current, 1
+  double offset = 0.0;    // A
+  double cutoff = 0.0;    // Hz (0: no filter)
+  int order = 1;          // 1 or 2
+  double q = 0.7071067811865476;
+  double delay = 0.0;     // samples
+  bool active() const { return gain != 1.0 || offset != 0.0 || cutoff != 0.0 || delay != 0.0; }
 };
 
 // r2r_problem copied into owning std types (the C pointers are valid only during create).
@@ -78,6 +91,7 @@ struct Problem {
   std::uint64_t seed = 0;
   std::string options_yaml;
   Geometry geometry;
+  Sensor sensor;
 
   double scale(int j) const { return j == kEddy ? theta10_scale : theta_nominal[static_cast<std::size_t>(j - 1)]; }
   double start(int j) const { return theta_nominal[static_cast<std::size_t>(j - 1)] / scale(j); }
@@ -96,7 +110,7 @@ struct Problem {
     q.mapping = p.mapping;
     std::copy(p.theta_nominal, p.theta_nominal + R2R_THETA_SIZE, q.theta_nominal.begin());
     // A 1.0 host knows no θ10: the model of §3 (θ10 = 0), with the default scale 1/(20 R_nom).
-    const bool extended = p.struct_size >= sizeof(r2r_problem);
+    const bool extended = p.struct_size >= kProblemSize_1_1;
     q.theta_nominal[kEddy - 1] = extended ? p.theta10_nominal : 0.0;
     q.theta10_scale = extended ? p.theta10_scale : 1.0 / (20.0 * p.theta_nominal[6]);
     q.theta10_step = extended ? p.theta10_step : 1.0;
@@ -107,6 +121,18 @@ struct Problem {
     q.seed = p.seed;
     if (p.options_yaml_len > 0) q.options_yaml.assign(p.options_yaml, p.options_yaml_len);
     q.geometry = {p.t_p, p.T, p.t_f, p.f_s, p.margin, p.margin_ramp, p.u_min, p.u_max, p.z_min, p.z_max};
+    // A zero-filled block (a host that zero-initialises the struct and sets only what it knows) is no sensor.
+    const bool zero_sensor = p.sensor_gain == 0.0 && p.sensor_offset == 0.0 && p.sensor_cutoff == 0.0 &&
+                             p.sensor_q == 0.0 && p.sensor_delay == 0.0 && p.sensor_order == 0;
+    if (p.struct_size >= sizeof(r2r_problem) && !zero_sensor) {
+      q.sensor = {p.sensor_gain, p.sensor_offset, p.sensor_cutoff, p.sensor_order, p.sensor_q, p.sensor_delay};
+      const Sensor& c = q.sensor;
+      if (!(std::isfinite(c.gain) && c.gain > 0.0 && std::isfinite(c.offset) && std::isfinite(c.cutoff) &&
+            c.cutoff >= 0.0 && (c.order == 1 || c.order == 2) && std::isfinite(c.q) && c.q > 0.0 &&
+            std::isfinite(c.delay) && c.delay >= 0.0))
+        throw Error(R2R_ERR_INVALID_ARGUMENT, "r2r_problem: the sensor_* fields are not a sensor (gain > 0, cutoff "
+                                              ">= 0, order 1 or 2, q > 0, delay >= 0, all finite)");
+    }
     if (q.adapts(kEddy) && !extended)
       throw Error(R2R_ERR_INVALID_ARGUMENT, "r2r_problem: θ10 is adapted but the host's problem has no θ10 fields");
     if (q.adapts(kEddy) && !(std::isfinite(q.theta10_scale) && q.theta10_scale > 0.0))

@@ -30,9 +30,14 @@ extern "C" {
  *   1.1  the extended model (case study §11, θ10 = 1/R_e): r2r_problem and r2r_observation append the θ10 fields
  *        below; ask and best take n = R2R_THETA_SIZE_1_1 (θ1..θ10) when both sides are 1.1 or newer. A 1.0 plugin
  *        keeps working unchanged in a 1.1 host: it is asked with n = 9 and never sees θ10 (the host refuses to
- *        create it for a problem that adapts θ10). A 1.1 plugin in a 1.0 host reads no θ10 field (struct_size). */
+ *        create it for a problem that adapts θ10). A 1.1 plugin in a 1.0 host reads no θ10 field (struct_size).
+ *   1.2  the current sensor of the model's measurement chain (docs/model.md "The chain in the model"): r2r_problem
+ *        appends the sensor_* fields below, the stages between the coil current and the samples that y2_hat and
+ *        the observation's i are seen through. A strategy that models the current itself (ceres) passes its
+ *        prediction through them; one that only compares i with y2_hat needs nothing. An older peer reads or
+ *        writes none of them: a host of 1.1 or older has no sensor stages (gain 1, no offset, filter or delay). */
 #define R2R_STRATEGY_ABI_MAJOR 1u
-#define R2R_STRATEGY_API_MINOR 1u
+#define R2R_STRATEGY_API_MINOR 2u
 
 /* The name of the one symbol a plugin exports. */
 #define R2R_STRATEGY_ENTRY_POINT "r2r_strategy_plugin_init"
@@ -106,6 +111,19 @@ typedef struct r2r_problem {
   double theta10_nominal;               /* θ10,nom, S; also its value when not adapted (0: the model of §3) */
   double theta10_scale;                 /* S per unit, > 0 (default 1/(20 R_nom)) */
   double theta10_step;                  /* initial step in x10, units (default 1) */
+  /* Minor 2: the current sensor between the coil current î and the samples, applied in this order: the
+   * anti-alias filter (none when sensor_cutoff is 0; order 1: one pole at the cutoff; order 2: a pair at the
+   * cutoff with quality factor sensor_q; at rest before t_0, the current linear between samples), the gain,
+   * a delay of whole and fractional samples (linear between the delayed samples, no current before t_0), the
+   * offset. At identity (1, 0, 0, 1, 1/sqrt 2, 0) the samples are the coil current's; all six zero (a host
+   * that zero-initialises the struct) means the same. */
+  double sensor_gain;                   /* reading / current, 1 */
+  double sensor_offset;                 /* added to the reading, A */
+  double sensor_cutoff;                 /* f_c of the filter, Hz (0: none) */
+  double sensor_q;                      /* second order only: Q */
+  double sensor_delay;                  /* samples, >= 0 */
+  int32_t sensor_order;                 /* 1 or 2 */
+  uint32_t reserved_1_2;                /* 0 */
 } r2r_problem;
 
 /* Bits of r2r_observation.flags (macros, not an enum: they are uint32_t, like the field). */

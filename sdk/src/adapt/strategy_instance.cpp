@@ -90,6 +90,12 @@ StrategyCreate StrategyInstance::create(const StrategyPlugin& plugin, const Stra
   p.theta10_nominal = problem.theta_nominal(Theta::kEddy);
   p.theta10_scale = problem.theta10_scale;
   p.theta10_step = problem.theta10_step;
+  p.sensor_gain = problem.sensor.gain;
+  p.sensor_offset = problem.sensor.offset;
+  p.sensor_cutoff = problem.sensor.cutoff;
+  p.sensor_q = problem.sensor.q;
+  p.sensor_delay = problem.sensor.delay;
+  p.sensor_order = problem.sensor.order;
 
   r2r_error err = fresh_error();
   r2r_strategy_handle* h = plugin.api->create(&p, &err);

@@ -83,6 +83,7 @@ std::string StrategyProblem::validate() const {
             " needs the extended model (eddy); θ10 = 0 is the model of §3");
   if (!(std::isfinite(initial_step) && initial_step > 0.0))
     problem("initial_step = " + std::to_string(initial_step) + " must be a positive number");
+  if (const std::string s = sensor.validate(); !s.empty()) problem("sensor: " + s);
   return out;
 }
 

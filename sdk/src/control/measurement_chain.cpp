@@ -78,10 +78,11 @@ MeasurementChain::MeasurementChain(const MeasurementChainOptions& options, const
   }
 }
 
-void MeasurementChain::sense(std::span<double> y, bool offset) const {
+void MeasurementChain::sense(std::span<double> y, bool offset, std::span<const double> jumps) const {
   const ChainSensorOptions& s = o_.current_sensor;
   if (!s.active()) return;
   const std::size_t n = y.size();
+  const bool steps = jumps.size() >= n;
   if (n_ > 0 && n > 0) {
     // At rest before t_0: the reading of t_0 is of no current (the filter has not seen any yet).
     double previous = y[0];
@@ -90,15 +91,15 @@ void MeasurementChain::sense(std::span<double> y, bool offset) const {
       const double a = phi_[0][0], b0 = g0_[0], b1 = g1_[0];
       double x = 0.0;
       for (std::size_t k = 1; k < n; ++k) {
-        const double u0 = previous;
+        const double u0 = previous, u1 = steps ? y[k] - jumps[k] : y[k];
         previous = y[k];
-        x = a * x + b0 * u0 + b1 * (previous - u0);
+        x = a * x + b0 * u0 + b1 * (u1 - u0);
         y[k] = x;
       }
     } else {
       double x0 = 0.0, x1 = 0.0;
       for (std::size_t k = 1; k < n; ++k) {
-        const double u0 = previous, rise = y[k] - previous;
+        const double u0 = previous, rise = (steps ? y[k] - jumps[k] : y[k]) - previous;
         previous = y[k];
         const double n0 = phi_[0][0] * x0 + phi_[0][1] * x1 + g0_[0] * u0 + g1_[0] * rise;
         const double n1 = phi_[1][0] * x0 + phi_[1][1] * x1 + g0_[1] * u0 + g1_[1] * rise;

@@ -109,6 +109,7 @@ StrategyProblem strategy_problem(const Config& config, const StrategySpec& spec,
   p.supply = config.supply;
   p.z_min = nominal.z_min;
   p.z_max = nominal.z_max;
+  p.sensor = config.chain.current_sensor;
   return p;
 }
 
