@@ -97,14 +97,19 @@ class ReadingModel {
   double last_estimate() const { return last_; }
   // The driver's drop V_d (V): the voltage the coil received is the command less this (the current is positive).
   double drop() const { return drop_; }
+  // θ10 of the held-open fit (the eddy loop's conductance, S), the median over the same operations: what the
+  // current shows of a share proportional to λ̇. Not in theta() (the reading does not use it). A sensor delay or
+  // filter of total lag δ enters the fit here too, as −δ·∂i/∂λ (docs/results/identification.md).
+  double theta10() const { return theta10_; }
 
  private:
   ReadingModelOptions options_;
   Theta theta_;
   double x3_bal_open_;  // nominal open balance flux, Wb
   double nominal5_, nominal6_;
-  std::deque<std::array<double, 4>> estimates_;  // θ8, θ5, θ6, V_d of the last operations
+  std::deque<std::array<double, 5>> estimates_;  // θ8, θ5, θ6, V_d, θ10 of the last operations
   double drop_ = 0.0;
+  double theta10_ = 0.0;
   double last_ = 0.0;
   double residual_rms_ = std::numeric_limits<double>::infinity();
   double sigma_ = 0.0;

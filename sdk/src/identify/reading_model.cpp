@@ -161,7 +161,7 @@ bool ReadingModel::identify(std::span<const double> u, std::span<const double> i
   residual_rms_ = std::sqrt(best.sse / static_cast<double>(t.size()));
   if (!usable(best)) return false;
   const double theta6 = best.theta6;
-  estimates_.push_back({best.theta8, best.theta5, theta6, best.drop});
+  estimates_.push_back({best.theta8, best.theta5, theta6, best.drop, best.theta10});
   while (static_cast<int>(estimates_.size()) > options_.history) estimates_.pop_front();
   auto med = [&](int which) {
     std::vector<double> v;
@@ -170,6 +170,7 @@ bool ReadingModel::identify(std::span<const double> u, std::span<const double> i
   };
   theta_(8) = med(0), theta_(5) = med(1), theta_(6) = med(2);
   drop_ = med(3);
+  theta10_ = med(4);
   return true;
 }
 
