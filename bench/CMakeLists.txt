@@ -15,3 +15,11 @@ if(TARGET r2r_ceres_fit)
   target_link_libraries(r2r_ceres_model_bench PRIVATE r2r_ceres_fit r2r_warnings benchmark::benchmark
                                                       benchmark::benchmark_main)
 endif()
+
+# What r2r identifies from the current alone against the simulated plant's truth, per cell of a robustness sweep
+# (docs/results/identification.md): a measurement program, not a Google Benchmark.
+add_executable(r2r_identification identification.cpp)
+target_link_libraries(r2r_identification PRIVATE r2r::r2r r2r_warnings)
+if(TARGET r2r_strategy_nelder_mead)
+  add_dependencies(r2r_identification r2r_strategy_nelder_mead)
+endif()

@@ -59,6 +59,8 @@ class DeviceRun {
   StrategyInstance& strategy() { return strategy_; }
   const Rho& rho() const { return plant_.rho(); }
   double R_hat() const { return pipeline_.R_hat(); }
+  // The pipeline's identification so far (the reading model, the sensor offset), as the next operation sees it.
+  const OperationPipeline& pipeline() const { return pipeline_; }
 
  private:
   Config config_;
