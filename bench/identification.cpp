@@ -275,7 +275,7 @@ int run(int argc, char** argv) {
     std::string name;
     std::size_t n = 0;
     double truth = 0.0;
-    std::vector<double> error;
+    std::vector<double> error, ratio;
     int identified = 0, free = 0;
   };
   std::vector<LagRow> lag_rows;
@@ -302,6 +302,7 @@ int run(int argc, char** argv) {
       eddy = eddy || std::isfinite(r.theta10_ratio);
       trusted += r.trusted ? 1 : 0;
       lr.error.push_back(r.lag);
+      lr.ratio.push_back(r.lag_true > 0.0 ? (r.lag + r.lag_true) / r.lag_true : kNaN);
       lr.identified += std::isfinite(r.lag) ? 1 : 0;
       lr.free += r.lag_free ? 1 : 0;
       lr.truth = r.lag_true;
@@ -316,11 +317,11 @@ int run(int argc, char** argv) {
   }
   std::printf("\nThe total lag δ = delay/f_s + 1/(2π f_c) + τ_u (identify/sensor_lag.hpp) on operation K's capture\n\n");
   std::printf("| plant (N) | δ of the plant, µs | θ10 = 0: identified | δ̂ − δ, µs (p10 / p50 / p90; inf: not "
-              "identified) | θ10 free: identified |\n");
-  std::printf("|---|---|---|---|---|\n");
+              "identified) | δ̂/δ | θ10 free: identified |\n");
+  std::printf("|---|---|---|---|---|---|\n");
   for (const LagRow& r : lag_rows)
-    std::printf("| %s (%zu) | %.3g | %d | %s | %d |\n", r.name.c_str(), r.n, r.truth * 1e6, r.identified,
-                bands(r.error, 1e6, 3).c_str(), r.free);
+    std::printf("| %s (%zu) | %.3g | %d | %s | %s | %d |\n", r.name.c_str(), r.n, r.truth * 1e6, r.identified,
+                bands(r.error, 1e6, 3).c_str(), r.truth > 0.0 ? bands(r.ratio, 1.0, 4).c_str() : "—", r.free);
   return 0;
 }
 
