@@ -23,3 +23,16 @@ target_link_libraries(r2r_identification PRIVATE r2r::r2r r2r_warnings)
 if(TARGET r2r_strategy_nelder_mead)
   add_dependencies(r2r_identification r2r_strategy_nelder_mead)
 endif()
+if(R2R_BUILD_TESTS)
+  # The program's own behaviour on two devices: R̂ exact in class, the undescribed drop's +3–5 % R̂, one sample
+  # of delay identified as a lag of 10 µs (0.95–1) by both devices; a plant the sweep has not is refused by name.
+  add_test(NAME r2r_identification.table
+           COMMAND r2r_identification --config ${PROJECT_SOURCE_DIR}/configs/robustness-chain.yaml --devices 2
+                   --operations 12 --threads 1 --points baseline,drop-0.5,delay-1)
+  set_tests_properties(r2r_identification.table PROPERTIES PASS_REGULAR_EXPRESSION
+    "\\| baseline \\(2, 12\\) \\| 1 / 1 / 1 \\|.*\\| drop-0\\.5 \\(2, 12\\) \\| 1\\.0[2-5][0-9]* / 1\\.0[3-5].*\\| delay-1 \\(2\\) \\| 10 \\| 2 \\| [^|]* \\| 0\\.9[5-9]")
+  add_test(NAME r2r_identification.unknown_point
+           COMMAND r2r_identification --config ${PROJECT_SOURCE_DIR}/configs/robustness-chain.yaml --points nonsense)
+  set_tests_properties(r2r_identification.unknown_point PROPERTIES PASS_REGULAR_EXPRESSION
+    "--points: no plant 'nonsense' in .*robustness-chain\\.yaml; it has: baseline sensor_offset-0\\.002")
+endif()
