@@ -271,6 +271,33 @@ TEST(MeasurementChain, SensorOffsetIsIdentifiedFromTheSamplesBeforeAnyCurrent) {
   }
 }
 
+// An offset nobody configured: the reading model, which models the coil, removes the identified one once the
+// captures contradict the configured 0. Before, the offset's 2 mA scaled λ̂ and the reading model took θ5 2.5×,
+// θ6 1.3×, θ8 0.73 of the device's (docs/results/identification.md); now within 0.1 %, with the contradiction
+// still reported, and the R̂ the next operation is planned with untouched (the configured chain's).
+TEST(MeasurementChain, TheReadingModelRemovesAnIdentifiedOffsetTheConfigContradicts) {
+  const StrategyPlugin p = plugin("nelder_mead");
+  const ConfigLoad l = load_config_string("mapping: stops\nplant: {effects: {current_sensor: {offset: 2.0e-3}}}\n");
+  ASSERT_TRUE(l.ok()) << l.message();
+  for (std::uint64_t device : {3u, 4u, 5u}) {
+    const Rho rho = montecarlo_device(l.config, 1, device);
+    StrategySpec spec;
+    StrategyCreate made =
+        StrategyInstance::create(p, strategy_problem(l.config, spec, montecarlo_strategy_seed(1, device)));
+    ASSERT_TRUE(made.ok());
+    DeviceRun run(l.config, rho, 1, device, std::move(*made.instance));
+    OperationRecord r;
+    for (int k = 0; k < 12; ++k) ASSERT_TRUE(run.step(&r).ok());
+    EXPECT_FALSE(run.last_outcome().chain_contradiction.empty());
+    const Theta truth = plant_theta(rho, l.config.plant.effects);
+    const ReadingModel& m = run.pipeline().reading_model();
+    ASSERT_TRUE(m.trusted());
+    for (int j : {5, 6, 8}) EXPECT_NEAR(m.theta()(j) / truth(j), 1.0, 1e-3) << "theta" << j << " device " << device;
+    // Planned with the driver's R̂ as the configured chain (none) reads it: the offset's −0.8 % stays there.
+    EXPECT_NEAR(run.R_hat() / rho.R, 0.992, 0.003);
+  }
+}
+
 // The R̂ a driver forms from its command and its sensor's reading is not the coil's under a chain: with the chain
 // in the model, the R̂ the next operation uses (θ7) is the coil's resistance; without it, off by the sensor's gain
 // and offset and the driver's drop.

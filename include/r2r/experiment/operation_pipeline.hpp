@@ -16,7 +16,8 @@
 //   5. the model-adequacy monitor's update (§11), for operations whose profile the strategy planned;
 //   6. the record's verdicts: the reading against the ground truth (false closed, missed), the adequacy flag;
 //   7. the chain's identification from the current alone (identify/sensor_offset.hpp): the sensor's offset from
-//      the samples before any current flowed, with its uncertainty, against the configured chain's;
+//      the samples before any current flowed, with its uncertainty, against the configured chain's (where they
+//      contradict it, the coil's models of the next operations remove the identified offset);
 //   8. (identified_reading) the reading model's refit with this operation's held-open samples, for the next
 //      reading: off the capture → profile path (it costs about a millisecond). Until the model is known, the
 //      refit runs before stage 1 instead, so that the first operation is read too.

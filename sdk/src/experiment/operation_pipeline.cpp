@@ -60,6 +60,21 @@ OperationMetrics capture_metrics(const Profile& profile, const Capture& c, doubl
   return m;
 }
 
+// The coil's R̂ from a driver's (u_hold / i_read, formed with its command and its sensor's reading) through the
+// chain's stages with the sensor offset `offset` (coil_R_hat): u_coil / ((u_hold/R̂ − offset)/g_s); R̂ itself
+// without a chain or an offset (bit for bit).
+double coil_resistance(const CapturedOperation& op, const MeasurementChainOptions& c, double offset) {
+  const double R = op.capture->R_hat;
+  if ((!c.active() && offset == 0.0) || !op.profile_known || !(std::isfinite(R) && R > 0.0)) return R;
+  const std::span<const double> coil = applied_voltage(*op.planned, *op.capture);
+  const std::span<const double> command =
+      op.capture->u.empty() ? std::span<const double>(op.planned->profile.u) : std::span<const double>(op.capture->u);
+  if (coil.empty() || command.empty()) return R;
+  const double i_read = command.back() / R;
+  const double i = (i_read - offset) / c.current_sensor.gain;
+  return i > 0.0 ? coil.back() / i : R;
+}
+
 }  // namespace
 
 OperationPipeline::OperationPipeline(const PipelineOptions& options, double R_hat, double power_up_R_hat)
@@ -149,29 +164,25 @@ ClosedDetection OperationPipeline::read_armature(const CapturedOperation& op) {
 // last sample's u_coil), and the sensor read g_s i + offset. So R̂ is taken as u_coil / ((u_hold/R̂ − offset)/g_s),
 // the resistance the model's θ7 means; without a chain, as it is (bit for bit).
 double OperationPipeline::coil_R_hat(const CapturedOperation& op) const {
-  const double R = op.capture->R_hat;
-  const MeasurementChainOptions& c = options_.chain;
-  if (!c.active() || !op.profile_known || !(std::isfinite(R) && R > 0.0)) return R;
-  const std::span<const double> coil = applied_voltage(*op.planned, *op.capture);
-  const std::span<const double> command =
-      op.capture->u.empty() ? std::span<const double>(op.planned->profile.u) : std::span<const double>(op.capture->u);
-  if (coil.empty() || command.empty()) return R;
-  const double i_read = command.back() / R;
-  const double i = (i_read - c.current_sensor.offset) / c.current_sensor.gain;
-  return i > 0.0 ? coil.back() / i : R;
+  return coil_resistance(op, options_.chain, options_.chain.current_sensor.offset);
 }
 
 // With a sensor chain in the model, the capture as the coil saw it: the reading's static stages undone (offset
 // removed, gain divided; the filter and the delay, which move the settled tail and the slow pre-flux little, are
 // not) and R̂ the coil's (coil_R_hat), so that the closed detector's λ̂ = ∫ (u − R̂ i) dt, the reading model and
-// the R̂ cross-check, which model the coil, see a consistent u, i and R̂. Without a chain: `op` itself.
+// the R̂ cross-check, which model the coil, see a consistent u, i and R̂. The offset removed is the configured
+// one, unless the captures so far contradict it (stage 7): then the identified one, so that an offset nobody
+// described does not scale λ̂ (undescribed, 2 mA read θ5 2.5×, θ6 1.3×, θ8 0.73 of the device's;
+// docs/results/identification.md). The R̂ the next operation is planned with stays the configured chain's.
+// Without a chain and without a contradicted offset: `op` itself.
 const CapturedOperation& OperationPipeline::coil_view(const CapturedOperation& op) {
   const ChainSensorOptions& s = options_.chain.current_sensor;
-  if (!options_.chain.active() || !op.profile_known) return op;
+  const double offset = offset_.contradiction(s.offset).empty() ? s.offset : offset_.offset();
+  if ((!options_.chain.active() && offset == 0.0) || !op.profile_known) return op;
   coil_capture_ = *op.capture;
-  if (s.gain != 1.0 || s.offset != 0.0)
-    for (double& x : coil_capture_.i) x = (x - s.offset) / s.gain;
-  coil_capture_.R_hat = coil_R_hat(op);
+  if (s.gain != 1.0 || offset != 0.0)
+    for (double& x : coil_capture_.i) x = (x - offset) / s.gain;
+  coil_capture_.R_hat = coil_resistance(op, options_.chain, offset);
   coil_op_ = op;
   coil_op_.capture = &coil_capture_;
   return coil_op_;
