@@ -61,8 +61,8 @@ DeviceResult run_device(const RobustnessCell& cell, const StrategyPlugin& plugin
   Config config = cell.config;
   config.reading = ReadingSource::identified;  // r2rd's reading: the model identified from the held-open samples
   const Rho rho = montecarlo_device(config, seed, index);
-  StrategyCreate made =
-      StrategyInstance::create(plugin, strategy_problem(config, config.strategy, montecarlo_strategy_seed(seed, index)));
+  const StrategyProblem problem = strategy_problem(config, config.strategy, montecarlo_strategy_seed(seed, index));
+  StrategyCreate made = StrategyInstance::create(plugin, problem);
   if (!made.ok()) {
     r.error = made.error.message;
     return r;
@@ -189,7 +189,8 @@ int run(int argc, char** argv) {
   text << file.rdbuf();
   ConfigLoad load = load_config_string(text.str(), config_path);
   if (!load.ok()) {
-    std::fprintf(stderr, "r2r_identification: cannot use config '%s':\n%s", config_path.c_str(), load.message().c_str());
+    std::fprintf(stderr, "r2r_identification: cannot use config '%s':\n%s", config_path.c_str(),
+                 load.message().c_str());
     return 2;
   }
   RobustnessOverrides overrides;
@@ -268,8 +269,8 @@ int run(int argc, char** argv) {
     }
 
   std::printf("Identified against the plant's own at operation K: p10 / p50 / p90 across devices\n\n");
-  std::printf("| plant (N, K) | R̂/R | R_c/R over the known (count) | offset − plant, mA | θ̂5/θ5 | θ̂6/θ6 | θ̂8/θ8 | θ̂10 − θ10, mS | "
-              "θ̂10/θ10 | trusted |\n");
+  std::printf("| plant (N, K) | R̂/R | R_c/R over the known (count) | offset − plant, mA | θ̂5/θ5 | θ̂6/θ6 | θ̂8/θ8 | "
+              "θ̂10 − θ10, mS | θ̂10/θ10 | trusted |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   struct LagRow {
     std::string name;
@@ -315,7 +316,8 @@ int run(int argc, char** argv) {
                 bands(t5, 1.0, 4).c_str(), bands(t6, 1.0, 4).c_str(), bands(t8, 1.0, 4).c_str(),
                 bands(t10, 1e3, 3).c_str(), eddy ? bands(t10r, 1.0, 3).c_str() : "—", trusted);
   }
-  std::printf("\nThe total lag δ = delay/f_s + 1/(2π f_c) + τ_u (identify/sensor_lag.hpp) on operation K's capture\n\n");
+  std::printf("\nThe total lag δ = delay/f_s + 1/(2π f_c) + τ_u (identify/sensor_lag.hpp) on operation K's "
+              "capture\n\n");
   std::printf("| plant (N) | δ of the plant, µs | θ10 = 0: identified | δ̂ − δ, µs (p10 / p50 / p90; inf: not "
               "identified) | δ̂/δ | θ10 free: identified |\n");
   std::printf("|---|---|---|---|---|---|\n");

@@ -21,7 +21,9 @@ struct Plant {
   int delay;          // samples
   double cutoff;      // Hz (0: none)
   double driver_lag;  // s
-  double lag() const { return delay / Timeline{}.f_s + (cutoff > 0.0 ? 1.0 / (2.0 * M_PI * cutoff) : 0.0) + driver_lag; }
+  double lag() const {
+    return delay / Timeline{}.f_s + (cutoff > 0.0 ? 1.0 / (2.0 * M_PI * cutoff) : 0.0) + driver_lag;
+  }
 };
 
 // θ_true's flat profile on `rho` as operation 1, identified as r2r does: the reading model, then the lag from it.

@@ -14,8 +14,9 @@
 //     model's own error); above `max_uncertainty` the lag is "not identifiable", never a value.
 // A lag fitted below −max(3σ, max_uncertainty) is not identifiable either: no sensor leads the current, and an
 // eddy loop the model takes for θ10 = 0 reads so. An eddy loop too weak to drive the lag negative is not caught
-// (ε = 0.001 takes ~1.7 µs off the lag: ε/R over g' ≈ 11.7 H⁻¹): the θ10 = 0 case is for an iron known to have none. A fit whose residual
-// exceeds `max_residual` is not identifiable (the model lacks something: an undescribed drop reads as a lag).
+// (ε = 0.001 takes ~1.7 µs off the lag: ε/R over g' ≈ 11.7 H⁻¹): the θ10 = 0 case is for an iron known to have
+// none. A fit whose residual exceeds `max_residual` is not identifiable (the model lacks something: an
+// undescribed drop reads as a lag).
 #pragma once
 
 #include <limits>
