@@ -112,9 +112,10 @@ const OperationOutcome& OperationPipeline::process(const CapturedOperation& op, 
   if (identify_now) identify_reading(coil);
   out_.closed = read_armature(coil);
   out_.observation = observation_of(planned, capture, out_.closed, options_.timeline.f_s);
-  // The sensed current with its sensed prediction (J compares what the sensor reads), the coil's R̂: the
-  // resistance a strategy that models the current gives its model's coil (θ7 of the plans is the coil's too).
-  out_.observation.R_hat = coil.capture->R_hat;
+  // The sensed current with its sensed prediction (J compares what the sensor reads), and the coil's R̂ through
+  // the configured chain: the resistance a strategy that models the current gives its model's coil, which reads
+  // through the configured sensor (θ7 of the plans is the same R̂).
+  out_.observation.R_hat = coil_R_hat(op);
   host.tell(out_);
   check_R_hat(op);
   cross_check_R_hat(coil);
