@@ -2,8 +2,8 @@
 # model (`ceres` + θ10) against R2R-DM with the §11.6 impact sensor: which interaction costs what. Each effect
 # alone, then every pair of {eddy ε = 0.03, gap curvature κ = 0.02, 1 mA noise + 12-bit ADC, the §11.3 temperature
 # path, the bundle's chain stages (sensor gain 1.01, 50 kHz filter, 0.3 V drop)}, at the bundle's magnitudes;
-# the cells with the chain once more with the chain in the model (`model.chain`, the datasheet case; ceres' own
-# model plant does not take the chain, so only Nelder-Mead's and R2R-DM's profiles use it).
+# the cells with the chain once more with the chain in the model (`model.chain`, the datasheet case: the profiles
+# pre-compensate the driver, ceres reads its model plant through the sensor).
 #   build/bin/r2r-sim robustness --config configs/robustness-pairs.yaml --out OUT
 # Results: docs/results/robustness/pairs. Keys: docs/config.md ("robustness"); the design: docs/robustness.md.
 
