@@ -92,10 +92,13 @@ double percentile(std::vector<double> v, double q) {
 }
 
 // range(0): 0 the plant of §2 (in class), 1 the realistic bundle of §11 (plant.effects.preset: realistic),
-// 2 the plant of §2 with the eddy loop ε = 0.05 (§11.1; in class for the extended model); range(1) devices
-// (0..D−1 of seed 1); range(2) operations per device.
+// 2 the plant of §2 with the eddy loop ε = 0.05 (§11.1; in class for the extended model), 3 the realistic bundle
+// with its chain in the model (configs/realistic.yaml's model.chain), 4 the same with a window of 4 operations per
+// fit (docs/results/robustness/ceres-chain); range(1) devices (0..D−1 of seed 1); range(2) operations per device.
 void BM_CeresRefit(benchmark::State& state) {
-  const bool realistic = state.range(0) == 1;
+  const bool realistic = state.range(0) == 1 || state.range(0) >= 3;
+  const bool chain = state.range(0) >= 3;
+  const bool window = state.range(0) == 4;
   const bool eddy = state.range(0) == 2;
   const auto devices = static_cast<std::uint64_t>(state.range(1));
   const int operations = static_cast<int>(state.range(2));
@@ -114,6 +117,12 @@ void BM_CeresRefit(benchmark::State& state) {
       c.strategy.id = "ceres";
       if (realistic) apply_preset(EffectsPreset::realistic, &c.plant);
       if (eddy) c.plant.effects.dynamics.eddy_epsilon = 0.05;
+      if (chain) {
+        c.chain.current_sensor.gain = 1.01;
+        c.chain.current_sensor.cutoff = 50e3;
+        c.chain.driver.drop = 0.3;
+      }
+      if (window) c.strategy.options_yaml = "window: 4";
       const StrategyProblem p = strategy_problem(c, c.strategy, montecarlo_strategy_seed(1, d));
       StrategyCreate made = StrategyInstance::create(timed_ceres(), p);
       if (!made.ok()) throw std::runtime_error(made.error.message);
@@ -136,7 +145,8 @@ void BM_CeresRefit(benchmark::State& state) {
   state.counters["max_ms"] = 1e3 * percentile(per_operation, 1.0);
   state.counters["mean_ms"] = per_operation.empty() ? 0.0 : 1e3 * total / static_cast<double>(per_operation.size());
   state.counters["operations"] = static_cast<double>(per_operation.size());
-  state.SetLabel(std::string(realistic ? "realistic bundle" : eddy ? "eddy 0.05" : "plant of §2") + ", theta10, stops, " +
+  state.SetLabel(std::string(realistic ? "realistic bundle" : eddy ? "eddy 0.05" : "plant of §2") +
+                 (chain ? " + chain" : "") + (window ? ", window 4" : "") + ", theta10, stops, " +
                  std::to_string(devices) + " devices x " + std::to_string(operations) + " operations");
 }
 BENCHMARK(BM_CeresRefit)
@@ -144,6 +154,8 @@ BENCHMARK(BM_CeresRefit)
     ->Args({0, 20, 1})  // operation 1 alone: the fit from θ_nom (four stages)
     ->Args({2, 5, 30})
     ->Args({1, 5, 30})
+    ->Args({3, 5, 30})
+    ->Args({4, 5, 30})
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond);
 
