@@ -1,6 +1,9 @@
 #include "strategy_factory.hpp"
 
+#include <csignal>
 #include <cstdio>
+
+#include <pthread.h>
 
 #include <nlohmann/json.hpp>
 
@@ -42,7 +45,34 @@ std::string problem_fingerprint(const StrategyProblem& p) {
   return hex;
 }
 
+namespace {
+
+// A plugin may start threads when it is loaded or created (nlopt's worker). They inherit the creating thread's
+// signal mask, and a thread that does not block SIGTERM takes the daemon's stop signal with its default action:
+// the process ends without finishing its operation or saving. So every strategy is made with the daemon's
+// signals blocked, whatever the caller's mask (check_config runs before main blocks them), which is restored.
+class DaemonSignalsBlocked {
+ public:
+  DaemonSignalsBlocked() {
+    sigset_t mask;
+    sigemptyset(&mask);
+    sigaddset(&mask, SIGTERM);
+    sigaddset(&mask, SIGINT);
+    sigaddset(&mask, SIGHUP);
+    pthread_sigmask(SIG_BLOCK, &mask, &previous_);
+  }
+  ~DaemonSignalsBlocked() { pthread_sigmask(SIG_SETMASK, &previous_, nullptr); }
+  DaemonSignalsBlocked(const DaemonSignalsBlocked&) = delete;
+  DaemonSignalsBlocked& operator=(const DaemonSignalsBlocked&) = delete;
+
+ private:
+  sigset_t previous_;
+};
+
+}  // namespace
+
 MadeStrategy make_strategy(const Config& config, const StrategySpec& spec) {
+  const DaemonSignalsBlocked blocked;
   MadeStrategy out;
   const PluginLoad found = find_strategy(spec.id);
   if (!found.ok()) {

@@ -276,6 +276,23 @@ TEST(Lifecycle, SigtermFinishesSavesAndExitsZero) {
   EXPECT_EQ(daemon.process.wait(10), 0);
 }
 
+// nlopt runs its search on a thread of its own, started when the strategy is created (before r2rd blocks its
+// signals for the supervisor's signalfd): SIGTERM must still reach the supervisor and stop the daemon cleanly,
+// not end the process through that thread's default action (exit 143, nothing saved).
+TEST(Lifecycle, SigtermStopsCleanlyWhenTheStrategyRunsAThreadOfItsOwn) {
+  TempDir d;
+  Daemon daemon{d, test_config(d, {{"id: nelder_mead", "id: nlopt"}})};
+  daemon.start({"--trigger", "manual"});
+  Control c;
+  ASSERT_TRUE(c.connect(daemon.control())) << daemon.process.err();
+  ASSERT_EQ(c.result("status")["strategy"]["id"], "nlopt");
+  const json op = c.result("operate", {{"n", 2}});
+  ASSERT_EQ(op["operations"].size(), 2u) << op.dump();
+  daemon.process.signal(SIGTERM);
+  ASSERT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
+  EXPECT_EQ(history_on_disk(daemon.state()).size(), 2u);
+}
+
 TEST(Lifecycle, SighupReloadsAtTheBoundaryAndKeepsTheOldConfigWhenBroken) {
   TempDir d;
   const std::string config = test_config(d);
