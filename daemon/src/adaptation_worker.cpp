@@ -469,6 +469,16 @@ void AdaptationWorker::count_operation(const OpSlot& slot, const OperationOutcom
                       {"message", "capture of operation " + std::to_string(slot.operation) + ": " +
                                       outcome.R_hat_dispute}});
   }
+  // The configured chain against what the captures show (stage 7): said when it starts and when it ends (the
+  // journal and subscribers), in every record and in status meanwhile.
+  if (outcome.chain_contradiction.empty() == chain_contradicted_) {
+    chain_contradicted_ = !outcome.chain_contradiction.empty();
+    event("plant", {{"kind", chain_contradicted_ ? "chain_contradicted" : "chain_agrees"},
+                    {"operation", slot.operation},
+                    {"message", chain_contradicted_ ? "capture of operation " + std::to_string(slot.operation) + ": " +
+                                                          outcome.chain_contradiction
+                                                    : "the captures agree with the configured chain again"}});
+  }
   if (std::isfinite(outcome.R_hat_capture)) {
     R_hat_disputing_ = outcome.R_hat_disputed;
     last_R_capture_ = outcome.R_hat_capture;
@@ -526,6 +536,7 @@ json AdaptationWorker::operation_record(const OpSlot& slot, const OperationOutco
   in.R_hat_rejected = outcome.R_hat_rejected;
   in.R_hat_capture = outcome.R_hat_capture;
   in.R_hat_disputed = outcome.R_hat_disputed;
+  in.chain_contradiction = outcome.chain_contradiction;
   in.time = unix_now();
   json r = make_record(in);
   r["answer_late"] = answer.turn && !answer.in_time;

@@ -170,6 +170,7 @@ class AdaptationWorker {
   double plan_R_hat_;            // θ7 of the next plan: the latest usable R̂ (at start, the saved planned_R_hat)
   nlohmann::json last_R_hat_dispute_;  // the last capture whose R̂ disagreed with what it shows (null: none)
   bool R_hat_disputing_ = false;       // the last capture that could tell disagreed
+  bool chain_contradicted_ = false;    // the last capture's pipeline found the configured chain contradicted
   double last_R_capture_ = std::nan("");  // Ω, what the last capture that could tell showed of R
   bool next_published_ = false;  // the strategy's ask is with the plant, not played yet (no turn runs meanwhile)
   bool started_ = false;

@@ -50,6 +50,7 @@ json make_record(const RecordInput& in) {
   r["R_hat_rejected"] = in.R_hat_rejected;
   r["R_hat_capture"] = number(in.R_hat_capture);
   r["R_hat_disputed"] = in.R_hat_disputed;
+  r["chain_contradiction"] = in.chain_contradiction.empty() ? json(nullptr) : json(in.chain_contradiction);
   r["theta"] = theta_json(s.planned.used);
   r["x"] = ratios(s.planned.used, *in.problem);
   r["fallback"] = s.planned.fallback;

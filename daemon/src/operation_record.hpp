@@ -30,6 +30,7 @@ struct RecordInput {
   bool R_hat_rejected = false;      // the capture's R̂ was implausible: the next operation keeps the previous
   double R_hat_capture = std::nan("");  // Ω, what the capture itself shows of R (NaN: it cannot tell)
   bool R_hat_disputed = false;      // the capture's R̂ disagrees with R_hat_capture (daemon.safety.R_hat_tolerance)
+  std::string chain_contradiction;  // how the captures contradict the configured chain ("" when they do not)
   double time = 0;                  // unix time of the capture, s
 };
 

@@ -180,8 +180,10 @@ void Supervisor::plant_event(json data) {
     (*last_plant_error_)["time"] = std::time(nullptr);
   } else if (kind == "connected" || kind == "disconnected") {
     spdlog::info("{}", text);
-  } else if (kind == "R_hat_disputed") {
-    spdlog::warn("plant: {}", text);  // the driver's R̂ against the capture (once as captures start to disagree)
+  } else if (kind == "R_hat_disputed" || kind == "chain_contradicted") {
+    // The driver's R̂ against the capture, the configured chain against the captures: once as they start to
+    // disagree.
+    spdlog::warn("plant: {}", text);
   } else {
     if (text.find("duplicate") != std::string::npos) ++plant_duplicates_;
     spdlog::info("plant: {}", text);

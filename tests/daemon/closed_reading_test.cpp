@@ -249,3 +249,38 @@ INSTANTIATE_TEST_SUITE_P(Configs, ClosedReadingShipped,
                            return std::string(i.index == 1 ? "R2rIm" : "R2rDm") +
                                   (std::get<1>(i.param) ? "NoisySensor" : "");
                          });
+
+// A 2 mA sensor offset the config does not describe (model.chain says nothing: offset 0): the captures read it
+// before any current flows, and r2rd says so where an operator looks: a `plant` event (`chain_contradicted`, a
+// journal warning) once, every record's `chain_contradiction`, and status.chain.contradiction.
+TEST(ClosedReading, ASensorOffsetTheConfigDoesNotDescribeIsSaidInTheEventTheRecordsAndStatus) {
+  TempDir d;
+  Daemon daemon{d, sim_config(d, {{"mapping: stops ",
+                                   "plant: {effects: {current_sensor: {offset: 2.0e-3}}}\nmapping: stops "}})};
+  daemon.start();
+  ASSERT_TRUE(daemon.ready()) << daemon.process.err();
+  Control c;
+  ASSERT_TRUE(c.connect(daemon.control()));
+  ASSERT_TRUE(c.result("subscribe", {{"events", {"plant"}}}).is_object());
+  ASSERT_TRUE(c.call("operate", {{"n", 5}}, 120).contains("result"));
+  const json st = c.result("status");  // the events of operations 1..4 came before this reply
+  EXPECT_TRUE(st["chain"]["contradiction"].is_string()) << st["chain"].dump();
+  int contradicted = 0;
+  for (const json& e : c.events()) {
+    if (e.value("event", "") != "plant") continue;
+    if (e["data"]["kind"] == "chain_contradicted") {
+      ++contradicted;
+      EXPECT_NE(e["data"]["message"].get<std::string>().find("model.chain.current_sensor.offset"), std::string::npos)
+          << e.dump();
+    }
+    if (e["data"]["kind"] == "chain_agrees") ADD_FAILURE() << e.dump();
+  }
+  EXPECT_EQ(contradicted, 1);
+  daemon.process.signal(SIGTERM);
+  ASSERT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
+  EXPECT_NE(daemon.process.err().find("contradicts"), std::string::npos) << daemon.process.err();
+  const std::vector<json> h = history_on_disk(daemon.state());
+  ASSERT_EQ(h.size(), 5u);
+  EXPECT_TRUE(h.front()["chain_contradiction"].is_null()) << h.front().dump();  // one capture: not known yet
+  EXPECT_TRUE(h.back()["chain_contradiction"].is_string()) << h.back().dump();
+}
