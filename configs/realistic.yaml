@@ -25,6 +25,10 @@ model:
 
 strategy:
   id: nelder_mead          # R2R-IM; r2r_dm for R2R-DM (it sees the impact sensor's reading, not the exact v_c)
+  # Measured on the same bundle and devices (docs/strategies.md, "The measurement chain"): id: ceres with
+  # model: {eddy: true} and options: {window: 4} tracks the position better (NRMSE_z p90 2.1 against 2.7 % at
+  # K = 600) and lands softer early on, but its worst devices land harder over a long run (v_c p90 16.6 against
+  # 9.2 %).
 
 daemon:
   plant: sim

@@ -1,6 +1,7 @@
 # ceres with a window of 4 operations per fit (the newest 4 captures) on the realistic bundle with its chain
 # configured, and on the bundle's noise with the chain, over K = 600: does a window hold ceres where one noisy
-# operation per fit lets it wander.
+# operation per fit lets it wander; against Nelder-Mead on the same devices, with θ10 and without it (what
+# configs/realistic.yaml runs).
 #   build/bin/r2r-sim robustness --config docs/results/robustness/ceres-chain/window/config.yaml --out OUT
 
 mapping: stops             # θ8, θ9 adapted: with every θ̂ right, z follows z_ref (§4)
@@ -36,3 +37,12 @@ robustness:
       strategy: {id: ceres, options: {window: 4}}
       operations: 600
       read: [30, 400]
+    - label: nelder_mead_theta10
+      strategy: {id: nelder_mead}
+      operations: 600
+      read: [30, 400]
+    - label: nelder_mead
+      strategy: {id: nelder_mead}
+      operations: 600
+      read: [30, 400]
+      set: {model: {eddy: false}}
