@@ -101,6 +101,8 @@ class ReadingModel {
   // current shows of a share proportional to λ̇. Not in theta() (the reading does not use it). A sensor delay or
   // filter of total lag δ enters the fit here too, as −δ·∂i/∂λ (docs/results/identification.md).
   double theta10() const { return theta10_; }
+  // Half the range of those θ10 estimates, S (0 before three): the consistency verdict's allowance.
+  double theta10_spread() const;
 
  private:
   ReadingModelOptions options_;

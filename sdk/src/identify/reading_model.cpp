@@ -174,6 +174,13 @@ bool ReadingModel::identify(std::span<const double> u, std::span<const double> i
   return true;
 }
 
+double ReadingModel::theta10_spread() const {
+  if (estimates_.size() < 3) return 0.0;
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const auto& e : estimates_) lo = std::min(lo, e[4]), hi = std::max(hi, e[4]);
+  return 0.5 * (hi - lo);
+}
+
 std::array<double, 3> ReadingModel::spread() const {
   std::array<double, 3> half{0.0, 0.0, 0.0};
   const std::array<int, 3> column{1, 2, 0};  // θ5, θ6, θ8 in estimates_
