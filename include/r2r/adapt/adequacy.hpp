@@ -51,6 +51,11 @@ struct AdequacyOptions {
   double sigma_min = 0.0;    // A: an estimated σ is used no lower than this (a warning below it)
   double sigma_max = 0.01;   // A: ... and no higher than this (a warning above it); +inf: no ceiling
   double sigma_jump = 2.0;   // an estimate this factor above or below the reference raises the warning, > 1
+  // The consistency verdict (`theta_inconsistent`, consistency.hpp): the played θ̂'s held-open part against the
+  // reading model identified from the held-open samples. Off by default (measured: docs/strategies.md).
+  bool consistency = false;
+  double consistency_tolerance = 0.1;   // relative deviation allowed beyond the reading model's spread, > 0
+  double consistency_theta10 = 1e-3;    // S: θ̂10's absolute deviation allowed beyond its spread, > 0
   // "" when usable; else one "key: message" per line (keys "factor", "window", "warmup", ...).
   std::string validate() const;
 };

@@ -1,6 +1,6 @@
 # adapt: the strategy plugin host (loader, directories, problem, instance). The strategies are plugins (plugins/).
 target_sources(r2r PRIVATE plugin_error.cpp plugin_loader.cpp plugin_dirs.cpp strategy_problem.cpp
-                           strategy_instance.cpp adequacy.cpp)
+                           strategy_instance.cpp adequacy.cpp consistency.cpp)
 target_link_libraries(r2r PRIVATE ${CMAKE_DL_LIBS})
 
 # The installed tree's plugin directory relative to the installed executables, so that an installed tool finds

@@ -80,6 +80,12 @@ std::string AdequacyOptions::validate() const {
     add("sigma_max", "must be >= sigma_min (" + num(sigma_min) + " A), got " + num(sigma_max));
   if (!(std::isfinite(sigma_jump) && sigma_jump > 1.0))
     add("sigma_jump", "must be > 1 (an estimate this factor from the reference is suspect), got " + num(sigma_jump));
+  if (!(std::isfinite(consistency_tolerance) && consistency_tolerance > 0.0))
+    add("consistency_tolerance", "must be > 0 (a relative deviation of theta_hat from the held-open model), got " +
+                                     num(consistency_tolerance));
+  if (!(std::isfinite(consistency_theta10) && consistency_theta10 > 0.0))
+    add("consistency_theta10", "must be > 0 S (a deviation of theta_hat10 from the held-open model), got " +
+                                   num(consistency_theta10));
   return out;
 }
 
