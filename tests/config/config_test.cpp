@@ -177,7 +177,8 @@ model:
     current_sensor: {gain: 1.01, offset: 2.0e-3, cutoff: 50000, order: 2, q: 0.5, delay: 1.5}
     driver: {gain: 0.98, drop: 0.3, lag: 5.0e-6}
 adequacy: {factor: 5, window: 30, warmup: 40, sigma: 1.0e-3, numerical_floor: 2.0e-12, converging_factor: 3,
-           sigma_min: 1.0e-4, sigma_max: 0.05, sigma_jump: 3}
+           sigma_min: 1.0e-4, sigma_max: 0.05, sigma_jump: 3, consistency: true, consistency_tolerance: 0.05,
+           consistency_theta10: 2.0e-3}
 supply: {u_min: -24, u_max: 36}
 pull_in: {rated_voltage: 24, max_duration: 15.0e-3, driver_pulse: 5.0e-3}
 actuation: flux
@@ -243,6 +244,9 @@ TEST(ConfigKeys, EveryKeyIsReadIntoItsField) {
   EXPECT_EQ(c.adequacy.sigma_min, 1.0e-4);
   EXPECT_EQ(c.adequacy.sigma_max, 0.05);
   EXPECT_EQ(c.adequacy.sigma_jump, 3);
+  EXPECT_TRUE(c.adequacy.consistency);
+  EXPECT_EQ(c.adequacy.consistency_tolerance, 0.05);
+  EXPECT_EQ(c.adequacy.consistency_theta10, 2.0e-3);
   EXPECT_EQ(c.supply.u_min, -24);
   EXPECT_EQ(c.supply.u_max, 36);
   EXPECT_EQ(c.pull_in.rated_voltage, 24);
@@ -436,6 +440,8 @@ INSTANTIATE_TEST_SUITE_P(
                 "must be >= sigma_min (0.02 A), got 0.01"},
         BadCase{"adequacy:\n  sigma_min: 0.02\n", 2, "adequacy.sigma_max", "must be >= sigma_min"},
         BadCase{"adequacy:\n  sigma_jump: 1\n", 2, "adequacy.sigma_jump", "must be > 1"},
+        BadCase{"adequacy:\n  consistency_tolerance: 0\n", 2, "adequacy.consistency_tolerance", "must be > 0"},
+        BadCase{"adequacy:\n  consistency_theta10: -1.0e-3\n", 2, "adequacy.consistency_theta10", "must be > 0 S"},
         BadCase{"adequacy:\n  converging_factor: 1\n", 2, "adequacy.converging_factor", "must be > 1"}));
 
 INSTANTIATE_TEST_SUITE_P(
@@ -714,6 +720,8 @@ TEST(ConfigDocs, DocumentedDefaultsAreThoseOfDefaultsHpp) {
       {"adequacy.sigma_min", AdequacyOptions{}.sigma_min},
       {"adequacy.sigma_max", AdequacyOptions{}.sigma_max},
       {"adequacy.sigma_jump", AdequacyOptions{}.sigma_jump},
+      {"adequacy.consistency_tolerance", AdequacyOptions{}.consistency_tolerance},
+      {"adequacy.consistency_theta10", AdequacyOptions{}.consistency_theta10},
       {"device.z_min", nom.z_min},
       {"device.z_max", nom.z_max},
   };

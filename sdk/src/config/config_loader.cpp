@@ -199,6 +199,9 @@ void read_adequacy(const MapReader& top, AdequacyOptions* a) {
   r.read("sigma_min", &a->sigma_min);
   r.read("sigma_max", &a->sigma_max);
   r.read("sigma_jump", &a->sigma_jump);
+  r.read("consistency", &a->consistency);
+  r.read("consistency_tolerance", &a->consistency_tolerance);
+  r.read("consistency_theta10", &a->consistency_theta10);
 }
 
 void read_limits(const MapReader& top, SupplyLimits* s, PullIn* p) {

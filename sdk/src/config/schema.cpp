@@ -37,7 +37,7 @@ Schema make_schema() {
   s.chain_sensor = {"gain", "offset", "cutoff", "order", "q", "delay"};
   s.chain_driver = {"gain", "drop", "lag"};
   s.adequacy = {"factor", "window", "warmup", "sigma", "numerical_floor", "converging_factor", "sigma_min",
-                "sigma_max", "sigma_jump"};
+                "sigma_max", "sigma_jump", "consistency", "consistency_tolerance", "consistency_theta10"};
   return s;
 }
 
