@@ -59,7 +59,8 @@ class DeviceRun {
   StrategyInstance& strategy() { return strategy_; }
   const Rho& rho() const { return plant_.rho(); }
   double R_hat() const { return pipeline_.R_hat(); }
-  // The pipeline's identification so far (the reading model, the sensor offset), as the next operation sees it.
+  // The pipeline's monitors (adequacy, consistency) and identification so far (the reading model, the sensor
+  // offset), as the next operation sees them.
   const OperationPipeline& pipeline() const { return pipeline_; }
 
  private:

@@ -29,8 +29,10 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "r2r/adapt/adequacy.hpp"
+#include "r2r/adapt/consistency.hpp"
 #include "r2r/adapt/observation.hpp"
 #include "r2r/control/closed_detector.hpp"
 #include "r2r/control/measurement_chain.hpp"
@@ -61,6 +63,10 @@ struct PipelineOptions {
   bool theta_directions = false;
   // The measurement chain in the model (the plan's, OperationCycle): its sensor stages enter the directions.
   MeasurementChainOptions chain;
+  // The consistency verdict (adequacy.consistency, consistency.hpp) compares these adapted components of the
+  // played θ̂ with the reading model; never for a θ̂ that is no model of the current (R2R-DM's: false).
+  std::vector<int> adapted;
+  bool theta_models_current = true;
 };
 
 // One captured operation as a front end hands it over. The spans of the observation point into `planned` and
@@ -131,6 +137,9 @@ class OperationPipeline {
   // A new strategy or config converges anew: the adequacy monitor starts over with `options`.
   void reset_adequacy(const AdequacyOptions& options);
   const AdequacyMonitor& adequacy() const { return adequacy_; }
+  const ConsistencyMonitor& consistency() const { return consistency_; }
+  // The consistency verdict runs (adequacy.consistency on, a θ̂ that models the current).
+  bool consistency_enabled() const { return options_.adequacy.consistency && options_.theta_models_current; }
   const PipelineOptions& options() const { return options_; }
   // The plausibility factor (daemon.safety.R_hat_factor), which a reload may change.
   void set_R_hat_factor(double f) { options_.R_hat_factor = f; }
@@ -156,6 +165,8 @@ class OperationPipeline {
   double R_hat_;
   double power_up_R_hat_;
   AdequacyMonitor adequacy_;
+  ConsistencyMonitor consistency_;
+  std::int64_t judged_ = 0;     // operations the adequacy monitor observed (the consistency verdict's warm-up)
   ReadingModel reading_;
   SensorOffsetEstimate offset_;
   Capture coil_capture_;        // coil_view(): the capture through the chain's inverse (with a chain only)

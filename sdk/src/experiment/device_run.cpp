@@ -13,7 +13,7 @@ SimOptions keyed(SimOptions so, const Config& config, std::uint64_t seed, std::u
   return so;
 }
 
-PipelineOptions pipeline_options(const Config& config) {
+PipelineOptions pipeline_options(const Config& config, const StrategyInstance& strategy) {
   PipelineOptions o;
   o.timeline = config.timeline;
   o.contact = config.plant.contact;
@@ -24,6 +24,10 @@ PipelineOptions pipeline_options(const Config& config) {
   o.identified_reading = config.reading == ReadingSource::identified;
   o.nominal = strategy_problem(config, config.strategy, 0).theta_nominal;
   o.chain = config.chain;
+  // The consistency verdict (adequacy.consistency) on the strategy's adapted components; R2R-DM's θ̂ is chosen
+  // for v_c and is no model of the current, so it does not apply there.
+  o.adapted = strategy.problem().adapted_or_default();
+  o.theta_models_current = theta_models_current(strategy.plugin().id);
   return o;
 }
 
@@ -42,7 +46,7 @@ DeviceRun::DeviceRun(const Config& config, const Rho& rho, std::uint64_t noise_s
       plant_(rho, config.timeline, config.pull_in, keyed(config.plant, config, noise_seed, device_index)),
       strategy_(std::move(strategy)),
       cycle_(config.timeline, config.supply, config.chain, config.actuation),
-      pipeline_(pipeline_options(config), std::nan(""), std::nan("")) {
+      pipeline_(pipeline_options(config, strategy_), std::nan(""), std::nan("")) {
   const double R_hat = plant_.power_up_resistance();
   pipeline_.set_R_hat(R_hat);
   pipeline_.set_power_up_R_hat(R_hat);

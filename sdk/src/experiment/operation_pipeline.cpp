@@ -1,6 +1,7 @@
 #include "r2r/experiment/operation_pipeline.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 
@@ -82,6 +83,7 @@ OperationPipeline::OperationPipeline(const PipelineOptions& options, double R_ha
       R_hat_(R_hat),
       power_up_R_hat_(power_up_R_hat),
       adequacy_(options.adequacy, options.timeline.f_s, preflux_samples(options.timeline)),
+      consistency_(options.adequacy, options.adapted),
       reading_(options.nominal) {
   set_chain(options.chain);
 }
@@ -97,6 +99,8 @@ void OperationPipeline::set_chain(const MeasurementChainOptions& chain) {
 void OperationPipeline::reset_adequacy(const AdequacyOptions& options) {
   options_.adequacy = options;
   adequacy_ = AdequacyMonitor(options, options_.timeline.f_s, preflux_samples(options_.timeline));
+  consistency_ = ConsistencyMonitor(options, options_.adapted);
+  judged_ = 0;
 }
 
 const OperationOutcome& OperationPipeline::process(const CapturedOperation& op, PipelineHost& host) {
@@ -124,8 +128,10 @@ const OperationOutcome& OperationPipeline::process(const CapturedOperation& op, 
   judge(op);
   verdicts(op);
   identify_chain(op);
-  // The next reading's model, from this operation's held-open samples.
-  if (options_.identified_reading && op.profile_known && !identify_now) identify_reading(coil);
+  // The next reading's model, from this operation's held-open samples (also the consistency verdict's, which
+  // costs the Monte Carlo that refit where the reading does not use it).
+  if ((options_.identified_reading || consistency_enabled()) && op.profile_known && !identify_now)
+    identify_reading(coil);
   return out_;
 }
 
@@ -274,6 +280,14 @@ void OperationPipeline::judge(const CapturedOperation& op) {
     directions = [this, &tl, &planned] { return model_directions(tl, planned.used, options_.chain); };
   adequacy_.observe(planned.operation, out_.metrics.J, op.capture->i, planned.profile.y2_hat,
                     applied_voltage(planned, *op.capture), planned.used(7), planned.used(Theta::kEddy), directions);
+  ++judged_;
+  if (!consistency_enabled() || !reading_.known()) return;
+  // The played θ̂ against the held-open model of the operations before this one.
+  const Theta& held = reading_.theta();
+  const std::array<double, 3> h = reading_.spread();
+  const HeldOpenModel model{{held(5), held(6), held(8), reading_.theta10()},
+                            {h[0], h[1], h[2], reading_.theta10_spread()}};
+  consistency_.observe(planned.operation, planned.used, model, reading_.trusted(), adequacy_.state(), judged_);
 }
 
 // What the current alone shows of the chain: the offset from the samples before any current flowed (a capture
