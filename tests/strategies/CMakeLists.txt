@@ -6,8 +6,9 @@ set(_r2r_first_party r2r_strategy_nelder_mead r2r_strategy_r2r_dm r2r_strategy_n
 
 r2r_add_test(strategies_test
   SOURCES r2r_im_test.cpp ceres_test.cpp subspace_test.cpp restore_in_loop_test.cpp impact_sensor_loop_test.cpp
-          adequacy_run_test.cpp)
+          adequacy_run_test.cpp consistency_run_test.cpp)
 target_compile_definitions(strategies_test PRIVATE R2R_TEST_PLUGIN_DIR="${R2R_PLUGIN_OUTPUT_DIRECTORY}")
+target_include_directories(strategies_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # support/out_of_class_plants.hpp
 add_dependencies(strategies_test ${_r2r_first_party})
 
 if(TARGET r2r-sim)
