@@ -162,6 +162,7 @@ std::string check_result(const std::string& method, const json& r) {
             {"model_inadequate.since", kAny, false},
             {"model_inadequate.structure", kStr | kNull, false},
             {"model_inadequate.correlation", kNumOrNull, false},
+            {"theta_inconsistent", kObj | kNull, false},
             {"reading", kObj, false},
             {"chain", kObj, false},
             {"chain.in_use", kStr},
@@ -318,6 +319,8 @@ std::string check_event(const json& e) {
   else if (kind == "alarm") p = check_fields(d, {{"active", kBool, false}, {"reason", kAny, false}});
   else if (kind == "model_inadequate")
     p = check_fields(d, {{"active", kBool, false}, {"ratio", kNumOrNull, false}, {"correlation", kNumOrNull, false}});
+  else if (kind == "theta_inconsistent")
+    p = check_fields(d, {{"active", kBool, false}, {"excess", kNumOrNull, false}, {"worst", kInt, false}});
   else if (kind == "noise_estimate")
     p = check_fields(d, {{"suspect", kBool, false}, {"sigma_estimate", kNumOrNull, false},
                          {"sigma_reference", kNumOrNull, false}});

@@ -135,6 +135,18 @@ std::string render_status(json s) {
                 : std::string("no"));
     if (mi.contains("sigma")) noise_rows(o, mi);
   }
+  if (s.contains("theta_inconsistent") && s["theta_inconsistent"].is_object()) {
+    // The consistency verdict: a verdict of its own (docs/strategies.md "Model adequacy").
+    const json& ti = s["theta_inconsistent"];
+    row(o, "theta_inconsistent",
+        ti.value("active", false)
+            ? "YES since operation " + text(ti, "since") + ": theta" + text(ti, "worst") + " " +
+                  num(ti["excess"], "%.2f") +
+                  "x beyond the held-open model's allowance: a J at the floor does not mean a tracking armature"
+        : !ti.value("converged", false) ? std::string("no: not converged yet (judged once J stops falling)")
+        : !ti.value("compared", false)  ? std::string("no: the held-open model is not trusted, nothing compared")
+                                        : "no (largest " + num(ti["excess"], "%.2f") + " of its allowance)");
+  }
   if (s.contains("reading") && s["reading"].is_object()) {
     // The model the armature is read through: identified where it is held open, never the strategy's θ̂.
     const json& rd = s["reading"];
@@ -273,6 +285,11 @@ std::string render_event(json e) {
                                           num(d["ratio"], "%.3g") + ", residual correlates with " + text(d, "structure") +
                                           " (" + num(d["correlation"], "%.2f") + ")\n"
                                     : "model adequate again at operation " + text(d, "operation") + "\n";
+  if (kind == "theta_inconsistent")
+    return d.value("active", false) ? "THETA INCONSISTENT at operation " + text(d, "operation") + ": theta" +
+                                          text(d, "worst") + " " + num(d["excess"], "%.2f") +
+                                          "x beyond what the held-open segments identify\n"
+                                    : "theta consistent again at operation " + text(d, "operation") + "\n";
   if (kind == "noise_estimate")
     return d.value("suspect", false) ? "NOISE ESTIMATE SUSPECT at operation " + text(d, "operation") + ": " +
                                            text(d, "reason") + ", sigma " + num(d["sigma_estimate"], "%.3g") +

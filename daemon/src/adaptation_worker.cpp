@@ -134,6 +134,9 @@ PipelineOptions AdaptationWorker::pipeline_options() const {
   o.nominal = strategy_->problem().theta_nominal;
   o.theta_directions = true;  // the structure is reported (status, journal): "theta" when not converged
   o.chain = chain_in_use(c, hello_chain_, nullptr);
+  // The consistency verdict (adequacy.consistency): the played θ̂ against the held-open model, never R2R-DM's.
+  o.adapted = strategy_->problem().adapted_or_default();
+  o.theta_models_current = theta_models_current(strategy_->plugin().id);
   return o;
 }
 
@@ -153,6 +156,7 @@ void AdaptationWorker::adequacy_event(const OperationOutcome& outcome) {
                              {"sigma_max", number(o.sigma_max)},
                              {"sigma_jump", o.sigma_jump}});
   }
+  consistency_event(outcome);
   if (!a.raised && !a.cleared) return;
   // Once per transition: the event stream and the journal (the supervisor logs every event once).
   event("model_inadequate", {{"active", a.inadequate},
@@ -164,6 +168,18 @@ void AdaptationWorker::adequacy_event(const OperationOutcome& outcome) {
                              {"sigma_estimated", a.sigma_estimated},
                              {"structure", a.structure.regressor},
                              {"correlation", number(a.structure.correlation)}});
+}
+
+// The consistency verdict's transitions (`theta_inconsistent`): a verdict of its own, not the J alarm's.
+void AdaptationWorker::consistency_event(const OperationOutcome& outcome) {
+  const ConsistencyState& c = pipeline_.consistency().state();
+  if (!pipeline_.consistency_enabled() || (!c.raised && !c.cleared)) return;
+  event("theta_inconsistent", {{"active", c.inconsistent},
+                               {"operation", outcome.operation},
+                               {"worst", c.worst},
+                               {"excess", number(c.excess)},
+                               {"deviation", consistency_components(c.deviation)},
+                               {"allowed", consistency_components(c.allowed)}});
 }
 
 AdaptationWorker::~AdaptationWorker() {
@@ -243,6 +259,7 @@ void AdaptationWorker::refresh_status() {
   st.alarm = state_.alarm;
   st.alarm_reason = state_.alarm_reason;
   st.adequacy = pipeline_.adequacy().state(), st.adequacy_factor = pipeline_.adequacy().options().factor;
+  st.consistency = pipeline_.consistency().state(), st.consistency_enabled = pipeline_.consistency_enabled();
   const ReadingModel& rm = pipeline_.reading_model();
   const std::array<double, 3> spread = rm.spread();
   st.reading = {rm.known(),    rm.trusted(), rm.residual_rms(), rm.noise(), rm.theta()(5), rm.theta()(6),
@@ -533,6 +550,7 @@ json AdaptationWorker::operation_record(const OpSlot& slot, const OperationOutco
   in.strategy_error = answer.end.tell_error;
   in.alarm = state_.alarm;
   in.consecutive_failures = state_.consecutive_failures;
+  if (pipeline_.consistency_enabled()) in.theta_inconsistent = pipeline_.consistency().state().inconsistent;
   in.R_hat_rejected = outcome.R_hat_rejected;
   in.R_hat_capture = outcome.R_hat_capture;
   in.R_hat_disputed = outcome.R_hat_disputed;

@@ -153,6 +153,7 @@ class AdaptationWorker {
   void reset_adequacy();
   // Journals a transition of the adequacy condition after `outcome` (once per transition).
   void adequacy_event(const OperationOutcome& outcome);
+  void consistency_event(const OperationOutcome& outcome);
   StrategyRunner runner_;  // after the strategies: destroyed first, it waits for a turn still running in them
   std::optional<Theta> best_;  // the strategy's best θ̂ (and cost) from its last turn: read while one runs
   double best_cost_ = 0;

@@ -195,6 +195,22 @@ json Supervisor::status() const {
     st["reading"]["strategy_ratio"] = {{"5", number(t(5) / rd.theta5)}, {"6", number(t(6) / rd.theta6)},
                                        {"8", number(t(8) / rd.theta8)}};
   }
+  // The consistency verdict (docs/strategies.md "Model adequacy"): a verdict of its own, which neither a J at the
+  // floor nor extra parameters silence. null where it does not run (adequacy.consistency off, or R2R-DM, whose θ̂
+  // is chosen for v_c).
+  if (w.consistency_enabled) {
+    const ConsistencyState& c = w.consistency;
+    st["theta_inconsistent"] = {{"active", c.inconsistent},
+                                {"since", c.inconsistent ? json(c.since) : json(nullptr)},
+                                {"converged", c.converged},
+                                {"compared", c.compared},
+                                {"worst", c.worst != 0 ? json(c.worst) : json(nullptr)},
+                                {"excess", number(c.excess)},
+                                {"deviation", consistency_components(c.deviation)},
+                                {"allowed", consistency_components(c.allowed)}};
+  } else {
+    st["theta_inconsistent"] = nullptr;
+  }
   // The measurement chain in the model (docs/model.md): the config's model.chain, and what the driver's hello
   // reported where the config sets nothing.
   st["chain"] = {{"in_use", w.chain},

@@ -8,6 +8,10 @@ using nlohmann::json;
 
 json number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
+json consistency_components(const std::array<double, 4>& v) {
+  return {{"5", number(v[0])}, {"6", number(v[1])}, {"8", number(v[2])}, {"10", number(v[3])}};
+}
+
 json theta_json(const Theta& theta) {
   json a = json::array();
   for (double v : theta.v) a.push_back(number(v));
@@ -71,6 +75,7 @@ json make_record(const RecordInput& in) {
   r["woke_us"] = nullptr;      // the worker sets it: capture → its wake-up (null: it was busy, not asleep)
   r["alarm"] = in.alarm;
   r["consecutive_failures"] = in.consecutive_failures;
+  r["theta_inconsistent"] = in.theta_inconsistent;
   return r;
 }
 

@@ -2,6 +2,7 @@
 // (docs/daemon.md lists the fields). Built by the worker; NaN is written as null.
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -27,6 +28,9 @@ struct RecordInput {
                                      // metrics come after the next profile, so it can exceed compute_us), µs
   bool alarm = false;
   int consecutive_failures = 0;
+  // The consistency verdict after this operation: true/false, or null where it does not run (adequacy.consistency
+  // off, or R2R-DM).
+  nlohmann::json theta_inconsistent = nullptr;
   bool R_hat_rejected = false;      // the capture's R̂ was implausible: the next operation keeps the previous
   double R_hat_capture = std::nan("");  // Ω, what the capture itself shows of R (NaN: it cannot tell)
   bool R_hat_disputed = false;      // the capture's R̂ disagrees with R_hat_capture (daemon.safety.R_hat_tolerance)
@@ -40,5 +44,8 @@ nlohmann::json make_record(const RecordInput& in);
 nlohmann::json ratios(const Theta& theta, const StrategyProblem& problem);
 nlohmann::json theta_json(const Theta& theta);
 nlohmann::json number(double v);  // null for NaN/∞
+// θ5, θ6, θ8, θ10 of the consistency verdict (ConsistencyState::deviation, allowed) as {"5": .., "6": .., "8": ..,
+// "10": ..}, null where not compared.
+nlohmann::json consistency_components(const std::array<double, 4>& v);
 
 }  // namespace r2r::daemon

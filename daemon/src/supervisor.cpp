@@ -291,6 +291,14 @@ bool log_adequacy_event(const std::string& name, const json& data) {
                  "current no longer means a tracking armature",
                  op, number_or_nan(data, "ratio"), data.value("structure", std::string("?")),
                  number_or_nan(data, "correlation"));
+  else if (name == "theta_inconsistent" && !data.value("active", false))
+    spdlog::info("theta_hat consistent with the held-open segments again after operation {}", op);
+  else if (name == "theta_inconsistent")
+    spdlog::warn("theta inconsistent after operation {}: the converged theta_hat{} is {:.2f} times beyond what the "
+                 "held-open segments identify (their spread plus adequacy.consistency_tolerance): the strategy "
+                 "explains the current with parameters that compensate an effect the model lacks, so a matching "
+                 "current does not mean a tracking armature",
+                 op, data.contains("worst") ? data["worst"].dump() : "?", number_or_nan(data, "excess"));
   else if (name == "noise_estimate" && data.value("suspect", false))
     spdlog::warn("noise estimate suspect after operation {}: sigma {:.3g} A from the driver's pre-flux samples is {} "
                  "(reference {:.3g} A, bounds {:.3g}..{:.3g} A); J_noise uses it within the bounds, and a raised "

@@ -15,6 +15,7 @@
 
 #include "daemon_options.hpp"
 #include "r2r/adapt/adequacy.hpp"
+#include "r2r/adapt/consistency.hpp"
 #include "r2r/adapt/strategy_host.hpp"
 #include "shared.hpp"
 #include "state_store.hpp"
@@ -132,6 +133,8 @@ struct WorkerStatus {
   bool alarm = false;
   std::string alarm_reason;
   AdequacyState adequacy;            // the model-adequacy condition (§11)
+  ConsistencyState consistency;      // the consistency verdict (adequacy.consistency)
+  bool consistency_enabled = false;  // it runs (on, and a θ̂ that models the current)
   ReadingStatus reading;             // the armature reading's identified model
   double adequacy_factor = 0;        // its k
   int consecutive_failures = 0;

@@ -284,3 +284,37 @@ TEST(ClosedReading, ASensorOffsetTheConfigDoesNotDescribeIsSaidInTheEventTheReco
   EXPECT_TRUE(h.front()["chain_contradiction"].is_null()) << h.front().dump();  // one capture: not known yet
   EXPECT_TRUE(h.back()["chain_contradiction"].is_string()) << h.back().dump();
 }
+
+TEST(ClosedReading, TheConsistencyVerdictIsAVerdictOfItsOwnInStatusAndRecords) {
+  // adequacy.consistency off (the default): status `theta_inconsistent` null, the records' field null. On: compared
+  // from the first operation with a trusted reading model, an object in status, a boolean in every record; on
+  // this in-class plant it is not raised, and the J monitor's warm-up of 3 is over.
+  {
+    TempDir d;
+    const std::vector<json> h = operate_sim(d, sim_config(d), 3);
+    ASSERT_EQ(h.size(), 3u);
+    for (const json& r : h)
+      EXPECT_TRUE(r.contains("theta_inconsistent") && r["theta_inconsistent"].is_null()) << r.dump();
+  }
+  TempDir d;
+  Daemon daemon{d, sim_config(d, {{"mapping: stops ", "adequacy: {consistency: true, warmup: 3, window: 3}\nmapping: stops "}})};
+  daemon.start();
+  ASSERT_TRUE(daemon.ready()) << daemon.process.err();
+  Control c;
+  ASSERT_TRUE(c.connect(daemon.control()));
+  ASSERT_TRUE(c.call("operate", {{"n", 8}}, 120).contains("result"));
+  const json st = c.result("status");
+  ASSERT_TRUE(st["theta_inconsistent"].is_object()) << st.dump();
+  const json& ti = st["theta_inconsistent"];
+  EXPECT_EQ(ti["active"], false) << ti.dump();
+  EXPECT_EQ(ti["compared"], true) << ti.dump();
+  EXPECT_TRUE(ti["since"].is_null()) << ti.dump();
+  EXPECT_LT(number_of(ti["excess"]), 1.0) << ti.dump();
+  EXPECT_TRUE(ti["deviation"]["5"].is_number()) << ti.dump();
+  EXPECT_TRUE(ti["deviation"]["10"].is_null()) << ti.dump();  // θ10 is not adapted under §3's model
+  daemon.process.signal(SIGTERM);
+  ASSERT_EQ(daemon.process.wait(10), 0) << daemon.process.err();
+  const std::vector<json> h = history_on_disk(daemon.state());
+  ASSERT_EQ(h.size(), 8u);
+  for (const json& r : h) EXPECT_EQ(r["theta_inconsistent"], false) << r.dump();
+}
