@@ -36,3 +36,13 @@ if(R2R_BUILD_TESTS)
   set_tests_properties(r2r_identification.unknown_point PROPERTIES PASS_REGULAR_EXPRESSION
     "--points: no plant 'nonsense' in .*robustness-chain\\.yaml; it has: baseline sensor_offset-0\\.002")
 endif()
+
+# The consistency verdict per plant (docs/results/robustness/consistency.md): an ordinary program, not a
+# benchmark; it plays the test plants' own stages (tests/support/out_of_class_plants.hpp) too.
+add_executable(r2r_consistency_cells consistency_cells.cpp)
+target_link_libraries(r2r_consistency_cells PRIVATE r2r::r2r r2r_warnings)
+target_include_directories(r2r_consistency_cells PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(r2r_consistency_cells PRIVATE R2R_BENCH_PLUGIN_DIR="${R2R_PLUGIN_OUTPUT_DIRECTORY}")
+if(TARGET r2r_strategy_nelder_mead)
+  add_dependencies(r2r_consistency_cells r2r_strategy_nelder_mead)
+endif()
