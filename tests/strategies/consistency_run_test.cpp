@@ -1,9 +1,9 @@
 // The consistency verdict (`theta_inconsistent`, adapt/consistency.hpp) through the pipeline on small simulated
 // runs: quiet in class (several devices, Nelder–Mead under `stops`), raised on a test plant of a form the
 // simulator does not offer (tests/support/out_of_class_plants.hpp: a driver with two poles of 10 µs) where
-// Nelder–Mead's θ̂5 compensates the driver, and never run for R2R-DM, whose θ̂ is chosen for v_c.
-// (docs/results/robustness/consistency.md has the sweep; the case the verdict was built for, a J at the floor with
-// a hard landing, is not among its hits there.)
+// Nelder–Mead's θ̂5 compensates the driver, and where ceres with θ10 explains that plant's current at the noise
+// floor while the landing is hard (one device of the 11 such in docs/results/robustness/consistency.md); never run
+// for R2R-DM, whose θ̂ is chosen for v_c.
 #include <gtest/gtest.h>
 
 #include "device_loop.hpp"
@@ -17,6 +17,9 @@ struct Verdict {
   double excess = NAN;     // at the end
   int worst = 0;
   bool converged = false;
+  bool inadequate = false;  // the J alarm at the end
+  double ratio = NAN;       // J/J_noise at the end
+  double v_c_share = NAN;   // v_c of the last operation over the device's own 30 V v_c
 };
 
 Config consistency_config(std::uint64_t device, const std::string& strategy, bool eddy) {
@@ -37,6 +40,9 @@ Verdict run(const Config& c, const testing::OutOfClass& fx, int operations) {
   }
   const ConsistencyState& s = r.run().pipeline().consistency().state();
   v.excess = s.excess, v.worst = s.worst, v.converged = s.converged;
+  const AdequacyState& a = r.run().pipeline().adequacy().state();
+  v.inadequate = a.inadequate, v.ratio = a.ratio;
+  v.v_c_share = rec.metrics.v_c / uncontrolled_v_c(c, r.run().rho());
   return v;
 }
 
@@ -63,6 +69,22 @@ TEST(ConsistencyRun, ATwoPoleDriverIsRaisedWhereThetaFiveCompensatesIt) {
     EXPECT_GT(v.excess, 1.0) << "eddy " << eddy;
     EXPECT_EQ(v.worst, 5) << "eddy " << eddy;
   }
+}
+
+TEST(ConsistencyRun, CeresWithThetaTenAtTheNoiseFloorOnATwoPoleDriverLandsHardAndIsRaised) {
+  // The case the verdict is for: the extended model explains the current of a two-pole driver under 1 mA + a
+  // 12-bit ADC to J/J_noise 5.5 (the J alarm quiet), while the armature lands at 24 % of the uncontrolled v_c;
+  // θ̂5 is 17 % above what the held-open segments show. Device 5 of seed 1: among 20 devices it is the one of 11
+  // such landings that the verdict raises (docs/results/robustness/consistency.md).
+  Config c = consistency_config(5, "ceres", true);
+  c.plant.sensor.current_sigma = 1e-3;
+  c.plant.sensor.adc = true;
+  const Verdict v = run(c, {10e-6, 10e-6, 0.0, 0.3, 0.0}, 110);
+  EXPECT_FALSE(v.inadequate);
+  EXPECT_LT(v.ratio, AdequacyOptions{}.factor);
+  EXPECT_GT(v.v_c_share, 0.05);
+  EXPECT_GT(v.raised_ops, 5);
+  EXPECT_EQ(v.worst, 5);
 }
 
 TEST(ConsistencyRun, ItDoesNotRunForRDm) {
