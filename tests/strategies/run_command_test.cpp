@@ -50,11 +50,29 @@ TEST_F(RunCommand, WritesOneRowPerOperationAndTheFigure) {
   EXPECT_EQ(s.at("operations"), 25);
   EXPECT_EQ(s.at("mapping"), "stops");
   EXPECT_GE(s.at("strategy_seconds").at("mean").get<double>(), 0.0);
+  // The verdicts after operation K: within the warm-up nothing is raised; the consistency verdict is off.
+  EXPECT_EQ(s.at("adequacy").at("model_inadequate"), false);
+  EXPECT_TRUE(s.at("adequacy").at("theta_inconsistent").is_null());
   if (test::gnuplot_on_path())
     EXPECT_TRUE(test::is_png(out / "convergence.png"));
   else
     EXPECT_FALSE(fs::exists(out / "convergence.png"));
   for (const std::string& e : entries(out)) EXPECT_NE(e.front(), '.') << "temporary left behind: " << e;
+}
+
+TEST_F(RunCommand, TheConsistencyVerdictIsInTheSummaryWhereItRuns) {
+  const fs::path config = tmp_ / "consistency.yaml";
+  testing::write_text(config, test::read_text(kConfig) + "\nadequacy: {consistency: true, warmup: 5, window: 5}\n");
+  const fs::path out = tmp_ / "out";
+  const ToolRun r = run({"run", "--config", config.string(), "--strategy", "nelder_mead", "--mapping", "stops",
+                         "--operations", "12", "--out", out.string(), "--no-plot", "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json s = nlohmann::json::parse(test::read_text(out / "summary.json"));
+  const nlohmann::json& ti = s.at("adequacy").at("theta_inconsistent");
+  ASSERT_TRUE(ti.is_object()) << s.dump();
+  EXPECT_EQ(ti.at("active"), false) << ti.dump();
+  EXPECT_TRUE(ti.at("deviation").at("5").is_number()) << ti.dump();
+  EXPECT_TRUE(ti.at("deviation").at("10").is_null()) << ti.dump();  // θ10 not adapted under §3's model
 }
 
 TEST_F(RunCommand, PaperMappingHasSixThetaColumnsEach) {

@@ -2,7 +2,9 @@
 // loop of DeviceRun, one row per operation, and a convergence figure. R2R-IM against R2R-DM is a change of
 // --strategy (nelder_mead, r2r_dm) on the same device.
 #include <algorithm>
+#include <array>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <cstdio>
 #include <memory>
@@ -73,8 +75,11 @@ const char* kFooter =
     "                   a value that does not apply (no impact, not closed). Shortest round-trip numbers.\n"
     "  summary.json     strategy (id, version, file, options), mapping, effects (the plant's effects beyond the\n"
     "                   model, case study 11: \"none\" or an object), device and theta_true, adapted, operations,\n"
-    "                   the metrics of the last operation ('final'), and the wall time spent inside the strategy\n"
-    "                   per operation (ask + tell + best: 'strategy_seconds' mean, median, p90, max, first, total)\n"
+    "                   the metrics of the last operation ('final'), the verdicts after it ('adequacy':\n"
+    "                   model_inadequate, ratio J/J_noise, converging; theta_inconsistent, null unless\n"
+    "                   adequacy.consistency is on and the strategy's theta-hat models the current), and the wall\n"
+    "                   time spent inside the strategy per operation (ask + tell + best: 'strategy_seconds' mean,\n"
+    "                   median, p90, max, first, total)\n"
     "                   and of the whole loop ('loop_seconds'). Timings are the only non-reproducible numbers.\n"
     "  strategy_state   the strategy's saved state after operation K, its own bytes (what r2rd keeps in its\n"
     "                   state file; e.g. nelder_mead's text lists its simplex and, with recovery options, its\n"
@@ -216,6 +221,26 @@ Status run_strategy(const RunOptions& o, const Config& cfg, std::uint64_t K, con
   summary["operations"] = K;
   summary["final"] = metrics_json(record.metrics);
   summary["final"]["fallback"] = record.fallback;
+  // The verdicts after operation K (docs/strategies.md "Model adequacy"): each its own, as r2rd's status has them.
+  const AdequacyState& a = run.pipeline().adequacy().state();
+  const auto finite = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
+  summary["adequacy"] = {{"model_inadequate", a.inadequate},
+                         {"ratio", finite(a.ratio)},
+                         {"converging", a.converging},
+                         {"theta_inconsistent", nullptr}};
+  if (run.pipeline().consistency_enabled()) {
+    const ConsistencyState& c = run.pipeline().consistency().state();
+    const auto four = [&](const std::array<double, 4>& v) {
+      return nlohmann::json{{"5", finite(v[0])}, {"6", finite(v[1])}, {"8", finite(v[2])}, {"10", finite(v[3])}};
+    };
+    summary["adequacy"]["theta_inconsistent"] = {{"active", c.inconsistent},
+                                                 {"since", c.inconsistent ? nlohmann::json(c.since) : nullptr},
+                                                 {"converged", c.converged},
+                                                 {"worst", c.worst != 0 ? nlohmann::json(c.worst) : nullptr},
+                                                 {"excess", finite(c.excess)},
+                                                 {"deviation", four(c.deviation)},
+                                                 {"allowed", four(c.allowed)}};
+  }
   summary["strategy_seconds"] = timing_json(strategy_seconds);
   summary["loop_seconds"] = loop_seconds;
   summary["units"] = {{"J", "A^2*s"},           {"v_c", "m/s"},          {"t_c_error", "s"},
