@@ -128,8 +128,8 @@ const OperationOutcome& OperationPipeline::process(const CapturedOperation& op, 
   judge(op);
   verdicts(op);
   identify_chain(op);
-  // The next reading's model, from this operation's held-open samples (also the consistency verdict's, which
-  // costs the Monte Carlo that refit where the reading does not use it).
+  // The next reading's model, from this operation's held-open samples (also the consistency verdict's: under
+  // `reading: profile` the refit runs for it alone).
   if ((options_.identified_reading || consistency_enabled()) && op.profile_known && !identify_now)
     identify_reading(coil);
   return out_;
