@@ -181,6 +181,11 @@ std::string Metrics::render(const json& st) const {
                                       "during the warm-up)",
           num(at(mi, "ratio")));
   o.gauge("r2r_model_adequacy_factor", "the ratio above which the model is inadequate", num(at(mi, "factor")));
+  // The consistency verdict (adequacy.consistency): a series only where it runs.
+  if (const json& ti = at(st, "theta_inconsistent"); ti.is_object())
+    o.gauge("r2r_theta_inconsistent", "1 while the converged theta-hat contradicts what the held-open segments "
+                                      "identify (the consistency verdict)",
+            flag(at(ti, "active")));
 
   const json& ad = at(st, "adaptation");
   o.counter("r2r_late_operations_total", "operations that played the best theta because the strategy's answer was "
