@@ -13,14 +13,15 @@
 //      operation (r2rd's deadline rule runs there);
 //   4. the operation's costs and metrics (§6): from the simulator's ground truth when there is one, else from
 //      what the capture carries;
-//   5. the model-adequacy monitor's update (§11), for operations whose profile the strategy planned;
+//   5. the model-adequacy monitor's update (§11), for operations whose profile the strategy planned, and the
+//      consistency verdict (adequacy.consistency: the played θ̂ against the reading model);
 //   6. the record's verdicts: the reading against the ground truth (false closed, missed), the adequacy flag;
 //   7. the chain's identification from the current alone (identify/sensor_offset.hpp): the sensor's offset from
 //      the samples before any current flowed, with its uncertainty, against the configured chain's (where they
 //      contradict it, the coil's models of the next operations remove the identified offset);
-//   8. (identified_reading) the reading model's refit with this operation's held-open samples, for the next
-//      reading: off the capture → profile path (it costs about a millisecond). Until the model is known, the
-//      refit runs before stage 1 instead, so that the first operation is read too.
+//   8. (identified_reading, or the consistency verdict) the reading model's refit with this operation's
+//      held-open samples, for the next reading: off the capture → profile path (it costs about a millisecond).
+//      Until the model is known, the refit runs before stage 1 instead, so that the first operation is read too.
 // The stages run in this order because each front end needs the observation as early as possible (the
 // strategy's turn runs while the rest is computed) and the next plan before the metrics (which it does not use).
 #pragma once
