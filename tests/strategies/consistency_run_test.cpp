@@ -2,7 +2,7 @@
 // runs: quiet in class (several devices, Nelder–Mead under `stops`), raised on a test plant of a form the
 // simulator does not offer (tests/support/out_of_class_plants.hpp: a driver with two poles of 10 µs) where
 // Nelder–Mead's θ̂5 compensates the driver, and where ceres with θ10 explains that plant's current at the noise
-// floor while the landing is hard (one device of the 12 such in docs/results/robustness/consistency.md); never run
+// floor while the landing is hard (one device of the 11 such in docs/results/robustness/consistency.md); never run
 // for R2R-DM, whose θ̂ is chosen for v_c.
 #include <gtest/gtest.h>
 
@@ -74,7 +74,7 @@ TEST(ConsistencyRun, ATwoPoleDriverIsRaisedWhereThetaFiveCompensatesIt) {
 TEST(ConsistencyRun, CeresWithThetaTenAtTheNoiseFloorOnATwoPoleDriverLandsHardAndIsRaised) {
   // The case the verdict is for: the extended model explains the current of a two-pole driver under 1 mA + a
   // 12-bit ADC to J/J_noise 5.5 (the J alarm quiet), while the armature lands at 24 % of the uncontrolled v_c;
-  // θ̂5 is 17 % above what the held-open segments show. Device 5 of seed 1: among 20 devices it is the one of 12
+  // θ̂5 is 17 % above what the held-open segments show. Device 5 of seed 1: among 20 devices it is the one of 11
   // such landings that the verdict raises (docs/results/robustness/consistency.md).
   Config c = consistency_config(5, "ceres", true);
   c.plant.sensor.current_sigma = 1e-3;
