@@ -13,14 +13,15 @@
 //      operation (r2rd's deadline rule runs there);
 //   4. the operation's costs and metrics (§6): from the simulator's ground truth when there is one, else from
 //      what the capture carries;
-//   5. the model-adequacy monitor's update (§11), for operations whose profile the strategy planned;
+//   5. the model-adequacy monitor's update (§11), for operations whose profile the strategy planned, and the
+//      consistency verdict (adequacy.consistency: the played θ̂ against the reading model);
 //   6. the record's verdicts: the reading against the ground truth (false closed, missed), the adequacy flag;
 //   7. the chain's identification from the current alone (identify/sensor_offset.hpp): the sensor's offset from
 //      the samples before any current flowed, with its uncertainty, against the configured chain's (where they
 //      contradict it, the coil's models of the next operations remove the identified offset);
-//   8. (identified_reading) the reading model's refit with this operation's held-open samples, for the next
-//      reading: off the capture → profile path (it costs about a millisecond). Until the model is known, the
-//      refit runs before stage 1 instead, so that the first operation is read too.
+//   8. (identified_reading, or the consistency verdict) the reading model's refit with this operation's
+//      held-open samples, for the next reading: off the capture → profile path (it costs about a millisecond).
+//      Until the model is known, the refit runs before stage 1 instead, so that the first operation is read too.
 // The stages run in this order because each front end needs the observation as early as possible (the
 // strategy's turn runs while the rest is computed) and the next plan before the metrics (which it does not use).
 #pragma once
@@ -29,8 +30,10 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "r2r/adapt/adequacy.hpp"
+#include "r2r/adapt/consistency.hpp"
 #include "r2r/adapt/observation.hpp"
 #include "r2r/control/closed_detector.hpp"
 #include "r2r/control/measurement_chain.hpp"
@@ -61,6 +64,10 @@ struct PipelineOptions {
   bool theta_directions = false;
   // The measurement chain in the model (the plan's, OperationCycle): its sensor stages enter the directions.
   MeasurementChainOptions chain;
+  // The consistency verdict (adequacy.consistency, consistency.hpp) compares these adapted components of the
+  // played θ̂ with the reading model; never for a θ̂ that is no model of the current (R2R-DM's: false).
+  std::vector<int> adapted;
+  bool theta_models_current = true;
 };
 
 // One captured operation as a front end hands it over. The spans of the observation point into `planned` and
@@ -131,6 +138,9 @@ class OperationPipeline {
   // A new strategy or config converges anew: the adequacy monitor starts over with `options`.
   void reset_adequacy(const AdequacyOptions& options);
   const AdequacyMonitor& adequacy() const { return adequacy_; }
+  const ConsistencyMonitor& consistency() const { return consistency_; }
+  // The consistency verdict runs (adequacy.consistency on, a θ̂ that models the current).
+  bool consistency_enabled() const { return options_.adequacy.consistency && options_.theta_models_current; }
   const PipelineOptions& options() const { return options_; }
   // The plausibility factor (daemon.safety.R_hat_factor), which a reload may change.
   void set_R_hat_factor(double f) { options_.R_hat_factor = f; }
@@ -156,6 +166,8 @@ class OperationPipeline {
   double R_hat_;
   double power_up_R_hat_;
   AdequacyMonitor adequacy_;
+  ConsistencyMonitor consistency_;
+  std::int64_t judged_ = 0;     // operations the adequacy monitor observed (the consistency verdict's warm-up)
   ReadingModel reading_;
   SensorOffsetEstimate offset_;
   Capture coil_capture_;        // coil_view(): the capture through the chain's inverse (with a chain only)
