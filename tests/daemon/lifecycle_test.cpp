@@ -280,6 +280,10 @@ TEST(Lifecycle, SigtermFinishesSavesAndExitsZero) {
 // signals for the supervisor's signalfd): SIGTERM must still reach the supervisor and stop the daemon cleanly,
 // not end the process through that thread's default action (exit 143, nothing saved).
 TEST(Lifecycle, SigtermStopsCleanlyWhenTheStrategyRunsAThreadOfItsOwn) {
+  // The ThreadSanitizer job builds only the plugins the daemon's own tests need (not nlopt, whose library is not
+  // instrumented); the plain and AddressSanitizer suites run this test.
+  if (!fs::exists(fs::path(R2R_BINARY_DIR) / "lib/r2r/plugins/r2r_strategy_nlopt.so"))
+    GTEST_SKIP() << "the nlopt plugin is not built in this tree";
   TempDir d;
   Daemon daemon{d, test_config(d, {{"id: nelder_mead", "id: nlopt"}})};
   daemon.start({"--trigger", "manual"});
