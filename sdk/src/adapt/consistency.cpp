@@ -4,20 +4,14 @@
 #include <cmath>
 #include <utility>
 
+#include "../median.hpp"
+
 namespace r2r {
 
 namespace {
 
 constexpr std::array<int, 4> kIndex{5, 6, 8, Theta::kEddy};
 constexpr double kClearShare = 0.8;  // cleared once every median is below this share of its allowance
-
-double median(std::vector<double> v) {
-  const std::size_t m = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(m), v.end());
-  if (v.size() % 2 == 1) return v[m];
-  const double hi = v[m];
-  return 0.5 * (*std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(m)) + hi);
-}
 
 }  // namespace
 

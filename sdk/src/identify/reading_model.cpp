@@ -7,17 +7,11 @@
 
 #include <Eigen/Dense>
 
+#include "../median.hpp"
+
 namespace r2r {
 
 namespace {
-
-double median(std::vector<double> v) {
-  const std::size_t m = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(m), v.end());
-  if (v.size() % 2 == 1) return v[m];
-  const double hi = v[m];
-  return 0.5 * (*std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(m)) + hi);
-}
 
 // The white noise σ of a smooth sampled signal, A: from its second differences (6σ² for white noise; the coil's
 // own curvature at 100 kHz is ~1e-5 of the current's scale per sample²), by their median absolute value (a
